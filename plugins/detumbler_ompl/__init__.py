@@ -1,0 +1,1 @@
+"""OMPL adapters for detumbler's planners (installed with detumbler)."""

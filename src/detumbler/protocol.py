@@ -1,0 +1,101 @@
+"""What a planner needs from a problem, and what it gives back.
+
+The planner core (:mod:`detumbler.bifmt`) works on anything that satisfies
+:class:`PlanningProblem`: our own :class:`~detumbler.problem.DeploymentProblem`,
+or the OMPL adapter in ``plugins/detumbler_ompl`` that wraps an OMPL
+``SpaceInformation``. Validity is batch-first: one call checks many states.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@runtime_checkable
+class PlanningProblem(Protocol):
+    """A single-query planning problem on a box in R^d.
+
+    Attributes:
+        start: start configuration, ``(d,)`` array [rad].
+        goal: goal configuration, ``(d,)`` array [rad].
+        lower: lower box bounds, ``(d,)`` array [rad].
+        upper: upper box bounds, ``(d,)`` array [rad].
+    """
+
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+
+    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Validity of each row of an ``(n, d)`` array; returns ``(n,)`` bools."""
+        ...
+
+    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Validity of the straight segments ``A[i] -> B[i]``; returns ``(m,)`` bools."""
+        ...
+
+
+class PlanStatus(enum.Enum):
+    """Outcome of a planning query (mirrors OMPL's ``PlannerStatus``)."""
+
+    EXACT_SOLUTION = "exact_solution"
+    TIMEOUT = "timeout"
+    INVALID_START = "invalid_start"
+    INVALID_GOAL = "invalid_goal"
+    FAILURE = "failure"
+
+    @property
+    def solved(self) -> bool:
+        """True when a path from start to goal was found."""
+        return self is PlanStatus.EXACT_SOLUTION
+
+
+@dataclass(frozen=True)
+class PlanStats:
+    """Counters of one planning run.
+
+    Attributes:
+        samples: number of samples drawn (start and goal excluded).
+        collision_checks: number of edge (motion) checks.
+        state_checks: number of state validity checks.
+        iterations: wavefront expansions performed.
+        seconds: wall time of the run [s].
+    """
+
+    samples: int = 0
+    collision_checks: int = 0
+    state_checks: int = 0
+    iterations: int = 0
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Result of :meth:`BiFMTStar.plan`.
+
+    Attributes:
+        path: ``(k, d)`` array of waypoints from start to goal; ``(0, d)`` when
+            no solution was found.
+        cost: cost of ``path`` under the planner's objective; ``inf`` when
+            unsolved.
+        status: a :class:`PlanStatus`.
+        stats: a :class:`PlanStats`.
+        extra: planner-specific data (trees, samples) for viewers and tests.
+    """
+
+    path: NDArray[np.float64]
+    cost: float
+    status: PlanStatus
+    stats: PlanStats
+    extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def solved(self) -> bool:
+        """True when ``path`` connects start and goal."""
+        return self.status.solved
