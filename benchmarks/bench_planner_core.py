@@ -1,0 +1,154 @@
+"""Time BiFMTStar and FMTStar against OMPL's BFMT on the paper query.
+
+Usage::
+
+    python benchmarks/bench_planner_core.py [--seeds 50] [--max-n 100000] [--no-ompl]
+
+Prints Markdown tables: per planner at N = 1000 over the seeds (success,
+median and quartile planning time, median and worst cost), then BiFMTStar's
+median time against N. All planners use the same analytic validity
+(eqs. 27-29, tolerance 1e-9); OMPL's BFMT calls it per state from C++, ours
+in batches. OMPL runs through ``planner.solve(timedPlannerTerminationCondition)``
+(see DESIGN.md on timing in the millisecond range).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from detumbler.bifmt import BiFMTStar, FMTStar
+from detumbler.problem import DeploymentProblem
+
+OPTIMUM = math.pi * math.sqrt(21) / 4
+PAPER_MATLAB_S = 0.567
+
+
+def run_ours(cls: type[BiFMTStar], n: int, seeds: range) -> list[tuple[bool, float, float]]:
+    problem = DeploymentProblem.paper()
+    cls(samples=n, seed=0).plan(problem)  # compile / warm caches
+    out = []
+    for seed in seeds:
+        r = cls(samples=n, seed=seed).plan(problem)
+        out.append((r.solved, r.stats.seconds, r.cost))
+    return out
+
+
+def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
+    try:
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
+    except ImportError:
+        return None
+    problem = DeploymentProblem.paper()
+    lo, hi, tol = problem.lower, problem.upper, problem.tolerance
+    pi = math.pi
+    space = ob.RealVectorStateSpace(3)
+    bounds = ob.RealVectorBounds(3)
+    for i in range(3):
+        bounds.setLow(i, float(lo[i]))
+        bounds.setHigh(i, float(hi[i]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+
+    def valid(s: object) -> bool:  # the same set as DeploymentProblem.is_valid
+        q1, q2, q3 = s[0], s[1], s[2]  # type: ignore[index]
+        return bool(
+            -pi - tol <= q1 <= pi + tol
+            and -tol <= q2 <= pi + tol
+            and -pi - tol <= q3 <= pi + tol
+            and -tol <= q2 + q3 <= pi + tol
+        )
+
+    si.setStateValidityChecker(valid)
+    si.setup()
+    ou.setLogLevel(ou.LOG_WARN)
+
+    def solve(seed: int) -> tuple[bool, float, float]:
+        ou.RNG.setSeed(seed + 1)
+        pdef = ob.ProblemDefinition(si)
+        start, goal = space.allocState(), space.allocState()
+        for i in range(3):
+            start[i] = float(problem.start[i])
+            goal[i] = float(problem.goal[i])
+        pdef.setStartAndGoalStates(start, goal)
+        pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+        planner = og.BFMT(si)
+        planner.setNumSamples(n)
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        ptc = ob.timedPlannerTerminationCondition(10.0)
+        t0 = time.perf_counter()
+        status = planner.solve(ptc)
+        dt = time.perf_counter() - t0
+        solved = pdef.hasExactSolution() and str(status) == "Exact solution"
+        cost = pdef.getSolutionPath().length() if solved else math.inf
+        return solved, dt, cost
+
+    return solve
+
+
+def row(name: str, runs: list[tuple[bool, float, float]]) -> str:
+    ok = [r for r in runs if r[0]]
+    t = sorted(r[1] * 1e3 for r in runs)
+    c = [r[2] for r in ok]
+    q1, q3 = np.percentile(t, [25, 75])
+    cost = f"{statistics.median(c):.4f} | {max(c):.4f}" if c else "- | -"
+    return (
+        f"| {name} | {len(ok)}/{len(runs)} | {statistics.median(t):.2f} | "
+        f"{q1:.2f}-{q3:.2f} | {cost} |"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=50)
+    parser.add_argument("--max-n", type=int, default=100000)
+    parser.add_argument("--no-ompl", action="store_true")
+    args = parser.parse_args()
+    seeds = range(args.seeds)
+    n = 1000
+    results: dict[str, list[tuple[bool, float, float]]] = {}
+    bfmt = None if args.no_ompl else make_ompl_bfmt(n)
+    # interleave per seed so that machine load hits all planners alike
+    ours = {"BiFMTStar": BiFMTStar, "FMTStar": FMTStar}
+    for cls in ours.values():
+        cls(samples=n, seed=0).plan(DeploymentProblem.paper())
+    problem = DeploymentProblem.paper()
+    for seed in seeds:
+        for name, cls in ours.items():
+            r = cls(samples=n, seed=seed).plan(problem)
+            results.setdefault(name, []).append((r.solved, r.stats.seconds, r.cost))
+        if bfmt is not None:
+            results.setdefault("OMPL BFMT", []).append(bfmt(seed))
+    print(f"## Paper query, N = {n}, {args.seeds} seeds (optimum {OPTIMUM:.4f})\n")
+    print("| planner | success | median ms | IQR ms | median cost | worst cost |")
+    print("|---|---|---|---|---|---|")
+    for name, runs in results.items():
+        print(row(name, runs))
+    if "OMPL BFMT" in results:
+        ratio = statistics.median(r[1] for r in results["BiFMTStar"]) / statistics.median(
+            r[1] for r in results["OMPL BFMT"]
+        )
+        print(f"\nBiFMTStar / OMPL BFMT median time ratio: {ratio:.2f}")
+    print(f"\nPaper (MATLAB, i7-4720HQ): {PAPER_MATLAB_S * 1e3:.0f} ms at N = 1000.\n")
+    print("## BiFMTStar time against N (5 seeds each)\n")
+    print("| N | median ms | median cost | success |")
+    print("|---|---|---|---|")
+    sizes = [s for s in (1000, 4000, 16000, 32000, 64000, 100000) if s <= args.max_n]
+    for size in sizes:
+        runs = run_ours(BiFMTStar, size, range(5))
+        ok = [r for r in runs if r[0]]
+        med_cost = statistics.median(r[2] for r in ok) if ok else math.inf
+        med_t = statistics.median(r[1] for r in runs) * 1e3
+        print(f"| {size} | {med_t:.1f} | {med_cost:.4f} | {len(ok)}/{len(runs)} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,131 @@
+"""Path objectives for the planners: joint-space length and the paper's tr(J J^T).
+
+Objectives are batch-first: :meth:`Objective.edge_costs` prices many straight
+segments in one call; the planners price every graph edge once, up front.
+Both objectives are additive over segments and symmetric (a segment costs the
+same in both directions), which the bidirectional planner relies on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler.errors import InvalidInputError
+
+Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+@runtime_checkable
+class Objective(Protocol):
+    """An additive, symmetric path cost."""
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Costs of the segments ``A[i] -> B[i]``, an ``(m,)`` array."""
+        ...
+
+    def path_cost(self, path: ArrayLike) -> float:
+        """Cost of a ``(k, d)`` polyline: the sum of its segment costs."""
+        ...
+
+
+class _Additive:
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        raise NotImplementedError
+
+    def path_cost(self, path: ArrayLike) -> float:
+        """Cost of a ``(k, d)`` polyline: the sum of its segment costs."""
+        P = np.asarray(path, dtype=float)
+        if P.ndim != 2:
+            raise InvalidInputError(f"path must be a (k, d) array, got shape {P.shape}")
+        if P.shape[0] < 2:
+            return 0.0
+        return float(np.sum(self.edge_costs(P[:-1], P[1:])))
+
+
+class PathLength(_Additive):
+    """Euclidean length in joint space [rad], the planners' default objective."""
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Segment lengths ``|B[i] - A[i]|`` [rad], an ``(m,)`` array."""
+        return np.linalg.norm(np.asarray(B, dtype=float) - np.asarray(A, dtype=float), axis=1)
+
+    def __repr__(self) -> str:
+        return "PathLength()"
+
+
+class JacobianTrace(_Additive):
+    """The paper's cost J = tr(J J^T) (section 3.2), integrated along the path.
+
+    A segment ``a -> b`` costs ``integral_0^L tr(J(q(s)) J(q(s))^T) ds`` with
+    ``q(s) = a + s (b - a) / L`` and ``L = |b - a|`` the joint-space length
+    [rad]; the integral is computed by ``nodes``-point Gauss-Legendre
+    quadrature (exact for polynomials of degree ``2 nodes - 1`` in ``s``).
+    tr(J J^T) is the squared Frobenius norm of the 6 x 6 brush-tip Jacobian
+    (eq. 10); it is the same in the paper's mirrored DH convention and the
+    standard one.
+
+    Attributes:
+        nodes: quadrature points per segment.
+    """
+
+    def __init__(
+        self,
+        jacobian: Jacobian | None = None,
+        *,
+        batch_jacobian: Jacobian | None = None,
+        lift: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+        nodes: int = 3,
+    ) -> None:
+        """Build the objective from a Jacobian.
+
+        Args:
+            jacobian: ``q6 (6,) -> (6, 6)`` Jacobian, called once per point.
+            batch_jacobian: ``(n, 6) -> (n, 6, 6)``; faster; give this or
+                ``jacobian``.
+            lift: maps planning states ``(n, d)`` to joint vectors ``(n, 6)``,
+                e.g. ``DeploymentProblem.to_full``; identity when omitted.
+            nodes: Gauss-Legendre points per segment, >= 1.
+
+        Raises:
+            InvalidInputError: neither or both Jacobians given, ``nodes < 1``.
+        """
+        if (jacobian is None) == (batch_jacobian is None):
+            raise InvalidInputError("give exactly one of jacobian= or batch_jacobian=")
+        if int(nodes) < 1:
+            raise InvalidInputError(f"nodes must be >= 1, got {nodes!r}")
+        self.nodes = int(nodes)
+        self._jacobian = jacobian
+        self._batch = batch_jacobian
+        self._lift = lift
+        x, wts = np.polynomial.legendre.leggauss(self.nodes)
+        self._s = 0.5 * (x + 1.0)
+        self._w = 0.5 * wts
+
+    def trace(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """tr(J J^T) at each row of an ``(n, d)`` array; ``(n,)`` array."""
+        Q6 = np.asarray(Q, dtype=float)
+        if self._lift is not None:
+            Q6 = self._lift(Q6)
+        if self._batch is not None:
+            J = np.asarray(self._batch(Q6), dtype=float)
+        else:
+            assert self._jacobian is not None
+            f = self._jacobian
+            J = np.array([np.asarray(f(q), dtype=float) for q in Q6]).reshape(-1, 6, 6)
+        return np.einsum("nij,nij->n", J, J)
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Integral of tr(J J^T) over each segment [rad]; an ``(m,)`` array."""
+        A = np.asarray(A, dtype=float)
+        D = np.asarray(B, dtype=float) - A
+        m, k = A.shape[0], self.nodes
+        P = (A[:, None, :] + self._s[None, :, None] * D[:, None, :]).reshape(m * k, -1)
+        tr = self.trace(P).reshape(m, k)
+        return np.linalg.norm(D, axis=1) * (tr @ self._w)
+
+    def __repr__(self) -> str:
+        return f"JacobianTrace(nodes={self.nodes})"

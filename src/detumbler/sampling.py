@@ -1,0 +1,173 @@
+"""Halton sampling of a box (table 3, step 3).
+
+The sequence is scrambled by random digit permutations (the scrambling of
+:class:`scipy.stats.qmc.Halton`): in base ``b`` the ``j``-th digit of every
+index goes through the same random permutation ``pi_{b,j}`` of ``0..b-1``,
+drawn from a seeded :class:`numpy.random.Generator`. So a seed gives the
+same samples on every run, and different seeds give different, equally
+well-spread point sets. The radical inverse runs compiled (a few microseconds
+per thousand points).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler._checks import as_vector
+from detumbler.errors import InvalidInputError
+from detumbler.protocol import PlanningProblem
+
+#: Digits per base: enough for 2^53 indices in base 2.
+_DIGITS = 54
+
+
+def primes(d: int) -> NDArray[np.int64]:
+    """The first ``d`` primes, the Halton bases."""
+    found: list[int] = []
+    c = 2
+    while len(found) < d:
+        if all(c % p for p in found if p * p <= c):
+            found.append(c)
+        c += 1
+    return np.array(found, dtype=np.int64)
+
+
+@njit(cache=True)
+def _radical_inverse(first, n, bases, perms, out):  # type: ignore[no-untyped-def]
+    """Scrambled radical inverse of indices ``first .. first+n-1`` in each base."""
+    d = bases.shape[0]
+    for c in range(d):
+        b = bases[c]
+        # digits above the index's top digit are 0 and map to perms[c, j, 0]
+        tail = np.zeros(_DIGITS + 1)
+        scale = 1.0
+        for _ in range(_DIGITS):
+            scale /= b
+        for j in range(_DIGITS - 1, -1, -1):
+            tail[j] = tail[j + 1] + perms[c, j, 0] * scale
+            scale *= b
+        for r in range(n):
+            i = first + r
+            x = 0.0
+            scale = 1.0 / b
+            j = 0
+            while i > 0 and j < _DIGITS:
+                x += perms[c, j, i % b] * scale
+                i //= b
+                scale /= b
+                j += 1
+            out[r, c] = x + tail[j]
+
+
+class HaltonSampler:
+    """Scrambled Halton points in the box ``[lower, upper]``; draws continue the sequence.
+
+    Attributes:
+        lower: ``(d,)`` lower bounds.
+        upper: ``(d,)`` upper bounds.
+        drawn: number of points drawn so far.
+    """
+
+    def __init__(
+        self,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        seed: int | np.random.Generator | None = None,
+        *,
+        scramble: bool = True,
+    ) -> None:
+        """Start a sequence.
+
+        Args:
+            lower: ``(d,)`` lower bounds.
+            upper: ``(d,)`` upper bounds, each > the lower bound.
+            seed: seed or generator for the scrambling.
+            scramble: False gives the plain Halton sequence (index 0 first).
+
+        Raises:
+            InvalidInputError: bounds of unequal length, NaN, or upper <= lower.
+        """
+        self.lower = as_vector("lower", lower)
+        self.upper = as_vector("upper", upper, self.lower.shape[0])
+        if np.any(self.upper <= self.lower):
+            raise InvalidInputError(
+                f"upper bounds must exceed lower bounds, got lower={self.lower.tolist()}, "
+                f"upper={self.upper.tolist()}"
+            )
+        d = self.lower.shape[0]
+        self._bases = primes(d)
+        bmax = int(self._bases[-1])
+        perms = np.zeros((d, _DIGITS, bmax), dtype=np.int64)
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        for c, b in enumerate(self._bases):
+            if scramble:  # one random permutation of 0..b-1 per digit
+                perms[c, :, :b] = np.argsort(rng.random((_DIGITS, int(b))), axis=1)
+            else:
+                perms[c, :, :b] = np.arange(b)
+        self._perms = perms
+        self.drawn = 0
+
+    def draw(self, n: int) -> NDArray[np.float64]:
+        """Return the next ``n`` points, an ``(n, d)`` array."""
+        d = self.lower.shape[0]
+        if n <= 0:
+            return np.zeros((0, d))
+        u = np.empty((n, d))
+        _radical_inverse(self.drawn, n, self._bases, self._perms, u)
+        self.drawn += n
+        return self.lower + u * (self.upper - self.lower)
+
+
+def halton(
+    n: int,
+    lower: ArrayLike,
+    upper: ArrayLike,
+    seed: int | np.random.Generator | None = None,
+) -> NDArray[np.float64]:
+    """The first ``n`` scrambled Halton points in a box, an ``(n, d)`` array."""
+    return HaltonSampler(lower, upper, seed).draw(n)
+
+
+def sample_free(
+    problem: PlanningProblem,
+    n: int,
+    seed: int | np.random.Generator | None = None,
+    *,
+    max_draws: int | None = None,
+) -> tuple[NDArray[np.float64], int]:
+    """The first ``n`` valid points of a Halton sequence over the problem's box.
+
+    Like OMPL's FMT ``num_samples``, ``n`` counts valid samples: the sequence
+    is drawn in batches (sized from the valid fraction seen so far), each
+    batch checked with one ``is_valid`` call, until ``n`` are valid or
+    ``max_draws`` points (default ``100 n``) have been drawn.
+
+    Args:
+        problem: the problem (box bounds and batch validity).
+        n: number of valid samples wanted.
+        seed: seed or generator for the scrambling.
+        max_draws: cap on the number of points drawn.
+
+    Returns:
+        ``(samples, drawn)``: an ``(m, d)`` array, ``m <= n``, in sequence
+        order, and the number of points drawn (and checked).
+    """
+    sampler = HaltonSampler(problem.lower, problem.upper, seed)
+    cap = 100 * n if max_draws is None else max_draws
+    kept: list[NDArray[np.float64]] = []
+    have = 0
+    batch = n
+    while have < n and sampler.drawn < cap:
+        P = sampler.draw(min(batch, cap - sampler.drawn))
+        P = P[np.asarray(problem.is_valid(P), dtype=bool)]
+        kept.append(P)
+        have += P.shape[0]
+        frac = max(have / sampler.drawn, 0.01)
+        batch = math.ceil(1.1 * (n - have) / frac) + 16
+    d = problem.lower.shape[0]
+    samples = np.concatenate(kept)[:n] if kept else np.zeros((0, d))
+    return samples, sampler.drawn
