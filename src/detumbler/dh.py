@@ -1,0 +1,197 @@
+"""Denavit-Hartenberg kinematics of the paper's arm (eqs. 1-10, tables 2 and 5).
+
+The paper's row transform, eq. (1), is ``A = R(z, theta) T(z, d) T(x, a) R(x, alpha)``
+with its elementary rotations written as the *transposes* of the usual ones.
+It therefore equals standard DH with ``theta`` and ``alpha`` negated, which is
+the mirror image of the standard chain::
+
+    A_eq1(theta, alpha) = F @ A_std(theta, alpha) @ F,   F = diag(1, -1, 1, 1)
+
+Products of mirrored transforms are mirrored products, so positions and
+Jacobians of the eq. (1) chain are those of the standard chain reflected in
+the x-z plane, while distances, the joint-space mass matrix and tr(J J^T) are
+the same. We implement eq. (1) exactly. A consequence: a positive joint angle
+rotates the child frame about ``-z`` of the frame before the row, so the
+geometric Jacobian's joint axes are ``-z_{i-1}`` (the paper's eq. (10) writes
+``R_i k``, dropping that sign; here the Jacobian is the true derivative).
+
+Frames are numbered as in table 5: the platform frame P (at the platform's
+centre of mass) comes first, then frame ``i`` is the frame after DH row ``i``
+(``i = 0..8``). Joint ``j`` (``q_j``, ``j = 1..6``) sits in row ``j``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler._checks import as_vector
+from detumbler.errors import InvalidInputError
+
+MIRROR = np.diag([1.0, -1.0, 1.0, 1.0])
+"""F in ``A_eq1 = F A_std F``: the reflection that maps the standard DH chain to eq. (1)."""
+
+
+@dataclass(frozen=True)
+class DHRow:
+    """One row of the DH table.
+
+    Attributes:
+        a: link length [m].
+        alpha: link twist [rad].
+        d: link offset [m].
+        theta: joint angle offset [rad]; the row's angle is ``q_j + theta``.
+        joint: index ``j`` (1-based) of the joint variable in this row, or
+            ``None`` for a fixed row.
+    """
+
+    a: float
+    alpha: float
+    d: float
+    theta: float
+    joint: int | None = None
+
+
+def dh_transform(a: float, alpha: float, d: float, theta: float) -> NDArray[np.float64]:
+    """Row transform of the paper, eq. (1).
+
+    Returns:
+        ``(4, 4)`` homogeneous transform from the frame before the row to the
+        frame after it.
+    """
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    return np.array(
+        [
+            [ct, st * ca, st * sa, a * ct],
+            [-st, ct * ca, ct * sa, -a * st],
+            [0.0, -sa, ca, d],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+def dh_transform_standard(a: float, alpha: float, d: float, theta: float) -> NDArray[np.float64]:
+    """Standard (distal) DH transform ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``.
+
+    Returns:
+        ``(4, 4)`` homogeneous transform; ``MIRROR @ it @ MIRROR`` equals
+        :func:`dh_transform` with the same arguments.
+    """
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, a * ct],
+            [st, ct * ca, -ct * sa, a * st],
+            [0.0, sa, ca, d],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+PAPER_ROWS: tuple[DHRow, ...] = (
+    DHRow(0.0, 0.0, 0.95, 0.0),  # platform CM -> joint 1 (d0)
+    DHRow(0.0, np.pi / 2, 0.0, np.pi / 2, joint=1),
+    DHRow(1.0, 0.0, 0.0, 0.0, joint=2),  # L1
+    DHRow(1.0, 0.0, 0.0, 0.0, joint=3),  # L2
+    DHRow(0.0, np.pi / 2, 0.0, np.pi / 2, joint=4),
+    DHRow(0.0, np.pi / 2, 0.0, np.pi / 2, joint=5),
+    DHRow(0.0, 0.0, 0.0, 0.0, joint=6),  # d6 = 0
+    DHRow(0.0, 0.0, 0.75, 0.0),  # brush length d7
+    DHRow(0.0, 0.0, 0.0, 0.0),  # a8
+)
+"""Table 5 of the paper, rows 0..8."""
+
+
+class DHChain:
+    """Serial chain of DH rows using the paper's transform, eq. (1).
+
+    Args:
+        rows: the DH rows, base first. Joint rows must number their joints
+            1..nq in order.
+    """
+
+    def __init__(self, rows: Sequence[DHRow]) -> None:
+        self.rows = tuple(rows)
+        joints = [r.joint for r in self.rows if r.joint is not None]
+        if joints != list(range(1, len(joints) + 1)):
+            raise InvalidInputError(f"joint rows must be numbered 1..n in order, got {joints}")
+        self.nq = len(joints)
+        self.joint_rows = tuple(i for i, r in enumerate(self.rows) if r.joint is not None)
+
+    @classmethod
+    def paper(cls) -> DHChain:
+        """The chain of table 5."""
+        return cls(PAPER_ROWS)
+
+    def _q(self, q: ArrayLike) -> NDArray[np.float64]:
+        return as_vector("q", q, self.nq)
+
+    def frames(self, q: ArrayLike) -> list[NDArray[np.float64]]:
+        """Poses of all DH frames in the platform frame, eq. (2).
+
+        Args:
+            q: joint angles ``(nq,)`` [rad].
+
+        Returns:
+            ``len(rows) + 1`` transforms ``(4, 4)``: the platform frame
+            (identity) first, then the frame after each row.
+        """
+        qv = self._q(q)
+        out = [np.eye(4)]
+        for row in self.rows:
+            theta = row.theta + (qv[row.joint - 1] if row.joint is not None else 0.0)
+            out.append(out[-1] @ dh_transform(row.a, row.alpha, row.d, theta))
+        return out
+
+    def joint_axes(self, frames: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+        """Unit rotation axes of the joints in the platform frame.
+
+        Args:
+            frames: the output of :meth:`frames`.
+
+        Returns:
+            ``(nq, 3)`` array; joint ``j``'s axis is ``-z`` of the frame before
+            its row (the sign comes from eq. (1), see the module docstring).
+        """
+        return np.array([-frames[i][:3, 2] for i in self.joint_rows])
+
+    def jacobian(self, q: ArrayLike, frame: int = -1) -> NDArray[np.float64]:
+        """Geometric Jacobian of a DH frame's origin, eqs. (8) and (10).
+
+        Args:
+            q: joint angles ``(nq,)`` [rad].
+            frame: index into :meth:`frames` (``-1``: the brush tip).
+
+        Returns:
+            ``(6, nq)`` array, rows ``[v; omega]`` in the platform frame, such
+            that ``[v; omega] = J @ qd``. Joints after the frame give zero columns.
+        """
+        frames = self.frames(q)
+        return self.jacobian_from_frames(frames, frame)
+
+    def jacobian_from_frames(
+        self, frames: Sequence[NDArray[np.float64]], frame: int = -1
+    ) -> NDArray[np.float64]:
+        """Same as :meth:`jacobian`, reusing already computed ``frames``."""
+        k = frame % len(frames)
+        p = frames[k][:3, 3]
+        axes = self.joint_axes(frames)
+        J = np.zeros((6, self.nq))
+        for j, row_index in enumerate(self.joint_rows):
+            # Joint j moves frames after its row, i.e. frame indices > row_index + 0
+            # in `frames` (which has the platform at index 0).
+            if row_index + 1 > k:
+                continue
+            origin = frames[row_index][:3, 3]
+            J[:3, j] = np.cross(axes[j], p - origin)
+            J[3:, j] = axes[j]
+        return J
+
+    def tip(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Position ``(3,)`` [m] of the last frame (the brush tip) in the platform frame."""
+        return self.frames(q)[-1][:3, 3]

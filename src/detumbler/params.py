@@ -1,0 +1,48 @@
+"""Physical parameters of the detumbling robot (paper table 4, DESIGN.md).
+
+Everything the URDF generator and the hand-derived model need besides the DH
+table lives in :class:`RobotParameters`. Units: [m], [kg], [kg m^2].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class RobotParameters:
+    """Masses, inertias and geometry of platform, panels and arm.
+
+    Attributes:
+        platform_mass: central body mass [kg].
+        platform_inertia: principal moments about its CM [kg m^2].
+        platform_size: edge of the cubic central body [m].
+        panel_mass: mass of one solar panel [kg].
+        panel_inertia: principal moments of one panel about its centre [kg m^2].
+        panel_size: panel extents along platform x, y, z [m].
+        panel_offset: panel centres at ``(0, +-panel_offset, 0)`` [m].
+        body_mass: mass of each arm body i = 1..6, at the origin of DH frame i [kg].
+        body_inertia: isotropic rotational inertia of each arm body [kg m^2].
+        joint_radius: radius of the joint housing cylinders [m].
+        joint_length: length of the joint housing cylinders [m].
+        link_radius: radius of the L1 / L2 tubes (collision and visual) [m].
+        brush_radius: radius of the brush tube [m].
+    """
+
+    platform_mass: float = 1000.0
+    platform_inertia: tuple[float, float, float] = (400.0, 400.0, 400.0)
+    platform_size: float = 1.6
+    panel_mass: float = 20.0
+    panel_inertia: tuple[float, float, float] = (20.0, 1.0, 20.0)
+    panel_size: tuple[float, float, float] = (1.6, 2.0, 0.015)
+    panel_offset: float = 1.8
+    body_mass: float = 10.0
+    body_inertia: float = 1.0
+    joint_radius: float = 0.15
+    joint_length: float = 0.3
+    link_radius: float = 0.05
+    brush_radius: float = 0.04
+
+
+PAPER = RobotParameters()
+"""The paper's robot."""
