@@ -358,6 +358,15 @@ class _Graph:
     info: dict[str, Any]
 
 
+def warm_up() -> None:
+    """Load the compiled kernels (numba's on-disk cache) so that a timed run excludes it."""
+    from detumbler.problem import DeploymentProblem
+
+    problem = DeploymentProblem.paper()
+    BiFMTStar(samples=20).plan(problem)
+    BiFMTStar(samples=20, k_nearest=False).plan(problem)
+
+
 def _never() -> bool:
     return False
 

@@ -1,0 +1,116 @@
+"""Files written by ``detumbler plan --out DIR``: CSV, JSON and PNG figures.
+
+Everything is built in memory first and then moved into ``DIR`` through a
+temporary sibling directory, so a failed run leaves no half-written output.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def write_outputs(
+    out: Path, problem: Any, result: Any, traj: Any, report: dict[str, Any]
+) -> list[Path]:
+    """Write path.csv, trajectory.csv, plan.json, path.png (fig. 11), trajectory.png (fig. 12).
+
+    Returns:
+        The paths written, inside ``out``.
+    """
+    files: dict[str, bytes] = {
+        "plan.json": json.dumps(report, indent=1).encode(),
+        "path.csv": _csv(["q1", "q2", "q3"][: result.path.shape[1]], result.path),
+        "path.png": _figure_path(problem, result),
+    }
+    if traj is not None:
+        t = traj.grid(20)
+        q, v, a = traj.sample(t)
+        d = q.shape[1]
+        cols = ["t"] + [f"{p}{j + 1}" for p in ("q", "v", "a") for j in range(d)]
+        files["trajectory.csv"] = _csv(cols, np.column_stack([t, q, v, a]))
+        files["trajectory.png"] = _figure_trajectory(traj, t, q, v, a)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
+    try:
+        for name, data in files.items():
+            (tmp / name).write_bytes(data)
+        out.mkdir(exist_ok=True)
+        for name in files:
+            os.replace(tmp / name, out / name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return [out / name for name in files]
+
+
+def _csv(header: list[str], rows: np.ndarray) -> bytes:
+    buf = io.StringIO()
+    np.savetxt(buf, rows, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    return buf.getvalue().encode()
+
+
+def _png(fig: Any) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _figure_path(problem: Any, result: Any) -> bytes:
+    """Path in (q1, q2, q3) with the valid region's boundary planes (paper fig. 11)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(6.4, 5.2))
+    ax = fig.add_subplot(projection="3d")
+    pi = math.pi
+    # the valid set (29) is a prism over q1: 0 <= q2 <= pi, 0 <= q2 + q3 <= pi
+    g1, g2 = np.meshgrid(np.linspace(-pi, pi, 2), np.linspace(0, pi, 2))
+    for off in (0.0, pi):
+        ax.plot_surface(g1, g2, off - g2, alpha=0.15, color="tab:green")
+    P = result.path
+    if P.shape[0] and P.shape[1] >= 3:
+        ax.plot(P[:, 0], P[:, 1], P[:, 2], "-o", color="tab:red", ms=3, label="path")
+        ax.scatter(*P[0, :3], color="k", s=30, label="start")
+        ax.scatter(*P[-1, :3], color="tab:blue", s=30, label="goal")
+        ax.legend(loc="upper left")
+    ax.set_xlabel("q1 [rad]")
+    ax.set_ylabel("q2 [rad]")
+    ax.set_zlabel("q3 [rad]")
+    ax.set_title(f"path, cost {result.cost:.4f} rad" if result.solved else "no path")
+    return _png(fig)
+
+
+def _figure_trajectory(traj: Any, t: Any, q: Any, v: Any, a: Any) -> bytes:
+    """Joint angle, speed and acceleration against time (paper fig. 12), degrees."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
+    for ax, y, label in zip(axes, (q, v, a), ("q [deg]", "v [deg/s]", "a [deg/s^2]"), strict=True):
+        for j in range(y.shape[1]):
+            ax.plot(t, np.degrees(y[:, j]), label=f"q{j + 1}")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].plot(traj.t, np.degrees(traj.knots), "k.", ms=4)
+    axes[1].axhline(math.degrees(traj.omega_max), color="k", ls="--", lw=0.8)
+    axes[1].axhline(-math.degrees(traj.omega_max), color="k", ls="--", lw=0.8)
+    axes[0].legend(ncol=3, fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return _png(fig)

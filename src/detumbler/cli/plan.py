@@ -1,0 +1,156 @@
+"""``detumbler plan``: plan and time the paper's arm deployment (section 4.2).
+
+Degrees exist only here, at the user boundary: ``--omega-max`` [deg/s] and
+``--domega-max`` [deg/s^2] in, peak speed and acceleration in deg/s and
+deg/s^2 out; ``--json`` and the files under ``--out`` use radians and seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from detumbler.errors import InvalidInputError, PlanningError
+
+#: Planners run natively; other names go to OMPL through ``detumbler_ompl.solve``.
+NATIVE = ("BiFMTstar", "FMTstar")
+#: OMPL planners ``--planner`` accepts (run by the OMPL plugin).
+OMPL = (
+    "FMT",
+    "BFMT",
+    "RRTstar",
+    "RRTConnect",
+    "PRMstar",
+    "LazyPRMstar",
+    "BITstar",
+    "InformedRRTstar",
+)
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register ``plan`` on the top-level parser's subparsers."""
+    p = subparsers.add_parser(
+        "plan",
+        help="plan and time the arm deployment (paper section 4.2)",
+        description=__doc__.splitlines()[0] if __doc__ else None,
+    )
+    p.add_argument("--samples", type=int, default=1000, help="valid samples N (default 1000)")
+    p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
+    p.add_argument("--eta", type=float, default=None, help="radius coefficient of eq. (20)")
+    p.add_argument(
+        "--planner",
+        default="BiFMTstar",
+        help=f"{', '.join(NATIVE)} (ours) or an OMPL planner: {', '.join(OMPL)}",
+    )
+    p.add_argument("--validity", choices=("analytic", "collision"), default="analytic")
+    p.add_argument("--time-limit", type=float, default=10.0, help="planning time limit [s]")
+    p.add_argument("--timing", choices=("paper", "min-time"), default="paper")
+    p.add_argument("--T-plan", dest="T_plan", type=float, default=600.0, help="[s]")
+    p.add_argument("--omega-max", type=float, default=0.5, help="joint speed bound [deg/s]")
+    p.add_argument("--domega-max", type=float, default=5.0, help="acceleration bound [deg/s^2]")
+    p.add_argument("--waypoints", type=int, default=10, help="intermediate waypoints N, eq. (23)")
+    p.add_argument("--out", type=Path, default=None, help="write CSV, JSON and PNG files here")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+
+
+def solve(args: argparse.Namespace, problem: Any) -> Any:
+    """Run the planner named by ``args.planner``; returns a ``PlanResult``."""
+    import time
+
+    if args.planner in NATIVE:
+        from detumbler.bifmt import BiFMTStar, FMTStar, warm_up
+
+        warm_up()  # so that the planning time excludes loading compiled code
+        cls = BiFMTStar if args.planner == "BiFMTstar" else FMTStar
+        kwargs: dict[str, Any] = {"samples": args.samples, "seed": args.seed}
+        if args.eta is not None:
+            kwargs["eta"] = args.eta
+        deadline = time.perf_counter() + args.time_limit
+        return cls(**kwargs).plan(problem, lambda: time.perf_counter() > deadline)
+    if args.planner not in OMPL:
+        raise InvalidInputError(
+            f"unknown planner {args.planner!r}; known: {', '.join(NATIVE + OMPL)}"
+        )
+    try:
+        from detumbler_ompl.solve import solve as ompl_solve
+    except ImportError as exc:
+        raise PlanningError(
+            f"planner {args.planner!r} runs through OMPL, but the OMPL plugin "
+            f"(detumbler_ompl.solve) cannot be imported: {exc}"
+        ) from exc
+    return ompl_solve(
+        problem,
+        planner=args.planner,
+        samples=args.samples,
+        seed=args.seed,
+        time_limit=args.time_limit,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, time, print a summary; returns the exit code (0 solved, 1 not)."""
+    from detumbler.problem import DeploymentProblem
+    from detumbler.trajectory import time_path
+
+    if args.time_limit <= 0 or not math.isfinite(args.time_limit):
+        raise InvalidInputError(f"--time-limit must be > 0, got {args.time_limit}")
+    problem = DeploymentProblem.paper(validity=args.validity)
+    result = solve(args, problem)
+    report: dict[str, Any] = {
+        "planner": args.planner,
+        "status": result.status.value,
+        "cost": result.cost if result.solved else None,
+        "planning_time": result.stats.seconds,
+        "samples": result.stats.samples,
+        "path": result.path.tolist(),
+    }
+    traj = None
+    if result.solved:
+        traj = time_path(
+            result.path,
+            T_plan=args.T_plan,
+            omega_max=math.radians(args.omega_max),
+            domega_max=math.radians(args.domega_max),
+            waypoints=args.waypoints,
+            timing=args.timing,
+            problem=problem,
+        )
+        report.update(
+            waypoints=len(traj.t) - 2,
+            duration=traj.duration,
+            max_velocity=traj.max_velocity,
+            max_acceleration=traj.max_acceleration,
+            trajectory=_dense(traj),
+        )
+    if args.out is not None:
+        from detumbler.cli._plan_output import write_outputs
+
+        write_outputs(args.out, problem, result, traj, report)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        _print_summary(report)
+    return 0 if result.solved else 1
+
+
+def _dense(traj: Any, per_step: int = 20) -> dict[str, list[Any]]:
+    t = traj.grid(per_step)
+    q, v, a = traj.sample(t)
+    return {"t": t.tolist(), "q": q.tolist(), "v": v.tolist(), "a": a.tolist()}
+
+
+def _print_summary(r: dict[str, Any]) -> None:
+    print(f"planner        {r['planner']}")
+    print(f"status         {r['status']}")
+    print(f"planning time  {r['planning_time'] * 1e3:.2f} ms")
+    if r["cost"] is None:
+        return
+    print(f"cost           {r['cost']:.4f} rad (path of {len(r['path'])} points)")
+    print(f"waypoints      {r['waypoints']}")
+    print(f"duration       {r['duration']:.1f} s")
+    print(f"peak speed     {math.degrees(r['max_velocity']):.4f} deg/s")
+    print(f"peak accel.    {math.degrees(r['max_acceleration']):.4f} deg/s^2")

@@ -1,0 +1,257 @@
+"""Timing a planned path: equal steps, C2 cubic spline, bounded speed (eqs. 21-25).
+
+The paper's two-step strategy (section 4.2): the planner runs on all samples,
+then a few path points are kept and timed. Here:
+
+1. Waypoints: the path is resampled at equal arc length (joint-space length)
+   into ``waypoints`` intermediate points, plus start and goal, so the knots
+   are ``t_0 .. t_{N+1}`` with ``N = waypoints``.
+2. Equal steps, eqs. (21)-(23): ``dt = T / (N + 1)``; ``"paper"`` timing takes
+   ``T = T_plan`` (``dt = dt_max``, eq. 23), ``"min-time"`` the shortest ``T``
+   that keeps the bounds (25).
+3. Interpolation, eq. (24): a cubic spline through the knots, C2 (position,
+   velocity and acceleration continuous at every knot), clamped at rest
+   (zero velocity) at both ends.
+4. Bounds, eq. (25): ``|v_j(t)| <= omega_max`` and ``|a_j(t)| <= domega_max``
+   per joint. On each cubic piece velocity is quadratic and acceleration
+   linear, so their maxima are found exactly (piece ends and the velocity
+   vertex) rather than on a grid. Uniform time scaling by ``s`` scales
+   velocity by ``1/s`` and acceleration by ``1/s^2``, which gives the
+   minimum time in closed form.
+5. When a problem is given, the spline is checked against its validity on a
+   dense time grid (the spline may overshoot the path). Remedy: the number of
+   waypoints is doubled (the spline then hugs the path closer) up to
+   ``max_waypoints``; if it is still invalid, :class:`TrajectoryError`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import CubicSpline
+
+from detumbler._checks import choice, positive
+from detumbler.errors import InvalidInputError, TrajectoryError
+from detumbler.protocol import PlanningProblem
+
+logger = logging.getLogger(__name__)
+
+#: Relative slack on the bounds (25), for round-off at the tight min-time solution.
+BOUND_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A timed path: C2 cubic spline through equally spaced knots.
+
+    Attributes:
+        t: knot times ``(N + 2,)`` [s], ``t[0] = 0``.
+        knots: knot configurations ``(N + 2, d)`` [rad].
+        dt: time step between knots [s], eq. (21).
+        duration: total time ``t_f - t_0`` [s], eq. (22).
+        max_velocity: peak joint speed over joints and time [rad/s].
+        max_acceleration: peak joint acceleration [rad/s^2].
+        timing: ``"paper"`` or ``"min-time"``.
+        T_plan: the time budget [s].
+        omega_max: speed bound [rad/s], eq. (25).
+        domega_max: acceleration bound [rad/s^2], eq. (25).
+    """
+
+    t: NDArray[np.float64]
+    knots: NDArray[np.float64]
+    dt: float
+    duration: float
+    max_velocity: float
+    max_acceleration: float
+    timing: str
+    T_plan: float
+    omega_max: float
+    domega_max: float
+    spline: CubicSpline = field(repr=False, compare=False)
+
+    def sample(
+        self, t: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Position, velocity and acceleration at times ``t``.
+
+        Args:
+            t: times ``(m,)`` [s], clipped to ``[0, duration]``.
+
+        Returns:
+            ``(q, v, a)``, each ``(m, d)`` [rad, rad/s, rad/s^2].
+        """
+        tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
+        s = self.spline
+        return s(tt), s(tt, 1), s(tt, 2)
+
+    def grid(self, per_step: int = 50) -> NDArray[np.float64]:
+        """Dense times ``((N + 1) per_step + 1,)`` [s] over the whole trajectory."""
+        return np.linspace(0.0, self.duration, (len(self.t) - 1) * per_step + 1)
+
+
+def resample(path: ArrayLike, count: int) -> NDArray[np.float64]:
+    """``count`` points at equal arc length along a polyline, ends included.
+
+    Args:
+        path: ``(k, d)`` polyline [rad], ``k >= 2``.
+        count: number of points, >= 2.
+
+    Returns:
+        ``(count, d)`` array.
+    """
+    P = np.asarray(path, dtype=float)
+    seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    s = np.r_[0.0, np.cumsum(seg)]
+    target = np.linspace(0.0, s[-1], count)
+    return np.column_stack([np.interp(target, s, P[:, j]) for j in range(P.shape[1])])
+
+
+def _peaks(spline: CubicSpline) -> tuple[float, float]:
+    """Exact peak |v| and |a| of a cubic spline over its knot range."""
+    c = spline.c  # (4, pieces, d): c0 (t-ti)^3 + c1 (t-ti)^2 + c2 (t-ti) + c3
+    h = np.diff(spline.x)[:, None]
+    v0 = c[2]
+    v1 = 3 * c[0] * h**2 + 2 * c[1] * h + c[2]
+    a0 = 2 * c[1]
+    a1 = 6 * c[0] * h + 2 * c[1]
+    vmax = np.maximum(np.abs(v0), np.abs(v1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tv = -c[1] / (3 * c[0])  # velocity vertex, where a = 0
+    inside = np.isfinite(tv) & (tv > 0) & (tv < h)
+    vv = np.where(inside, np.abs(c[2] - c[1] ** 2 / np.where(c[0] != 0, 3 * c[0], 1.0)), 0.0)
+    vmax = np.maximum(vmax, vv)
+    amax = np.maximum(np.abs(a0), np.abs(a1))
+    return float(vmax.max()), float(amax.max())
+
+
+def _spline(knots: NDArray[np.float64], T: float) -> CubicSpline:
+    t = np.linspace(0.0, T, knots.shape[0])
+    return CubicSpline(t, knots, bc_type="clamped")
+
+
+def time_path(
+    path: ArrayLike,
+    T_plan: float = 600.0,
+    omega_max: float = math.radians(0.5),
+    domega_max: float = math.radians(5.0),
+    *,
+    waypoints: int = 10,
+    timing: str = "paper",
+    problem: PlanningProblem | None = None,
+    max_waypoints: int = 160,
+    check_per_step: int = 50,
+) -> Trajectory:
+    """Time a path with equal steps and a C2 cubic spline (table 3 step 12, eqs. 21-25).
+
+    Args:
+        path: ``(k, d)`` path from start to goal [rad], ``k >= 2``.
+        T_plan: time budget [s], eq. (22).
+        omega_max: joint speed bound [rad/s], eq. (25).
+        domega_max: joint acceleration bound [rad/s^2], eq. (25).
+        waypoints: intermediate waypoints ``N`` of eqs. (21)-(23), >= 0.
+        timing: ``"paper"`` (total time ``T_plan``, eq. 23) or ``"min-time"``.
+        problem: if given, the dense trajectory must be valid in it.
+        max_waypoints: cap for the overshoot remedy (see the module docstring).
+        check_per_step: validity checks per time step.
+
+    Returns:
+        A :class:`Trajectory`.
+
+    Raises:
+        InvalidInputError: bad path, NaN or non-positive limits, unknown timing.
+        TrajectoryError: the bounds need more than ``T_plan`` (``min_T_plan``
+            says how much), or the spline leaves the valid set.
+    """
+    P = np.asarray(path, dtype=float)
+    if P.ndim != 2 or P.shape[0] < 2 or not np.all(np.isfinite(P)):
+        raise InvalidInputError(f"path must be a finite (k >= 2, d) array, got shape {P.shape}")
+    T_plan = positive("T_plan", T_plan)
+    omega_max = positive("omega_max", omega_max)
+    domega_max = positive("domega_max", domega_max)
+    choice("timing", timing, ("paper", "min-time"))
+    if isinstance(waypoints, bool) or int(waypoints) != waypoints or waypoints < 0:
+        raise InvalidInputError(f"waypoints must be an integer >= 0, got {waypoints!r}")
+    n_way = int(waypoints)
+    while True:
+        traj = _time(P, n_way, T_plan, omega_max, domega_max, timing)
+        bad = _first_invalid(traj, problem, check_per_step)
+        if bad is None:
+            return traj
+        if 2 * max(n_way, 1) > max_waypoints:
+            q, tb = bad
+            raise TrajectoryError(
+                f"the timed spline leaves the valid set at t = {tb:.6g} s, q = "
+                f"{np.round(q, 6).tolist()}, even with {n_way} waypoints; raise "
+                "max_waypoints or plan a path with more clearance"
+            )
+        logger.info("spline leaves the valid set with %d waypoints; doubling", n_way)
+        n_way = 2 * max(n_way, 1)
+
+
+def _time(
+    P: NDArray[np.float64],
+    n_way: int,
+    T_plan: float,
+    omega_max: float,
+    domega_max: float,
+    timing: str,
+) -> Trajectory:
+    knots = resample(P, n_way + 2)
+    ref = _spline(knots, T_plan)
+    v_ref, a_ref = _peaks(ref)
+    # uniform time scaling: T = s T_plan gives v / s and a / s^2
+    T_min = T_plan * max(v_ref / omega_max, math.sqrt(a_ref / domega_max))
+    if T_min > T_plan * (1.0 + BOUND_RTOL):
+        raise TrajectoryError(
+            f"the bounds omega_max = {math.degrees(omega_max):.6g} deg/s and domega_max = "
+            f"{math.degrees(domega_max):.6g} deg/s^2 need T_plan >= {T_min:.6g} s "
+            f"with {n_way} waypoints; got T_plan = {T_plan:.6g} s",
+            min_T_plan=T_min,
+        )
+    T = T_plan if timing == "paper" or T_min == 0.0 else T_min
+    spline = ref if T == T_plan else _spline(knots, T)
+    v, a = _peaks(spline)
+    return Trajectory(
+        t=spline.x.copy(),
+        knots=knots,
+        dt=T / (n_way + 1),
+        duration=T,
+        max_velocity=v,
+        max_acceleration=a,
+        timing=timing,
+        T_plan=T_plan,
+        omega_max=omega_max,
+        domega_max=domega_max,
+        spline=spline,
+    )
+
+
+def _first_invalid(
+    traj: Trajectory, problem: PlanningProblem | None, per_step: int
+) -> tuple[NDArray[np.float64], float] | None:
+    if problem is None:
+        return None
+    t = traj.grid(per_step)
+    q = traj.spline(t)
+    ok = np.asarray(problem.is_valid(q), dtype=bool)
+    if ok.all():
+        return None
+    i = int(np.flatnonzero(~ok)[0])
+    return q[i], float(t[i])
+
+
+def summary(traj: Trajectory) -> dict[str, Any]:
+    """Plain numbers of a trajectory (for JSON output), radians and seconds."""
+    return {
+        "duration": traj.duration,
+        "dt": traj.dt,
+        "waypoints": int(len(traj.t) - 2),
+        "max_velocity": traj.max_velocity,
+        "max_acceleration": traj.max_acceleration,
+        "timing": traj.timing,
+    }

@@ -1,0 +1,59 @@
+"""``detumbler plan`` end to end on small N."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from detumbler.cli.main import main
+
+
+def test_json_output(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "--samples", "200", "--seed", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("status", "cost", "planning_time", "path", "duration", "max_velocity"):
+        assert key in out
+    assert out["status"] == "exact_solution"
+    assert out["cost"] >= math.pi * math.sqrt(21) / 4 - 1e-9
+    assert out["duration"] == pytest.approx(600.0)
+    assert out["max_velocity"] <= math.radians(0.5) and out["max_acceleration"] <= math.radians(5)
+    traj = out["trajectory"]
+    assert len(traj["t"]) == len(traj["q"]) and traj["t"][-1] == pytest.approx(600.0)
+    assert out["path"][0] == pytest.approx([math.pi / 4, 0.0, math.pi])
+
+
+def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run"
+    code = main(["plan", "--samples", "150", "--timing", "min-time", "--out", str(out)])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "exact_solution" in text and "deg/s" in text
+    names = {p.name for p in out.iterdir()}
+    assert names == {"plan.json", "path.csv", "path.png", "trajectory.csv", "trajectory.png"}
+    assert (out / "path.png").read_bytes()[:4] == b"\x89PNG"
+    header = (out / "trajectory.csv").read_text().splitlines()[0]
+    assert header.startswith("t,q1,q2,q3,v1")
+    assert json.loads((out / "plan.json").read_text())["duration"] < 600.0
+
+
+def test_errors_write_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "never"
+    assert main(["plan", "--samples", "100", "--T-plan", "50", "--out", str(out)]) == 2
+    assert "need T_plan >=" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["plan", "--planner", "Nope"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown planner 'Nope'" in err and "BiFMTstar" in err and "RRTConnect" in err
+    assert main(["plan", "--samples", "1"]) == 2
+    assert "samples" in capsys.readouterr().err
+    assert main(["plan", "--eta", "-1"]) == 2
+    assert main(["plan", "--omega-max", "-0.5"]) == 2
+    assert "omega_max" in capsys.readouterr().err
+
+
+def test_fmtstar(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "--planner", "FMTstar", "--samples", "100", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
