@@ -1,0 +1,166 @@
+"""OMPL optimisation objectives that match detumbler's objectives exactly.
+
+Every planner in a benchmark must optimise the same thing. Path length is
+OMPL's own ``ob.PathLengthOptimizationObjective`` (Euclidean in joint space,
+as :class:`detumbler.objectives.PathLength`). The paper's cost, the integral
+of tr(J J^T) along the path (section 3.2), is :class:`CoreObjective` wrapping
+:class:`detumbler.objectives.JacobianTrace`: its ``motionCost`` is the core's
+``edge_costs`` on that one edge, so OMPL's planners and ours add up the same
+numbers.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any, Protocol
+
+import numpy as np
+import ompl.base as ob
+from numpy.typing import NDArray
+
+from detumbler._checks import choice
+from detumbler_ompl._states import to_array
+
+OBJECTIVES = ("length", "jacobian-trace")
+
+
+class EdgeCostObjective(Protocol):
+    """What detumbler's objectives offer (``detumbler.objectives``)."""
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Costs of the segments ``A[i] -> B[i]``; ``(m,)`` array."""
+        ...
+
+
+class CoreObjective(ob.OptimizationObjective):
+    """``ob.OptimizationObjective`` whose motion cost is a detumbler objective's.
+
+    Costs add along a path (OMPL's default ``combineCosts``), state costs are
+    zero: the whole cost sits in the motions, as in the core.
+
+    Args:
+        si: the ``ob.SpaceInformation``.
+        core: a detumbler objective with batch ``edge_costs(A, B)``, e.g.
+            ``detumbler.objectives.JacobianTrace``.
+        description: a name for logs (OMPL's own description cannot be set
+            from Python).
+
+    Attributes:
+        core: the wrapped detumbler objective; detumbler's OMPL planners hand
+            it to the planner core unchanged.
+        description: the objective's name.
+    """
+
+    def __init__(self, si: Any, core: EdgeCostObjective, description: str = "") -> None:
+        super().__init__(si)
+        self.core = core
+        self._dim = int(si.getStateDimension())
+        self.description = description or type(core).__name__
+
+    def stateCost(self, s: Any) -> Any:  # noqa: N802 - OMPL's name
+        """Zero: the cost is carried by the motions."""
+        return self.identityCost()
+
+    def motionCost(self, s1: Any, s2: Any) -> Any:  # noqa: N802 - OMPL's name
+        """Cost of the straight motion ``s1 -> s2``, ``core.edge_costs`` of that edge."""
+        a = to_array(s1, self._dim)[None, :]
+        b = to_array(s2, self._dim)[None, :]
+        return ob.Cost(float(self.core.edge_costs(a, b)[0]))
+
+
+def core_objective(name: str, problem: Any = None) -> Any:
+    """Return detumbler's core objective called ``name``.
+
+    Args:
+        name: ``"length"`` or ``"jacobian-trace"``.
+        problem: the problem whose configurations the objective sees; the
+            Jacobian-trace objective needs it to map subspace states to the
+            full arm (``problem.to_full``), when it has one.
+
+    Returns:
+        A ``detumbler.objectives.PathLength`` or ``JacobianTrace`` instance.
+    """
+    choice("objective", name, OBJECTIVES)
+    module = importlib.import_module("detumbler.objectives")
+    if name == "length":
+        return module.PathLength()
+    cls = module.JacobianTrace
+    factory = getattr(cls, "for_problem", None)
+    if factory is not None and problem is not None:
+        return factory(problem)
+    return cls()
+
+
+def ompl_objective(si: Any, name: str = "length", problem: Any = None) -> Any:
+    """Return the OMPL objective called ``name`` on ``si``.
+
+    Args:
+        si: the ``ob.SpaceInformation``.
+        name: ``"length"`` (``ob.PathLengthOptimizationObjective``) or
+            ``"jacobian-trace"`` (:class:`CoreObjective` on
+            ``detumbler.objectives.JacobianTrace``).
+        problem: passed to :func:`core_objective`.
+
+    Returns:
+        An ``ob.OptimizationObjective``.
+
+    Raises:
+        InvalidInputError: unknown ``name``; the message lists the valid ones.
+    """
+    choice("objective", name, OBJECTIVES)
+    if name == "length":
+        return ob.PathLengthOptimizationObjective(si)
+    return CoreObjective(si, core_objective(name, problem), description="tr(J J^T) integral")
+
+
+class OMPLObjectiveAsCore:
+    """Any OMPL objective seen as a detumbler objective (one callback per edge).
+
+    Lets detumbler's planners optimise objectives they do not know natively,
+    at the price of one C++ call per edge.
+
+    Args:
+        si: the ``ob.SpaceInformation``.
+        objective: an ``ob.OptimizationObjective`` with additive motion costs.
+    """
+
+    def __init__(self, si: Any, objective: Any) -> None:
+        self.objective = objective
+        self._a = si.allocState()
+        self._b = si.allocState()
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Costs of the segments ``A[i] -> B[i]``; ``(m,)`` array."""
+        A = np.atleast_2d(np.asarray(A, dtype=float))
+        B = np.atleast_2d(np.asarray(B, dtype=float))
+        out = np.empty(A.shape[0])
+        sa, sb = self._a, self._b
+        for k, (a, b) in enumerate(zip(A, B, strict=True)):
+            for i, value in enumerate(a):
+                sa[i] = float(value)
+            for i, value in enumerate(b):
+                sb[i] = float(value)
+            out[k] = self.objective.motionCost(sa, sb).value()
+        return out
+
+    def path_cost(self, path: NDArray[np.float64]) -> float:
+        """Sum of the edge costs along a ``(k, d)`` path."""
+        path = np.asarray(path, dtype=float)
+        if path.shape[0] < 2:
+            return 0.0
+        return float(np.sum(self.edge_costs(path[:-1], path[1:])))
+
+
+def core_for_pdef(si: Any, pdef: Any) -> Any | None:
+    """The detumbler objective matching the problem definition's objective.
+
+    Returns ``None`` for no objective or OMPL's path length (the core's
+    default), ``CoreObjective.core`` for ours, and an
+    :class:`OMPLObjectiveAsCore` wrapper for any other OMPL objective.
+    """
+    objective = pdef.getOptimizationObjective() if pdef.hasOptimizationObjective() else None
+    if objective is None or isinstance(objective, ob.PathLengthOptimizationObjective):
+        return None
+    if isinstance(objective, CoreObjective):
+        return objective.core
+    return OMPLObjectiveAsCore(si, objective)

@@ -1,0 +1,189 @@
+"""detumbler's Bi-FMT* and FMT* as ``ompl.base.Planner`` subclasses.
+
+``BiFMTstar(si)`` plans any problem on an ``ob.RealVectorStateSpace`` with the
+planner core :class:`detumbler.bifmt.BiFMTStar` (``FMTstar``:
+:class:`detumbler.bifmt.FMTStar`). It runs under ``og.SimpleSetup`` and
+``ompl.tools.Benchmark`` like OMPL's own planners::
+
+    planner = BiFMTstar(ss.getSpaceInformation(), samples=2000, seed=1)
+    ss.setPlanner(planner)
+    ss.solve(1.0)
+
+Settings are constructor keywords and plain attributes with the core's names
+(``samples``, ``eta``, ``seed``, ``k_nearest``): OMPL 2.0.1's Python bindings
+cannot declare planner parameters (DESIGN.md). The core gets a fresh instance
+with the current settings on every :meth:`solve`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import time
+from typing import Any, ClassVar
+
+import ompl.base as ob
+import ompl.geometric as og
+
+from detumbler.errors import PlanningError
+from detumbler.protocol import PlanResult, PlanStatus
+from detumbler_ompl._states import fill_state
+from detumbler_ompl.objectives import core_for_pdef
+from detumbler_ompl.problem import OMPLProblem
+
+# Keywords the OMPL planners forward to the core under the same names.
+_SETTINGS = ("samples", "eta", "seed", "k_nearest")
+
+# OMPL has no "no solution within the sample set" status; its FMT and BFMT
+# report an exhausted tree as TIMEOUT (PlannerStatus(false, false)), and so do we.
+_STATUS = {
+    PlanStatus.EXACT_SOLUTION: ob.PlannerStatus.EXACT_SOLUTION,
+    PlanStatus.TIMEOUT: ob.PlannerStatus.TIMEOUT,
+    PlanStatus.INVALID_START: ob.PlannerStatus.INVALID_START,
+    PlanStatus.INVALID_GOAL: ob.PlannerStatus.INVALID_GOAL,
+    PlanStatus.FAILURE: ob.PlannerStatus.TIMEOUT,
+}
+
+
+class _CorePlanner(ob.Planner):
+    """``ob.Planner`` that hands the problem to a detumbler planner core.
+
+    Args:
+        si: the ``ob.SpaceInformation`` of an ``ob.RealVectorStateSpace``.
+        samples: number of samples N (start and goal excluded).
+        eta: neighbourhood radius coefficient of eq. (20); ``None`` takes the
+            core's default.
+        seed: seed of the core's Halton scrambling; ``None`` draws a fresh one
+            on every solve.
+        k_nearest: the core's k-nearest option; ``None`` takes its default.
+        batch: use the batch validity fast path when ``si`` carries a
+            :class:`~detumbler_ompl.validity.BatchStateValidityChecker`.
+        **options: further keywords of the core's constructor.
+
+    Attributes:
+        samples, eta, seed, k_nearest, batch, options: as above, settable.
+        last_result: the core's :class:`~detumbler.protocol.PlanResult` of the
+            latest :meth:`solve` (``None`` before the first); benchmarks read
+            its stats and its solution time from here.
+    """
+
+    ompl_name: ClassVar[str]
+    core_name: ClassVar[str]
+
+    def __init__(
+        self,
+        si: Any,
+        samples: int = 1000,
+        eta: float | None = None,
+        seed: int | None = None,
+        k_nearest: Any = None,
+        batch: bool = True,
+        **options: Any,
+    ) -> None:
+        super().__init__(si, self.ompl_name)
+        defaults = _core_defaults(self.core_class())
+        self.samples = samples
+        self.eta = defaults.get("eta") if eta is None else eta
+        self.seed = seed
+        self.k_nearest = defaults.get("k_nearest") if k_nearest is None else k_nearest
+        self.batch = batch
+        self.options = dict(options)
+        self.last_result: PlanResult | None = None
+        self.solve_seconds = float("nan")
+
+    @classmethod
+    def core_class(cls) -> Any:
+        """The planner core class, ``detumbler.bifmt.<core_name>``."""
+        return getattr(importlib.import_module("detumbler.bifmt"), cls.core_name)
+
+    def make_core(self, objective: Any = None) -> Any:
+        """A core planner with the current settings (and ``objective`` if given)."""
+        kwargs: dict[str, Any] = {name: getattr(self, name) for name in _SETTINGS}
+        kwargs = {k: v for k, v in kwargs.items() if v is not None or k == "seed"}
+        if objective is not None:
+            kwargs["objective"] = objective
+        kwargs.update(self.options)
+        return self.core_class()(**kwargs)
+
+    def solve(self, ptc: Any) -> Any:
+        """Plan from the problem definition's start to its goal.
+
+        Args:
+            ptc: the ``ob.PlannerTerminationCondition``; the core polls it.
+
+        Returns:
+            ``ob.PlannerStatus``: EXACT_SOLUTION (the path is added to the
+            problem definition under this planner's name), INVALID_START,
+            INVALID_GOAL, UNRECOGNIZED_GOAL_TYPE, or TIMEOUT (terminated, or no
+            path through the sample set, as OMPL's FMT reports it).
+        """
+        t0 = time.perf_counter()
+        si = self.getSpaceInformation()
+        pdef = self.getProblemDefinition()
+        if pdef.getStartStateCount() < 1:
+            return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
+        try:
+            problem = OMPLProblem(si, pdef, batch=self.batch)
+        except PlanningError:
+            return ob.PlannerStatus(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
+        if not problem.is_valid(problem.start)[0]:
+            return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
+        if not problem.is_valid(problem.goal)[0]:
+            return ob.PlannerStatus(ob.PlannerStatus.INVALID_GOAL)
+        core = self.make_core(core_for_pdef(si, pdef))
+        result = core.plan(problem, should_stop=lambda: bool(ptc()))
+        self.last_result = result
+        self.solve_seconds = time.perf_counter() - t0
+        if not result.solved:
+            return ob.PlannerStatus(_STATUS[result.status])
+        path = og.PathGeometric(si)
+        state = si.allocState()
+        for q in result.path:
+            path.append(fill_state(state, q))
+        pdef.addSolutionPath(path, False, 0.0, self.getName())
+        return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
+
+    def clear(self) -> None:
+        """Forget the last result (OMPL calls this between benchmark runs)."""
+        super().clear()
+        self.last_result = None
+
+    def settings(self) -> dict[str, Any]:
+        """The current settings, for logs and benchmark tables."""
+        out = {name: getattr(self, name) for name in _SETTINGS}
+        out.update(self.options)
+        return out
+
+
+class BiFMTstar(_CorePlanner):
+    """Bidirectional FMT* (paper table 3) as an OMPL planner named ``BiFMTstar``.
+
+    See :class:`_CorePlanner` for the arguments; the core is
+    :class:`detumbler.bifmt.BiFMTStar`.
+    """
+
+    ompl_name = "BiFMTstar"
+    core_name = "BiFMTStar"
+
+
+class FMTstar(_CorePlanner):
+    """Single-tree FMT* from the same core, as an OMPL planner named ``FMTstar``.
+
+    See :class:`_CorePlanner` for the arguments; the core is
+    :class:`detumbler.bifmt.FMTStar`.
+    """
+
+    ompl_name = "FMTstar"
+    core_name = "FMTStar"
+
+
+def _core_defaults(cls: Any) -> dict[str, Any]:
+    try:
+        params = inspect.signature(cls).parameters
+    except (TypeError, ValueError):
+        return {}
+    return {
+        name: p.default
+        for name, p in params.items()
+        if name in _SETTINGS and p.default is not inspect.Parameter.empty
+    }

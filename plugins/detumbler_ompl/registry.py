@@ -1,0 +1,129 @@
+"""Planners by name: OMPL's built-ins and the ``detumbler.planners`` entry points.
+
+Any installed package can add a planner to ``detumbler plan`` and
+``detumbler benchmark`` by declaring, in its ``pyproject.toml``::
+
+    [project.entry-points."detumbler.planners"]
+    MyPlanner = "my_package.planners:MyPlanner"
+
+where ``MyPlanner(si, **settings)`` is an ``ompl.base.Planner`` subclass.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import inspect
+from collections.abc import Callable
+from typing import Any
+
+import ompl.geometric as og
+
+from detumbler.errors import InvalidInputError, PlanningError
+
+ENTRY_POINT_GROUP = "detumbler.planners"
+
+#: OMPL's planners offered by name, and the class building each.
+BUILTIN: dict[str, Callable[..., Any]] = {
+    "FMT": og.FMT,
+    "BFMT": og.BFMT,
+    "RRTstar": og.RRTstar,
+    "RRTConnect": og.RRTConnect,
+    "BITstar": og.BITstar,
+    "PRMstar": og.PRMstar,
+    "InformedRRTstar": og.InformedRRTstar,
+}
+
+#: Planners that keep improving their solution until the time limit.
+ANYTIME = ("RRTstar", "BITstar", "PRMstar", "InformedRRTstar")
+
+#: Planners that take a sample count N (``setNumSamples`` or ``samples=``).
+SAMPLE_BASED = ("FMT", "BFMT", "BiFMTstar", "FMTstar")
+
+
+def plugin_planners() -> dict[str, Any]:
+    """Entry points of the ``detumbler.planners`` group, by name (not loaded)."""
+    return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def available_planners() -> tuple[str, ...]:
+    """Names of every planner :func:`make_planner` builds, OMPL's first."""
+    plugins = sorted(n for n in plugin_planners() if n not in BUILTIN)
+    return tuple(BUILTIN) + tuple(plugins)
+
+
+def planner_class(name: str) -> Callable[..., Any]:
+    """The class (or factory) of the planner called ``name``.
+
+    Raises:
+        InvalidInputError: unknown name; the message lists the known ones.
+        PlanningError: the entry point exists but cannot be loaded.
+    """
+    if name in BUILTIN:
+        return BUILTIN[name]
+    plugins = plugin_planners()
+    if name not in plugins:
+        known = ", ".join(available_planners())
+        raise InvalidInputError(f"unknown planner {name!r}; valid: {known}")
+    try:
+        return plugins[name].load()  # type: ignore[no-any-return]
+    except Exception as exc:  # a broken plugin must not look like a bad name
+        raise PlanningError(f"planner {name!r} could not be loaded: {exc}") from exc
+
+
+def make_planner(
+    name: str,
+    si: Any,
+    samples: int | None = None,
+    seed: int | None = None,
+    **settings: Any,
+) -> Any:
+    """Build the planner called ``name`` on ``si``.
+
+    Args:
+        name: one of :func:`available_planners`.
+        si: the ``ob.SpaceInformation``.
+        samples: sample count N for the FMT family (``setNumSamples`` for
+            OMPL's FMT and BFMT, ``samples=`` for plugins); ignored by others.
+        seed: seed for plugins that take one (OMPL's planners draw from OMPL's
+            process-wide RNG, seeded by ``ompl.util.RNG.setSeed``).
+        **settings: OMPL setters without the ``set`` prefix for built-ins
+            (``heuristics=True`` calls ``setHeuristics(True)``), constructor
+            keywords for plugins.
+
+    Returns:
+        An ``ob.Planner`` named ``name`` in logs.
+
+    Raises:
+        InvalidInputError: unknown planner or setting.
+    """
+    cls = planner_class(name)
+    if name in BUILTIN:
+        planner = cls(si)
+        if samples is not None and hasattr(planner, "setNumSamples"):
+            planner.setNumSamples(int(samples))
+        for key, value in settings.items():
+            setter = "set" + "".join(part[:1].upper() + part[1:] for part in key.split("_"))
+            if not hasattr(planner, setter):
+                raise InvalidInputError(f"planner {name} has no setting {key!r} ({setter})")
+            getattr(planner, setter)(value)
+        return planner
+    kwargs = dict(settings)
+    params = _parameters(cls)
+    if samples is not None and (params is None or "samples" in params):
+        kwargs["samples"] = int(samples)
+    if seed is not None and (params is None or "seed" in params):
+        kwargs["seed"] = seed
+    try:
+        return cls(si, **kwargs)
+    except TypeError as exc:
+        raise InvalidInputError(f"planner {name}: {exc}") from exc
+
+
+def _parameters(cls: Any) -> set[str] | None:
+    try:
+        params = inspect.signature(cls).parameters
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return None
+    return set(params)

@@ -1,0 +1,169 @@
+"""Plan any detumbler problem with any planner OMPL can run, by name.
+
+:func:`setup_for` wraps a :class:`~detumbler.protocol.PlanningProblem` in an
+``og.SimpleSetup`` (real vector space with the problem's bounds, the
+problem's batch validity as a :class:`BatchStateValidityChecker`, its start
+and goal, an objective); :func:`solve` runs one planner on it and returns
+detumbler's :class:`~detumbler.protocol.PlanResult`. ``detumbler plan
+--planner NAME`` calls :func:`solve`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+import ompl.base as ob
+import ompl.geometric as og
+
+from detumbler._checks import as_vector, positive
+from detumbler.errors import InvalidInputError
+from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
+from detumbler_ompl._states import new_state, path_to_array
+from detumbler_ompl.objectives import ompl_objective
+from detumbler_ompl.registry import SAMPLE_BASED, make_planner
+from detumbler_ompl.validity import BatchStateValidityChecker
+
+_FROM_OMPL = {
+    "EXACT_SOLUTION": PlanStatus.EXACT_SOLUTION,
+    "TIMEOUT": PlanStatus.TIMEOUT,
+    "APPROXIMATE_SOLUTION": PlanStatus.TIMEOUT,
+    "INVALID_START": PlanStatus.INVALID_START,
+    "INVALID_GOAL": PlanStatus.INVALID_GOAL,
+}
+
+
+def setup_for(
+    problem: PlanningProblem,
+    objective: str = "length",
+    resolution: float | None = None,
+) -> Any:
+    """An ``og.SimpleSetup`` (set up) for ``problem``.
+
+    Args:
+        problem: any :class:`~detumbler.protocol.PlanningProblem`.
+        objective: ``"length"`` or ``"jacobian-trace"``
+            (:func:`~detumbler_ompl.objectives.ompl_objective`).
+        resolution: longest segment OMPL's motion validator leaves unchecked
+            [rad]; ``None`` takes ``problem.resolution`` when the problem has
+            one, else OMPL's default (1 % of the space's extent).
+
+    Returns:
+        The set-up ``og.SimpleSetup``; its ``getStateValidityChecker()`` is a
+        :class:`BatchStateValidityChecker` around ``problem.is_valid``.
+    """
+    lower = as_vector("problem.lower", problem.lower)
+    upper = as_vector("problem.upper", problem.upper, lower.shape[0])
+    dim = lower.shape[0]
+    space = ob.RealVectorStateSpace(dim)
+    bounds = ob.RealVectorBounds(dim)
+    for i in range(dim):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    si = ss.getSpaceInformation()
+    ss.setStateValidityChecker(BatchStateValidityChecker(si, problem.is_valid))
+    if resolution is None:
+        resolution = getattr(problem, "resolution", None)
+    if resolution is not None:
+        extent = float(np.linalg.norm(upper - lower))
+        si.setStateValidityCheckingResolution(positive("resolution", resolution) / extent)
+    start = new_state(space, as_vector("problem.start", problem.start, dim))
+    goal = new_state(space, as_vector("problem.goal", problem.goal, dim))
+    ss.setStartAndGoalStates(start, goal)
+    ss.setOptimizationObjective(ompl_objective(si, objective, problem))
+    ss.setup()
+    # The space frees these states; keep them alive with the setup.
+    ss._detumbler_keep = (space, start, goal)
+    return ss
+
+
+def solve(
+    problem: PlanningProblem,
+    planner: str = "BFMT",
+    samples: int = 1000,
+    seed: int | None = None,
+    time_limit: float = 10.0,
+    objective: str = "length",
+    resolution: float | None = None,
+    **settings: Any,
+) -> PlanResult:
+    """Plan ``problem`` with the planner called ``planner``.
+
+    Args:
+        problem: any :class:`~detumbler.protocol.PlanningProblem`.
+        planner: a name from
+            :func:`~detumbler_ompl.registry.available_planners` (OMPL's FMT,
+            BFMT, RRTstar, RRTConnect, BITstar, PRMstar, InformedRRTstar, and
+            the ``detumbler.planners`` entry points such as BiFMTstar).
+        samples: sample count N for the FMT family.
+        seed: seed for detumbler's planners; OMPL's planners use OMPL's
+            process-wide RNG (``ompl.util.RNG.setSeed`` before any planning).
+        time_limit: planning time limit [s].
+        objective: ``"length"`` or ``"jacobian-trace"``.
+        resolution: motion-check resolution [rad], see :func:`setup_for`.
+        **settings: passed to :func:`~detumbler_ompl.registry.make_planner`.
+
+    Returns:
+        A :class:`~detumbler.protocol.PlanResult`: ``path`` ``(k, d)``,
+        ``cost`` under the OMPL objective (the same for every planner),
+        ``status``, ``stats`` and ``extra`` with ``planner`` and
+        ``ompl_status``.
+
+    Raises:
+        InvalidInputError: unknown planner, objective or setting, or bad
+            numbers (``samples < 2``, ``time_limit <= 0``).
+    """
+    if int(samples) < 2:
+        raise InvalidInputError(f"samples must be an integer >= 2, got {samples!r}")
+    positive("time_limit", time_limit)
+    ss = setup_for(problem, objective, resolution)
+    si = ss.getSpaceInformation()
+    plan = make_planner(planner, si, samples=samples, seed=seed, **settings)
+    plan.setProblemDefinition(ss.getProblemDefinition())
+    plan.setup()
+    checker = ss.getStateValidityChecker()
+    checker.state_checks = 0
+    ptc = ob.timedPlannerTerminationCondition(float(time_limit))
+    t0 = time.perf_counter()
+    status = plan.solve(ptc)
+    seconds = time.perf_counter() - t0
+    name = status.asString() if hasattr(status, "asString") else str(status)
+    key = _status_key(status)
+    result_status = _FROM_OMPL.get(key, PlanStatus.FAILURE)
+    dim = si.getStateDimension()
+    pdef = ss.getProblemDefinition()
+    path = np.zeros((0, dim))
+    cost = math.inf
+    if result_status is PlanStatus.EXACT_SOLUTION and pdef.hasExactSolution():
+        solution = pdef.getSolutionPath()
+        path = path_to_array(solution, dim)
+        cost = float(solution.cost(ss.getOptimizationObjective()).value())
+    core = getattr(plan, "last_result", None)
+    core_stats = core.stats if core is not None else None
+    stats = PlanStats(
+        samples=int(samples) if planner in SAMPLE_BASED else 0,
+        collision_checks=(
+            core_stats.collision_checks if core_stats else int(si.getCheckedMotionCount())
+        ),
+        state_checks=int(checker.state_checks),
+        iterations=core_stats.iterations if core_stats else 0,
+        seconds=seconds,
+    )
+    return PlanResult(
+        path=path,
+        cost=cost,
+        status=result_status,
+        stats=stats,
+        extra={"planner": planner, "ompl_status": name},
+    )
+
+
+def _status_key(status: Any) -> str:
+    for key in _FROM_OMPL:
+        if status == getattr(ob.PlannerStatus, key):
+            return key
+    return "OTHER"
