@@ -127,7 +127,8 @@ class OMPLProblem:
             f = frac[lo : lo + _CHUNK, None]
             pts = A[e] + f * (B[e] - A[e])
             pts[f[:, 0] == 1.0] = B[e[f[:, 0] == 1.0]]
-            ok = self.is_valid(pts)
+            # As OMPL's motion validator: the checker alone, no bounds check.
+            ok = self._batch.is_valid_batch(pts)
             bad = np.unique(e[~ok])
             out[bad] = False
         return out
