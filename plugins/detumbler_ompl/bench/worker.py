@@ -1,0 +1,78 @@
+"""One benchmark job in its own process: one query, one planner, some runs.
+
+``python -m detumbler_ompl.bench.worker SPEC.json`` runs ``ompl.tools.Benchmark``
+and writes the OMPL log named in the spec plus a JSON side file with our
+planners' per-run solution time and cost (OMPL 2.0.1's Python bindings
+cannot record them as progress properties). A crash kills only this process.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import zlib
+from pathlib import Path
+from typing import Any
+
+
+def run_job(spec: dict[str, Any]) -> None:
+    """Run the job described by ``spec`` (see :func:`runner.make_jobs`)."""
+    import ompl.tools as ot
+    import ompl.util as ou
+
+    from detumbler_ompl.bench import experiments
+    from detumbler_ompl.registry import make_planner
+    from detumbler_ompl.solve import setup_for
+
+    ou.setLogLevel(ou.LOG_NONE)
+    # Every job seeds OMPL's RNG from its identity: serial and --jobs agree.
+    ident = f"{spec['experiment']}/{spec['query']}/{spec['label']}/{spec['run_offset']}"
+    ou.RNG.setSeed(zlib.crc32(ident.encode()) % 2**31 + 1)
+    exp = experiments.get(spec["experiment"], quick=spec["quick"])
+    query = exp.build(exp.queries, exp.seed)[spec["query"]]
+    ss = setup_for(query)
+    si = ss.getSpaceInformation()
+    planner = make_planner(spec["planner"], si, samples=spec["samples"], **spec.get("settings", {}))
+    planner.setName(spec["label"])
+    bench = ot.Benchmark(ss, f"{spec['experiment']}-q{spec['query']:02d}")
+    bench.addPlanner(planner)
+    records: list[list[float | None]] = []
+    base_seed = 1000 * spec["query"] + spec["run_offset"]
+
+    def pre(p: Any) -> None:
+        if hasattr(p, "last_result"):
+            p.seed = base_seed + len(records)
+
+    def post(p: Any, run: Any) -> None:
+        result = getattr(p, "last_result", None)
+        if result is None:
+            records.append([None, None])
+        else:
+            cost = float(result.cost) if result.solved else None
+            records.append([float(result.stats.seconds), cost])
+
+    bench.setPreRunEvent(pre)
+    bench.setPostRunEvent(post)
+    request = ot.Request()
+    request.maxTime = float(spec["time_limit"])
+    request.runCount = int(spec["runs"])
+    request.displayProgress = False
+    request.saveConsoleOutput = False
+    request.simplify = False
+    bench.benchmark(request)
+    bench.saveResultsToFile(spec["log"])
+    Path(spec["log"] + ".json").write_text(json.dumps({"runs": records}))
+
+
+def main() -> None:
+    """Entry point: read the spec, run, leave without nanobind's exit noise."""
+    spec = json.loads(Path(sys.argv[1]).read_text())
+    run_job(spec)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    main()
