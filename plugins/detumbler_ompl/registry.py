@@ -102,9 +102,11 @@ def make_planner(
         if samples is not None and hasattr(planner, "setNumSamples"):
             planner.setNumSamples(int(samples))
         for key, value in settings.items():
-            setter = "set" + "".join(part[:1].upper() + part[1:] for part in key.split("_"))
-            if not hasattr(planner, setter):
-                raise InvalidInputError(f"planner {name} has no setting {key!r} ({setter})")
+            # extended_fmt -> setExtendedFMT: match OMPL's setters case-insensitively.
+            wanted = "set" + key.replace("_", "").lower()
+            setter = next((a for a in dir(planner) if a.lower() == wanted), None)
+            if setter is None:
+                raise InvalidInputError(f"planner {name} has no setting {key!r} (set{key})")
             getattr(planner, setter)(value)
         return planner
     kwargs = dict(settings)

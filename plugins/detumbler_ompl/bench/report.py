@@ -182,7 +182,8 @@ def _progress_plot(
     ax.set_xscale("log")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("median best cost / best known")
-    ax.legend(fontsize=8)
+    if ax.lines:
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(root / "progress.png", dpi=100)
     plt.close(fig)

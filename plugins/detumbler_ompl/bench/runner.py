@@ -39,13 +39,16 @@ class Outcome:
     Attributes:
         database: the SQLite database (Planner Arena opens it).
         logs: the merged OMPL logs, one per query.
-        crashes: crashed runs per planner label.
+        crashes: crashed runs per planner label (logged with status Crash).
+        worker_crashes: worker processes that died, per planner label
+            (their runs were rerun one per process).
         seconds: wall time [s].
     """
 
     database: Path
     logs: tuple[Path, ...]
     crashes: dict[str, int]
+    worker_crashes: dict[str, int]
     seconds: float
 
 
@@ -101,6 +104,7 @@ def run_experiment(
     quick: bool = False,
     planners: Sequence[str] | None = None,
     stream: TextIO | None = None,
+    crash_at: dict[str, int] | None = None,
 ) -> Outcome:
     """Run experiment ``name`` and write logs, database and report into ``out``.
 
@@ -112,6 +116,8 @@ def run_experiment(
         quick: the experiment's quick settings (for tests).
         planners: labels from :data:`experiments.PLANNERS` to run (all if None).
         stream: where the progress bar goes (``None``: no bar).
+        crash_at: fault injection for tests: planner label -> run index at
+            which that planner's worker kills itself with SIGSEGV.
 
     Returns:
         An :class:`Outcome`.
@@ -145,8 +151,11 @@ def run_experiment(
     pending = make_jobs(exp, root, configs, quick)
     for spec in pending:
         spec["overrides"] = {}
+        if crash_at and spec["label"] in crash_at:
+            spec["crash_at"] = crash_at[spec["label"]]
     crashes: dict[tuple[int, str], int] = {}
     done: list[dict[str, Any]] = []
+    worker_crashes: dict[str, int] = {}
     timeout = 60.0 + 3.0 * exp.runs * exp.time_limit
     total = len(pending)
     finished = 0
@@ -160,6 +169,7 @@ def run_experiment(
                 if code == 0 and Path(spec["log"]).exists():
                     done.append(spec)
                 elif spec["runs"] > 1:
+                    worker_crashes[spec["label"]] = worker_crashes.get(spec["label"], 0) + 1
                     # Rerun one run per process so that only crashing runs are lost.
                     total += spec["runs"] - 1
                     for k in range(spec["runs"]):
@@ -184,7 +194,7 @@ def run_experiment(
     from detumbler_ompl.bench import report
 
     report.write(database, root, exp, by_planner)
-    return Outcome(database, tuple(merged), by_planner, time.perf_counter() - t0)
+    return Outcome(database, tuple(merged), by_planner, worker_crashes, time.perf_counter() - t0)
 
 
 def _bar(stream: TextIO | None, k: int, n: int, name: str) -> None:

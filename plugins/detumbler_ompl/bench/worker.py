@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import zlib
 from pathlib import Path
@@ -41,6 +42,9 @@ def run_job(spec: dict[str, Any]) -> None:
     base_seed = 1000 * spec["query"] + spec["run_offset"]
 
     def pre(p: Any) -> None:
+        if spec.get("crash_at") == spec["run_offset"] + len(records):
+            # Fault injection for tests of the crash path: die like a segfault.
+            os.kill(os.getpid(), signal.SIGSEGV)
         if hasattr(p, "last_result"):
             p.seed = base_seed + len(records)
 
