@@ -131,4 +131,6 @@ def merge(logs: list[Log], crashes: dict[str, int], labels: list[str]) -> Log:
         block.runs += [crash_run(block, crash)] * count
         if block.progress_properties:
             block.progress_runs += [""] * count
-    return Log(header, [merged[k] for k in labels if k in merged])
+    # Planners that rename themselves in setup() (BITstar -> kBITstar) come last.
+    order = [k for k in labels if k in merged] + [k for k in merged if k not in labels]
+    return Log(header, [merged[k] for k in order])
