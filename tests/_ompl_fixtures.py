@@ -1,23 +1,12 @@
-"""Shared helpers of the OMPL plugin tests: a toy problem and, until the
-planner core lands, a stand-in core (tests only, never shipped)."""
+"""Shared helpers of the OMPL plugin tests: a toy problem with a blocked straight
+segment and an ``og.SimpleSetup`` around it."""
 
 from __future__ import annotations
-
-import importlib
-import sys
-import time
-import types
-from collections.abc import Callable
 
 import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
-import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
-
-from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
 
 
 class DiscProblem:
@@ -40,60 +29,6 @@ class DiscProblem:
         t = np.linspace(0.0, 1.0, 50)[None, :, None]
         pts = A[:, None, :] + t * (B - A)[:, None, :]
         return self.is_valid(pts.reshape(-1, A.shape[1])).reshape(A.shape[0], -1).all(axis=1)
-
-
-class _StandInFMT:
-    """Sampled roadmap + Dijkstra behind the core's interface (tests only)."""
-
-    def __init__(
-        self, samples: int = 1000, eta: float = 0.5, seed: int | None = None, objective=None
-    ) -> None:
-        self.samples, self.eta, self.seed, self.objective = samples, eta, seed, objective
-
-    def plan(
-        self, problem: PlanningProblem, should_stop: Callable[[], bool] | None = None
-    ) -> PlanResult:
-        t0 = time.perf_counter()
-        d = problem.start.shape[0]
-        if not problem.is_valid(problem.start[None])[0]:
-            return PlanResult(np.zeros((0, d)), np.inf, PlanStatus.INVALID_START, PlanStats())
-        if should_stop is not None and should_stop():
-            return PlanResult(np.zeros((0, d)), np.inf, PlanStatus.TIMEOUT, PlanStats())
-        rng = np.random.default_rng(self.seed)
-        X = rng.uniform(problem.lower, problem.upper, (self.samples, d))
-        X = np.vstack([problem.start, problem.goal, X[problem.is_valid(X)]])
-        pairs = cKDTree(X).query_pairs(0.5, output_type="ndarray")
-        ok = problem.motions_valid(X[pairs[:, 0]], X[pairs[:, 1]])
-        pairs = pairs[ok]
-        if self.objective is None:
-            w = np.linalg.norm(X[pairs[:, 0]] - X[pairs[:, 1]], axis=1)
-        else:
-            w = self.objective.edge_costs(X[pairs[:, 0]], X[pairs[:, 1]])
-        n = X.shape[0]
-        G = sp.coo_matrix((w, (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-        dist, pred = csgraph.dijkstra(G, directed=False, indices=0, return_predecessors=True)
-        stats = PlanStats(
-            samples=self.samples,
-            collision_checks=len(ok),
-            seconds=time.perf_counter() - t0,
-        )
-        if not np.isfinite(dist[1]):
-            return PlanResult(np.zeros((0, d)), np.inf, PlanStatus.FAILURE, stats)
-        idx = [1]
-        while idx[-1] != 0:
-            idx.append(pred[idx[-1]])
-        return PlanResult(X[idx[::-1]], float(dist[1]), PlanStatus.EXACT_SOLUTION, stats)
-
-
-def ensure_core() -> None:
-    """Use the real ``detumbler.bifmt`` when it exists, else the stand-in."""
-    try:
-        importlib.import_module("detumbler.bifmt")
-    except ModuleNotFoundError:
-        module = types.ModuleType("detumbler.bifmt")
-        module.BiFMTStar = type("BiFMTStar", (_StandInFMT,), {})
-        module.FMTStar = type("FMTStar", (_StandInFMT,), {})
-        sys.modules["detumbler.bifmt"] = module
 
 
 def simple_setup(problem: DiscProblem, checker: str = "batch") -> og.SimpleSetup:

@@ -2,16 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import ompl.base as ob
 import pytest
 from _ompl_fixtures import DiscProblem, simple_setup
-from detumbler_ompl import CoreObjective, ompl_objective
-from detumbler_ompl.objectives import OMPLObjectiveAsCore, core_for_pdef
+from detumbler_ompl import CoreObjective, ompl_objective, setup_for, solve
+from detumbler_ompl.objectives import OMPLObjectiveAsCore, chain_jacobians, core_for_pdef
 
+from detumbler.dh import DHChain
 from detumbler.errors import InvalidInputError
+from detumbler.objectives import JacobianTrace
+from detumbler.problem import DeploymentProblem
 
 
 class _Weighted:
@@ -73,20 +74,21 @@ def test_unknown_objective_lists_the_valid_ones() -> None:
         ompl_objective(ss.getSpaceInformation(), "energy")
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("detumbler.objectives") is None,
-    reason="detumbler.objectives (planner core) has not landed",
-)
-def test_jacobian_trace_objective_matches_core() -> None:
-    from detumbler.objectives import JacobianTrace
-    from detumbler.problem import DeploymentProblem
-    from detumbler_ompl import setup_for
+def test_chain_jacobians_equal_the_dh_chain_jacobian() -> None:
+    chain = DHChain.paper()
+    Q = np.random.default_rng(2).uniform(-np.pi, np.pi, (50, 6))
+    want = np.array([chain.jacobian(q) for q in Q])
+    np.testing.assert_allclose(chain_jacobians(chain, Q), want, rtol=0, atol=1e-12)
 
+
+def test_jacobian_trace_objective_matches_core() -> None:
     problem = DeploymentProblem.paper(validity="analytic")
     ss = setup_for(problem, objective="jacobian-trace")
     objective = ss.getOptimizationObjective()
     assert isinstance(objective, CoreObjective)
     assert isinstance(objective.core, JacobianTrace)
+    # The same numbers as the core objective built from DHChain.jacobian directly.
+    reference = JacobianTrace(DHChain.paper().jacobian, lift=problem.to_full)
     rng = np.random.default_rng(1)
     A = rng.uniform(problem.lower, problem.upper, (10, 3))
     B = rng.uniform(problem.lower, problem.upper, (10, 3))
@@ -97,4 +99,20 @@ def test_jacobian_trace_objective_matches_core() -> None:
         for i in range(3):
             sa[i], sb[i] = a[i], b[i]
         got.append(objective.motionCost(sa, sb).value())
+    np.testing.assert_allclose(got, reference.edge_costs(A, B), rtol=1e-12)
     np.testing.assert_allclose(got, objective.core.edge_costs(A, B), rtol=1e-12)
+
+
+def test_our_planner_optimises_the_ompl_objective() -> None:
+    problem = DeploymentProblem.paper(validity="analytic")
+    result = solve(problem, planner="BiFMTstar", samples=200, seed=0, objective="jacobian-trace")
+    assert result.solved
+    reference = JacobianTrace(DHChain.paper().jacobian, lift=problem.to_full)
+    # OMPL's cost of the returned path is the core objective's cost of it.
+    assert result.cost == pytest.approx(reference.path_cost(result.path), rel=1e-12)
+
+
+def test_jacobian_trace_needs_the_arm_dimension() -> None:
+    ss = simple_setup(DiscProblem())
+    with pytest.raises(InvalidInputError, match="6-D states or a to_full"):
+        ompl_objective(ss.getSpaceInformation(), "jacobian-trace", DiscProblem())

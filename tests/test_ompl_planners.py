@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
+import gc
+
 import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import ompl.tools as ot
 import pytest
-from _ompl_fixtures import DiscProblem, ensure_core, simple_setup
+from _ompl_fixtures import DiscProblem, simple_setup
 from detumbler_ompl import BiFMTstar, FMTstar
 from detumbler_ompl._states import path_to_array
-
-ensure_core()
 
 
 @pytest.mark.parametrize("cls", [BiFMTstar, FMTstar])
@@ -105,3 +105,17 @@ def test_runs_in_ompl_benchmark_next_to_fmt_bfmt_rrtstar(tmp_path) -> None:  # n
     runs = [line.split("; ") for line in lines if line.endswith("; ")]
     assert len(runs) == 2
     assert all(run[names.index("solved")] == "1" for run in runs)
+
+
+def test_many_problem_definitions_come_and_go() -> None:
+    # Regression: reading the start through pdef.getStartState() left a dangling
+    # state wrapper behind every problem definition; nanobind later handed it
+    # out for a new state at the same address and writing to it crashed
+    # (about once in 50 solves).
+    for k in range(150):
+        ss = simple_setup(DiscProblem())
+        ss.setPlanner(BiFMTstar(ss.getSpaceInformation(), samples=30, seed=k))
+        ss.solve(1.0)
+        del ss
+        if k % 10 == 0:
+            gc.collect()

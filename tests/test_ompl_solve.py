@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _ompl_fixtures import DiscProblem, ensure_core
+from _ompl_fixtures import DiscProblem
 from detumbler_ompl import BiFMTstar, available_planners, make_planner, setup_for, solve
 from detumbler_ompl.registry import plugin_planners
 
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import PlanStatus
-
-ensure_core()
 
 
 def test_registry_lists_ompl_and_entry_point_planners() -> None:
@@ -40,18 +38,32 @@ def test_make_planner_sets_samples_and_settings() -> None:
 @pytest.mark.parametrize("name", ["BiFMTstar", "FMTstar", "BFMT", "RRTConnect"])
 def test_solve_returns_a_valid_path(name: str) -> None:
     problem = DiscProblem()
+    # seed=3 also seeds OMPL's RNG for its planners: the same path in any test order.
     result = solve(problem, planner=name, samples=300, seed=3, time_limit=2.0)
     assert result.status is PlanStatus.EXACT_SOLUTION
     np.testing.assert_allclose(result.path[0], problem.start)
     np.testing.assert_allclose(result.path[-1], problem.goal)
+    # OMPL checks motions at discrete states s apart (1 % of the extent here):
+    # a segment between two valid states may cut into the disc by the sagitta
+    # of a chord of length s, and no more.
+    s = 0.01 * np.linalg.norm(problem.upper - problem.lower)
+    sagitta = problem.r - np.sqrt(problem.r**2 - (s / 2) ** 2)
     dense = np.vstack(
-        [np.linspace(a, b, 200) for a, b in zip(result.path[:-1], result.path[1:], strict=True)]
+        [np.linspace(a, b, 500) for a, b in zip(result.path[:-1], result.path[1:], strict=True)]
     )
-    assert problem.is_valid(dense).all()
+    assert np.linalg.norm(dense, axis=1).min() > problem.r - sagitta
     length = np.linalg.norm(np.diff(result.path, axis=0), axis=1).sum()
     assert result.cost == pytest.approx(length)
     assert result.extra["planner"] == name
     assert result.stats.state_checks > 0
+
+
+@pytest.mark.parametrize("name", ["RRTConnect", "BFMT", "BiFMTstar"])
+def test_same_seed_same_path(name: str) -> None:
+    first = solve(DiscProblem(), planner=name, samples=200, seed=5, time_limit=2.0)
+    solve(DiscProblem(), planner=name, samples=200, seed=6, time_limit=2.0)
+    again = solve(DiscProblem(), planner=name, samples=200, seed=5, time_limit=2.0)
+    np.testing.assert_array_equal(first.path, again.path)
 
 
 def test_solve_reports_invalid_start() -> None:

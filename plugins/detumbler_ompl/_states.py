@@ -6,10 +6,10 @@ OMPL 2.0.1's ``copyFromReals`` segfaults and ``copyToReals`` returns nothing
 
 from __future__ import annotations
 
-import ctypes
 from typing import Any
 
 import numpy as np
+import ompl.base as ob
 from numpy.typing import NDArray
 
 
@@ -28,8 +28,8 @@ def fill_state(state: Any, x: NDArray[np.float64]) -> Any:
 def new_state(space: Any, x: NDArray[np.float64]) -> Any:
     """Allocate a state of ``space`` holding ``x``.
 
-    The state is owned by the returned ``ob.State`` wrapper's space; OMPL frees
-    it with the space, so callers keep a reference to ``space`` alive.
+    The returned wrapper owns the state (Python frees it); OMPL functions that
+    take it, such as ``setStartAndGoalStates``, copy it.
     """
     return fill_state(space.allocState(), x)
 
@@ -45,14 +45,22 @@ def path_to_array(path: Any, dim: int) -> NDArray[np.float64]:
     return out
 
 
-def start_state(pdef: Any, index: int = 0) -> Any:
-    """``pdef.getStartState(index)``, pinned so that Python never frees it.
+def start_states(pdef: Any, dim: int) -> list[NDArray[np.float64]]:
+    """The problem definition's valid start states, as ``(dim,)`` arrays.
 
-    OMPL 2.0.1's binding hands out a wrapper that owns the state the problem
-    definition also owns: when Python collects the wrapper (even at
-    interpreter exit) the state is freed twice and the process dies. One extra
-    reference, never released, keeps the wrapper (a few bytes) alive for good.
+    Read through an ``ob.PlannerInputStates``, as OMPL's own planners do (it
+    skips states that are out of bounds or invalid). Not through
+    ``pdef.getStartState(i)`` or ``pdef.getInputStates()``: OMPL 2.0.1's
+    bindings hand those out as wrappers that own the problem definition's
+    states, so the state is freed twice, and a wrapper kept alive to prevent
+    that dangles once the problem definition is gone (nanobind then hands it
+    out again for a new state at the same address, and writing to it crashes).
     """
-    state = pdef.getStartState(index)
-    ctypes.pythonapi.Py_IncRef(ctypes.py_object(state))
-    return state
+    pis = ob.PlannerInputStates()
+    pis.use(pdef)
+    out = []
+    while True:
+        state = pis.nextStart()
+        if state is None:
+            return out
+        out.append(to_array(state, dim))

@@ -11,7 +11,6 @@ numbers.
 
 from __future__ import annotations
 
-import importlib
 from typing import Any, Protocol
 
 import numpy as np
@@ -19,6 +18,7 @@ import ompl.base as ob
 from numpy.typing import NDArray
 
 from detumbler._checks import choice
+from detumbler.errors import InvalidInputError
 from detumbler_ompl._states import to_array
 
 OBJECTIVES = ("length", "jacobian-trace")
@@ -68,27 +68,79 @@ class CoreObjective(ob.OptimizationObjective):
         return ob.Cost(float(self.core.edge_costs(a, b)[0]))
 
 
+def chain_jacobians(chain: Any, Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Geometric Jacobians of a DH chain's last frame at many configurations.
+
+    The vectorised twin of ``detumbler.dh.DHChain.jacobian`` (eq. 1 row
+    transforms, eqs. 8 and 10; joint axes ``-z`` of the frame before each
+    joint row), so that the tr(J J^T) objective prices a whole graph's edges
+    in a few numpy calls.
+
+    Args:
+        chain: a ``detumbler.dh.DHChain``.
+        Q: ``(n, nq)`` joint angles [rad].
+
+    Returns:
+        ``(n, 6, nq)`` array, rows ``[v; omega]`` in the platform frame.
+    """
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    n = Q.shape[0]
+    T = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+    axes, origins = [], []
+    for row in chain.rows:
+        theta = row.theta + (Q[:, row.joint - 1] if row.joint is not None else np.zeros(n))
+        if row.joint is not None:
+            axes.append(-T[:, :3, 2].copy())
+            origins.append(T[:, :3, 3].copy())
+        ct, st = np.cos(theta), np.sin(theta)
+        ca, sa = np.cos(row.alpha), np.sin(row.alpha)
+        A = np.zeros((n, 4, 4))
+        A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, st * ca, st * sa, row.a * ct
+        A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = -st, ct * ca, ct * sa, -row.a * st
+        A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = -sa, ca, row.d
+        A[:, 3, 3] = 1.0
+        T = T @ A
+    tip = T[:, :3, 3]
+    J = np.zeros((n, 6, len(axes)))
+    for j, (z, o) in enumerate(zip(axes, origins, strict=True)):
+        J[:, :3, j] = np.cross(z, tip - o)
+        J[:, 3:, j] = z
+    return J
+
+
 def core_objective(name: str, problem: Any = None) -> Any:
     """Return detumbler's core objective called ``name``.
 
     Args:
         name: ``"length"`` or ``"jacobian-trace"``.
-        problem: the problem whose configurations the objective sees; the
-            Jacobian-trace objective needs it to map subspace states to the
-            full arm (``problem.to_full``), when it has one.
+        problem: the problem whose configurations the objective sees. The
+            Jacobian-trace objective is tr(J J^T) of the paper's arm
+            (``detumbler.dh.DHChain.paper``): states are lifted to the six
+            joints with ``problem.to_full`` when the problem has it (the
+            locked-wrist subspace), else they must be 6-vectors.
 
     Returns:
         A ``detumbler.objectives.PathLength`` or ``JacobianTrace`` instance.
+
+    Raises:
+        InvalidInputError: unknown ``name``, or ``"jacobian-trace"`` for a
+            problem that is neither 6-D nor liftable to the arm's six joints.
     """
     choice("objective", name, OBJECTIVES)
-    module = importlib.import_module("detumbler.objectives")
+    from detumbler.objectives import JacobianTrace, PathLength
+
     if name == "length":
-        return module.PathLength()
-    cls = module.JacobianTrace
-    factory = getattr(cls, "for_problem", None)
-    if factory is not None and problem is not None:
-        return factory(problem)
-    return cls()
+        return PathLength()
+    from detumbler.dh import DHChain
+
+    chain = DHChain.paper()
+    lift = getattr(problem, "to_full", None)
+    if lift is None and problem is not None and np.asarray(problem.lower).shape[0] != chain.nq:
+        raise InvalidInputError(
+            "objective 'jacobian-trace' is tr(J J^T) of detumbler's 6-joint arm: the problem "
+            f"needs 6-D states or a to_full() lift, got {np.asarray(problem.lower).shape[0]}-D"
+        )
+    return JacobianTrace(batch_jacobian=lambda Q6: chain_jacobians(chain, Q6), lift=lift)
 
 
 def ompl_objective(si: Any, name: str = "length", problem: Any = None) -> Any:

@@ -29,7 +29,7 @@ from detumbler.errors import PlanningError
 from detumbler.protocol import PlanResult, PlanStatus
 from detumbler_ompl._states import fill_state
 from detumbler_ompl.objectives import core_for_pdef
-from detumbler_ompl.problem import OMPLProblem
+from detumbler_ompl.problem import InvalidStartError, OMPLProblem
 
 # Keywords the OMPL planners forward to the core under the same names.
 _SETTINGS = ("samples", "eta", "seed", "k_nearest")
@@ -124,6 +124,8 @@ class _CorePlanner(ob.Planner):
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
         try:
             problem = OMPLProblem(si, pdef, batch=self.batch)
+        except InvalidStartError:
+            return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
         except PlanningError:
             return ob.PlannerStatus(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
         if not problem.is_valid(problem.start)[0]:

@@ -17,8 +17,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from detumbler.errors import PlanningError
-from detumbler_ompl._states import fill_state, start_state, to_array
+from detumbler_ompl._states import fill_state, start_states, to_array
 from detumbler_ompl.validity import BatchStateValidityChecker
+
+
+class InvalidStartError(PlanningError):
+    """No start state of the problem definition is valid (OMPL's INVALID_START)."""
+
 
 # States per batch call of the fast path, to bound memory on long edges.
 _CHUNK = 65536
@@ -29,7 +34,7 @@ class OMPLProblem:
 
     Args:
         si: a set-up ``ob.SpaceInformation`` on an ``ob.RealVectorStateSpace``.
-        pdef: the ``ob.ProblemDefinition``: its first start state and its goal,
+        pdef: the ``ob.ProblemDefinition``: its first valid start state and its goal,
             an ``ob.GoalState`` (or any goal that can sample a state, whose
             first sample is used).
         batch: use the batch fast path when the validity checker offers it;
@@ -47,6 +52,7 @@ class OMPLProblem:
     Raises:
         PlanningError: the space is not a real vector space, there is no start
             state, or the goal gives no state.
+        InvalidStartError: no start state is valid and within the bounds.
     """
 
     def __init__(self, si: Any, pdef: Any, batch: bool = True) -> None:
@@ -66,7 +72,12 @@ class OMPLProblem:
         self.upper = np.array(list(bounds.high), dtype=float)
         if pdef.getStartStateCount() < 1:
             raise PlanningError("the problem definition has no start state; valid: one or more")
-        self.start = to_array(start_state(pdef), self.dim)
+        starts = start_states(pdef, self.dim)
+        if not starts:
+            raise InvalidStartError(
+                "no start state of the problem definition is valid and within the bounds"
+            )
+        self.start = starts[0]
         self.goal = _goal_array(si, pdef.getGoal(), self.dim)
         self.resolution = float(space.getLongestValidSegmentLength())
         self._segment_factor = int(space.getValidSegmentCountFactor())

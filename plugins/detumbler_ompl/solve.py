@@ -17,13 +17,14 @@ from typing import Any
 import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
+import ompl.util as ou
 
 from detumbler._checks import as_vector, positive
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
 from detumbler_ompl._states import new_state, path_to_array
 from detumbler_ompl.objectives import ompl_objective
-from detumbler_ompl.registry import SAMPLE_BASED, make_planner
+from detumbler_ompl.registry import BUILTIN, SAMPLE_BASED, make_planner
 from detumbler_ompl.validity import BatchStateValidityChecker
 
 _FROM_OMPL = {
@@ -51,7 +52,9 @@ def setup_for(
             one, else OMPL's default (1 % of the space's extent).
 
     Returns:
-        The set-up ``og.SimpleSetup``; its ``getStateValidityChecker()`` is a
+        The ``og.SimpleSetup`` with its ``SpaceInformation`` set up (no planner:
+        ``ss.setup()`` would build OMPL's default one, drawing from OMPL's RNG);
+        its ``getStateValidityChecker()`` is a
         :class:`BatchStateValidityChecker` around ``problem.is_valid``.
     """
     lower = as_vector("problem.lower", problem.lower)
@@ -75,7 +78,7 @@ def setup_for(
     goal = new_state(space, as_vector("problem.goal", problem.goal, dim))
     ss.setStartAndGoalStates(start, goal)
     ss.setOptimizationObjective(ompl_objective(si, objective, problem))
-    ss.setup()
+    si.setup()
     # The space frees these states; keep them alive with the setup.
     ss._detumbler_keep = (space, start, goal)
     return ss
@@ -100,8 +103,10 @@ def solve(
             BFMT, RRTstar, RRTConnect, BITstar, PRMstar, InformedRRTstar, and
             the ``detumbler.planners`` entry points such as BiFMTstar).
         samples: sample count N for the FMT family.
-        seed: seed for detumbler's planners; OMPL's planners use OMPL's
-            process-wide RNG (``ompl.util.RNG.setSeed`` before any planning).
+        seed: seed for detumbler's planners. OMPL's planners have no seed of
+            their own: for them a seed reseeds OMPL's process-wide RNG
+            (``ompl.util.RNG.setSeed``), so that the same seed gives the same
+            answer; ``None`` leaves OMPL's RNG alone.
         time_limit: planning time limit [s].
         objective: ``"length"`` or ``"jacobian-trace"``.
         resolution: motion-check resolution [rad], see :func:`setup_for`.
@@ -122,6 +127,8 @@ def solve(
     positive("time_limit", time_limit)
     ss = setup_for(problem, objective, resolution)
     si = ss.getSpaceInformation()
+    if seed is not None and planner in BUILTIN:
+        _seed_ompl(int(seed))
     plan = make_planner(planner, si, samples=samples, seed=seed, **settings)
     plan.setProblemDefinition(ss.getProblemDefinition())
     plan.setup()
@@ -167,3 +174,18 @@ def _status_key(status: Any) -> str:
         if status == getattr(ob.PlannerStatus, key):
             return key
     return "OTHER"
+
+
+def _seed_ompl(seed: int) -> None:
+    """Reseed OMPL's RNG seed generator: RNGs created from now on are deterministic.
+
+    OMPL logs an error when seeds were generated before ("changing seed now
+    will not lead to deterministic sampling"); that concerns RNGs that already
+    exist, not the planner about to be built, so the message is silenced.
+    """
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(seed + 1)  # OMPL reads 0 as "pick a seed"
+    finally:
+        ou.setLogLevel(level)
