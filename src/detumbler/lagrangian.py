@@ -166,7 +166,7 @@ class LagrangianArm:
         tv = as_vector("tau", tau, self.nq)
         kin = self._kinematics(qv)
         C = self._coriolis(self._mass_derivatives(kin), vv)
-        a: Array = np.linalg.solve(self._mass(kin), tv - C @ vv)
+        a: Array = np.asarray(np.linalg.solve(self._mass(kin), tv - C @ vv), dtype=np.float64)
         return a
 
     def kinetic_energy(self, q: ArrayLike, v: ArrayLike) -> float:
