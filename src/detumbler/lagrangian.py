@@ -32,6 +32,13 @@ from detumbler.params import PAPER, RobotParameters
 Array = NDArray[np.float64]
 
 
+def _cross(a: Array, b: Array) -> Array:
+    """Broadcasting cross product over the last axis (cheaper than ``np.cross`` on tiny arrays)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _skew(w: Array) -> Array:
     """Cross-product matrices ``(..., 3, 3)`` of vectors ``(..., 3)``."""
     S = np.zeros((*w.shape[:-1], 3, 3))
@@ -188,7 +195,7 @@ class LagrangianArm:
         R = np.array([frames[f][:3, :3] for f in self._body_frames])  # (n, 3, 3)
         moves = self._moves  # [j, i]: joint j moves body i
         r = p[:, None, :] - o[None, :, :]  # r[i, j] = p_i - o_j
-        Jv = np.cross(z[None, :, :], r) * moves.T[:, :, None]  # [i, j, :]
+        Jv = _cross(z[None, :, :], r) * moves.T[:, :, None]  # [i, j, :]
         Jw = np.broadcast_to(z[None, :, :], r.shape) * moves.T[:, :, None]
         Ib = R @ self.inertias @ R.transpose(0, 2, 1)  # inertia in the platform frame
         return {
@@ -201,8 +208,10 @@ class LagrangianArm:
 
     def _mass(self, kin: dict[str, Array]) -> Array:
         Jv, Jw, Ib = kin["Jv"], kin["Jw"], kin["Ib"]
-        M = np.einsum("i,ixa,ixb->ab", self.masses, Jv, Jv)
-        M += np.einsum("ixa,ixy,iyb->ab", Jw, Ib, Jw)
+        n = self.nq
+        mJv = Jv * self.masses[:, None, None]
+        M = Jv.reshape(-1, n).T @ mJv.reshape(-1, n)
+        M += Jw.reshape(-1, n).T @ (Ib @ Jw).reshape(-1, n)
         return 0.5 * (M + M.T)
 
     def _mass_derivatives(self, kin: dict[str, Array]) -> Array:
@@ -210,30 +219,34 @@ class LagrangianArm:
         z, r, Ib, Jv, Jw = kin["z"], kin["r"], kin["Ib"], kin["Jv"], kin["Jw"]
         moves, before = self._moves, self._before
         # dz[k, j] = d z_j / d q_k = z_k x z_j if joint k precedes joint j.
-        dz = np.cross(z[:, None, :], z[None, :, :]) * before[:, :, None]
+        dz = _cross(z[:, None, :], z[None, :, :]) * before[:, :, None]
         # dr[k, i, j] = d (p_i - o_j) / d q_k: a rigid rotation of both points when
         # joint k precedes joint j, else only p_i moves (about o_k), if at all.
         zk = z[:, None, None, :]
-        rigid = np.cross(zk, r[None, :, :, :])  # z_k x (p_i - o_j)
-        about_k = np.cross(zk, r.transpose(1, 0, 2)[:, :, None, :])  # z_k x (p_i - o_k)
+        rigid = _cross(zk, r[None, :, :, :])  # z_k x (p_i - o_j)
+        about_k = _cross(zk, r.transpose(1, 0, 2)[:, :, None, :])  # z_k x (p_i - o_k)
         dr = np.where(before[:, None, :, None] > 0, rigid, about_k) * moves[:, :, None, None]
         mask = moves.T[None, :, :, None]  # joint j moves body i
-        dJv = (np.cross(dz[:, None, :, :], r[None]) + np.cross(z[None, None], dr)) * mask
+        dJv = (_cross(dz[:, None, :, :], r[None]) + _cross(z[None, None], dr)) * mask
         dJw = np.broadcast_to(dz[:, None, :, :], dJv.shape) * mask
         dJv, dJw = dJv.transpose(0, 1, 3, 2), dJw.transpose(0, 1, 3, 2)  # [k, i, :, j]
         # d(R_i I_i R_i^T)/dq_k = [z_k]x Ib_i - Ib_i [z_k]x when joint k moves body i.
         Sz = _skew(z)[:, None]
         dIb = (Sz @ Ib[None] - Ib[None] @ Sz) * moves[:, :, None, None]
-        half = np.einsum("i,kixa,ixb->kab", self.masses, dJv, Jv)
-        half += np.einsum("kixa,ixy,iyb->kab", dJw, Ib, Jw)
+        n = self.nq
+        mJv = (Jv * self.masses[:, None, None]).reshape(-1, n)  # stacked over bodies
+        IJw = (Ib @ Jw).reshape(-1, n)
+        half = dJv.reshape(n, -1, n).transpose(0, 2, 1) @ mJv
+        half += dJw.reshape(n, -1, n).transpose(0, 2, 1) @ IJw
         dM = half + half.transpose(0, 2, 1)
-        dM += np.einsum("ixa,kixy,iyb->kab", Jw, dIb, Jw)
+        dM += Jw.reshape(-1, n).T @ (dIb @ Jw[None]).reshape(n, -1, n)
         return dM
 
     @staticmethod
     def _coriolis(dM: Array, v: Array) -> Array:
         """``C[k, j] = 1/2 sum_i (dm_kj/dq_i + dm_ki/dq_j - dm_ij/dq_k) v_i``, eq. (19)."""
-        t1 = np.einsum("ikj,i->kj", dM, v)
-        t2 = np.einsum("jki,i->kj", dM, v)
-        t3 = np.einsum("kij,i->kj", dM, v)
+        # dM[k] is symmetric, so sum_i dM[k, i, j] v_i = (dM @ v)[k, j].
+        t1 = np.tensordot(v, dM, axes=1)  # sum_i dM[i, k, j] v_i
+        t3 = dM @ v
+        t2 = t3.T  # sum_i dM[j, k, i] v_i
         return 0.5 * (t1 + t2 - t3)
