@@ -1,0 +1,249 @@
+"""Forward simulation of the arm under joint torques (paper section 4.1).
+
+Two models: ``"hand"`` (:class:`~detumbler.lagrangian.LagrangianArm`, the
+paper's Lagrangian model, eqs. 11-19) and ``"pinocchio"`` (Pinocchio's ABA on
+the URDF). Two bases: ``"fixed"`` (platform fixed in space) and ``"floating"``
+(free-flyer platform, zero total momentum at the start; Pinocchio only, since
+the paper's hand-derived model is a fixed-base model).
+
+The state is integrated with :func:`scipy.integrate.solve_ivp`, by default
+with the explicit 8th-order Runge-Kutta method DOP853 at ``rtol = 1e-10``,
+``atol = 1e-12`` (per state component: [rad], [rad/s], and for the floating
+base also [m], [1] and [m/s]). No gravity (orbit).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler._checks import as_vector, choice, positive
+from detumbler.errors import DetumblerError, InvalidInputError
+
+log = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+TorqueFunction = Callable[[float, Array, Array], ArrayLike]
+"""``tau(t, q, v) -> (6,)``: joint torques [N m] at time [s], joint angles [rad], rates [rad/s]."""
+
+MODELS = ("hand", "pinocchio")
+BASES = ("fixed", "floating")
+METHODS = ("DOP853", "RK45", "Radau", "LSODA")
+NQ = 6
+DEFAULT_SAMPLES = 201
+
+
+class SimulationError(DetumblerError):
+    """The integrator failed; the message carries scipy's reason."""
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Sampled motion of the arm.
+
+    Attributes:
+        t: sample times ``(n,)`` [s].
+        q: joint angles ``(n, 6)`` [rad].
+        v: joint velocities ``(n, 6)`` [rad/s].
+        base_q: floating base only: platform pose ``(n, 7)``, position [m]
+            and unit quaternion ``(x, y, z, w)`` in the world; ``None`` for
+            the fixed base.
+        base_v: floating base only: platform twist ``(n, 6)``, linear [m/s]
+            and angular [rad/s] velocity in the platform frame; else ``None``.
+        model: ``"hand"`` or ``"pinocchio"``.
+        base: ``"fixed"`` or ``"floating"``.
+        method: the ``solve_ivp`` method.
+        rtol: relative tolerance used.
+        atol: absolute tolerance used.
+        nfev: number of right-hand-side evaluations.
+    """
+
+    t: Array
+    q: Array
+    v: Array
+    base_q: Array | None
+    base_v: Array | None
+    model: str
+    base: str
+    method: str
+    rtol: float
+    atol: float
+    nfev: int
+
+
+def simulate(
+    q0: ArrayLike,
+    v0: ArrayLike,
+    tau: ArrayLike | TorqueFunction,
+    duration: float,
+    model: str = "hand",
+    base: str = "fixed",
+    *,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    t_eval: ArrayLike | None = None,
+    method: str = "DOP853",
+    platform_scale: float = 1.0,
+) -> SimulationResult:
+    """Integrate the arm's motion from ``(q0, v0)`` under joint torques.
+
+    Args:
+        q0: initial joint angles ``(6,)`` [rad].
+        v0: initial joint velocities ``(6,)`` [rad/s]. With ``base="floating"``
+            the platform starts at the world origin, axes aligned, with the
+            twist that makes the total momentum zero.
+        tau: joint torques [N m]: a constant ``(6,)`` vector or a function
+            ``tau(t, q, v) -> (6,)`` of time [s] and the arm's state.
+        duration: simulated time [s], > 0.
+        model: ``"hand"`` (eqs. 11-19) or ``"pinocchio"`` (ABA).
+        base: ``"fixed"`` or ``"floating"`` (``model="pinocchio"`` only).
+        rtol: relative tolerance of the integrator (> 0).
+        atol: absolute tolerance of the integrator (> 0).
+        t_eval: sample times ``(n,)`` [s], increasing, within ``[0, duration]``;
+            default: 201 evenly spaced times from 0 to ``duration``.
+        method: ``solve_ivp`` method, one of ``DOP853``, ``RK45``, ``Radau``, ``LSODA``.
+        platform_scale: floating base only: multiply the platform's mass and
+            inertia by this factor (> 0); as it grows the motion tends to the
+            fixed-base one (:func:`detumbler.floating.with_heavier_platform`).
+
+    Returns:
+        A :class:`SimulationResult`.
+
+    Raises:
+        InvalidInputError: wrong length or non-finite ``q0``/``v0``/``tau``,
+            non-positive ``duration`` or tolerances, bad ``t_eval``, unknown
+            ``model``/``base``/``method``, ``model="hand"`` with
+            ``base="floating"``, or ``platform_scale != 1`` with ``base="fixed"``.
+        SimulationError: the integrator failed.
+    """
+    from scipy.integrate import solve_ivp
+
+    q0v, v0v = as_vector("q0", q0, NQ), as_vector("v0", v0, NQ)
+    T = positive("duration", duration)
+    choice("model", model, MODELS)
+    choice("base", base, BASES)
+    choice("method", method, METHODS)
+    rtol, atol = positive("rtol", rtol), positive("atol", atol)
+    if model == "hand" and base == "floating":
+        raise InvalidInputError(
+            "model='hand' supports base='fixed' only (the paper's Lagrangian model is "
+            "fixed-base); use model='pinocchio' for base='floating'"
+        )
+    scale = positive("platform_scale", platform_scale)
+    if base == "fixed" and scale != 1.0:
+        raise InvalidInputError("platform_scale applies to base='floating' only; use 1.0")
+    torque = _torque_function(tau)
+    times = _sample_times(t_eval, T)
+
+    if base == "fixed":
+        rhs, x0 = _fixed_rhs(model, torque), np.concatenate([q0v, v0v])
+    else:
+        rhs, x0 = _floating_rhs(q0v, v0v, torque, scale)
+    log.info("simulate %s/%s for %g s with %s, rtol=%g atol=%g", model, base, T, method, rtol, atol)
+    try:
+        sol = solve_ivp(rhs, (0.0, T), x0, method=method, t_eval=times, rtol=rtol, atol=atol)
+    except (np.linalg.LinAlgError, FloatingPointError) as exc:
+        raise SimulationError(f"integration failed: {exc}") from exc
+    if not sol.success:
+        raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+    X = np.asarray(sol.y.T)
+    if base == "fixed":
+        q, v, base_q, base_v = X[:, :NQ], X[:, NQ:], None, None
+    else:
+        base_q = X[:, :7].copy()
+        base_q[:, 3:7] /= np.linalg.norm(base_q[:, 3:7], axis=1, keepdims=True)
+        q, base_v, v = X[:, 7:13], X[:, 13:19], X[:, 19:]
+    return SimulationResult(
+        t=np.asarray(sol.t),
+        q=q.copy(),
+        v=v.copy(),
+        base_q=base_q,
+        base_v=None if base_v is None else base_v.copy(),
+        model=model,
+        base=base,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        nfev=int(sol.nfev),
+    )
+
+
+def _torque_function(tau: ArrayLike | TorqueFunction) -> Callable[[float, Array, Array], Array]:
+    if callable(tau):
+        fn = tau
+
+        def checked(t: float, q: Array, v: Array) -> Array:
+            return as_vector("tau(t, q, v)", fn(t, q, v), NQ)
+
+        return checked
+    constant = as_vector("tau", tau, NQ)
+    return lambda t, q, v: constant
+
+
+def _sample_times(t_eval: ArrayLike | None, T: float) -> Array:
+    if t_eval is None:
+        return np.linspace(0.0, T, DEFAULT_SAMPLES)
+    times = as_vector("t_eval", t_eval)
+    if times.size == 0 or np.any(np.diff(times) <= 0.0):
+        raise InvalidInputError("t_eval must be a non-empty, strictly increasing vector")
+    if times[0] < 0.0 or times[-1] > T:
+        raise InvalidInputError(
+            f"t_eval must lie within [0, duration] = [0, {T:g}] s, "
+            f"got [{times[0]:g}, {times[-1]:g}]"
+        )
+    return times
+
+
+def _fixed_rhs(model: str, torque: Callable[[float, Array, Array], Array]) -> Any:
+    if model == "hand":
+        from detumbler.lagrangian import LagrangianArm
+
+        arm = LagrangianArm()
+
+        def accel(t: float, q: Array, v: Array) -> Array:
+            return arm.forward_dynamics(q, v, torque(t, q, v))
+
+    else:
+        import pinocchio as pin
+
+        from detumbler.robot import load_robot
+
+        robot = load_robot("fixed")
+
+        def accel(t: float, q: Array, v: Array) -> Array:
+            return np.asarray(pin.aba(robot.model, robot.data, q, v, torque(t, q, v)))
+
+    def rhs(t: float, x: Array) -> Array:
+        q, v = x[:NQ], x[NQ:]
+        return np.concatenate([v, accel(t, q, v)])
+
+    return rhs
+
+
+def _floating_rhs(
+    q0: Array, v0: Array, torque: Callable[[float, Array, Array], Array], scale: float
+) -> tuple[Any, Array]:
+    import pinocchio as pin
+
+    from detumbler import floating
+    from detumbler.robot import load_robot
+
+    robot = load_robot("floating")
+    m = robot.model if scale == 1.0 else floating.with_heavier_platform(robot.model, scale)
+    d = m.createData()
+    q_init = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], q0])
+    v_init = floating.zero_momentum_velocity(m, d, q_init, v0)
+    zeros = np.zeros(floating.NV_BASE)
+
+    def rhs(t: float, x: Array) -> Array:
+        q = floating.normalized(x[: m.nq])
+        v = x[m.nq :]
+        tau_full = np.concatenate([zeros, torque(t, q[7:], v[6:])])
+        return np.concatenate([floating.configuration_rate(q, v), pin.aba(m, d, q, v, tau_full)])
+
+    return rhs, np.concatenate([q_init, v_init])
