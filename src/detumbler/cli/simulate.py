@@ -1,0 +1,285 @@
+"""``detumbler simulate``: the paper's model check of section 4.1 (figures 6-9).
+
+The paper drove its arm from q0 = (0, 0, 0, 90, 90, 0) deg at rest with 0.1 N m
+on every joint for 10 s and compared ADAMS with its MATLAB model. Here the two
+are the hand-derived Lagrangian model (eqs. 11-19) and Pinocchio's ABA on the
+URDF, both integrated by scipy's DOP853 at the stated tolerances.
+
+With ``--base floating`` the hand-derived (fixed-base) model is compared with
+Pinocchio's free-floating robot: the deviation is then the physical effect of
+the platform's reaction, not a model error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from detumbler.errors import InvalidInputError
+
+PAPER_Q0_DEG = (0.0, 0.0, 0.0, 90.0, 90.0, 0.0)
+PAPER_TAU = (0.1,) * 6
+FILES = (
+    "hand.csv",
+    "pinocchio.csv",
+    "simulation.json",
+    "joint_angles.png",
+    "joint_velocities.png",
+    "deviation.png",
+)
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not np.isfinite(value) or value <= 0.0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def _samples(text: str) -> int:
+    value = int(text)
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 2, got {text}")
+    return value
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register ``simulate`` with the ``detumbler`` command line."""
+    p = subparsers.add_parser(
+        "simulate",
+        help="integrate the hand-derived model and Pinocchio's ABA (paper section 4.1)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--q0",
+        nargs=6,
+        type=float,
+        default=PAPER_Q0_DEG,
+        metavar="DEG",
+        help="initial joint angles [deg] (default: 0 0 0 90 90 0)",
+    )
+    p.add_argument(
+        "--v0",
+        nargs=6,
+        type=float,
+        default=(0.0,) * 6,
+        metavar="DEG_S",
+        help="initial joint velocities [deg/s] (default: at rest)",
+    )
+    p.add_argument(
+        "--tau",
+        nargs=6,
+        type=float,
+        default=PAPER_TAU,
+        metavar="NM",
+        help="constant joint torques [N m] (default: 0.1 on every joint)",
+    )
+    p.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=10.0,
+        metavar="S",
+        help="simulated time [s] (default: 10)",
+    )
+    p.add_argument(
+        "--base",
+        choices=("fixed", "floating"),
+        default="fixed",
+        help="Pinocchio's base: fixed platform or free-flyer",
+    )
+    p.add_argument(
+        "--samples",
+        type=_samples,
+        default=1001,
+        help="output samples from 0 to --duration (default: 1001)",
+    )
+    p.add_argument(
+        "--rtol",
+        type=_positive_float,
+        default=1e-10,
+        help="integrator relative tolerance (default: 1e-10)",
+    )
+    p.add_argument(
+        "--atol",
+        type=_positive_float,
+        default=1e-12,
+        help="integrator absolute tolerance (default: 1e-12)",
+    )
+    p.add_argument(
+        "--out", type=Path, metavar="DIR", help="write CSV, JSON and PNG figures into DIR"
+    )
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run both models, print the largest deviation, write ``--out`` files."""
+    from detumbler.simulation import simulate
+
+    if args.out is not None:
+        _check_writable(args.out)
+    q0, v0 = np.deg2rad(args.q0), np.deg2rad(args.v0)
+    times = np.linspace(0.0, args.duration, args.samples)
+    common = {"rtol": args.rtol, "atol": args.atol, "t_eval": times}
+    hand = simulate(q0, v0, args.tau, args.duration, "hand", "fixed", **common)
+    ref = simulate(q0, v0, args.tau, args.duration, "pinocchio", args.base, **common)
+    dq, dv = np.rad2deg(np.abs(hand.q - ref.q)), np.rad2deg(np.abs(hand.v - ref.v))
+    what = "hand (fixed) vs Pinocchio ABA (" + args.base + ")"
+    print(f"{what}, {args.duration:g} s, DOP853 rtol={args.rtol:g} atol={args.atol:g}")
+    print(
+        f"{'joint':>5} {'q_end hand [deg]':>17} {'q_end pin [deg]':>16} {'max |dq| [deg]':>15}"
+        f" {'max |dv| [deg/s]':>17}"
+    )
+    for j in range(6):
+        print(
+            f"{j + 1:>5} {np.rad2deg(hand.q[-1, j]):>17.6f} {np.rad2deg(ref.q[-1, j]):>16.6f}"
+            f" {dq[:, j].max():>15.3e} {dv[:, j].max():>17.3e}"
+        )
+    print(f"largest deviation: {dq.max():.3e} deg, {dv.max():.3e} deg/s")
+    if args.base == "floating":
+        print("(floating vs fixed base: the deviation is the platform's reaction, not an error)")
+    if args.out is not None:
+        files = _build_outputs(args, hand, ref)
+        _write_all(args.out, files)
+        print(f"wrote {', '.join(sorted(files))} to {args.out}")
+    return 0
+
+
+def _check_writable(out: Path) -> None:
+    """Fail before simulating when ``out`` cannot become a writable folder."""
+    probe = out
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise InvalidInputError(f"--out {out}: {probe} exists and is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InvalidInputError(f"--out {out}: folder {probe} is not writable")
+
+
+def _write_all(out: Path, files: dict[str, bytes]) -> None:
+    """Write every file, or none: temporary names first, then renamed into place."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        tmp = {name: out / f".{name}.tmp" for name in files}
+        try:
+            for name, data in files.items():
+                tmp[name].write_bytes(data)
+            for name in files:
+                os.replace(tmp[name], out / name)
+        finally:
+            for path in tmp.values():
+                path.unlink(missing_ok=True)
+    except OSError as exc:
+        raise InvalidInputError(f"--out {out}: cannot write: {exc.strerror or exc}") from exc
+
+
+def _csv(res: Any) -> bytes:
+    cols = ["t_s"] + [f"q{j}_rad" for j in range(1, 7)] + [f"v{j}_rad_s" for j in range(1, 7)]
+    parts = [res.t[:, None], res.q, res.v]
+    if res.base_q is not None:
+        cols += ["base_x_m", "base_y_m", "base_z_m", "base_qx", "base_qy", "base_qz", "base_qw"]
+        cols += ["base_vx_m_s", "base_vy_m_s", "base_vz_m_s"]
+        cols += ["base_wx_rad_s", "base_wy_rad_s", "base_wz_rad_s"]
+        parts += [res.base_q, res.base_v]
+    buf = io.StringIO()
+    np.savetxt(
+        buf, np.hstack(parts), delimiter=",", header=",".join(cols), comments="", fmt="%.17g"
+    )
+    return buf.getvalue().encode()
+
+
+def _build_outputs(args: argparse.Namespace, hand: Any, ref: Any) -> dict[str, bytes]:
+    def record(res: Any) -> dict[str, Any]:
+        out = {
+            "model": res.model,
+            "base": res.base,
+            "nfev": res.nfev,
+            "q_rad": res.q.tolist(),
+            "v_rad_s": res.v.tolist(),
+        }
+        if res.base_q is not None:
+            out["base_q"] = res.base_q.tolist()
+            out["base_v"] = res.base_v.tolist()
+        return out
+
+    summary = {
+        "scenario": "paper section 4.1",
+        "settings": {
+            "q0_deg": list(args.q0),
+            "v0_deg_s": list(args.v0),
+            "tau_Nm": list(args.tau),
+            "duration_s": args.duration,
+            "base": args.base,
+            "method": hand.method,
+            "rtol": args.rtol,
+            "atol": args.atol,
+        },
+        "max_deviation": {
+            "q_deg": float(np.rad2deg(np.abs(hand.q - ref.q)).max()),
+            "v_deg_s": float(np.rad2deg(np.abs(hand.v - ref.v)).max()),
+        },
+        "t_s": hand.t.tolist(),
+        "hand": record(hand),
+        "pinocchio": record(ref),
+    }
+    files = {
+        "hand.csv": _csv(hand),
+        "pinocchio.csv": _csv(ref),
+        "simulation.json": json.dumps(summary, indent=1).encode(),
+    }
+    files.update(_figures(hand, ref, args.base))
+    return files
+
+
+def _figures(hand: Any, ref: Any, base: str) -> dict[str, bytes]:
+    from matplotlib.figure import Figure
+
+    label = f"Pinocchio ABA ({base})"
+    pngs: dict[str, bytes] = {}
+    for name, attr, unit in (
+        ("joint_angles.png", "q", "deg"),
+        ("joint_velocities.png", "v", "deg/s"),
+    ):
+        fig = Figure(figsize=(8, 5), layout="constrained")
+        ax = fig.add_subplot()
+        for j in range(6):
+            line = ax.plot(hand.t, np.rad2deg(getattr(hand, attr)[:, j]), label=f"q{j + 1} hand")
+            ax.plot(
+                ref.t,
+                np.rad2deg(getattr(ref, attr)[:, j]),
+                "--",
+                color=line[0].get_color(),
+                label=f"q{j + 1} {label}",
+            )
+        what = "angles" if attr == "q" else "velocities"
+        ax.set(
+            xlabel="t [s]",
+            ylabel=f"{attr} [{unit}]",
+            title=f"Joint {what}: hand (solid) vs {label}",
+        )
+        ax.grid(True, alpha=0.3)
+        ax.legend(ncols=2, fontsize="small")
+        pngs[name] = _png(fig)
+    fig = Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.add_subplot()
+    floor = 1e-16
+    for j in range(6):
+        dev = np.rad2deg(np.abs(hand.q[:, j] - ref.q[:, j]))
+        ax.semilogy(hand.t, np.maximum(dev, floor), label=f"q{j + 1}")
+    ax.set(xlabel="t [s]", ylabel="|q_hand - q_pin| [deg]", title=f"Deviation: hand vs {label}")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(ncols=3, fontsize="small")
+    pngs["deviation.png"] = _png(fig)
+    return pngs
+
+
+def _png(fig: Any) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
