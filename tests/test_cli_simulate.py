@@ -18,7 +18,7 @@ def test_writes_every_file_and_reports_the_deviation(
     out = tmp_path / "run" / "fixed"  # parents are created
     assert main(["simulate", *SHORT, "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "largest deviation:" in text and "Pinocchio ABA (fixed)" in text
+    assert "largest deviation:" in text and "Pinocchio ABA, fixed base" in text
     assert sorted(p.name for p in out.iterdir()) == sorted(FILES)
     for name in FILES:
         if name.endswith(".png"):
@@ -37,7 +37,11 @@ def test_floating_base_adds_the_platform_pose(
 ) -> None:
     argv = ["simulate", *SHORT, "--base", "floating", "--tau", "1", "0", "0", "0", "0", "0"]
     assert main([*argv, "--out", str(tmp_path)]) == 0
-    assert "platform's reaction" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "platform reaction: floating vs fixed base differ by up to" in text
+    summary = json.loads((tmp_path / "simulation.json").read_text())
+    assert summary["max_deviation"]["q_deg"] < 1e-8  # hand floating vs Pinocchio floating
+    assert summary["floating_vs_fixed_q_deg"] > 1e-6
     header = (tmp_path / "pinocchio.csv").read_text().splitlines()[0].split(",")
     assert len(header) == 13 + 13 and header[13] == "base_x_m"
 

@@ -57,6 +57,19 @@ def test_callable_torque_and_sample_times() -> None:
     assert np.all(np.diff(speeds) < 0.0)  # damping only removes energy
 
 
+def test_hand_floating_model_matches_pinocchio_floating() -> None:
+    v0 = np.array([0.1, -0.2, 0.3, 0.1, 0.2, -0.1])  # moving arm: non-zero platform twist
+    hand = simulate(Q0, v0, TAU, DURATION, "hand", "floating")
+    ref = simulate(Q0, v0, TAU, DURATION, "pinocchio", "floating")
+    assert hand.base_q is not None and ref.base_q is not None
+    assert hand.base_v is not None and ref.base_v is not None
+    assert np.abs(hand.q - ref.q).max() < 1e-8
+    assert np.abs(hand.v - ref.v).max() < 1e-8
+    assert np.abs(hand.base_q - ref.base_q).max() < 1e-8
+    assert np.abs(hand.base_v - ref.base_v).max() < 1e-8
+    assert np.abs(ref.base_v[0]).max() > 1e-3
+
+
 def test_floating_result_carries_the_base() -> None:
     res = simulate(Q0, V0, TAU, 0.5, "pinocchio", "floating", t_eval=[0.0, 0.25, 0.5])
     assert res.base_q is not None and res.base_v is not None
@@ -80,7 +93,6 @@ def test_floating_result_carries_the_base() -> None:
         ({"method": "Euler"}, "unknown method 'Euler'; valid: DOP853, RK45, Radau, LSODA"),
         ({"rtol": 0.0}, "rtol must be a finite number > 0"),
         ({"atol": -1e-9}, "atol must be a finite number > 0"),
-        ({"base": "floating"}, "model='hand' supports base='fixed' only"),
         ({"platform_scale": 10.0}, "platform_scale applies to base='floating' only"),
         ({"t_eval": [0.0, 2.0]}, r"t_eval must lie within \[0, duration\]"),
         ({"t_eval": [0.5, 0.2]}, "strictly increasing"),

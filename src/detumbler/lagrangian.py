@@ -199,6 +199,7 @@ class LagrangianArm:
         Jw = np.broadcast_to(z[None, :, :], r.shape) * moves.T[:, :, None]
         Ib = R @ self.inertias @ R.transpose(0, 2, 1)  # inertia in the platform frame
         return {
+            "p": p,
             "z": z,
             "r": r,
             "Ib": Ib,
@@ -214,9 +215,14 @@ class LagrangianArm:
         M += Jw.reshape(-1, n).T @ (Ib @ Jw).reshape(-1, n)
         return 0.5 * (M + M.T)
 
-    def _mass_derivatives(self, kin: dict[str, Array]) -> Array:
-        """``dM[k] = dM/dq_k`` from the derivatives of eq. (12)'s Jacobians."""
-        z, r, Ib, Jv, Jw = kin["z"], kin["r"], kin["Ib"], kin["Jv"], kin["Jw"]
+    def _jacobian_derivatives(self, kin: dict[str, Array]) -> tuple[Array, Array, Array]:
+        """Analytic ``d/dq_k`` of eq. (12)'s Jacobians and of the rotated inertias.
+
+        Returns:
+            ``(dJv, dJw, dIb)``: ``(nq, nq, 3, nq)``, ``(nq, nq, 3, nq)`` and
+            ``(nq, nq, 3, 3)``, indexed ``[k, i]`` for ``d/dq_k`` of body ``i``.
+        """
+        z, r, Ib = kin["z"], kin["r"], kin["Ib"]
         moves, before = self._moves, self._before
         # dz[k, j] = d z_j / d q_k = z_k x z_j if joint k precedes joint j.
         dz = _cross(z[:, None, :], z[None, :, :]) * before[:, :, None]
@@ -233,6 +239,12 @@ class LagrangianArm:
         # d(R_i I_i R_i^T)/dq_k = [z_k]x Ib_i - Ib_i [z_k]x when joint k moves body i.
         Sz = _skew(z)[:, None]
         dIb = (Sz @ Ib[None] - Ib[None] @ Sz) * moves[:, :, None, None]
+        return dJv, dJw, dIb
+
+    def _mass_derivatives(self, kin: dict[str, Array]) -> Array:
+        """``dM[k] = dM/dq_k`` from the derivatives of eq. (12)'s Jacobians."""
+        Ib, Jv, Jw = kin["Ib"], kin["Jv"], kin["Jw"]
+        dJv, dJw, dIb = self._jacobian_derivatives(kin)
         n = self.nq
         mJv = (Jv * self.masses[:, None, None]).reshape(-1, n)  # stacked over bodies
         IJw = (Ib @ Jw).reshape(-1, n)

@@ -1,10 +1,12 @@
 """Forward simulation of the arm under joint torques (paper section 4.1).
 
-Two models: ``"hand"`` (:class:`~detumbler.lagrangian.LagrangianArm`, the
-paper's Lagrangian model, eqs. 11-19) and ``"pinocchio"`` (Pinocchio's ABA on
-the URDF). Two bases: ``"fixed"`` (platform fixed in space) and ``"floating"``
-(free-flyer platform, zero total momentum at the start; Pinocchio only, since
-the paper's hand-derived model is a fixed-base model).
+Two models: ``"hand"`` (the paper's Lagrangian model, eqs. 11-19:
+:class:`~detumbler.lagrangian.LagrangianArm`, and for the floating base its
+zero-momentum reduction :class:`~detumbler.lagrangian_floating.FloatingLagrangianArm`)
+and ``"pinocchio"`` (Pinocchio's ABA on the URDF). Two bases: ``"fixed"``
+(platform fixed in space) and ``"floating"`` (free-flying platform and panels,
+zero total momentum: the platform starts at rest relative to the arm's
+momentum, at the world origin with its axes aligned).
 
 The state is integrated with :func:`scipy.integrate.solve_ivp`, by default
 with the explicit 8th-order Runge-Kutta method DOP853 at ``rtol = 1e-10``,
@@ -14,6 +16,7 @@ base also [m], [1] and [m/s]). No gravity (orbit).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,6 +33,9 @@ log = logging.getLogger(__name__)
 Array = NDArray[np.float64]
 TorqueFunction = Callable[[float, Array, Array], ArrayLike]
 """``tau(t, q, v) -> (6,)``: joint torques [N m] at time [s], joint angles [rad], rates [rad/s]."""
+
+Unpacked = tuple[Array, Array, Array | None, Array | None]
+"""``(q, v, base_q, base_v)`` sampled from the integrator's states."""
 
 MODELS = ("hand", "pinocchio")
 BASES = ("fixed", "floating")
@@ -101,7 +107,7 @@ def simulate(
             ``tau(t, q, v) -> (6,)`` of time [s] and the arm's state.
         duration: simulated time [s], > 0.
         model: ``"hand"`` (eqs. 11-19) or ``"pinocchio"`` (ABA).
-        base: ``"fixed"`` or ``"floating"`` (``model="pinocchio"`` only).
+        base: ``"fixed"`` or ``"floating"``.
         rtol: relative tolerance of the integrator (> 0).
         atol: absolute tolerance of the integrator (> 0).
         t_eval: sample times ``(n,)`` [s], increasing, within ``[0, duration]``;
@@ -109,7 +115,7 @@ def simulate(
         method: ``solve_ivp`` method, one of ``DOP853``, ``RK45``, ``Radau``, ``LSODA``.
         platform_scale: floating base only: multiply the platform's mass and
             inertia by this factor (> 0); as it grows the motion tends to the
-            fixed-base one (:func:`detumbler.floating.with_heavier_platform`).
+            fixed-base one. Panels are scaled with the platform.
 
     Returns:
         A :class:`SimulationResult`.
@@ -117,8 +123,8 @@ def simulate(
     Raises:
         InvalidInputError: wrong length or non-finite ``q0``/``v0``/``tau``,
             non-positive ``duration`` or tolerances, bad ``t_eval``, unknown
-            ``model``/``base``/``method``, ``model="hand"`` with
-            ``base="floating"``, or ``platform_scale != 1`` with ``base="fixed"``.
+            ``model``/``base``/``method``, or ``platform_scale != 1`` with
+            ``base="fixed"``.
         SimulationError: the integrator failed.
     """
     from scipy.integrate import solve_ivp
@@ -129,21 +135,19 @@ def simulate(
     choice("base", base, BASES)
     choice("method", method, METHODS)
     rtol, atol = positive("rtol", rtol), positive("atol", atol)
-    if model == "hand" and base == "floating":
-        raise InvalidInputError(
-            "model='hand' supports base='fixed' only (the paper's Lagrangian model is "
-            "fixed-base); use model='pinocchio' for base='floating'"
-        )
     scale = positive("platform_scale", platform_scale)
     if base == "fixed" and scale != 1.0:
         raise InvalidInputError("platform_scale applies to base='floating' only; use 1.0")
     torque = _torque_function(tau)
     times = _sample_times(t_eval, T)
 
+    unpack: Callable[[Array], Unpacked]
     if base == "fixed":
-        rhs, x0 = _fixed_rhs(model, torque), np.concatenate([q0v, v0v])
+        rhs, x0, unpack = _fixed_rhs(model, torque), np.concatenate([q0v, v0v]), _unpack_fixed
+    elif model == "hand":
+        rhs, x0, unpack = _hand_floating_rhs(q0v, v0v, torque, scale)
     else:
-        rhs, x0 = _floating_rhs(q0v, v0v, torque, scale)
+        rhs, x0, unpack = _floating_rhs(q0v, v0v, torque, scale)
     log.info("simulate %s/%s for %g s with %s, rtol=%g atol=%g", model, base, T, method, rtol, atol)
     try:
         sol = solve_ivp(rhs, (0.0, T), x0, method=method, t_eval=times, rtol=rtol, atol=atol)
@@ -151,19 +155,13 @@ def simulate(
         raise SimulationError(f"integration failed: {exc}") from exc
     if not sol.success:
         raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
-    X = np.asarray(sol.y.T)
-    if base == "fixed":
-        q, v, base_q, base_v = X[:, :NQ], X[:, NQ:], None, None
-    else:
-        base_q = X[:, :7].copy()
-        base_q[:, 3:7] /= np.linalg.norm(base_q[:, 3:7], axis=1, keepdims=True)
-        q, base_v, v = X[:, 7:13], X[:, 13:19], X[:, 19:]
+    q, v, base_q, base_v = unpack(np.asarray(sol.y.T))
     return SimulationResult(
         t=np.asarray(sol.t),
-        q=q.copy(),
-        v=v.copy(),
+        q=q,
+        v=v,
         base_q=base_q,
-        base_v=None if base_v is None else base_v.copy(),
+        base_v=base_v,
         model=model,
         base=base,
         method=method,
@@ -227,7 +225,7 @@ def _fixed_rhs(model: str, torque: Callable[[float, Array, Array], Array]) -> An
 
 def _floating_rhs(
     q0: Array, v0: Array, torque: Callable[[float, Array, Array], Array], scale: float
-) -> tuple[Any, Array]:
+) -> tuple[Any, Array, Callable[[Array], Unpacked]]:
     import pinocchio as pin
 
     from detumbler import floating
@@ -246,4 +244,56 @@ def _floating_rhs(
         tau_full = np.concatenate([zeros, torque(t, q[7:], v[6:])])
         return np.concatenate([floating.configuration_rate(q, v), pin.aba(m, d, q, v, tau_full)])
 
-    return rhs, np.concatenate([q_init, v_init])
+    def unpack(X: Array) -> Unpacked:
+        base_q = _unit_quaternions(X[:, :7])
+        return X[:, 7:13].copy(), X[:, 19:].copy(), base_q, X[:, 13:19].copy()
+
+    return rhs, np.concatenate([q_init, v_init]), unpack
+
+
+def _hand_floating_rhs(
+    q0: Array, v0: Array, torque: Callable[[float, Array, Array], Array], scale: float
+) -> tuple[Any, Array, Callable[[Array], Unpacked]]:
+    """State ``[base pose (7), q (6), v (6)]``; the platform twist follows from zero momentum."""
+    from detumbler import floating
+    from detumbler.lagrangian_floating import FloatingLagrangianArm
+    from detumbler.params import PAPER
+
+    params = PAPER
+    if scale != 1.0:
+        params = dataclasses.replace(
+            PAPER,
+            platform_mass=scale * PAPER.platform_mass,
+            platform_inertia=_scaled(PAPER.platform_inertia, scale),
+            panel_mass=scale * PAPER.panel_mass,
+            panel_inertia=_scaled(PAPER.panel_inertia, scale),
+        )
+    arm = FloatingLagrangianArm(params)
+
+    def rhs(t: float, x: Array) -> Array:
+        pose, q, v = floating.normalized(x[:7]), x[7:13], x[13:]
+        full_q, full_v = np.concatenate([pose, q]), np.concatenate([arm.base_twist(q, v), v])
+        pose_rate = floating.configuration_rate(full_q, full_v)[:7]
+        return np.concatenate([pose_rate, v, arm.forward_dynamics(q, v, torque(t, q, v))])
+
+    def unpack(X: Array) -> Unpacked:
+        q, v = X[:, 7:13].copy(), X[:, 13:].copy()
+        twists = np.array([arm.base_twist(qi, vi) for qi, vi in zip(q, v, strict=True)])
+        return q, v, _unit_quaternions(X[:, :7]), twists
+
+    x0 = np.concatenate([np.zeros(3), [0.0, 0.0, 0.0, 1.0], q0, v0])
+    return rhs, x0, unpack
+
+
+def _scaled(x: tuple[float, float, float], f: float) -> tuple[float, float, float]:
+    return (f * x[0], f * x[1], f * x[2])
+
+
+def _unpack_fixed(X: Array) -> Unpacked:
+    return X[:, :NQ].copy(), X[:, NQ:].copy(), None, None
+
+
+def _unit_quaternions(poses: Array) -> Array:
+    out = poses.copy()
+    out[:, 3:7] /= np.linalg.norm(out[:, 3:7], axis=1, keepdims=True)
+    return out

@@ -5,9 +5,11 @@ on every joint for 10 s and compared ADAMS with its MATLAB model. Here the two
 are the hand-derived Lagrangian model (eqs. 11-19) and Pinocchio's ABA on the
 URDF, both integrated by scipy's DOP853 at the stated tolerances.
 
-With ``--base floating`` the hand-derived (fixed-base) model is compared with
-Pinocchio's free-floating robot: the deviation is then the physical effect of
-the platform's reaction, not a model error.
+With ``--base floating`` both models float (platform and panels free, zero
+total momentum): the hand-derived side is then the zero-momentum reduction of
+the Lagrangian model (:mod:`detumbler.lagrangian_floating`), the other
+Pinocchio's ABA on the free-flyer model. The command also prints how far the
+floating arm drifts from the fixed-base one: the platform's reaction.
 """
 
 from __future__ import annotations
@@ -127,10 +129,10 @@ def run(args: argparse.Namespace) -> int:
     q0, v0 = np.deg2rad(args.q0), np.deg2rad(args.v0)
     times = np.linspace(0.0, args.duration, args.samples)
     common = {"rtol": args.rtol, "atol": args.atol, "t_eval": times}
-    hand = simulate(q0, v0, args.tau, args.duration, "hand", "fixed", **common)
+    hand = simulate(q0, v0, args.tau, args.duration, "hand", args.base, **common)
     ref = simulate(q0, v0, args.tau, args.duration, "pinocchio", args.base, **common)
     dq, dv = np.rad2deg(np.abs(hand.q - ref.q)), np.rad2deg(np.abs(hand.v - ref.v))
-    what = "hand (fixed) vs Pinocchio ABA (" + args.base + ")"
+    what = f"hand-derived vs Pinocchio ABA, {args.base} base"
     print(f"{what}, {args.duration:g} s, DOP853 rtol={args.rtol:g} atol={args.atol:g}")
     print(
         f"{'joint':>5} {'q_end hand [deg]':>17} {'q_end pin [deg]':>16} {'max |dq| [deg]':>15}"
@@ -142,10 +144,13 @@ def run(args: argparse.Namespace) -> int:
             f" {dq[:, j].max():>15.3e} {dv[:, j].max():>17.3e}"
         )
     print(f"largest deviation: {dq.max():.3e} deg, {dv.max():.3e} deg/s")
+    reaction = None
     if args.base == "floating":
-        print("(floating vs fixed base: the deviation is the platform's reaction, not an error)")
+        fixed = simulate(q0, v0, args.tau, args.duration, "pinocchio", "fixed", **common)
+        reaction = float(np.rad2deg(np.abs(ref.q - fixed.q)).max())
+        print(f"platform reaction: floating vs fixed base differ by up to {reaction:.3e} deg")
     if args.out is not None:
-        files = _build_outputs(args, hand, ref)
+        files = _build_outputs(args, hand, ref, reaction)
         _write_all(args.out, files)
         print(f"wrote {', '.join(sorted(files))} to {args.out}")
     return 0
@@ -194,7 +199,9 @@ def _csv(res: Any) -> bytes:
     return buf.getvalue().encode()
 
 
-def _build_outputs(args: argparse.Namespace, hand: Any, ref: Any) -> dict[str, bytes]:
+def _build_outputs(
+    args: argparse.Namespace, hand: Any, ref: Any, reaction: float | None
+) -> dict[str, bytes]:
     def record(res: Any) -> dict[str, Any]:
         out = {
             "model": res.model,
@@ -224,6 +231,7 @@ def _build_outputs(args: argparse.Namespace, hand: Any, ref: Any) -> dict[str, b
             "q_deg": float(np.rad2deg(np.abs(hand.q - ref.q)).max()),
             "v_deg_s": float(np.rad2deg(np.abs(hand.v - ref.v)).max()),
         },
+        "floating_vs_fixed_q_deg": reaction,
         "t_s": hand.t.tolist(),
         "hand": record(hand),
         "pinocchio": record(ref),
@@ -240,7 +248,7 @@ def _build_outputs(args: argparse.Namespace, hand: Any, ref: Any) -> dict[str, b
 def _figures(hand: Any, ref: Any, base: str) -> dict[str, bytes]:
     from matplotlib.figure import Figure
 
-    label = f"Pinocchio ABA ({base})"
+    label = f"Pinocchio ABA ({base} base)"
     pngs: dict[str, bytes] = {}
     for name, attr, unit in (
         ("joint_angles.png", "q", "deg"),
