@@ -28,6 +28,14 @@ def test_hand_model_matches_pinocchio_aba(hand: SimulationResult) -> None:
     assert np.abs(hand.v - pin_res.v).max() < 1e-8
 
 
+def test_public_names() -> None:
+    import detumbler
+
+    assert detumbler.simulate is simulate and detumbler.SimulationResult is SimulationResult
+    assert detumbler.LagrangianArm is LagrangianArm
+    assert detumbler.FloatingLagrangianArm.__module__ == "detumbler.lagrangian_floating"
+
+
 def test_result_layout_and_settings(hand: SimulationResult) -> None:
     assert hand.t.shape == (201,) and hand.q.shape == hand.v.shape == (201, 6)
     assert hand.t[0] == 0.0 and hand.t[-1] == DURATION
@@ -104,3 +112,22 @@ def test_bad_input_names_what_is_valid(kwargs: dict[str, object], message: str) 
     args.update(kwargs)
     with pytest.raises(InvalidInputError, match=message):
         simulate(**args)  # type: ignore[arg-type]
+
+
+def test_integrator_failure_is_a_simulation_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    import scipy.integrate
+
+    from detumbler.simulation import SimulationError
+
+    def singular(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    with pytest.raises(SimulationError, match="integration failed: Singular matrix"):
+        simulate(Q0, V0, singular, 1.0, "pinocchio")
+
+    class Failed:
+        success, message, t = False, "Required step size is less than spacing", np.array([0.5])
+
+    monkeypatch.setattr(scipy.integrate, "solve_ivp", lambda *args, **kwargs: Failed())
+    with pytest.raises(SimulationError, match=r"at t = 0.5 s: Required step size"):
+        simulate(Q0, V0, TAU, 1.0, "pinocchio")

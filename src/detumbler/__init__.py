@@ -27,6 +27,7 @@ _EXPORTS = {
     "Robot": "detumbler.robot",
     "load_robot": "detumbler.robot",
     "LagrangianArm": "detumbler.lagrangian",
+    "FloatingLagrangianArm": "detumbler.lagrangian_floating",
     "simulate": "detumbler.simulation",
     "SimulationResult": "detumbler.simulation",
     "DeploymentProblem": "detumbler.problem",

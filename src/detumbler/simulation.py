@@ -5,13 +5,15 @@ Two models: ``"hand"`` (the paper's Lagrangian model, eqs. 11-19:
 zero-momentum reduction :class:`~detumbler.lagrangian_floating.FloatingLagrangianArm`)
 and ``"pinocchio"`` (Pinocchio's ABA on the URDF). Two bases: ``"fixed"``
 (platform fixed in space) and ``"floating"`` (free-flying platform and panels,
-zero total momentum: the platform starts at rest relative to the arm's
-momentum, at the world origin with its axes aligned).
+zero total momentum; the platform starts at the world origin with its axes
+aligned, moving just enough to cancel the arm's initial momentum).
 
 The state is integrated with :func:`scipy.integrate.solve_ivp`, by default
 with the explicit 8th-order Runge-Kutta method DOP853 at ``rtol = 1e-10``,
-``atol = 1e-12`` (per state component: [rad], [rad/s], and for the floating
-base also [m], [1] and [m/s]). No gravity (orbit).
+``atol = 1e-12`` on every state component ([rad], [rad/s]; for the floating
+base also the platform position [m] and quaternion [1], and with Pinocchio
+the platform twist [m/s], [rad/s], which the hand-derived model computes from
+zero momentum instead of integrating). No gravity (orbit).
 """
 
 from __future__ import annotations
