@@ -75,8 +75,8 @@ class LagrangianArm:
         self._axis_frames = tuple(int(r) for r in rows)
         self._body_frames = tuple(int(r) + 1 for r in rows)
         # moves[k, i]: joint k moves body i. before[k, j]: joint k moves joint j's axis.
-        self._moves = (rows[:, None] + 1 <= rows[None, :] + 1).astype(float)
-        self._before = (rows[:, None] + 1 <= rows[None, :]).astype(float)
+        self._moves = (rows[:, None] <= rows[None, :]).astype(float)
+        self._before = (rows[:, None] < rows[None, :]).astype(float)
 
     # -- kinematics ---------------------------------------------------------
 
