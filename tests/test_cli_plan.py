@@ -32,7 +32,15 @@ def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     text = capsys.readouterr().out
     assert "exact_solution" in text and "deg/s" in text
     names = {p.name for p in out.iterdir()}
-    assert names == {"plan.json", "path.csv", "path.png", "trajectory.csv", "trajectory.png"}
+    assert names == {
+        "plan.json",
+        "path.csv",
+        "path.png",
+        "trajectory.csv",
+        "trajectory.png",
+        "torques.csv",
+        "torques.png",
+    }
     assert (out / "path.png").read_bytes()[:4] == b"\x89PNG"
     header = (out / "trajectory.csv").read_text().splitlines()[0]
     assert header.startswith("t,q1,q2,q3,v1")

@@ -38,6 +38,9 @@ _EXPORTS = {
     "FMTStar": "detumbler.bifmt",
     "Trajectory": "detumbler.trajectory",
     "time_path": "detumbler.trajectory",
+    "trajectory_loads": "detumbler.loads",
+    "PathLength": "detumbler.objectives",
+    "JacobianTrace": "detumbler.objectives",
     "Viewer": "detumbler.viewer",
 }
 

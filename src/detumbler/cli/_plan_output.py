@@ -19,9 +19,14 @@ import numpy as np
 
 
 def write_outputs(
-    out: Path, problem: Any, result: Any, traj: Any, report: dict[str, Any]
+    out: Path,
+    problem: Any,
+    result: Any,
+    traj: Any,
+    report: dict[str, Any],
+    loads: Any = None,
 ) -> list[Path]:
-    """Write path.csv, trajectory.csv, plan.json, path.png (fig. 11), trajectory.png (fig. 12).
+    """Write plan.json, path.csv/png (fig. 11), trajectory.csv/png (fig. 12), torques.csv/png.
 
     Returns:
         The paths written, inside ``out``.
@@ -38,6 +43,13 @@ def write_outputs(
         cols = ["t"] + [f"{p}{j + 1}" for p in ("q", "v", "a") for j in range(d)]
         files["trajectory.csv"] = _csv(cols, np.column_stack([t, q, v, a]))
         files["trajectory.png"] = _figure_trajectory(traj, t, q, v, a)
+    if loads is not None:
+        cols = ["t"] + [f"tau{j + 1}" for j in range(6)]
+        cols += [f"tau_floating{j + 1}" for j in range(6)]
+        cols += ["fx", "fy", "fz", "mx", "my", "mz"]
+        table = np.column_stack([loads.t, loads.tau, loads.tau_floating, loads.platform_wrench])
+        files["torques.csv"] = _csv(cols, table)
+        files["torques.png"] = _figure_torques(loads)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
@@ -111,6 +123,30 @@ def _figure_trajectory(traj: Any, t: Any, q: Any, v: Any, a: Any) -> bytes:
     axes[1].axhline(math.degrees(traj.omega_max), color="k", ls="--", lw=0.8)
     axes[1].axhline(-math.degrees(traj.omega_max), color="k", ls="--", lw=0.8)
     axes[0].legend(ncol=3, fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _figure_torques(loads: Any) -> bytes:
+    """Joint torques (fixed and free-floating platform) and the platform reaction."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
+    for j in range(6):
+        axes[0].plot(loads.t, loads.tau[:, j], label=f"tau{j + 1}")
+        axes[1].plot(loads.t, loads.tau_floating[:, j], label=f"tau{j + 1}")
+    for j, name in enumerate(("fx [N]", "fy [N]", "fz [N]", "mx [N m]", "my [N m]", "mz [N m]")):
+        axes[2].plot(loads.t, loads.platform_wrench[:, j], label=name)
+    axes[0].set_ylabel("tau, fixed [N m]")
+    axes[1].set_ylabel("tau, floating [N m]")
+    axes[2].set_ylabel("platform wrench")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(ncol=3, fontsize=7)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
     return _png(fig)

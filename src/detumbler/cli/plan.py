@@ -128,8 +128,10 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.out is not None:
         from detumbler.cli._plan_output import write_outputs
+        from detumbler.loads import trajectory_loads
 
-        write_outputs(args.out, problem, result, traj, report)
+        loads = None if traj is None else trajectory_loads(traj, lift=problem.to_full)
+        write_outputs(args.out, problem, result, traj, report, loads)
     if args.json:
         print(json.dumps(report))
     else:
