@@ -46,6 +46,7 @@ def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
         from ompl import util as ou
     except ImportError:
         return None
+    ou.RNG.setSeed(1)  # once, before OMPL draws: later calls are refused
     problem = DeploymentProblem.paper()
     lo, hi, tol = problem.lower, problem.upper, problem.tolerance
     pi = math.pi
@@ -71,7 +72,7 @@ def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
     ou.setLogLevel(ou.LOG_WARN)
 
     def solve(seed: int) -> tuple[bool, float, float]:
-        ou.RNG.setSeed(seed + 1)
+        del seed  # OMPL's sequence continues across runs from the seed set above
         pdef = ob.ProblemDefinition(si)
         start, goal = space.allocState(), space.allocState()
         for i in range(3):

@@ -208,3 +208,12 @@ def test_random_valid_queries(q: list[float], seed: int) -> None:
     assert edges_valid(problem, r.path)
     line = float(np.linalg.norm(goal - start))
     assert line - 1e-9 <= r.cost <= 1.25 * line + 0.05
+
+
+def test_six_dof_collision_problem() -> None:
+    """The free-wrist problem with coal collision validity (few samples: ~1 % of
+    the 6-D box is collision-free, so sampling draws ~100 states per sample)."""
+    problem = DeploymentProblem.paper(validity="collision", wrist="free")
+    r = BiFMTStar(samples=60, seed=0).plan(problem)
+    assert r.solved and r.path.shape[1] == 6
+    assert bool(segments_valid(problem.is_valid, r.path[:-1], r.path[1:], 0.01).all())

@@ -65,3 +65,8 @@ def test_errors_write_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 def test_fmtstar(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["plan", "--planner", "FMTstar", "--samples", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
+
+
+def test_collision_validity(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "--validity", "collision", "--samples", "100", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
