@@ -157,10 +157,8 @@ def test_statuses() -> None:
 
 
 def test_jacobian_trace_objective(paper: DeploymentProblem) -> None:
-    from detumbler.dh import DHChain
-
-    obj = JacobianTrace(DHChain.paper().jacobian, lift=paper.to_full, nodes=2)
-    r = BiFMTStar(samples=150, seed=0, objective=obj).plan(paper)
+    obj = JacobianTrace.for_problem(paper)
+    r = BiFMTStar(samples=1000, seed=0, objective=obj).plan(paper)
     assert r.solved
     assert r.cost == pytest.approx(obj.path_cost(r.path))
     assert edges_valid(paper, r.path)

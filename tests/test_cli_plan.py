@@ -70,3 +70,10 @@ def test_fmtstar(capsys: pytest.CaptureFixture[str]) -> None:
 def test_collision_validity(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["plan", "--validity", "collision", "--samples", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
+
+
+def test_ompl_planner_through_the_plugin(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("detumbler_ompl.solve")
+    assert main(["plan", "--planner", "RRTConnect", "--samples", "200", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "exact_solution" and out["planner"] == "RRTConnect"

@@ -9,7 +9,7 @@ import pytest
 
 from detumbler.dh import DHChain
 from detumbler.errors import InvalidInputError
-from detumbler.objectives import JacobianTrace, Objective, PathLength
+from detumbler.objectives import JacobianTrace, Objective, PathLength, paper_jacobians
 from detumbler.problem import DeploymentProblem
 
 
@@ -59,9 +59,19 @@ def test_jacobian_trace_batch_equals_single() -> None:
     np.testing.assert_allclose(a.trace(Q + [[math.pi / 3, 0, 0]] * 2), a.trace(Q), rtol=1e-12)
 
 
+def test_paper_batch_jacobian_matches_dh_chain() -> None:
+    chain = DHChain.paper()
+    Q = np.random.default_rng(2).uniform(-np.pi, np.pi, (20, 6))
+    np.testing.assert_allclose(paper_jacobians(Q), [chain.jacobian(q) for q in Q], atol=1e-12)
+    p = DeploymentProblem.paper()
+    default = JacobianTrace.for_problem(p)
+    single = JacobianTrace(chain.jacobian, lift=p.to_full)
+    np.testing.assert_allclose(default.trace(Q[:, :3]), single.trace(Q[:, :3]), rtol=1e-12)
+
+
 def test_bad_arguments() -> None:
-    with pytest.raises(InvalidInputError, match="exactly one"):
-        JacobianTrace()
+    with pytest.raises(InvalidInputError, match="at most one"):
+        JacobianTrace(lambda q: np.eye(6), batch_jacobian=lambda Q: np.eye(6)[None])
     with pytest.raises(InvalidInputError, match="nodes"):
         JacobianTrace(lambda q: np.eye(6), nodes=0)
     with pytest.raises(InvalidInputError, match="path"):

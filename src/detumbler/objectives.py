@@ -19,6 +19,46 @@ from detumbler.errors import InvalidInputError
 Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
 
+def paper_jacobians(Q6: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Brush-tip Jacobians of the paper's chain (table 5, eqs. 1 and 10), batched.
+
+    The same numbers as :meth:`detumbler.dh.DHChain.jacobian` (rows
+    ``[v; omega]``, joint axes ``-z`` of the frame before each joint row, see
+    :mod:`detumbler.dh`), computed for many configurations at once.
+
+    Args:
+        Q6: ``(n, 6)`` joint angles [rad].
+
+    Returns:
+        ``(n, 6, 6)`` array.
+    """
+    from detumbler.dh import PAPER_ROWS
+
+    Q6 = np.asarray(Q6, dtype=float).reshape(-1, 6)
+    n = Q6.shape[0]
+    T = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+    origins, axes = [], []
+    for row in PAPER_ROWS:
+        if row.joint is not None:
+            origins.append(T[:, :3, 3].copy())
+            axes.append(-T[:, :3, 2].copy())
+        theta = row.theta + (Q6[:, row.joint - 1] if row.joint is not None else 0.0)
+        ct, st = np.cos(theta) * np.ones(n), np.sin(theta) * np.ones(n)
+        ca, sa = np.cos(row.alpha), np.sin(row.alpha)
+        A = np.zeros((n, 4, 4))  # eq. (1)
+        A[:, 0] = np.stack([ct, st * ca, st * sa, row.a * ct], axis=1)
+        A[:, 1] = np.stack([-st, ct * ca, ct * sa, -row.a * st], axis=1)
+        A[:, 2, 1:] = [-sa, ca, row.d]
+        A[:, 3, 3] = 1.0
+        T = T @ A
+    tip = T[:, :3, 3]
+    J = np.empty((n, 6, 6))
+    for j, (o, z) in enumerate(zip(origins, axes, strict=True)):
+        J[:, :3, j] = np.cross(z, tip - o)
+        J[:, 3:, j] = z
+    return J
+
+
 @runtime_checkable
 class Objective(Protocol):
     """An additive, symmetric path cost."""
@@ -84,17 +124,19 @@ class JacobianTrace(_Additive):
 
         Args:
             jacobian: ``q6 (6,) -> (6, 6)`` Jacobian, called once per point.
-            batch_jacobian: ``(n, 6) -> (n, 6, 6)``; faster; give this or
-                ``jacobian``.
+            batch_jacobian: ``(n, 6) -> (n, 6, 6)``; faster. With neither,
+                the paper's chain (:func:`paper_jacobians`).
             lift: maps planning states ``(n, d)`` to joint vectors ``(n, 6)``,
                 e.g. ``DeploymentProblem.to_full``; identity when omitted.
             nodes: Gauss-Legendre points per segment, >= 1.
 
         Raises:
-            InvalidInputError: neither or both Jacobians given, ``nodes < 1``.
+            InvalidInputError: both Jacobians given, ``nodes < 1``.
         """
-        if (jacobian is None) == (batch_jacobian is None):
-            raise InvalidInputError("give exactly one of jacobian= or batch_jacobian=")
+        if jacobian is not None and batch_jacobian is not None:
+            raise InvalidInputError("give at most one of jacobian= or batch_jacobian=")
+        if jacobian is None and batch_jacobian is None:
+            batch_jacobian = paper_jacobians
         if int(nodes) < 1:
             raise InvalidInputError(f"nodes must be >= 1, got {nodes!r}")
         self.nodes = int(nodes)
@@ -104,6 +146,12 @@ class JacobianTrace(_Additive):
         x, wts = np.polynomial.legendre.leggauss(self.nodes)
         self._s = 0.5 * (x + 1.0)
         self._w = 0.5 * wts
+
+    @classmethod
+    def for_problem(cls, problem: object, **kwargs: object) -> JacobianTrace:
+        """The paper's objective on a problem's states, lifted by its ``to_full`` if any."""
+        lift = getattr(problem, "to_full", None)
+        return cls(lift=lift, **kwargs)  # type: ignore[arg-type]
 
     def trace(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
         """tr(J J^T) at each row of an ``(n, d)`` array; ``(n,)`` array."""
