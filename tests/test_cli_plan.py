@@ -32,7 +32,15 @@ def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     text = capsys.readouterr().out
     assert "exact_solution" in text and "deg/s" in text
     names = {p.name for p in out.iterdir()}
-    assert names == {"plan.json", "path.csv", "path.png", "trajectory.csv", "trajectory.png"}
+    assert names == {
+        "plan.json",
+        "path.csv",
+        "path.png",
+        "trajectory.csv",
+        "trajectory.png",
+        "torques.csv",
+        "torques.png",
+    }
     assert (out / "path.png").read_bytes()[:4] == b"\x89PNG"
     header = (out / "trajectory.csv").read_text().splitlines()[0]
     assert header.startswith("t,q1,q2,q3,v1")
@@ -57,3 +65,15 @@ def test_errors_write_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 def test_fmtstar(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["plan", "--planner", "FMTstar", "--samples", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
+
+
+def test_collision_validity(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "--validity", "collision", "--samples", "100", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
+
+
+def test_ompl_planner_through_the_plugin(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("detumbler_ompl.solve")
+    assert main(["plan", "--planner", "RRTConnect", "--samples", "200", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "exact_solution" and out["planner"] == "RRTConnect"

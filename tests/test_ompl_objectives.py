@@ -7,7 +7,7 @@ import ompl.base as ob
 import pytest
 from _ompl_fixtures import DiscProblem, simple_setup
 from detumbler_ompl import CoreObjective, ompl_objective, setup_for, solve
-from detumbler_ompl.objectives import OMPLObjectiveAsCore, chain_jacobians, core_for_pdef
+from detumbler_ompl.objectives import OMPLObjectiveAsCore, core_for_pdef
 
 from detumbler.dh import DHChain
 from detumbler.errors import InvalidInputError
@@ -72,13 +72,6 @@ def test_unknown_objective_lists_the_valid_ones() -> None:
     ss = simple_setup(DiscProblem())
     with pytest.raises(InvalidInputError, match="length, jacobian-trace"):
         ompl_objective(ss.getSpaceInformation(), "energy")
-
-
-def test_chain_jacobians_equal_the_dh_chain_jacobian() -> None:
-    chain = DHChain.paper()
-    Q = np.random.default_rng(2).uniform(-np.pi, np.pi, (50, 6))
-    want = np.array([chain.jacobian(q) for q in Q])
-    np.testing.assert_allclose(chain_jacobians(chain, Q), want, rtol=0, atol=1e-12)
 
 
 def test_jacobian_trace_objective_matches_core() -> None:

@@ -27,6 +27,7 @@ _EXPORTS = {
     "Robot": "detumbler.robot",
     "load_robot": "detumbler.robot",
     "LagrangianArm": "detumbler.lagrangian",
+    "FloatingLagrangianArm": "detumbler.lagrangian_floating",
     "simulate": "detumbler.simulation",
     "SimulationResult": "detumbler.simulation",
     "DeploymentProblem": "detumbler.problem",
@@ -38,6 +39,9 @@ _EXPORTS = {
     "FMTStar": "detumbler.bifmt",
     "Trajectory": "detumbler.trajectory",
     "time_path": "detumbler.trajectory",
+    "trajectory_loads": "detumbler.loads",
+    "PathLength": "detumbler.objectives",
+    "JacobianTrace": "detumbler.objectives",
     "Viewer": "detumbler.viewer",
 }
 
