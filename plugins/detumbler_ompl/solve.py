@@ -55,7 +55,9 @@ def setup_for(
         The ``og.SimpleSetup`` with its ``SpaceInformation`` set up (no planner:
         ``ss.setup()`` would build OMPL's default one, drawing from OMPL's RNG);
         its ``getStateValidityChecker()`` is a
-        :class:`BatchStateValidityChecker` around ``problem.is_valid``.
+        :class:`BatchStateValidityChecker` around ``problem.is_valid`` (and
+        ``problem.is_valid_state(q) -> bool``, a scalar twin for OMPL's
+        per-state calls, when the problem has one).
     """
     lower = as_vector("problem.lower", problem.lower)
     upper = as_vector("problem.upper", problem.upper, lower.shape[0])
@@ -68,7 +70,8 @@ def setup_for(
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     si = ss.getSpaceInformation()
-    ss.setStateValidityChecker(BatchStateValidityChecker(si, problem.is_valid))
+    state_valid = getattr(problem, "is_valid_state", None)
+    ss.setStateValidityChecker(BatchStateValidityChecker(si, problem.is_valid, state_valid))
     if resolution is None:
         resolution = getattr(problem, "resolution", None)
     if resolution is not None:

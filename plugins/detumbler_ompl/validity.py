@@ -27,29 +27,46 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         si: the ``ob.SpaceInformation`` of a ``RealVectorStateSpace``.
         is_valid: batch validity, ``(n, d)`` array -> ``(n,)`` bool array,
             for example ``DeploymentProblem.is_valid``.
+        state_valid: optional scalar twin of ``is_valid`` for OMPL's
+            per-state calls, ``list of d floats -> bool``. A batch function
+            called on one row pays numpy's per-call overhead (about 30 us for
+            ``DeploymentProblem.is_valid`` with analytic validity, against
+            0.4 us for the C++ -> Python call itself); give this when the
+            validity is cheap, so that OMPL's planners are not slowed by it.
+            It must agree with ``is_valid`` on every state.
 
     Attributes:
         dim: state dimension ``d``.
         state_checks: number of states checked so far, both paths together.
     """
 
-    def __init__(self, si: Any, is_valid: BatchValidity) -> None:
+    def __init__(
+        self,
+        si: Any,
+        is_valid: BatchValidity,
+        state_valid: Callable[[list[float]], bool] | None = None,
+    ) -> None:
         super().__init__(si)
         if not callable(is_valid):
             raise InvalidInputError(
                 f"is_valid must be a callable (n, d) array -> (n,) bools, got {is_valid!r}"
             )
+        if state_valid is not None and not callable(state_valid):
+            raise InvalidInputError(f"state_valid must be a callable or None, got {state_valid!r}")
         self._is_valid = is_valid
+        self._state_valid = state_valid
         self.dim = int(si.getStateDimension())
         self.state_checks = 0
         self._row = np.empty((1, self.dim))
 
     def isValid(self, state: Any) -> bool:  # noqa: N802 - OMPL's name
         """Validity of one OMPL state (called from C++)."""
+        self.state_checks += 1
+        if self._state_valid is not None:
+            return bool(self._state_valid([state[i] for i in range(self.dim)]))
         row = self._row
         for i in range(self.dim):
             row[0, i] = state[i]
-        self.state_checks += 1
         return bool(self._is_valid(row)[0])
 
     def is_valid_batch(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:

@@ -10,6 +10,7 @@ design (:mod:`detumbler_ompl.bench.ur5`).
 from __future__ import annotations
 
 import importlib
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -60,6 +61,8 @@ class Query:
         self.optimum = optimum
         if hasattr(base, "resolution"):
             self.resolution = float(base.resolution)
+        if getattr(base, "validity", None) == "analytic":
+            self.is_valid_state = _analytic_state_check(base)
 
     def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each row of an ``(n, d)`` array (the base problem's)."""
@@ -68,6 +71,29 @@ class Query:
     def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of the segments ``A[i] -> B[i]`` (the base problem's)."""
         return np.asarray(self.base.motions_valid(A, B), dtype=bool)
+
+
+def _analytic_state_check(base: Any) -> Callable[[list[float]], bool]:
+    """Scalar twin of ``DeploymentProblem.is_valid`` with analytic validity.
+
+    The box bounds and ``0 <= q2 + q3 <= pi`` (eqs. 27-29), each with the
+    problem's tolerance, in plain Python: OMPL's planners check states one at
+    a time, and the batch function costs about 30 us per one-row call.
+    """
+    lo = [float(x) - base.tolerance for x in base.lower]
+    hi = [float(x) + base.tolerance for x in base.upper]
+    s_lo, s_hi = -base.tolerance, math.pi + base.tolerance
+
+    def valid(q: list[float]) -> bool:
+        q1, q2, q3 = q
+        return (
+            lo[0] <= q1 <= hi[0]
+            and lo[1] <= q2 <= hi[1]
+            and lo[2] <= q3 <= hi[2]
+            and s_lo <= q2 + q3 <= s_hi
+        )
+
+    return valid
 
 
 @dataclass(frozen=True)
@@ -185,8 +211,30 @@ def _deck_random(n: int, seed: int) -> list[Query]:
     return random_queries(p, n, seed, blocked=True)
 
 
+#: Collision pair left out of ``arm6``: the brush's base sits at the wrist
+#: centre inside joint 5's housing (d6 = 0), so the two overlap whenever q5 is
+#: off pi/2. The committed SRDF keeps the pair, which leaves 0.9 % of the
+#: free-wrist box valid (37 % without it); it should be disabled there, as
+#: MoveIt's setup assistant disables always-touching pairs.
+ARM6_DISABLED_PAIR = ("link_4_0", "brush_0")
+
+
+def arm6_robot() -> Any:
+    """Our robot with :data:`ARM6_DISABLED_PAIR` removed from its collision pairs."""
+    import pinocchio as pin
+
+    from detumbler.robot import load_robot
+
+    robot = load_robot()
+    names = [g.name for g in robot.collision_model.geometryObjects]
+    a, b = (names.index(n) for n in ARM6_DISABLED_PAIR)
+    robot.collision_model.removeCollisionPair(pin.CollisionPair(a, b))
+    return robot
+
+
 def _arm6(n: int, seed: int) -> list[Query]:
-    return random_queries(_deployment(validity="collision", wrist="free"), n, seed)
+    base = _deployment(validity="collision", wrist="free", robot=arm6_robot())
+    return random_queries(base, n, seed)
 
 
 def _ur5(n: int, seed: int) -> list[Query]:
@@ -200,14 +248,23 @@ _QUICK = {"queries": 1, "runs": 2, "time_limit": 0.05, "samples": 200}
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
     for e in (
-        Experiment("paper", "paper query, analytic validity (eqs. 27-29)", _paper, 1, 0, 50),
+        Experiment("paper", "paper query, analytic validity (eqs. 27-29)", _paper, 1, 0, 50, 0.5),
         Experiment(
-            "paper-random", "20 random queries, analytic validity", _paper_random, 20, 1, 10, 0.25
+            "paper-random",
+            "20 random queries, analytic validity",
+            _paper_random,
+            20,
+            1,
+            10,
+            0.25,
+            quick={"queries": 3},
         ),
-        Experiment("deck-obstacle", "paper query, coal + deck mast", _deck, 1, 2, 20),
-        Experiment("deck-random", "20 blocked queries, coal + deck mast", _deck_random, 20, 3, 5),
-        Experiment("arm6", "6-DoF arm, wrist free, coal", _arm6, 10, 4, 5, 2.0),
-        Experiment("ur5", "example-robot-data UR5, SRDF pairs + pillar", _ur5, 10, 5, 5, 2.0),
+        Experiment("deck-obstacle", "paper query, coal + deck mast", _deck, 1, 2, 20, 2.0),
+        Experiment(
+            "deck-random", "20 blocked queries, coal + deck mast", _deck_random, 20, 3, 5, 1.0
+        ),
+        Experiment("arm6", "6-DoF arm, wrist free, coal", _arm6, 5, 4, 2, 10.0),
+        Experiment("ur5", "example-robot-data UR5, SRDF pairs + pillar", _ur5, 5, 5, 2, 10.0),
     )
 }
 

@@ -57,16 +57,22 @@ def make_jobs(
     out: Path,
     planners: Sequence[tuple[str, str, dict[str, Any]]],
     quick: bool,
+    chunk: int = 1,
 ) -> list[dict[str, Any]]:
-    """One job spec per query and planner configuration."""
+    """Job specs: per planner configuration, the queries in chunks of ``chunk``.
+
+    A worker process costs about a second to start (imports, problem
+    building), so a job runs one planner on several queries.
+    """
     jobs = []
-    for q in range(exp.queries):
-        for label, name, settings in planners:
+    for label, name, settings in planners:
+        for first in range(0, exp.queries, chunk):
+            queries = list(range(first, min(first + chunk, exp.queries)))
             jobs.append(
                 {
                     "experiment": exp.name,
                     "quick": quick,
-                    "query": q,
+                    "queries": queries,
                     "label": label,
                     "planner": name,
                     "settings": settings,
@@ -74,15 +80,21 @@ def make_jobs(
                     "run_offset": 0,
                     "time_limit": exp.time_limit,
                     "samples": exp.samples,
-                    "overrides": {"runs": exp.runs},
-                    "log": str(out / "jobs" / f"q{q:02d}-{label}-r0.log"),
+                    "logs": [str(out / "jobs" / f"q{q:02d}-{label}-r0.log") for q in queries],
                 }
             )
     return jobs
 
 
+def _per_query(spec: dict[str, Any]) -> list[dict[str, Any]]:
+    """A finished job as one record per query (what merging and progress read)."""
+    return [
+        dict(spec, query=q, log=log) for q, log in zip(spec["queries"], spec["logs"], strict=True)
+    ]
+
+
 def _run_worker(spec: dict[str, Any], timeout: float) -> int:
-    path = Path(spec["log"] + ".spec.json")
+    path = Path(spec["logs"][0] + ".spec.json")
     path.write_text(json.dumps(spec))
     cmd = [sys.executable, "-m", "detumbler_ompl.bench.worker", str(path)]
     try:
@@ -148,15 +160,16 @@ def run_experiment(
     if root.exists():
         shutil.rmtree(root)
     (root / "jobs").mkdir(parents=True)
-    pending = make_jobs(exp, root, configs, quick)
+    # Enough jobs per planner to keep `jobs` workers busy, few enough to start cheaply.
+    chunk = max(1, -(-exp.queries // (2 * jobs)))
+    pending = make_jobs(exp, root, configs, quick, chunk)
     for spec in pending:
-        spec["overrides"] = {}
         if crash_at and spec["label"] in crash_at:
             spec["crash_at"] = crash_at[spec["label"]]
     crashes: dict[tuple[int, str], int] = {}
     done: list[dict[str, Any]] = []
     worker_crashes: dict[str, int] = {}
-    timeout = 60.0 + 3.0 * exp.runs * exp.time_limit
+    timeout = 60.0 + 3.0 * chunk * exp.runs * exp.time_limit
     total = len(pending)
     finished = 0
     _bar(stream, finished, total, exp.name)
@@ -166,19 +179,21 @@ def run_experiment(
             for fut in as_completed(list(futures)):
                 spec = futures.pop(fut)
                 code = fut.result()
-                if code == 0 and Path(spec["log"]).exists():
-                    done.append(spec)
-                elif spec["runs"] > 1:
+                if code == 0 and all(Path(log).exists() for log in spec["logs"]):
+                    done += _per_query(spec)
+                elif spec["runs"] > 1 or len(spec["queries"]) > 1:
                     worker_crashes[spec["label"]] = worker_crashes.get(spec["label"], 0) + 1
-                    # Rerun one run per process so that only crashing runs are lost.
-                    total += spec["runs"] - 1
-                    for k in range(spec["runs"]):
-                        single = dict(spec, runs=1, run_offset=spec["run_offset"] + k)
-                        single["log"] = spec["log"].replace("-r0.log", f"-r{k}.log")
-                        futures[pool.submit(_run_worker, single, timeout)] = single
+                    # Rerun one query and run per process so that only crashing runs are lost.
+                    total += spec["runs"] * len(spec["queries"]) - 1
+                    for q, log in zip(spec["queries"], spec["logs"], strict=True):
+                        for k in range(spec["runs"]):
+                            single = dict(spec, queries=[q], runs=1)
+                            single["run_offset"] = spec["run_offset"] + k
+                            single["logs"] = [log.replace("-r0.log", f"-r{k}.log")]
+                            futures[pool.submit(_run_worker, single, timeout)] = single
                     continue
                 else:
-                    key = (spec["query"], spec["label"])
+                    key = (spec["queries"][0], spec["label"])
                     crashes[key] = crashes.get(key, 0) + 1
                 finished += 1
                 _bar(stream, finished, total, exp.name)

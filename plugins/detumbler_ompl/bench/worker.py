@@ -1,4 +1,4 @@
-"""One benchmark job in its own process: one query, one planner, some runs.
+"""One benchmark job in its own process: one planner, some queries, some runs.
 
 ``python -m detumbler_ompl.bench.worker SPEC.json`` runs ``ompl.tools.Benchmark``
 and writes the OMPL log named in the spec plus a JSON side file with our
@@ -18,7 +18,14 @@ from typing import Any
 
 
 def run_job(spec: dict[str, Any]) -> None:
-    """Run the job described by ``spec`` (see :func:`runner.make_jobs`)."""
+    """Run the job described by ``spec`` (see :func:`runner.make_jobs`).
+
+    One planner on the queries ``spec["queries"]`` in turn, ``spec["runs"]``
+    runs each, one ``ompl.tools.Benchmark`` per query writing the log
+    ``spec["logs"][i]``. OMPL's RNG is reseeded from each query's identity
+    and our planners' seeds derive from it too, so a query's runs do not
+    depend on which job, or which other queries, it shares a process with.
+    """
     import ompl.tools as ot
     import ompl.util as ou
 
@@ -27,19 +34,32 @@ def run_job(spec: dict[str, Any]) -> None:
     from detumbler_ompl.solve import setup_for
 
     ou.setLogLevel(ou.LOG_NONE)
-    # Every job seeds OMPL's RNG from its identity: serial and --jobs agree.
-    ident = f"{spec['experiment']}/{spec['query']}/{spec['label']}/{spec['run_offset']}"
-    ou.RNG.setSeed(zlib.crc32(ident.encode()) % 2**31 + 1)
     exp = experiments.get(spec["experiment"], quick=spec["quick"])
-    query = exp.build(exp.queries, exp.seed)[spec["query"]]
-    ss = setup_for(query)
-    si = ss.getSpaceInformation()
-    planner = make_planner(spec["planner"], si, samples=spec["samples"], **spec.get("settings", {}))
-    planner.setName(spec["label"])
-    bench = ot.Benchmark(ss, f"{spec['experiment']}-q{spec['query']:02d}")
+    queries = exp.build(exp.queries, exp.seed)
+    warm = False
+    for q, log in zip(spec["queries"], spec["logs"], strict=True):
+        ident = f"{spec['experiment']}/{q}/{spec['label']}/{spec['run_offset']}"
+        ou.RNG.setSeed(zlib.crc32(ident.encode()) % 2**31 + 1)
+        ss = setup_for(queries[q])
+        si = ss.getSpaceInformation()
+        settings = spec.get("settings", {})
+        planner = make_planner(spec["planner"], si, samples=spec["samples"], **settings)
+        planner.setName(spec["label"])
+        if hasattr(planner, "last_result") and not warm:
+            # Load our compiled kernels (numba's on-disk cache) before the
+            # timed runs, as OMPL's planners are compiled ahead of time.
+            from detumbler.bifmt import warm_up
+
+            warm_up()
+            warm = True
+        _benchmark(ot, ss, planner, spec, q, log)
+
+
+def _benchmark(ot: Any, ss: Any, planner: Any, spec: dict[str, Any], q: int, log: str) -> None:
+    bench = ot.Benchmark(ss, f"{spec['experiment']}-q{q:02d}")
     bench.addPlanner(planner)
     records: list[list[float | None]] = []
-    base_seed = 1000 * spec["query"] + spec["run_offset"]
+    base_seed = 1000 * q + spec["run_offset"]
 
     def pre(p: Any) -> None:
         if spec.get("crash_at") == spec["run_offset"] + len(records):
@@ -65,8 +85,8 @@ def run_job(spec: dict[str, Any]) -> None:
     request.saveConsoleOutput = False
     request.simplify = False
     bench.benchmark(request)
-    bench.saveResultsToFile(spec["log"])
-    Path(spec["log"] + ".json").write_text(json.dumps({"runs": records}))
+    bench.saveResultsToFile(log)
+    Path(log + ".json").write_text(json.dumps({"runs": records}))
 
 
 def main() -> None:
