@@ -73,3 +73,52 @@ def test_unknown_experiment_and_planner_are_rejected(tmp_path: Path) -> None:
         run_experiment("moon", out=tmp_path)
     with pytest.raises(InvalidInputError, match="unknown planner"):
         run_experiment("ur5", quick=True, out=tmp_path, planners=["Dijkstra"])
+
+
+def _results(db: Path) -> dict[tuple[str, str, int], tuple[int, float | None]]:
+    """(query, planner, run) -> (solved, solution length), runs in log order."""
+    con = sqlite3.connect(db)
+    try:
+        rows = con.execute(
+            "SELECT e.name, p.name, runs.solved, runs.solution_length FROM runs"
+            " JOIN experiments e ON runs.experimentid = e.id"
+            " JOIN plannerConfigs p ON runs.plannerid = p.id ORDER BY runs.id"
+        ).fetchall()
+    finally:
+        con.close()
+    out: dict[tuple[str, str, int], tuple[int, float | None]] = {}
+    seen: dict[tuple[str, str], int] = {}
+    for exp, planner, solved, length in rows:
+        k = seen.get((exp, planner), 0)
+        seen[(exp, planner)] = k + 1
+        out[(exp, planner, k)] = (solved, length)
+    return out
+
+
+def test_jobs_give_the_same_results_as_serial(tmp_path: Path) -> None:
+    # Deterministic planners only (anytime planners' answers depend on timing);
+    # serially the 3 quick queries run in jobs of 2, with jobs=3 one per job.
+    planners = ["BiFMTstar", "BFMT"]
+    serial = run_experiment(
+        "paper-random", quick=True, out=tmp_path / "serial", jobs=1, planners=planners
+    )
+    parallel = run_experiment(
+        "paper-random", quick=True, out=tmp_path / "jobs", jobs=3, planners=planners
+    )
+    a, b = _results(serial.database), _results(parallel.database)
+    assert len(a) == 3 * 2 * len(planners)  # 3 queries x 2 runs in quick mode
+    assert a == b
+
+
+def test_quick_cli_writes_only_into_out(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from detumbler.cli.main import main
+
+    work = tmp_path / "cwd"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    code = main(["benchmark", "paper", "--quick", "--out", str(tmp_path / "out"),
+                 "--planners", "BiFMTstar", "BFMT"])  # fmt: skip
+    assert code == 0
+    assert list(work.iterdir()) == []  # no .console or other stray files in the cwd
+    root = tmp_path / "out" / "paper"
+    assert (root / "paper.db").exists() and (root / "results.md").exists()

@@ -1,0 +1,291 @@
+"""Sweep N for the FMT family: the paper's "2^(d-1) times faster" claim, measured.
+
+Usage::
+
+    python benchmarks/sweep.py [--out benchmarks/results/sweep] [--max-n 64000]
+        [--seeds 3] [--time-limit 120] [--dims 3 6]
+
+Two problems, both with analytic validity so that 64000 samples finish here:
+
+* d = 3: the paper's query on the constrained subspace (eqs. 27-29);
+* d = 6: the unit box [0, 1]^6 minus a ball of radius 0.35 at its centre,
+  from (0.1, ..., 0.1) to (0.9, ..., 0.9): the straight segment is blocked.
+
+For each N: our BiFMTStar against our FMTStar on identical samples (same
+seed, same Halton set, same k-nearest graph), and OMPL's BFMT against FMT
+(FMT with ``heuristics`` on, BFMT's default, so that the two differ by the
+second tree only; both k-nearest, OMPL's default). OMPL's planners call a
+plain-Python per-state validity function, ours the numpy batch one; both
+check the same set. OMPL runs through ``planner.solve(timedPlannerTerminationCondition)``.
+Writes ``results.md``, ``sweep.json`` and ``time.png``, ``cost.png``, ``ratio.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from detumbler.bifmt import BiFMTStar, FMTStar, warm_up
+from detumbler.problem import DeploymentProblem, segments_valid
+
+SIZES = (250, 500, 1000, 2000, 4000, 8000, 16000, 32000, 64000)
+
+
+class BallProblem:
+    """[0, 1]^6 minus a ball at the centre (PlanningProblem), corner to corner."""
+
+    def __init__(self, d: int = 6, radius: float = 0.35, resolution: float = 0.01) -> None:
+        self.lower, self.upper = np.zeros(d), np.ones(d)
+        self.start, self.goal = np.full(d, 0.1), np.full(d, 0.9)
+        self.centre = np.full(d, 0.5)
+        self.radius = radius
+        self.resolution = resolution
+        dist = float(np.linalg.norm(self.goal - self.start))
+        # Around the ball: two tangent segments and the arc between them.
+        h = float(np.linalg.norm(self.start - self.centre))
+        t = math.sqrt(h * h - radius * radius)
+        self.optimum = 2 * t + radius * (math.pi - 2 * math.acos(radius / h))
+        assert self.optimum > dist
+
+    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+        Q = np.asarray(Q, dtype=float)
+        inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
+        return inside & (np.sum((Q - self.centre) ** 2, axis=1) > self.radius**2)
+
+    def is_valid_state(self, q: list[float]) -> bool:
+        r2 = 0.0
+        for x in q:
+            if not 0.0 <= x <= 1.0:
+                return False
+            r2 += (x - 0.5) * (x - 0.5)
+        return r2 > self.radius * self.radius
+
+    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        return segments_valid(self.is_valid, A, B, self.resolution)
+
+
+def paper_problem() -> Any:
+    problem = DeploymentProblem.paper()
+    tol = problem.tolerance
+    pi = math.pi
+
+    def valid(q: list[float]) -> bool:
+        q1, q2, q3 = q
+        return (
+            -pi - tol <= q1 <= pi + tol
+            and -tol <= q2 <= pi + tol
+            and -pi - tol <= q3 <= pi + tol
+            and -tol <= q2 + q3 <= pi + tol
+        )
+
+    problem.is_valid_state = valid  # type: ignore[attr-defined]
+    problem.optimum = math.pi * math.sqrt(21) / 4  # type: ignore[attr-defined]
+    return problem
+
+
+def ours(cls: type[BiFMTStar], problem: Any, n: int, seed: int, limit: float) -> dict[str, Any]:
+    deadline = time.perf_counter() + limit
+    r = cls(samples=n, seed=seed).plan(problem, lambda: time.perf_counter() > deadline)
+    return {
+        "solved": r.solved,
+        "time": r.stats.seconds,
+        "cost": r.cost if r.solved else None,
+        "expansions": r.stats.iterations,
+        "edge_checks": r.stats.collision_checks,
+    }
+
+
+def ompl_runner(problem: Any) -> Any:
+    import ompl.base as ob
+    import ompl.geometric as og
+    import ompl.util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    d = problem.lower.shape[0]
+    space = ob.RealVectorStateSpace(d)
+    bounds = ob.RealVectorBounds(d)
+    for i in range(d):
+        bounds.setLow(i, float(problem.lower[i]))
+        bounds.setHigh(i, float(problem.upper[i]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    check = problem.is_valid_state
+    si.setStateValidityChecker(lambda s: check([s[i] for i in range(d)]))
+    extent = float(np.linalg.norm(problem.upper - problem.lower))
+    si.setStateValidityCheckingResolution(problem.resolution / extent)
+    si.setup()
+
+    def run(name: str, n: int, seed: int, limit: float) -> dict[str, Any]:
+        ou.RNG.setSeed(seed + 1)
+        pdef = ob.ProblemDefinition(si)
+        start, goal = space.allocState(), space.allocState()
+        for i in range(d):
+            start[i], goal[i] = float(problem.start[i]), float(problem.goal[i])
+        pdef.setStartAndGoalStates(start, goal)
+        pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+        planner = og.FMT(si) if name == "FMT" else og.BFMT(si)
+        planner.setNumSamples(n)
+        if name == "FMT":
+            planner.setHeuristics(True)
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        t0 = time.perf_counter()
+        status = planner.solve(ob.timedPlannerTerminationCondition(limit))
+        dt = time.perf_counter() - t0
+        solved = pdef.hasExactSolution() and status == ob.PlannerStatus.EXACT_SOLUTION
+        cost = pdef.getSolutionPath().length() if solved else None
+        return {"solved": solved, "time": dt, "cost": cost}
+
+    return run
+
+
+def sweep(problem: Any, sizes: list[int], seeds: int, limit: float, log: Any) -> dict[str, Any]:
+    run_ompl = ompl_runner(problem)
+    out: dict[str, Any] = {}
+    for n in sizes:
+        row: dict[str, list[dict[str, Any]]] = {}
+        k = seeds if n <= 16000 else 1
+        for seed in range(k):
+            # Interleaved per seed so that load on the shared machine hits all alike.
+            row.setdefault("BiFMTstar", []).append(ours(BiFMTStar, problem, n, seed, limit))
+            row.setdefault("FMTstar", []).append(ours(FMTStar, problem, n, seed, limit))
+            row.setdefault("BFMT", []).append(run_ompl("BFMT", n, seed, limit))
+            row.setdefault("FMT", []).append(run_ompl("FMT", n, seed, limit))
+        out[str(n)] = row
+        log(n, {p: _median(r, "time") for p, r in row.items()})
+    return out
+
+
+def _median(runs: list[dict[str, Any]], key: str) -> float:
+    values = [r[key] for r in runs if r["solved"] and r[key] is not None]
+    return statistics.median(values) if values else math.nan
+
+
+def _ratio(row: dict[str, list[dict[str, Any]]], key: str) -> float:
+    return _median(row["FMTstar"], key) / _median(row["BiFMTstar"], key)
+
+
+def table(name: str, d: int, data: dict[str, Any], optimum: float) -> str:
+    claim = 2 ** (d - 1)
+    lines = [
+        f"### {name} (d = {d}; paper's claim: Bi-FMT* {claim}x faster than FMT*)",
+        "",
+        "| N | runs | BiFMTstar ms | FMTstar ms | FMTstar / BiFMTstar | expansions FMTstar /"
+        " BiFMTstar | BFMT ms | FMT ms | FMT / BFMT | cost BiFMTstar | cost FMTstar | cost BFMT |"
+        " cost FMT |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for n, row in data.items():
+        t = {p: _median(r, "time") * 1e3 for p, r in row.items()}
+        c = {p: _median(r, "cost") / optimum for p, r in row.items()}
+        ok = {p: sum(x["solved"] for x in r) for p, r in row.items()}
+        runs = len(row["BiFMTstar"])
+
+        def ms(p: str, t: dict[str, float] = t, ok: dict[str, int] = ok, runs: int = runs) -> str:
+            return f"{t[p]:.1f}" + ("" if ok[p] == runs else f" ({ok[p]}/{runs} solved)")
+
+        lines.append(
+            f"| {n} | {runs} | {ms('BiFMTstar')} | {ms('FMTstar')} |"
+            f" {t['FMTstar'] / t['BiFMTstar']:.2f} | {_ratio(row, 'expansions'):.2f} |"
+            f" {ms('BFMT')} | {ms('FMT')} |"
+            f" {t['FMT'] / t['BFMT']:.2f} | {c['BiFMTstar']:.4f} | {c['FMTstar']:.4f} |"
+            f" {c['BFMT']:.4f} | {c['FMT']:.4f} |"
+        )
+    lines.append("")
+    lines.append("Costs are medians divided by the optimum (analytic).")
+    return "\n".join(lines) + "\n"
+
+
+def plots(results: dict[str, Any], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    for key, fname, ylabel in (
+        ("time", "time.png", "median time [s]"),
+        ("cost", "cost.png", "median cost / optimum"),
+    ):
+        fig, axes = plt.subplots(1, len(results), figsize=(6 * len(results), 4))
+        for ax, (name, entry) in zip(np.atleast_1d(axes), results.items(), strict=True):
+            sizes = [int(n) for n in entry["data"]]
+            for planner in ("BiFMTstar", "FMTstar", "BFMT", "FMT"):
+                ys = [_median(entry["data"][str(n)][planner], key) for n in sizes]
+                if key == "cost":
+                    ys = [y / entry["optimum"] for y in ys]
+                ax.plot(sizes, ys, marker="o", label=planner)
+            ax.set_xscale("log")
+            if key == "time":
+                ax.set_yscale("log")
+            ax.set_xlabel("N (samples)")
+            ax.set_ylabel(ylabel)
+            ax.set_title(f"{name}, d = {entry['d']}")
+            ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / fname, dpi=100)
+        plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for entry in results.values():
+        sizes = [int(n) for n in entry["data"]]
+        rows = [entry["data"][str(n)] for n in sizes]
+        ours_r = [_median(r["FMTstar"], "time") / _median(r["BiFMTstar"], "time") for r in rows]
+        ompl_r = [_median(r["FMT"], "time") / _median(r["BFMT"], "time") for r in rows]
+        line = ax.plot(sizes, ours_r, marker="o", label=f"FMTstar / BiFMTstar, d = {entry['d']}")
+        ax.plot(sizes, ompl_r, marker="s", ls="--", color=line[0].get_color(),
+                label=f"OMPL FMT / BFMT, d = {entry['d']}")  # fmt: skip
+        ax.axhline(2 ** (entry["d"] - 1), color=line[0].get_color(), ls=":", lw=1)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("N (samples)")
+    ax.set_ylabel("speed-up of the bidirectional planner")
+    ax.set_title("measured speed-up; dotted: paper's 2^(d-1)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "ratio.png", dpi=100)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="benchmarks/results/sweep")
+    parser.add_argument("--max-n", type=int, default=64000)
+    parser.add_argument("--seeds", type=int, default=3, help="seeds per N (1 above N = 16000)")
+    parser.add_argument("--time-limit", type=float, default=120.0, help="per run [s]")
+    parser.add_argument("--dims", type=int, nargs="+", default=[3, 6])
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    warm_up()
+    sizes = [n for n in SIZES if n <= args.max_n]
+    problems = {3: ("paper query", paper_problem()), 6: ("6-D box minus a ball", BallProblem())}
+    results: dict[str, Any] = {}
+    t0 = time.perf_counter()
+    for d in args.dims:
+        name, problem = problems[d]
+        data = sweep(
+            problem,
+            sizes,
+            args.seeds,
+            args.time_limit,
+            lambda n, t, d=d: print(d, n, t, flush=True),
+        )
+        results[name] = {"d": d, "optimum": problem.optimum, "data": data}
+    (out / "sweep.json").write_text(json.dumps(results, indent=1))
+    text = "".join(
+        table(name, e["d"], e["data"], e["optimum"]) + "\n" for name, e in results.items()
+    )
+    text += f"Wall time of the sweep: {time.perf_counter() - t0:.0f} s.\n"
+    (out / "results.md").write_text(text)
+    plots(results, out)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
