@@ -81,3 +81,13 @@ def test_arm6_has_a_usable_valid_set_and_valid_queries() -> None:
     assert q.is_valid(Q).mean() > 0.2  # 0.9 % with the always-touching pair kept
     for q in queries:
         assert q.is_valid(np.vstack([q.start, q.goal])).all()
+
+
+@pytest.mark.parametrize("name", ["deck-obstacle", "arm6", "ur5"])
+def test_collision_state_twin_agrees_with_the_batch_validity(name: str) -> None:
+    exp = experiments.get(name)
+    q = exp.build(exp.queries, exp.seed)[0]
+    Q = np.random.default_rng(3).uniform(q.lower - 0.1, q.upper + 0.1, (150, q.lower.shape[0]))
+    want = q.is_valid(Q)
+    assert 0 < want.sum() < len(want)
+    np.testing.assert_array_equal([q.is_valid_state(list(x)) for x in Q], want)

@@ -44,6 +44,9 @@ class Query:
         base: the problem giving validity, bounds and resolution.
         start, goal: ``(d,)`` configurations [rad].
         optimum: best known cost of this query (``None`` if unknown).
+        state_valid: scalar twin of ``base.is_valid`` for OMPL's per-state
+            calls (``is_valid_state``); by default the analytic one for
+            analytic validity, else ``base.is_valid_state`` if it exists.
     """
 
     def __init__(
@@ -52,6 +55,7 @@ class Query:
         start: NDArray[np.float64],
         goal: NDArray[np.float64],
         optimum: float | None = None,
+        state_valid: Callable[[list[float]], bool] | None = None,
     ) -> None:
         self.base = base
         self.start = np.asarray(start, dtype=float)
@@ -61,8 +65,12 @@ class Query:
         self.optimum = optimum
         if hasattr(base, "resolution"):
             self.resolution = float(base.resolution)
-        if getattr(base, "validity", None) == "analytic":
-            self.is_valid_state = _analytic_state_check(base)
+        if state_valid is None and getattr(base, "validity", None) == "analytic":
+            state_valid = _analytic_state_check(base)
+        if state_valid is None:
+            state_valid = getattr(base, "is_valid_state", None)
+        if state_valid is not None:
+            self.is_valid_state = state_valid
 
     def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each row of an ``(n, d)`` array (the base problem's)."""
@@ -92,6 +100,35 @@ def _analytic_state_check(base: Any) -> Callable[[list[float]], bool]:
             and lo[2] <= q3 <= hi[2]
             and s_lo <= q2 + q3 <= s_hi
         )
+
+    return valid
+
+
+def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]], bool]:
+    """Scalar twin of ``DeploymentProblem.is_valid`` with collision validity.
+
+    A :class:`detumbler.collision.CollisionChecker` on the same robot and
+    obstacles, called on one configuration: the batch function costs about
+    three times the coal query itself per one-row call, which would slow
+    OMPL's per-state checks and not ours.
+
+    Args:
+        base: a ``DeploymentProblem`` with ``validity="collision"``.
+        robot: the robot ``base`` was built with (``None``: ``load_robot()``).
+    """
+    from detumbler.collision import CollisionChecker
+
+    checker = CollisionChecker(robot, obstacles=base.obstacles)
+    lo = [float(x) - base.tolerance for x in base.lower]
+    hi = [float(x) + base.tolerance for x in base.upper]
+    wrist = [] if base.dim == 6 else [0.0, math.pi / 2, 0.0]  # eq. (26)
+    bounds = list(zip(lo, hi, strict=True))
+
+    def valid(q: list[float]) -> bool:
+        for x, (a, b) in zip(q, bounds, strict=True):
+            if not a <= x <= b:
+                return False
+        return not checker.in_collision(list(q) + wrist)
 
     return valid
 
@@ -135,7 +172,12 @@ def _deployment(**kwargs: Any) -> Any:
 
 
 def random_queries(
-    base: Any, n: int, seed: int, blocked: bool = False, min_dist: float = 1.0
+    base: Any,
+    n: int,
+    seed: int,
+    blocked: bool = False,
+    min_dist: float = 1.0,
+    state_valid: Callable[[list[float]], bool] | None = None,
 ) -> list[Query]:
     """``n`` seeded random valid start/goal pairs of ``base``.
 
@@ -145,6 +187,7 @@ def random_queries(
         seed: generator seed.
         blocked: keep only pairs whose straight segment is invalid.
         min_dist: smallest start-goal distance [rad].
+        state_valid: scalar validity twin handed to every :class:`Query`.
 
     Raises:
         PlanningError: not enough pairs found in 200 000 draws.
@@ -163,7 +206,7 @@ def random_queries(
                 continue
             # Without obstacles in the way the straight segment is optimal.
             opt = float(np.linalg.norm(b - a)) if straight else None
-            out.append(Query(base, a, b, opt))
+            out.append(Query(base, a, b, opt, state_valid))
             if len(out) == n:
                 return out
     raise PlanningError(f"found only {len(out)} of {n} random queries")
@@ -203,12 +246,12 @@ def _paper_random(n: int, seed: int) -> list[Query]:
 
 def _deck(n: int, seed: int) -> list[Query]:
     p = _deployment(validity="collision", obstacles=deck_obstacles())
-    return [Query(p, p.start, p.goal)]
+    return [Query(p, p.start, p.goal, state_valid=collision_state_check(p))]
 
 
 def _deck_random(n: int, seed: int) -> list[Query]:
     p = _deployment(validity="collision", obstacles=deck_obstacles())
-    return random_queries(p, n, seed, blocked=True)
+    return random_queries(p, n, seed, blocked=True, state_valid=collision_state_check(p))
 
 
 #: Collision pair left out of ``arm6``: the brush's base sits at the wrist
@@ -233,8 +276,9 @@ def arm6_robot() -> Any:
 
 
 def _arm6(n: int, seed: int) -> list[Query]:
-    base = _deployment(validity="collision", wrist="free", robot=arm6_robot())
-    return random_queries(base, n, seed)
+    robot = arm6_robot()
+    base = _deployment(validity="collision", wrist="free", robot=robot)
+    return random_queries(base, n, seed, state_valid=collision_state_check(base, robot))
 
 
 def _ur5(n: int, seed: int) -> list[Query]:

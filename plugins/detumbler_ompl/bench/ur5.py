@@ -79,15 +79,25 @@ class UR5Problem:
         self.resolution = 0.05
 
     def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Collision-free rows of an ``(n, 6)`` array; ``(n,)`` bools."""
+        """Rows of an ``(n, 6)`` array within the bounds and collision-free; ``(n,)`` bools."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         pin = self._pin
-        out = np.empty(Q.shape[0], dtype=bool)
+        out = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
         for i, q in enumerate(Q):
-            out[i] = not pin.computeCollisions(
-                self.model, self.data, self.geom, self.gdata, q, True
-            )
+            if out[i]:
+                out[i] = not pin.computeCollisions(
+                    self.model, self.data, self.geom, self.gdata, q, True
+                )
         return out
+
+    def is_valid_state(self, q: list[float]) -> bool:
+        """Collision-free and within the bounds: one configuration, for OMPL's per-state calls."""
+        if not all(lo <= x <= hi for x, lo, hi in zip(q, self.lower, self.upper, strict=True)):
+            return False
+        qv = np.array(q, dtype=float)
+        return not self._pin.computeCollisions(
+            self.model, self.data, self.geom, self.gdata, qv, True
+        )
 
     def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Segments checked every ``resolution`` rad; ``(m,)`` bools."""
