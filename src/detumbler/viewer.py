@@ -1,0 +1,415 @@
+"""meshcat viewer: the robot, its deployment motion and the planner's trees.
+
+:class:`Viewer` draws the URDF's visual geometry (platform, panels, arm,
+brush) with meshcat and keeps the scene in-process
+(:class:`~detumbler.viewer_page.SceneRecorder`), so :meth:`Viewer.save_html`
+writes one self-contained page with no server. ``Viewer(live=True)`` also
+starts meshcat's local server (127.0.0.1) and mirrors every command to it.
+
+The scene's top-level paths are its layers, each a switch in meshcat's
+"Scene" controls: ``robot``, ``start_pose`` and ``goal_pose`` (translucent
+ghosts), ``tip_path`` (the brush tip's path), ``obstacles``, ``trees``
+(Bi-FMT* tree edges between brush-tip positions) and ``samples`` (sampled
+states as brush-tip points).
+
+Importing this module imports meshcat; ``import detumbler`` does not.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import logging
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import meshcat
+import meshcat.animation
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler._checks import positive
+from detumbler._output import check_writable, write_text
+from detumbler.collision import Obstacle, obstacle_placement
+from detumbler.errors import InvalidInputError
+from detumbler.motion import LOCKED_WRIST, JointMotion
+from detumbler.robot import TIP_FRAME, Robot, load_robot
+from detumbler.viewer_page import SceneRecorder
+from detumbler.viewer_scene import (
+    RGBA,
+    camera_position,
+    obstacle_geometry,
+    phong,
+    points,
+    polyline,
+    segments,
+    shape_geometry,
+)
+
+log = logging.getLogger(__name__)
+
+LAYERS = ("robot", "start_pose", "goal_pose", "tip_path", "obstacles", "trees", "samples")
+"""Top-level scene paths, one switch each in meshcat's controls."""
+
+START_COLOUR: RGBA = (0.30, 0.90, 0.35, 0.35)
+GOAL_COLOUR: RGBA = (0.85, 0.30, 0.90, 0.35)
+TIP_PATH_COLOUR: RGBA = (0.0, 0.95, 0.95, 1.0)
+OBSTACLE_COLOUR: RGBA = (0.85, 0.10, 0.10, 0.55)
+TREE_COLOURS: tuple[RGBA, ...] = ((0.55, 0.95, 0.55, 0.8), (0.95, 0.55, 0.95, 0.8))
+SAMPLE_COLOUR: RGBA = (1.0, 1.0, 1.0, 1.0)
+BACKGROUND = ((0.10, 0.11, 0.16), (0.0, 0.0, 0.02))
+"""Top and bottom colours of the background (dark: the robot is in orbit)."""
+
+CAMERA_TARGET = (0.0, 0.0, 1.2)
+CAMERA_EYE = (4.6, 3.4, 3.4)
+MAX_FRAMES = 3600
+"""Most animation frames in one page; a longer animation gets a lower frame rate."""
+TIP_PATH_POINTS = 400
+
+
+class Viewer:
+    """The robot in meshcat, as a live view and as a self-contained page.
+
+    Args:
+        robot: the robot to draw (default: :func:`~detumbler.robot.load_robot`).
+        live: also start meshcat's local server (127.0.0.1); its address is
+            :attr:`url`.
+        eye: camera position in the platform frame [m].
+        target: point the camera looks at and orbits [m].
+
+    Raises:
+        InvalidInputError: the robot's visual model holds a shape that cannot be drawn.
+    """
+
+    def __init__(
+        self,
+        robot: Robot | None = None,
+        *,
+        live: bool = False,
+        eye: Sequence[float] = CAMERA_EYE,
+        target: Sequence[float] = CAMERA_TARGET,
+    ) -> None:
+        import pinocchio as pin
+
+        self.robot = robot if robot is not None else load_robot()
+        self._pin = pin
+        self._data = self.robot.model.createData()
+        self._geom_data = pin.GeometryData(self.robot.visual_model)
+        self._tip_id = self.robot.model.getFrameId(TIP_FRAME)
+        window = None
+        if live:
+            # meshcat prints the URL itself; the library leaves printing to the CLI.
+            with contextlib.redirect_stdout(io.StringIO()):
+                window = meshcat.visualizer.ViewerWindow(
+                    zmq_url=None, start_server=True, server_args=[]
+                )
+        self._live = window
+        self._recorder = SceneRecorder(forward=window)
+        self.vis = meshcat.Visualizer(window=self._recorder)
+        self.duration = 0.0
+        self._setup_scene(eye, target)
+        self._moving = self._load_robot("robot", None)
+        self.show(self._arm_q(np.zeros(6)))
+
+    # -- scene set-up -------------------------------------------------------
+
+    def _setup_scene(self, eye: Sequence[float], target: Sequence[float]) -> None:
+        vis = self.vis
+        vis["/Grid"].set_property("visible", False)
+        vis["/Axes"].set_property("visible", False)
+        vis["/Background"].set_property("top_color", list(BACKGROUND[0]))
+        vis["/Background"].set_property("bottom_color", list(BACKGROUND[1]))
+        self.set_camera(eye, target)
+
+    def set_camera(self, eye: Sequence[float], target: Sequence[float]) -> None:
+        """Place the camera at ``eye`` looking at ``target`` (platform frame) [m]."""
+        vis = self.vis
+        T = np.eye(4)
+        T[:3, 3] = np.asarray(target, dtype=float)
+        vis["/Cameras/default"].set_transform(T)
+        # Pinocchio's setCameraPosition fails with meshcat 0.3.2 (DESIGN.md).
+        vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", camera_position(eye, target)
+        )
+
+    def _load_robot(self, layer: str, rgba: RGBA | None) -> list[tuple[str, int]]:
+        """Add the visual geometry under ``layer``; return (path, geometry id) of moving parts.
+
+        With ``rgba`` every part gets that colour and only the arm is drawn
+        (a ghost); otherwise the URDF's colours are used.
+        """
+        moving: list[tuple[str, int]] = []
+        fixed_base = self.robot.base == "fixed"
+        for gid, obj in enumerate(self.robot.visual_model.geometryObjects):
+            attached_to_base = fixed_base and obj.parentJoint == 0
+            if rgba is not None and attached_to_base:
+                continue
+            path = f"/{layer}/{obj.name}"
+            colour = rgba if rgba is not None else tuple(float(c) for c in obj.meshColor)
+            self.vis[path].set_object(shape_geometry(obj.geometry, obj.name), phong(colour))
+            if not attached_to_base:
+                moving.append((path, gid))
+            else:
+                self.vis[path].set_transform(obj.placement.homogeneous)
+        return moving
+
+    # -- configurations -----------------------------------------------------
+
+    def _arm_q(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Full ``q`` ``(nq,)`` from six arm angles, three (wrist locked, eq. 26) or ``nq``."""
+        arr = np.asarray(q, dtype=float).reshape(-1)
+        nq = self.robot.model.nq
+        if arr.shape[0] == nq and nq != 6:
+            full = arr
+        elif arr.shape[0] in (3, 6):
+            arm = np.r_[arr, LOCKED_WRIST] if arr.shape[0] == 3 else arr
+            full = self.robot.neutral()
+            full[self.robot.arm_q_slice] = arm
+        else:
+            raise InvalidInputError(
+                f"q must hold the 6 arm joint angles [rad] (or q1, q2, q3 with the wrist "
+                f"locked, or all {nq} entries of the model), got {arr.shape[0]} values"
+            )
+        if not np.all(np.isfinite(full)):
+            raise InvalidInputError(f"q must be finite, got {arr.tolist()}")
+        return full
+
+    def _placements(self, q: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        """Homogeneous transforms ``(4, 4)`` of every visual geometry at ``q``."""
+        pin = self._pin
+        pin.forwardKinematics(self.robot.model, self._data, q)
+        pin.updateGeometryPlacements(
+            self.robot.model, self._data, self.robot.visual_model, self._geom_data
+        )
+        return [np.asarray(M.homogeneous) for M in self._geom_data.oMg]
+
+    def tip_positions(self, Q: ArrayLike) -> NDArray[np.float64]:
+        """Brush-tip positions in the platform frame for configurations ``Q``.
+
+        Args:
+            Q: ``(n, 6)`` arm angles [rad] (or ``(n, 3)``, wrist locked, eq. 26).
+
+        Returns:
+            ``(n, 3)`` array [m].
+        """
+        pin = self._pin
+        rows = np.atleast_2d(np.asarray(Q, dtype=float))
+        out = np.empty((rows.shape[0], 3))
+        for i, row in enumerate(rows):
+            pin.framesForwardKinematics(self.robot.model, self._data, self._arm_q(row))
+            out[i] = self._data.oMf[self._tip_id].translation
+        return out
+
+    def show(self, q: ArrayLike) -> None:
+        """Put the robot at ``q``: six arm angles [rad] (three: wrist locked, eq. 26).
+
+        Raises:
+            InvalidInputError: wrong length or non-finite entries.
+        """
+        oMg = self._placements(self._arm_q(q))
+        for path, gid in self._moving:
+            self.vis[path].set_transform(oMg[gid])
+
+    # -- layers ---------------------------------------------------------------
+
+    def add_ghost(self, layer: str, q: ArrayLike, rgba: RGBA) -> None:
+        """Draw the arm at ``q`` [rad] as a translucent copy under top-level ``layer``."""
+        oMg = self._placements(self._arm_q(q))
+        self.vis[f"/{layer}"].delete()
+        for path, gid in self._load_robot(layer, rgba):
+            self.vis[path].set_transform(oMg[gid])
+
+    def add_start_goal(self, start: ArrayLike, goal: ArrayLike) -> None:
+        """Ghosts of the start (green) and goal (violet) poses [rad]."""
+        self.add_ghost("start_pose", start, START_COLOUR)
+        self.add_ghost("goal_pose", goal, GOAL_COLOUR)
+
+    def add_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
+        """Draw the problem's obstacles (platform frame) in translucent red."""
+        self.vis["/obstacles"].delete()
+        for i, ob in enumerate(obstacles):
+            path = f"/obstacles/{i}_{type(ob).__name__.lower()}"
+            self.vis[path].set_object(obstacle_geometry(ob), phong(OBSTACLE_COLOUR))
+            self.vis[path].set_transform(np.asarray(obstacle_placement(ob).homogeneous))
+
+    def add_tip_path(self, Q: ArrayLike) -> NDArray[np.float64]:
+        """Draw the brush tip's path through configurations ``Q`` ``(n, 6)`` [rad].
+
+        Returns:
+            The tip positions, ``(n, 3)`` [m].
+        """
+        tips = self.tip_positions(Q)
+        self.vis["/tip_path"].set_object(polyline(tips, TIP_PATH_COLOUR))
+        return tips
+
+    def add_trees(
+        self,
+        samples: ArrayLike,
+        parents: ArrayLike,
+        to_full: Any = None,
+        visible: bool = False,
+    ) -> int:
+        """Draw planner trees as segments between brush-tip positions.
+
+        Args:
+            samples: ``(n, d)`` tree nodes in the planning space [rad].
+            parents: ``(trees, n)`` or ``(n,)`` parent index of each node, -1 for none.
+            to_full: maps ``(n, d)`` to ``(n, 6)`` arm angles (a problem's
+                ``to_full``); default: the wrist is locked for ``d = 3``.
+            visible: whether the layer starts switched on.
+
+        Returns:
+            The number of edges drawn.
+
+        Raises:
+            InvalidInputError: shapes or indices that do not fit together.
+        """
+        X = np.atleast_2d(np.asarray(samples, dtype=float))
+        P = np.atleast_2d(np.asarray(parents))
+        if P.shape[-1] != X.shape[0] or not np.issubdtype(P.dtype, np.integer):
+            raise InvalidInputError(
+                f"parents must be integer indices of shape (trees, {X.shape[0]}) to match "
+                f"{X.shape[0]} samples, got {P.shape} {P.dtype}"
+            )
+        if np.any(P >= X.shape[0]) or np.any(P < -1):
+            raise InvalidInputError(f"parent indices must lie in -1..{X.shape[0] - 1}")
+        tips = self.tip_positions(X if to_full is None else to_full(X))
+        self.vis["/trees"].delete()
+        count = 0
+        for k, row in enumerate(P):
+            child = np.flatnonzero(row >= 0)
+            if child.size == 0:
+                continue
+            colour = TREE_COLOURS[k % len(TREE_COLOURS)]
+            self.vis[f"/trees/tree_{k}"].set_object(segments(tips[row[child]], tips[child], colour))
+            count += int(child.size)
+        self.vis["/trees"].set_property("visible", bool(visible))
+        return count
+
+    def add_samples(self, samples: ArrayLike, to_full: Any = None, visible: bool = False) -> None:
+        """Draw sampled states ``(n, d)`` [rad] as points at their brush-tip positions."""
+        X = np.atleast_2d(np.asarray(samples, dtype=float))
+        tips = self.tip_positions(X if to_full is None else to_full(X))
+        self.vis["/samples"].set_object(points(tips, SAMPLE_COLOUR))
+        self.vis["/samples"].set_property("visible", bool(visible))
+
+    # -- animation ------------------------------------------------------------
+
+    def play(self, trajectory: Any, speed: float = 10.0, fps: float = 30.0) -> float:
+        """Animate a motion ``speed`` times faster than real time and draw the tip's path.
+
+        Args:
+            trajectory: a :class:`~detumbler.motion.JointMotion`, or any object
+                with ``duration`` [s] and ``sample(t)`` returning joint angles
+                (or a tuple starting with them) for an array of times (a
+                :class:`detumbler.trajectory.Trajectory`); 3 angles per row
+                are (q1, q2, q3) with the wrist locked, eq. (26).
+            speed: speed-up over real time (> 0): the page shows
+                ``duration / speed`` seconds.
+            fps: frames per second of the page's animation (> 0).
+
+        Returns:
+            The animation's length on the page [s].
+
+        Raises:
+            InvalidInputError: ``speed`` or ``fps`` not > 0, or a trajectory
+                that does not give six (or three) joint angles per time.
+        """
+        speed = positive("speed", speed)
+        fps = positive("fps", fps)
+        start, duration = _time_span(trajectory)
+        page_seconds = duration / speed
+        frames = max(2, int(math.ceil(page_seconds * fps)) + 1)
+        if frames > MAX_FRAMES:
+            frames = MAX_FRAMES
+            fps = (frames - 1) / page_seconds
+            log.info("animation limited to %d frames (%.3g fps)", frames, fps)
+        ts = start + np.linspace(0.0, duration, frames)
+        Q = _sample(trajectory, ts)
+        anim = meshcat.animation.Animation(default_framerate=fps)
+        for k, q in enumerate(Q):
+            oMg = self._placements(self._arm_q(q))
+            frame = anim.at_frame(self.vis, k)
+            for path, gid in self._moving:
+                frame[path].set_transform(oMg[gid])
+        self.show(Q[0])
+        n_path = min(TIP_PATH_POINTS, frames) if frames >= TIP_PATH_POINTS else frames
+        self.add_tip_path(_sample(trajectory, start + np.linspace(0.0, duration, n_path)))
+        self.vis.set_animation(anim, play=True, repetitions=1)
+        self.duration = (frames - 1) / fps
+        return self.duration
+
+    # -- output ---------------------------------------------------------------
+
+    @property
+    def url(self) -> str | None:
+        """Address of the live meshcat server (127.0.0.1), ``None`` when not live."""
+        return None if self._live is None else str(self._live.web_url)
+
+    def html(self) -> str:
+        """The scene as one self-contained page (scripts, geometry and animation inlined).
+
+        Open ``page.html#t=SECONDS`` to hold the animation at that page time.
+        """
+        return self._recorder.get_scene()
+
+    def save_html(self, path: str | Path) -> Path:
+        """Write :meth:`html` to ``path``, whole or not at all.
+
+        Returns:
+            The path written.
+
+        Raises:
+            InvalidInputError: the path cannot be written.
+        """
+        check_writable(path, "HTML page")
+        return write_text(path, self.html(), what="HTML page")
+
+    def close(self) -> None:
+        """Stop the live server, if any."""
+        if self._live is not None and self._live.server_proc is not None:
+            self._live.server_proc.kill()
+            self._live.server_proc.wait()
+        self._live = None
+        self._recorder.forward = None
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _time_span(trajectory: Any) -> tuple[float, float]:
+    """Start time and duration [s] of a motion."""
+    if isinstance(trajectory, JointMotion):
+        return float(trajectory.t[0]), trajectory.duration
+    if not hasattr(trajectory, "sample") or not hasattr(trajectory, "duration"):
+        raise InvalidInputError(
+            f"cannot play {type(trajectory).__name__}: give a detumbler.motion.JointMotion "
+            "or a trajectory with 'duration' and 'sample(t)'"
+        )
+    duration = float(trajectory.duration)
+    if not math.isfinite(duration) or duration < 0.0:
+        raise InvalidInputError(f"trajectory duration must be finite and >= 0, got {duration}")
+    knots = getattr(trajectory, "t", None)
+    start = float(np.asarray(knots).reshape(-1)[0]) if knots is not None else 0.0
+    return start, duration
+
+
+def _sample(trajectory: Any, ts: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Arm angles ``(m, 6)`` [rad] of a motion at times ``ts`` ``(m,)`` [s]."""
+    if isinstance(trajectory, JointMotion):
+        return trajectory.sample(ts)
+    out = trajectory.sample(ts)
+    q = np.asarray(out[0] if isinstance(out, tuple) else out, dtype=float)
+    if q.ndim != 2 or q.shape[0] != ts.shape[0] or q.shape[1] not in (3, 6):
+        raise InvalidInputError(
+            f"trajectory.sample(t) must give ({ts.shape[0]}, 6) or ({ts.shape[0]}, 3) joint "
+            f"angles for {ts.shape[0]} times, got shape {q.shape}"
+        )
+    if q.shape[1] == 3:
+        q = np.hstack([q, np.broadcast_to(LOCKED_WRIST, (q.shape[0], 3))])
+    return q
