@@ -7,8 +7,10 @@ import sys
 def test_core_import_does_not_touch_ompl_or_meshcat() -> None:
     code = (
         "import sys, detumbler;"
-        "import detumbler.protocol, detumbler.errors;"
-        "bad = [m for m in ('ompl', 'meshcat') if m in sys.modules];"
+        "import detumbler.protocol, detumbler.errors, detumbler.robot, detumbler.collision;"
+        "import detumbler.motion, detumbler.cli.main, detumbler.cli.view;"
+        "detumbler.cli.main.build_parser();"
+        "bad = [m for m in ('ompl', 'meshcat', 'detumbler.viewer') if m in sys.modules];"
         "assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -9,8 +9,9 @@ Trajectory files (what :func:`load_motion` reads, :func:`save_motion` writes):
 - **CSV**: a header line, then one row per knot. Column ``t`` (or ``time``)
   holds the time [s]; the joint columns are ``q1`` ... ``q6`` (or the URDF's
   ``joint_1`` ... ``joint_6``), all six or just ``q1, q2, q3``. Angles are in
-  [rad]. Other columns (velocities ``v1``..., accelerations ``a1``...) are
-  ignored; lines starting with ``#`` are comments.
+  [rad]. Another joint-like column (``q7``, ``joint_0``) is an error; other
+  columns (velocities ``v1``..., accelerations ``a1``...) are ignored; lines
+  starting with ``#`` are comments.
 - **JSON**: an object with ``"t"`` (list of n times [s]) and ``"q"`` (n lists
   of 6 or 3 angles [rad]); optional ``"joint_names"`` naming the columns of
   ``"q"`` as above; other keys are ignored.
@@ -24,6 +25,7 @@ import csv
 import io
 import json
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +41,8 @@ from detumbler.robot import ARM_JOINTS
 LOCKED_WRIST = (0.0, math.pi / 2, 0.0)
 """Wrist angles (q4, q5, q6) [rad] while planning in (q1, q2, q3), eq. (26)."""
 
+_JOINT_LIKE = re.compile(r"^(q|joint_?)\d+$")
+"""Column names that name a joint (of this robot or another): all must fit the arm."""
 _SHORT_NAMES = tuple(f"q{j}" for j in range(1, 7))
 _VALID_NAMES = (
     "q1..q6 or joint_1..joint_6: all six in order, or the first three "
@@ -158,7 +162,7 @@ def _read_csv(text: str, source: str) -> JointMotion:
         raise InvalidInputError(
             f"{source}: header {header} needs exactly one time column 't' (or 'time')"
         )
-    joint_cols = [i for i, h in enumerate(header) if _joint_index(h) is not None]
+    joint_cols = [i for i, h in enumerate(header) if _JOINT_LIKE.match(h)]
     _check_joint_names([header[i] for i in joint_cols], source)
     try:
         data = np.array([[float(x) for x in row] for row in rows[1:]], dtype=float)

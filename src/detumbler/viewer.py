@@ -67,6 +67,7 @@ CAMERA_EYE = (4.6, 3.4, 3.4)
 MAX_FRAMES = 3600
 """Most animation frames in one page; a longer animation gets a lower frame rate."""
 TIP_PATH_POINTS = 400
+"""Points of the brush-tip path drawn for a played motion."""
 
 
 class Viewer:
@@ -335,8 +336,7 @@ class Viewer:
             for path, gid in self._moving:
                 frame[path].set_transform(oMg[gid])
         self.show(Q[0])
-        n_path = min(TIP_PATH_POINTS, frames) if frames >= TIP_PATH_POINTS else frames
-        self.add_tip_path(_sample(trajectory, start + np.linspace(0.0, duration, n_path)))
+        self.add_tip_path(_sample(trajectory, start + np.linspace(0.0, duration, TIP_PATH_POINTS)))
         self.vis.set_animation(anim, play=True, repetitions=1)
         self.duration = (frames - 1) / fps
         return self.duration
@@ -413,3 +413,68 @@ def _sample(trajectory: Any, ts: NDArray[np.float64]) -> NDArray[np.float64]:
     if q.shape[1] == 3:
         q = np.hstack([q, np.broadcast_to(LOCKED_WRIST, (q.shape[0], 3))])
     return q
+
+
+def write_plan_page(
+    path: str | Path,
+    problem: Any,
+    result: Any = None,
+    trajectory: Any = None,
+    speed: float = 20.0,
+    robot: Robot | None = None,
+    show_trees: bool = False,
+) -> Path:
+    """Write the self-contained page of a planned deployment (``detumbler plan --html``).
+
+    Args:
+        path: the HTML file to write.
+        problem: the planning problem: ``start``, ``goal`` and ``to_full``
+            (planning space to six arm angles); ``obstacles`` if it has any
+            (a :class:`detumbler.problem.DeploymentProblem`).
+        result: the planner's result; its ``extra["samples"]`` ``(n, d)`` and
+            ``extra["parents"]`` ``(trees, n)`` become the ``samples`` and
+            ``trees`` layers, and ``path`` ``(k, d)`` is drawn when there is
+            no ``trajectory``.
+        trajectory: the timed motion to animate (see :meth:`Viewer.play`).
+        speed: animation speed-up over real time (> 0).
+        robot: the robot (default: loaded).
+        show_trees: whether the tree and sample layers start switched on.
+
+    Returns:
+        The path written.
+
+    Raises:
+        InvalidInputError: ``speed`` not > 0, an unwritable ``path`` (checked
+            before any work), or inputs of the wrong shape.
+    """
+    positive("speed", speed)
+    check_writable(path, "HTML page")
+    to_full = problem.to_full
+    viewer = Viewer(robot)
+    start = to_full(np.asarray(problem.start, dtype=float))[0]
+    goal = to_full(np.asarray(problem.goal, dtype=float))[0]
+    viewer.add_start_goal(start, goal)
+    viewer.add_obstacles(tuple(getattr(problem, "obstacles", ())))
+    extra = getattr(result, "extra", None) or {}
+    if "samples" in extra:
+        samples = np.asarray(extra["samples"], dtype=float)
+        viewer.add_samples(samples, to_full, visible=show_trees)
+        if "parents" in extra:
+            viewer.add_trees(samples, extra["parents"], to_full, visible=show_trees)
+    if trajectory is not None:
+        viewer.play(trajectory, speed=speed)
+    else:
+        viewer.show(start)
+        waypoints = np.asarray(getattr(result, "path", np.zeros((0, 6))), dtype=float)
+        if waypoints.size:
+            viewer.add_tip_path(_densify(to_full(waypoints)))
+    return viewer.save_html(path)
+
+
+def _densify(Q: NDArray[np.float64], per_segment: int = 20) -> NDArray[np.float64]:
+    """Points along the straight joint-space segments of a path ``(k, 6)``."""
+    if Q.shape[0] < 2:
+        return Q
+    s = np.linspace(0.0, 1.0, per_segment, endpoint=False)
+    inner = (Q[:-1, None, :] + s[None, :, None] * (Q[1:] - Q[:-1])[:, None, :]).reshape(-1, 6)
+    return np.vstack([inner, Q[-1:]])

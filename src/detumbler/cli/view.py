@@ -1,0 +1,101 @@
+"""``detumbler view``: the robot and a deployment motion in meshcat.
+
+Without ``--html`` it starts meshcat's local server (127.0.0.1), prints the
+address and waits for Ctrl-C (``--no-wait`` returns at once). With
+``--html FILE`` it writes one self-contained page instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import threading
+from typing import Any
+
+PAPER_START_DEG = (45.0, 0.0, 180.0, 0.0, 90.0, 0.0)
+"""The paper's start pose (q1..q6) [deg], section 4.2."""
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register ``view`` and its options."""
+    p = subparsers.add_parser(
+        "view",
+        help="show the robot and a deployment motion in meshcat (live or as an HTML page)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--trajectory",
+        metavar="FILE",
+        help="trajectory file to animate (CSV or JSON from 'detumbler plan --out', "
+        "format in detumbler.motion)",
+    )
+    p.add_argument(
+        "--q",
+        metavar="DEG",
+        type=float,
+        nargs=6,
+        help="show the arm at these six joint angles [deg] (default: the paper's start)",
+    )
+    p.add_argument(
+        "--speed",
+        type=float,
+        default=20.0,
+        help="animation speed-up over real time (> 0; default 20)",
+    )
+    p.add_argument("--fps", type=float, default=30.0, help="animation frame rate (default 30)")
+    p.add_argument(
+        "--html",
+        metavar="FILE",
+        help="write one self-contained page (plays with no server) instead of serving live",
+    )
+    p.add_argument(
+        "--no-wait",
+        action="store_true",
+        help="live mode: print the URL and stop at once (the server ends with the command; "
+        "for scripts and tests) instead of waiting for Ctrl-C",
+    )
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the scene, then write the page or serve it live; returns the exit code."""
+    from detumbler._checks import positive
+    from detumbler._output import check_writable
+    from detumbler.motion import load_motion
+
+    # Check every input before the slow work, so nothing is written half-way.
+    positive("--speed", args.speed)
+    positive("--fps", args.fps)
+    if args.html:
+        check_writable(args.html, "HTML page")
+    motion = load_motion(args.trajectory) if args.trajectory else None
+
+    from detumbler.viewer import Viewer
+
+    viewer = Viewer(live=not args.html)
+    try:
+        start = [math.radians(x) for x in (args.q or PAPER_START_DEG)]
+        if motion is not None:
+            viewer.add_start_goal(motion.q[0], motion.q[-1])
+            seconds = viewer.play(motion, speed=args.speed, fps=args.fps)
+            print(
+                f"animation: {motion.duration:.1f} s of motion shown in {seconds:.1f} s "
+                f"(speed-up {args.speed:g})"
+            )
+        else:
+            viewer.show(start)
+        if args.html:
+            path = viewer.save_html(args.html)
+            print(f"wrote {path}")
+            return 0
+        print(f"meshcat: {viewer.url}")
+        if not args.no_wait:
+            print("press Ctrl-C to stop")
+            try:
+                threading.Event().wait()
+            except KeyboardInterrupt:
+                pass
+        return 0
+    finally:
+        viewer.close()
