@@ -117,6 +117,23 @@ def test_the_camera_is_set(page: str) -> None:
     assert "/Cameras/default/rotated/<object>" in paths
 
 
+def test_layers_are_shifted_so_the_camera_looks_at_its_target() -> None:
+    viewer = Viewer(eye=(5.0, 0.0, 1.0), target=(0.0, 0.0, 1.0))
+    moved = {
+        c["path"]: np.reshape(c["matrix"], (4, 4)).T
+        for c in read_page_commands(viewer.html())
+        if c["type"] == "set_transform" and c["path"].count("/") == 1
+    }
+    assert "/robot" in moved
+    np.testing.assert_allclose(moved["/robot"][:3, 3], [0.0, 0.0, -1.0])
+    camera = [
+        c["value"]
+        for c in read_page_commands(viewer.html())
+        if c["path"] == "/Cameras/default/rotated/<object>"
+    ]
+    assert camera == [[5.0, 0.0, -0.0]]  # (x, z, -y) of eye - target
+
+
 def test_tip_matches_the_dh_chain() -> None:
     viewer = Viewer()
     rng = np.random.default_rng(0)

@@ -30,7 +30,7 @@ import meshcat.animation
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import positive
+from detumbler._checks import as_vector, positive
 from detumbler._output import check_writable, write_text
 from detumbler.collision import Obstacle, obstacle_placement
 from detumbler.errors import InvalidInputError
@@ -62,8 +62,8 @@ SAMPLE_COLOUR: RGBA = (1.0, 1.0, 1.0, 1.0)
 BACKGROUND = ((0.10, 0.11, 0.16), (0.0, 0.0, 0.02))
 """Top and bottom colours of the background (dark: the robot is in orbit)."""
 
-CAMERA_TARGET = (0.0, 0.0, 1.2)
-CAMERA_EYE = (4.6, 3.4, 3.4)
+CAMERA_TARGET = (0.0, 0.0, 1.5)
+CAMERA_EYE = (4.0, 2.5, 2.9)
 MAX_FRAMES = 3600
 """Most animation frames in one page; a longer animation gets a lower frame rate."""
 TIP_PATH_POINTS = 400
@@ -110,6 +110,8 @@ class Viewer:
         self._recorder = SceneRecorder(forward=window)
         self.vis = meshcat.Visualizer(window=self._recorder)
         self.duration = 0.0
+        self._layers: set[str] = set()
+        self._scene_T = np.eye(4)
         self._setup_scene(eye, target)
         self._moving = self._load_robot("robot", None)
         self.show(self._arm_q(np.zeros(6)))
@@ -125,15 +127,29 @@ class Viewer:
         self.set_camera(eye, target)
 
     def set_camera(self, eye: Sequence[float], target: Sequence[float]) -> None:
-        """Place the camera at ``eye`` looking at ``target`` (platform frame) [m]."""
-        vis = self.vis
-        T = np.eye(4)
-        T[:3, 3] = np.asarray(target, dtype=float)
-        vis["/Cameras/default"].set_transform(T)
+        """Place the camera at ``eye`` looking at ``target`` (platform frame) [m].
+
+        meshcat 0.3.2's camera always looks at and orbits the scene origin, so
+        the layers are shifted by ``-target`` instead of moving the camera's target.
+        """
+        self._scene_T = np.eye(4)
+        self._scene_T[:3, 3] = -np.asarray(as_vector("target", target, 3))
+        as_vector("eye", eye, 3)
         # Pinocchio's setCameraPosition fails with meshcat 0.3.2 (DESIGN.md).
-        vis["/Cameras/default/rotated/<object>"].set_property(
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
             "position", camera_position(eye, target)
         )
+        for name in self._layers:
+            self.vis[f"/{name}"].set_transform(self._scene_T)
+
+    def _layer(self, name: str, clear: bool = False) -> Any:
+        """The top-level node of layer ``name``, placed in the camera's frame."""
+        node = self.vis[f"/{name}"]
+        if clear:
+            node.delete()
+        node.set_transform(self._scene_T)
+        self._layers.add(name)
+        return node
 
     def _load_robot(self, layer: str, rgba: RGBA | None) -> list[tuple[str, int]]:
         """Add the visual geometry under ``layer``; return (path, geometry id) of moving parts.
@@ -142,6 +158,7 @@ class Viewer:
         (a ghost); otherwise the URDF's colours are used.
         """
         moving: list[tuple[str, int]] = []
+        self._layer(layer, clear=True)
         fixed_base = self.robot.base == "fixed"
         for gid, obj in enumerate(self.robot.visual_model.geometryObjects):
             attached_to_base = fixed_base and obj.parentJoint == 0
@@ -218,7 +235,6 @@ class Viewer:
     def add_ghost(self, layer: str, q: ArrayLike, rgba: RGBA) -> None:
         """Draw the arm at ``q`` [rad] as a translucent copy under top-level ``layer``."""
         oMg = self._placements(self._arm_q(q))
-        self.vis[f"/{layer}"].delete()
         for path, gid in self._load_robot(layer, rgba):
             self.vis[path].set_transform(oMg[gid])
 
@@ -229,7 +245,7 @@ class Viewer:
 
     def add_obstacles(self, obstacles: Sequence[Obstacle]) -> None:
         """Draw the problem's obstacles (platform frame) in translucent red."""
-        self.vis["/obstacles"].delete()
+        self._layer("obstacles", clear=True)
         for i, ob in enumerate(obstacles):
             path = f"/obstacles/{i}_{type(ob).__name__.lower()}"
             self.vis[path].set_object(obstacle_geometry(ob), phong(OBSTACLE_COLOUR))
@@ -242,7 +258,7 @@ class Viewer:
             The tip positions, ``(n, 3)`` [m].
         """
         tips = self.tip_positions(Q)
-        self.vis["/tip_path"].set_object(polyline(tips, TIP_PATH_COLOUR))
+        self._layer("tip_path").set_object(polyline(tips, TIP_PATH_COLOUR))
         return tips
 
     def add_trees(
@@ -277,7 +293,7 @@ class Viewer:
         if np.any(P >= X.shape[0]) or np.any(P < -1):
             raise InvalidInputError(f"parent indices must lie in -1..{X.shape[0] - 1}")
         tips = self.tip_positions(X if to_full is None else to_full(X))
-        self.vis["/trees"].delete()
+        layer = self._layer("trees", clear=True)
         count = 0
         for k, row in enumerate(P):
             child = np.flatnonzero(row >= 0)
@@ -286,15 +302,16 @@ class Viewer:
             colour = TREE_COLOURS[k % len(TREE_COLOURS)]
             self.vis[f"/trees/tree_{k}"].set_object(segments(tips[row[child]], tips[child], colour))
             count += int(child.size)
-        self.vis["/trees"].set_property("visible", bool(visible))
+        layer.set_property("visible", bool(visible))
         return count
 
     def add_samples(self, samples: ArrayLike, to_full: Any = None, visible: bool = False) -> None:
         """Draw sampled states ``(n, d)`` [rad] as points at their brush-tip positions."""
         X = np.atleast_2d(np.asarray(samples, dtype=float))
         tips = self.tip_positions(X if to_full is None else to_full(X))
-        self.vis["/samples"].set_object(points(tips, SAMPLE_COLOUR))
-        self.vis["/samples"].set_property("visible", bool(visible))
+        layer = self._layer("samples")
+        layer.set_object(points(tips, SAMPLE_COLOUR))
+        layer.set_property("visible", bool(visible))
 
     # -- animation ------------------------------------------------------------
 
