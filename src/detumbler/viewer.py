@@ -64,6 +64,9 @@ BACKGROUND = ((0.10, 0.11, 0.16), (0.0, 0.0, 0.02))
 
 CAMERA_TARGET = (0.0, 0.0, 1.5)
 CAMERA_EYE = (4.0, 2.5, 2.9)
+STOWED = (math.pi / 4, 0.0, math.pi, 0.0, math.pi / 2, 0.0)
+"""Pose shown until :meth:`Viewer.show` or :meth:`Viewer.play` [rad]: the SRDF's
+``stowed`` state, the paper's start."""
 MAX_FRAMES = 3600
 """Most animation frames in one page; a longer animation gets a lower frame rate."""
 TIP_PATH_POINTS = 400
@@ -114,7 +117,7 @@ class Viewer:
         self._scene_T = np.eye(4)
         self._setup_scene(eye, target)
         self._moving = self._load_robot("robot", None)
-        self.show(self._arm_q(np.zeros(6)))
+        self.show(STOWED)
 
     # -- scene set-up -------------------------------------------------------
 
