@@ -106,6 +106,35 @@ def test_bad_json(tmp_path: Path, doc: object, expect: str) -> None:
         load_motion(path)
 
 
+def test_plan_out_files(tmp_path: Path) -> None:
+    """The two shapes 'detumbler plan --out' writes: trajectory.csv and plan.json."""
+    csv_path = tmp_path / "trajectory.csv"
+    csv_path.write_text(
+        "t,q1,q2,q3,v1,v2,v3,a1,a2,a3\n0,0.785,0,3.14,0,0,0,0,0,0\n600,0,1.57,0,0,0,0,0,0,0\n"
+    )
+    json_path = tmp_path / "plan.json"
+    json_path.write_text(
+        json.dumps(
+            {
+                "status": "exact_solution",
+                "path": [[0.785, 0, 3.14], [0, 1.57, 0]],
+                "trajectory": {"t": [0, 600], "q": [[0.785, 0, 3.14], [0, 1.57, 0]]},
+            }
+        )
+    )
+    for path in (csv_path, json_path):
+        m = load_motion(path)
+        assert m.duration == 600.0
+        np.testing.assert_allclose(m.q[-1], [0, 1.57, 0, *LOCKED_WRIST])
+
+
+def test_a_path_without_times(tmp_path: Path) -> None:
+    path = tmp_path / "path.csv"
+    path.write_text("q1,q2,q3\n0,0,0\n1,1,1\n")
+    with pytest.raises(InvalidInputError, match="give trajectory.csv"):
+        load_motion(path)
+
+
 def test_invalid_json_text(tmp_path: Path) -> None:
     path = tmp_path / "bad.json"
     path.write_text("{not json")

@@ -14,7 +14,11 @@ Trajectory files (what :func:`load_motion` reads, :func:`save_motion` writes):
   starting with ``#`` are comments.
 - **JSON**: an object with ``"t"`` (list of n times [s]) and ``"q"`` (n lists
   of 6 or 3 angles [rad]); optional ``"joint_names"`` naming the columns of
-  ``"q"`` as above; other keys are ignored.
+  ``"q"`` as above; other keys are ignored. Such an object may also sit under
+  the key ``"trajectory"`` (as in ``plan.json``).
+
+``detumbler plan --out DIR`` writes ``DIR/trajectory.csv``
+(``t,q1,q2,q3,v1,...,a3``) and ``DIR/plan.json``; both read here.
 
 Times must be finite and strictly increasing; the motion starts at ``t[0]``.
 """
@@ -160,7 +164,8 @@ def _read_csv(text: str, source: str) -> JointMotion:
     time_cols = [i for i, h in enumerate(header) if h in ("t", "time")]
     if len(time_cols) != 1:
         raise InvalidInputError(
-            f"{source}: header {header} needs exactly one time column 't' (or 'time')"
+            f"{source}: header {header} needs exactly one time column 't' (or 'time'); "
+            "a path without times (path.csv) cannot be animated, give trajectory.csv"
         )
     joint_cols = [i for i, h in enumerate(header) if _JOINT_LIKE.match(h)]
     _check_joint_names([header[i] for i in joint_cols], source)
@@ -182,6 +187,8 @@ def _read_json(text: str, source: str) -> JointMotion:
         doc: Any = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InvalidInputError(f"{source}: not valid JSON: {exc}") from exc
+    if isinstance(doc, dict) and "q" not in doc and isinstance(doc.get("trajectory"), dict):
+        doc = doc["trajectory"]  # plan.json of 'detumbler plan --out'
     if not isinstance(doc, dict) or "t" not in doc or "q" not in doc:
         raise InvalidInputError(
             f"{source}: expected an object with 't' (n times [s]) and 'q' (n rows of 6 or 3 "
