@@ -274,3 +274,70 @@ def save_motion(path: str | Path, motion: JointMotion) -> Path:
         ]
         text = "\n".join(lines) + "\n"
     return write_text(p, text, what="trajectory file")
+
+
+def time_span(trajectory: Any) -> tuple[float, float]:
+    """Start time and duration [s] of a motion (a :class:`JointMotion` or a trajectory).
+
+    A trajectory is any object with ``duration`` [s] and ``sample(t)``; its
+    clock starts at ``t[0]`` when it has knot times ``t``, else at 0.
+
+    Raises:
+        InvalidInputError: neither, or a duration that is not finite and >= 0.
+    """
+    if isinstance(trajectory, JointMotion):
+        return float(trajectory.t[0]), trajectory.duration
+    if not hasattr(trajectory, "sample") or not hasattr(trajectory, "duration"):
+        raise InvalidInputError(
+            f"cannot play {type(trajectory).__name__}: give a detumbler.motion.JointMotion "
+            "or a trajectory with 'duration' and 'sample(t)'"
+        )
+    duration = float(trajectory.duration)
+    if not math.isfinite(duration) or duration < 0.0:
+        raise InvalidInputError(f"trajectory duration must be finite and >= 0, got {duration}")
+    knots = getattr(trajectory, "t", None)
+    start = float(np.asarray(knots).reshape(-1)[0]) if knots is not None else 0.0
+    return start, duration
+
+
+def sample_arm(trajectory: Any, ts: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Arm angles of a motion at times ``ts`` ``(m,)`` [s].
+
+    ``trajectory.sample(t)`` may return the angles or a tuple starting with
+    them (``q, v, a``); three columns get the locked wrist, eq. (26).
+
+    Returns:
+        ``(m, 6)`` array [rad].
+
+    Raises:
+        InvalidInputError: the samples are not ``(m, 6)`` or ``(m, 3)``.
+    """
+    if isinstance(trajectory, JointMotion):
+        return trajectory.sample(ts)
+    out = trajectory.sample(ts)
+    q = np.asarray(out[0] if isinstance(out, tuple) else out, dtype=float)
+    if q.ndim != 2 or q.shape[0] != ts.shape[0] or q.shape[1] not in (3, 6):
+        raise InvalidInputError(
+            f"trajectory.sample(t) must give ({ts.shape[0]}, 6) or ({ts.shape[0]}, 3) joint "
+            f"angles for {ts.shape[0]} times, got shape {q.shape}"
+        )
+    if q.shape[1] == 3:
+        q = np.hstack([q, np.broadcast_to(LOCKED_WRIST, (q.shape[0], 3))])
+    return q
+
+
+def densify(Q: NDArray[np.float64], per_segment: int = 20) -> NDArray[np.float64]:
+    """Points along the straight joint-space segments of a path.
+
+    Args:
+        Q: ``(k, 6)`` waypoints [rad].
+        per_segment: points per segment (its start included, its end not).
+
+    Returns:
+        ``((k - 1) * per_segment + 1, 6)`` array [rad]; ``Q`` itself when ``k < 2``.
+    """
+    if Q.shape[0] < 2:
+        return Q
+    s = np.linspace(0.0, 1.0, per_segment, endpoint=False)
+    inner = (Q[:-1, None, :] + s[None, :, None] * (Q[1:] - Q[:-1])[:, None, :]).reshape(-1, 6)
+    return np.vstack([inner, Q[-1:]])

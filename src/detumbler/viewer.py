@@ -34,11 +34,20 @@ from detumbler._checks import as_vector, positive
 from detumbler._output import check_writable, write_text
 from detumbler.collision import Obstacle, obstacle_placement
 from detumbler.errors import InvalidInputError
-from detumbler.motion import LOCKED_WRIST, JointMotion
+from detumbler.motion import LOCKED_WRIST, densify, sample_arm, time_span
 from detumbler.robot import TIP_FRAME, Robot, load_robot
 from detumbler.viewer_page import SceneRecorder
 from detumbler.viewer_scene import (
+    BACKGROUND,
+    CAMERA_EYE,
+    CAMERA_TARGET,
+    GOAL_COLOUR,
+    OBSTACLE_COLOUR,
     RGBA,
+    SAMPLE_COLOUR,
+    START_COLOUR,
+    TIP_PATH_COLOUR,
+    TREE_COLOURS,
     camera_position,
     obstacle_geometry,
     phong,
@@ -53,17 +62,6 @@ log = logging.getLogger(__name__)
 LAYERS = ("robot", "start_pose", "goal_pose", "tip_path", "obstacles", "trees", "samples")
 """Top-level scene paths, one switch each in meshcat's controls."""
 
-START_COLOUR: RGBA = (0.30, 0.90, 0.35, 0.35)
-GOAL_COLOUR: RGBA = (0.85, 0.30, 0.90, 0.35)
-TIP_PATH_COLOUR: RGBA = (0.0, 0.95, 0.95, 1.0)
-OBSTACLE_COLOUR: RGBA = (0.85, 0.10, 0.10, 0.55)
-TREE_COLOURS: tuple[RGBA, ...] = ((0.55, 0.95, 0.55, 0.8), (0.95, 0.55, 0.95, 0.8))
-SAMPLE_COLOUR: RGBA = (1.0, 1.0, 1.0, 1.0)
-BACKGROUND = ((0.10, 0.11, 0.16), (0.0, 0.0, 0.02))
-"""Top and bottom colours of the background (dark: the robot is in orbit)."""
-
-CAMERA_TARGET = (0.0, 0.0, 1.5)
-CAMERA_EYE = (4.0, 2.5, 2.9)
 STOWED = (math.pi / 4, 0.0, math.pi, 0.0, math.pi / 2, 0.0)
 """Pose shown until :meth:`Viewer.show` or :meth:`Viewer.play` [rad]: the SRDF's
 ``stowed`` state, the paper's start."""
@@ -82,6 +80,12 @@ class Viewer:
             :attr:`url`.
         eye: camera position in the platform frame [m].
         target: point the camera looks at and orbits [m].
+
+    Attributes:
+        robot: the :class:`~detumbler.robot.Robot` drawn.
+        vis: the ``meshcat.Visualizer`` (its window records the scene) for
+            drawing anything else.
+        duration: length of the page's animation [s]; 0 before :meth:`play`.
 
     Raises:
         InvalidInputError: the robot's visual model holds a shape that cannot be drawn.
@@ -340,7 +344,7 @@ class Viewer:
         """
         speed = positive("speed", speed)
         fps = positive("fps", fps)
-        start, duration = _time_span(trajectory)
+        start, duration = time_span(trajectory)
         page_seconds = duration / speed
         frames = max(2, int(math.ceil(page_seconds * fps)) + 1)
         if frames > MAX_FRAMES:
@@ -348,7 +352,7 @@ class Viewer:
             fps = (frames - 1) / page_seconds
             log.info("animation limited to %d frames (%.3g fps)", frames, fps)
         ts = start + np.linspace(0.0, duration, frames)
-        Q = _sample(trajectory, ts)
+        Q = sample_arm(trajectory, ts)
         anim = meshcat.animation.Animation(default_framerate=fps)
         for k, q in enumerate(Q):
             oMg = self._placements(self._arm_q(q))
@@ -356,7 +360,9 @@ class Viewer:
             for path, gid in self._moving:
                 frame[path].set_transform(oMg[gid])
         self.show(Q[0])
-        self.add_tip_path(_sample(trajectory, start + np.linspace(0.0, duration, TIP_PATH_POINTS)))
+        self.add_tip_path(
+            sample_arm(trajectory, start + np.linspace(0.0, duration, TIP_PATH_POINTS))
+        )
         self.vis.set_animation(anim, play=True, repetitions=1)
         self.duration = (frames - 1) / fps
         return self.duration
@@ -400,39 +406,6 @@ class Viewer:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _time_span(trajectory: Any) -> tuple[float, float]:
-    """Start time and duration [s] of a motion."""
-    if isinstance(trajectory, JointMotion):
-        return float(trajectory.t[0]), trajectory.duration
-    if not hasattr(trajectory, "sample") or not hasattr(trajectory, "duration"):
-        raise InvalidInputError(
-            f"cannot play {type(trajectory).__name__}: give a detumbler.motion.JointMotion "
-            "or a trajectory with 'duration' and 'sample(t)'"
-        )
-    duration = float(trajectory.duration)
-    if not math.isfinite(duration) or duration < 0.0:
-        raise InvalidInputError(f"trajectory duration must be finite and >= 0, got {duration}")
-    knots = getattr(trajectory, "t", None)
-    start = float(np.asarray(knots).reshape(-1)[0]) if knots is not None else 0.0
-    return start, duration
-
-
-def _sample(trajectory: Any, ts: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Arm angles ``(m, 6)`` [rad] of a motion at times ``ts`` ``(m,)`` [s]."""
-    if isinstance(trajectory, JointMotion):
-        return trajectory.sample(ts)
-    out = trajectory.sample(ts)
-    q = np.asarray(out[0] if isinstance(out, tuple) else out, dtype=float)
-    if q.ndim != 2 or q.shape[0] != ts.shape[0] or q.shape[1] not in (3, 6):
-        raise InvalidInputError(
-            f"trajectory.sample(t) must give ({ts.shape[0]}, 6) or ({ts.shape[0]}, 3) joint "
-            f"angles for {ts.shape[0]} times, got shape {q.shape}"
-        )
-    if q.shape[1] == 3:
-        q = np.hstack([q, np.broadcast_to(LOCKED_WRIST, (q.shape[0], 3))])
-    return q
 
 
 def write_plan_page(
@@ -487,14 +460,5 @@ def write_plan_page(
         viewer.show(start)
         waypoints = np.asarray(getattr(result, "path", np.zeros((0, 6))), dtype=float)
         if waypoints.size:
-            viewer.add_tip_path(_densify(to_full(waypoints)))
+            viewer.add_tip_path(densify(to_full(waypoints)))
     return viewer.save_html(path)
-
-
-def _densify(Q: NDArray[np.float64], per_segment: int = 20) -> NDArray[np.float64]:
-    """Points along the straight joint-space segments of a path ``(k, 6)``."""
-    if Q.shape[0] < 2:
-        return Q
-    s = np.linspace(0.0, 1.0, per_segment, endpoint=False)
-    inner = (Q[:-1, None, :] + s[None, :, None] * (Q[1:] - Q[:-1])[:, None, :]).reshape(-1, 6)
-    return np.vstack([inner, Q[-1:]])

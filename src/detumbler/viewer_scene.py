@@ -17,6 +17,19 @@ from detumbler.errors import InvalidInputError
 
 RGBA = tuple[float, float, float, float]
 
+START_COLOUR: RGBA = (0.30, 0.90, 0.35, 0.35)
+GOAL_COLOUR: RGBA = (0.85, 0.30, 0.90, 0.35)
+TIP_PATH_COLOUR: RGBA = (0.0, 0.95, 0.95, 1.0)
+OBSTACLE_COLOUR: RGBA = (0.85, 0.10, 0.10, 0.55)
+TREE_COLOURS: tuple[RGBA, ...] = ((0.55, 0.95, 0.55, 0.8), (0.95, 0.55, 0.95, 0.8))
+SAMPLE_COLOUR: RGBA = (1.0, 1.0, 1.0, 1.0)
+BACKGROUND = ((0.10, 0.11, 0.16), (0.0, 0.0, 0.02))
+"""Top and bottom colours of the background (dark: the robot is in orbit)."""
+
+CAMERA_TARGET = (0.0, 0.0, 1.5)
+CAMERA_EYE = (4.0, 2.5, 2.9)
+"""Camera position and the point it looks at, in the platform frame [m]."""
+
 _Y_TO_Z = np.array(
     [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 )
