@@ -161,3 +161,32 @@ def test_unwritable_path_leaves_nothing(tmp_path: Path) -> None:
     with pytest.raises(InvalidInputError, match="is a folder"):
         save_motion(tmp_path, straight())
     assert list(tmp_path.iterdir()) == []
+
+
+def test_densify_keeps_the_waypoints() -> None:
+    from detumbler.motion import densify
+
+    Q = np.array([[0.0] * 6, [1.0] * 6, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]])
+    dense = densify(Q, per_segment=4)
+    assert dense.shape == (9, 6)
+    np.testing.assert_allclose(dense[::4], Q)
+    np.testing.assert_allclose(dense[1], 0.25 * Q[1])
+
+
+def test_time_span_and_sample_arm_of_a_trajectory_object() -> None:
+    from detumbler.motion import sample_arm, time_span
+
+    class Timed:
+        t = np.array([5.0, 15.0])
+        duration = 10.0
+
+        def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            q = np.outer((t - 5.0) / 10.0, GOAL3 - START3) + START3
+            return q, np.zeros_like(q)
+
+    assert time_span(Timed()) == (5.0, 10.0)
+    q = sample_arm(Timed(), np.array([5.0, 15.0]))
+    np.testing.assert_allclose(q, [[*START3, *LOCKED_WRIST], [*GOAL3, *LOCKED_WRIST]])
+    assert time_span(straight()) == (0.0, 600.0)
+    with pytest.raises(InvalidInputError, match="duration"):
+        time_span(type("Bad", (), {"duration": -1.0, "sample": None})())
