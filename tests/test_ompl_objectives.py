@@ -78,9 +78,10 @@ def test_unknown_objective_lists_the_valid_ones() -> None:
     reason="detumbler.objectives (planner core) has not landed",
 )
 def test_jacobian_trace_objective_matches_core() -> None:
+    from detumbler_ompl import setup_for
+
     from detumbler.objectives import JacobianTrace
     from detumbler.problem import DeploymentProblem
-    from detumbler_ompl import setup_for
 
     problem = DeploymentProblem.paper(validity="analytic")
     ss = setup_for(problem, objective="jacobian-trace")

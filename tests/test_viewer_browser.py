@@ -7,18 +7,17 @@ whatever the machine's speed. Skips only when no chromium binary exists.
 
 from __future__ import annotations
 
-import math
+import contextlib
+import io
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from PIL import Image
 
+from detumbler.cli.main import main
 from detumbler.errors import InvalidInputError
-from detumbler.motion import LOCKED_WRIST, JointMotion
 from detumbler.screenshot import find_chromium, screenshot
-from detumbler.viewer import write_plan_page
 
 CHROMIUM = find_chromium()
 pytestmark = pytest.mark.skipif(
@@ -26,8 +25,7 @@ pytestmark = pytest.mark.skipif(
     reason="Debian's chromium is not installed (apt-get install chromium; .ci/run does this)",
 )
 
-START3 = np.array([math.pi / 4, 0.0, math.pi])
-GOAL3 = np.array([0.0, math.pi / 2, 0.0])
+T_PLAN = 600.0  # the paper's deployment time [s], plan's default
 SPEED = 60.0  # 600 s of motion -> 10 s on the page
 
 # Hue ranges [deg] of the URDF's colours under meshcat's lights (urdfgen.COLOURS).
@@ -35,11 +33,6 @@ HUES = {"platform gold": (35.0, 55.0), "panel blue": (205.0, 240.0), "brush oran
 # Fewest pixels of each colour in a 1024 x 768 shot: the platform and panels
 # cover about 20 000 pixels each, the thin brush about 150 when in view.
 MIN_PIXELS = {"platform gold": 5000, "panel blue": 5000, "brush orange": 40}
-
-
-def to_full(Q: np.ndarray) -> np.ndarray:
-    Q = np.asarray(Q, dtype=float).reshape(-1, 3)
-    return np.hstack([Q, np.broadcast_to(LOCKED_WRIST, (Q.shape[0], 3))])
 
 
 def colour_masks(png: Path) -> dict[str, np.ndarray]:
@@ -50,17 +43,28 @@ def colour_masks(png: Path) -> dict[str, np.ndarray]:
     return {name: vivid & (hue >= lo) & (hue <= hi) for name, (lo, hi) in HUES.items()}
 
 
+def plan_page(page: Path) -> Path:
+    """The paper's deployment planned by Bi-FMT* and written by ``detumbler plan --html``.
+
+    ``scripts/screenshot.py`` makes the README's picture with the same command
+    and :func:`detumbler.screenshot.screenshot`.
+    """
+    argv = ["plan", "--samples", "300", "--html", str(page), "--html-speed", str(SPEED)]
+    with contextlib.redirect_stdout(io.StringIO()):
+        code = main(argv)
+    if code != 0:
+        raise AssertionError(f"detumbler {' '.join(argv)} exited {code}")
+    return page
+
+
 @pytest.fixture(scope="module")
 def shots(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     tmp = tmp_path_factory.mktemp("browser")
-    t = np.linspace(0.0, 600.0, 13)
-    motion = JointMotion.from_arrays(t, START3 + (GOAL3 - START3) * (t / 600.0)[:, None])
-    problem = SimpleNamespace(start=START3, goal=GOAL3, to_full=to_full, obstacles=())
-    page = write_plan_page(tmp / "plan.html", problem, None, motion, speed=SPEED)
+    page = plan_page(tmp / "plan.html")
     # Between the start and goal ghosts, so no ghost tints the robot's colours.
     return {
-        when: screenshot(page, tmp / f"{when}.png", t=t_page, chromium=CHROMIUM)
-        for when, t_page in (("early", 0.3 * 600.0 / SPEED), ("late", 0.7 * 600.0 / SPEED))
+        when: screenshot(page, tmp / f"{when}.png", t=frac * T_PLAN / SPEED, chromium=CHROMIUM)
+        for when, frac in (("early", 0.3), ("late", 0.7))
     }
 
 
@@ -90,7 +94,7 @@ def test_two_animation_times_differ(shots: dict[str, Path]) -> None:
 
 def test_same_time_gives_the_same_picture(shots: dict[str, Path], tmp_path: Path) -> None:
     page = next(iter(shots.values())).parent / "plan.html"
-    again = screenshot(page, tmp_path / "again.png", t=0.3 * 600.0 / SPEED, chromium=CHROMIUM)
+    again = screenshot(page, tmp_path / "again.png", t=0.3 * T_PLAN / SPEED, chromium=CHROMIUM)
     a = np.asarray(Image.open(shots["early"]).convert("RGB"), dtype=int)
     b = np.asarray(Image.open(again).convert("RGB"), dtype=int)
     assert (np.abs(a - b).sum(axis=2) > 30).mean() < 0.001

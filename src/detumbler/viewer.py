@@ -320,6 +320,37 @@ class Viewer:
         layer.set_object(points(tips, SAMPLE_COLOUR))
         layer.set_property("visible", bool(visible))
 
+    def add_plan(self, problem: Any, result: Any = None, show_trees: bool = False) -> None:
+        """Draw a planning problem and, if given, the planner's result.
+
+        Puts the robot at the start; :meth:`play` a trajectory afterwards to animate it.
+
+        Args:
+            problem: ``start``, ``goal`` and ``to_full`` (planning space to six
+                arm angles), and ``obstacles`` if it has any (a
+                :class:`detumbler.problem.DeploymentProblem`).
+            result: a :class:`detumbler.protocol.PlanResult` or ``None``: its
+                ``path`` ``(k, d)`` becomes the tip path, ``extra["samples"]``
+                ``(n, d)`` and ``extra["parents"]`` ``(trees, n)`` the
+                ``samples`` and ``trees`` layers.
+            show_trees: whether the tree and sample layers start switched on.
+        """
+        to_full = problem.to_full
+        start = to_full(np.asarray(problem.start, dtype=float))[0]
+        goal = to_full(np.asarray(problem.goal, dtype=float))[0]
+        self.add_start_goal(start, goal)
+        self.add_obstacles(tuple(getattr(problem, "obstacles", ())))
+        self.show(start)
+        extra = getattr(result, "extra", None) or {}
+        if "samples" in extra:
+            samples = np.asarray(extra["samples"], dtype=float)
+            self.add_samples(samples, to_full, visible=show_trees)
+            if "parents" in extra:
+                self.add_trees(samples, extra["parents"], to_full, visible=show_trees)
+        waypoints = np.asarray(getattr(result, "path", np.zeros((0, 6))), dtype=float)
+        if waypoints.size:
+            self.add_tip_path(densify(to_full(waypoints)))
+
     # -- animation ------------------------------------------------------------
 
     def play(self, trajectory: Any, speed: float = 10.0, fps: float = 30.0) -> float:
@@ -442,23 +473,8 @@ def write_plan_page(
     """
     positive("speed", speed)
     check_writable(path, "HTML page")
-    to_full = problem.to_full
     viewer = Viewer(robot)
-    start = to_full(np.asarray(problem.start, dtype=float))[0]
-    goal = to_full(np.asarray(problem.goal, dtype=float))[0]
-    viewer.add_start_goal(start, goal)
-    viewer.add_obstacles(tuple(getattr(problem, "obstacles", ())))
-    extra = getattr(result, "extra", None) or {}
-    if "samples" in extra:
-        samples = np.asarray(extra["samples"], dtype=float)
-        viewer.add_samples(samples, to_full, visible=show_trees)
-        if "parents" in extra:
-            viewer.add_trees(samples, extra["parents"], to_full, visible=show_trees)
+    viewer.add_plan(problem, result, show_trees=show_trees)
     if trajectory is not None:
         viewer.play(trajectory, speed=speed)
-    else:
-        viewer.show(start)
-        waypoints = np.asarray(getattr(result, "path", np.zeros((0, 6))), dtype=float)
-        if waypoints.size:
-            viewer.add_tip_path(densify(to_full(waypoints)))
     return viewer.save_html(path)

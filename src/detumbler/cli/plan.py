@@ -37,6 +37,27 @@ def add_parser(subparsers: Any) -> None:
         help="plan and time the arm deployment (paper section 4.2)",
         description=__doc__.splitlines()[0] if __doc__ else None,
     )
+    add_planning_arguments(p)
+    p.add_argument("--out", type=Path, default=None, help="write CSV, JSON and PNG files here")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--html",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="write the deployment as one self-contained meshcat page (detumbler view)",
+    )
+    p.add_argument(
+        "--html-speed",
+        type=float,
+        default=20.0,
+        help="animation speed-up over real time in the --html page (> 0; default 20)",
+    )
+    p.set_defaults(run=run)
+
+
+def add_planning_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options that set up, run and time the planner (``plan`` and ``view``)."""
     p.add_argument("--samples", type=int, default=1000, help="valid samples N (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
     p.add_argument("--eta", type=float, default=None, help="radius coefficient of eq. (20)")
@@ -52,9 +73,6 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--omega-max", type=float, default=0.5, help="joint speed bound [deg/s]")
     p.add_argument("--domega-max", type=float, default=5.0, help="acceleration bound [deg/s^2]")
     p.add_argument("--waypoints", type=int, default=10, help="intermediate waypoints N, eq. (23)")
-    p.add_argument("--out", type=Path, default=None, help="write CSV, JSON and PNG files here")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(run=run)
 
 
 def solve(args: argparse.Namespace, problem: Any) -> Any:
@@ -91,8 +109,13 @@ def solve(args: argparse.Namespace, problem: Any) -> Any:
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    """Plan, time, print a summary; returns the exit code (0 solved, 1 not)."""
+def plan_and_time(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """Plan with the options of :func:`add_planning_arguments`, then time the path.
+
+    Returns:
+        ``(problem, result, trajectory)``: the ``DeploymentProblem``, the
+        ``PlanResult`` and the ``Trajectory`` (``None`` when unsolved).
+    """
     from detumbler.problem import DeploymentProblem
     from detumbler.trajectory import time_path
 
@@ -100,14 +123,6 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError(f"--time-limit must be > 0, got {args.time_limit}")
     problem = DeploymentProblem.paper(validity=args.validity)
     result = solve(args, problem)
-    report: dict[str, Any] = {
-        "planner": args.planner,
-        "status": result.status.value,
-        "cost": result.cost if result.solved else None,
-        "planning_time": result.stats.seconds,
-        "samples": result.stats.samples,
-        "path": result.path.tolist(),
-    }
     traj = None
     if result.solved:
         traj = time_path(
@@ -119,6 +134,28 @@ def run(args: argparse.Namespace) -> int:
             timing=args.timing,
             problem=problem,
         )
+    return problem, result, traj
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, time, print a summary; returns the exit code (0 solved, 1 not)."""
+    if args.html is not None:
+        # Fail before planning, so nothing is written half-way.
+        from detumbler._checks import positive
+        from detumbler._output import check_writable
+
+        positive("--html-speed", args.html_speed)
+        check_writable(args.html, "HTML page")
+    problem, result, traj = plan_and_time(args)
+    report: dict[str, Any] = {
+        "planner": args.planner,
+        "status": result.status.value,
+        "cost": result.cost if result.solved else None,
+        "planning_time": result.stats.seconds,
+        "samples": result.stats.samples,
+        "path": result.path.tolist(),
+    }
+    if traj is not None:
         report.update(
             waypoints=len(traj.t) - 2,
             duration=traj.duration,
@@ -130,6 +167,10 @@ def run(args: argparse.Namespace) -> int:
         from detumbler.cli._plan_output import write_outputs
 
         write_outputs(args.out, problem, result, traj, report)
+    if args.html is not None:
+        from detumbler.viewer import write_plan_page
+
+        write_plan_page(args.html, problem, result, traj, speed=args.html_speed)
     if args.json:
         print(json.dumps(report))
     else:

@@ -1,8 +1,12 @@
 """``detumbler view``: the robot and a deployment motion in meshcat.
 
-Without ``--html`` it starts meshcat's local server (127.0.0.1), prints the
-address and waits for Ctrl-C (``--no-wait`` returns at once). With
-``--html FILE`` it writes one self-contained page instead.
+The motion comes from ``--trajectory FILE`` (``trajectory.csv`` or
+``plan.json`` of ``detumbler plan --out``) or is planned on the spot with
+``--plan`` and the planning options of ``detumbler plan``; a plan also brings
+the Bi-FMT* trees and samples as layers (switch them on in the controls, or
+with ``--show-trees``). Without ``--html`` it starts meshcat's local server
+(127.0.0.1), prints the address and waits for Ctrl-C (``--no-wait`` returns at
+once). With ``--html FILE`` it writes one self-contained page instead.
 """
 
 from __future__ import annotations
@@ -11,6 +15,8 @@ import argparse
 import math
 import threading
 from typing import Any
+
+from detumbler.cli.plan import add_planning_arguments
 
 PAPER_START_DEG = (45.0, 0.0, 180.0, 0.0, 90.0, 0.0)
 """The paper's start pose (q1..q6) [deg], section 4.2."""
@@ -29,6 +35,16 @@ def add_parser(subparsers: Any) -> None:
         metavar="FILE",
         help="trajectory file to animate (CSV or JSON from 'detumbler plan --out', "
         "format in detumbler.motion)",
+    )
+    p.add_argument(
+        "--plan",
+        action="store_true",
+        help="plan the paper's deployment now (options as for 'detumbler plan') and animate it",
+    )
+    p.add_argument(
+        "--show-trees",
+        action="store_true",
+        help="with --plan: start with the planner's trees and samples switched on",
     )
     p.add_argument(
         "--q",
@@ -55,6 +71,7 @@ def add_parser(subparsers: Any) -> None:
         help="live mode: print the URL and stop at once (the server ends with the command; "
         "for scripts and tests) instead of waiting for Ctrl-C",
     )
+    add_planning_arguments(p.add_argument_group("planning (with --plan)"))
     p.set_defaults(run=run)
 
 
@@ -62,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
     """Build the scene, then write the page or serve it live; returns the exit code."""
     from detumbler._checks import positive
     from detumbler._output import check_writable
+    from detumbler.errors import InvalidInputError
     from detumbler.motion import load_motion
 
     # Check every input before the slow work, so nothing is written half-way.
@@ -69,15 +87,27 @@ def run(args: argparse.Namespace) -> int:
     positive("--fps", args.fps)
     if args.html:
         check_writable(args.html, "HTML page")
+    if args.plan and args.trajectory:
+        raise InvalidInputError("give --trajectory FILE or --plan, not both")
     motion = load_motion(args.trajectory) if args.trajectory else None
+    plan = None
+    if args.plan:
+        from detumbler.cli.plan import plan_and_time
+
+        plan = plan_and_time(args)
 
     from detumbler.viewer import Viewer
 
     viewer = Viewer(live=not args.html)
     try:
         start = [math.radians(x) for x in (args.q or PAPER_START_DEG)]
+        if plan is not None:
+            problem, result, motion = plan
+            viewer.add_plan(problem, result, show_trees=args.show_trees)
+            print(f"plan: {result.status.value}, {len(result.path)} waypoints")
         if motion is not None:
-            viewer.add_start_goal(motion.q[0], motion.q[-1])
+            if plan is None:
+                viewer.add_start_goal(motion.q[0], motion.q[-1])
             seconds = viewer.play(motion, speed=args.speed, fps=args.fps)
             print(
                 f"animation: {motion.duration:.1f} s of motion shown in {seconds:.1f} s "
@@ -85,10 +115,11 @@ def run(args: argparse.Namespace) -> int:
             )
         else:
             viewer.show(start)
+        code = 0 if plan is None or plan[1].solved else 1
         if args.html:
             path = viewer.save_html(args.html)
             print(f"wrote {path}")
-            return 0
+            return code
         print(f"meshcat: {viewer.url}")
         if not args.no_wait:
             print("press Ctrl-C to stop")
@@ -96,6 +127,6 @@ def run(args: argparse.Namespace) -> int:
                 threading.Event().wait()
             except KeyboardInterrupt:
                 pass
-        return 0
+        return code
     finally:
         viewer.close()
