@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from detumbler.cli.main import main
+from detumbler.viewer_page import read_page_commands
 
 
 def test_json_output(capsys: pytest.CaptureFixture[str]) -> None:
@@ -57,3 +58,23 @@ def test_errors_write_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 def test_fmtstar(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["plan", "--planner", "FMTstar", "--samples", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
+
+
+def test_plan_writes_the_page(tmp_path: Path) -> None:
+    page = tmp_path / "plan.html"
+    assert main(["plan", "--samples", "150", "--html", str(page), "--html-speed", "60"]) == 0
+    (anim,) = [c for c in read_page_commands(page.read_text()) if c["type"] == "set_animation"]
+    clip = anim["animations"][0]["clip"]
+    assert clip["tracks"][0]["keys"][-1]["time"] / clip["fps"] == pytest.approx(10.0)
+
+
+def test_plan_html_errors_come_before_planning(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    page = tmp_path / "missing" / "plan.html"
+    assert main(["plan", "--samples", "150", "--html", str(page)]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    page = tmp_path / "plan.html"
+    assert main(["plan", "--samples", "150", "--html", str(page), "--html-speed", "0"]) == 2
+    assert "--html-speed must be a finite number > 0" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

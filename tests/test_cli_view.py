@@ -82,3 +82,33 @@ def test_unwritable_html(
     assert main(["view", "--trajectory", str(trajectory), "--html", str(out)]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert not out.parent.exists()
+
+
+def test_plan_on_the_spot_with_trees(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "planned.html"
+    argv = ["view", "--plan", "--samples", "150", "--show-trees", "--html", str(out)]
+    assert main(argv) == 0
+    assert "exact_solution" in capsys.readouterr().out
+    commands = read_page_commands(out.read_text())
+    layers = {c["path"].split("/")[1] for c in commands if c["type"] == "set_object"}
+    assert {"trees", "samples", "start_pose", "goal_pose", "tip_path"} <= layers
+    assert any(c["type"] == "set_animation" for c in commands)
+    visible = [c for c in commands if c["type"] == "set_property" and c["path"] == "/trees"]
+    assert visible[-1]["value"] is True
+
+
+def test_plan_and_trajectory_together(trajectory: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["view", "--plan", "--trajectory", str(trajectory), "--no-wait"]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
+def test_reads_what_plan_out_writes(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main(["plan", "--samples", "150", "--out", str(out)]) == 0
+    for name in ("trajectory.csv", "plan.json"):
+        page = tmp_path / f"{name}.html"
+        assert main(["view", "--trajectory", str(out / name), "--html", str(page)]) == 0
+        assert any(c["type"] == "set_animation" for c in read_page_commands(page.read_text()))
+    page = tmp_path / "path.html"
+    assert main(["view", "--trajectory", str(out / "path.csv"), "--html", str(page)]) == 2
+    assert not page.exists()
