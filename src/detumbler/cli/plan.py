@@ -165,8 +165,10 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.out is not None:
         from detumbler.cli._plan_output import write_outputs
+        from detumbler.loads import trajectory_loads
 
-        write_outputs(args.out, problem, result, traj, report)
+        loads = None if traj is None else trajectory_loads(traj, lift=problem.to_full)
+        write_outputs(args.out, problem, result, traj, report, loads)
     if args.html is not None:
         from detumbler.viewer import write_plan_page
 
