@@ -149,6 +149,12 @@ def test_play_returns_the_page_duration() -> None:
     assert viewer.duration == pytest.approx(15.0)
 
 
+def test_play_keeps_the_speed_exact() -> None:
+    viewer = Viewer()
+    assert viewer.play(straight_motion(T=10.0), speed=3.0, fps=7.0) == pytest.approx(10.0 / 3.0)
+    assert viewer.play(straight_motion(T=1e5), speed=1.0) == pytest.approx(1e5)
+
+
 def test_play_accepts_a_trajectory_object() -> None:
     motion = straight_motion()
 

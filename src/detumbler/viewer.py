@@ -377,10 +377,11 @@ class Viewer:
         fps = positive("fps", fps)
         start, duration = time_span(trajectory)
         page_seconds = duration / speed
-        frames = max(2, int(math.ceil(page_seconds * fps)) + 1)
-        if frames > MAX_FRAMES:
-            frames = MAX_FRAMES
+        frames = min(MAX_FRAMES, max(2, int(math.ceil(page_seconds * fps)) + 1))
+        if page_seconds > 0.0:
+            # Whole frames, and a rate that makes them last exactly page_seconds.
             fps = (frames - 1) / page_seconds
+        if frames == MAX_FRAMES:
             log.info("animation limited to %d frames (%.3g fps)", frames, fps)
         ts = start + np.linspace(0.0, duration, frames)
         Q = sample_arm(trajectory, ts)
