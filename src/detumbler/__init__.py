@@ -43,6 +43,9 @@ _EXPORTS = {
     "PathLength": "detumbler.objectives",
     "JacobianTrace": "detumbler.objectives",
     "Viewer": "detumbler.viewer",
+    "JointMotion": "detumbler.motion",
+    "load_motion": "detumbler.motion",
+    "save_motion": "detumbler.motion",
 }
 
 __all__ = sorted(_EXPORTS)
