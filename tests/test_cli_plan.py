@@ -75,7 +75,11 @@ def test_collision_validity(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_ompl_planner_through_the_plugin(capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("detumbler_ompl.solve")
-    assert main(["plan", "--planner", "RRTConnect", "--samples", "200", "--json"]) == 0
+    # OMPL's planners draw from OMPL's process-wide RNG, so RRTConnect's path
+    # depends on what ran before in this process; a generous T_plan keeps the
+    # timing step from rejecting a long (unsimplified) path.
+    argv = ["plan", "--planner", "RRTConnect", "--samples", "200", "--T-plan", "20000"]
+    assert main([*argv, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "exact_solution" and out["planner"] == "RRTConnect"
 
