@@ -80,29 +80,47 @@ def _png(fig: Any) -> bytes:
 
 
 def _figure_path(problem: Any, result: Any) -> bytes:
-    """Path in (q1, q2, q3) with the valid region's boundary planes (paper fig. 11)."""
+    """Path in (q1, q2, q3) with the valid region (paper fig. 11).
+
+    Left: the path in 3-D between the boundary planes q2 + q3 = 0 and pi of
+    eq. (29). Right: its (q2, q3) projection over the valid polygon, where the
+    constraints of eqs. (27)-(29) are straight lines.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(6.4, 5.2))
-    ax = fig.add_subplot(projection="3d")
     pi = math.pi
+    fig = plt.figure(figsize=(11.0, 4.8))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
     # the valid set (29) is a prism over q1: 0 <= q2 <= pi, 0 <= q2 + q3 <= pi
     g1, g2 = np.meshgrid(np.linspace(-pi, pi, 2), np.linspace(0, pi, 2))
     for off in (0.0, pi):
         ax.plot_surface(g1, g2, off - g2, alpha=0.15, color="tab:green")
+    ax2 = fig.add_subplot(1, 2, 2)
+    polygon = np.array([[0.0, 0.0], [0.0, pi], [pi, 0.0], [pi, -pi]])
+    ax2.fill(polygon[:, 0], polygon[:, 1], color="tab:green", alpha=0.15, label="valid (27)-(29)")
     P = result.path
     if P.shape[0] and P.shape[1] >= 3:
         ax.plot(P[:, 0], P[:, 1], P[:, 2], "-o", color="tab:red", ms=3, label="path")
+        ax.plot(*np.array([P[0, :3], P[-1, :3]]).T, "--", color="0.4", lw=1, label="straight line")
         ax.scatter(*P[0, :3], color="k", s=30, label="start")
         ax.scatter(*P[-1, :3], color="tab:blue", s=30, label="goal")
-        ax.legend(loc="upper left")
+        ax.legend(loc="upper left", fontsize=8)
+        ax2.plot(P[:, 1], P[:, 2], "-o", color="tab:red", ms=3, label="path")
+        ax2.plot(P[[0, -1], 1], P[[0, -1], 2], "--", color="0.4", lw=1, label="straight line")
+        ax2.scatter(P[0, 1], P[0, 2], color="k", s=30, zorder=3)
+        ax2.scatter(P[-1, 1], P[-1, 2], color="tab:blue", s=30, zorder=3)
     ax.set_xlabel("q1 [rad]")
     ax.set_ylabel("q2 [rad]")
     ax.set_zlabel("q3 [rad]")
-    ax.set_title(f"path, cost {result.cost:.4f} rad" if result.solved else "no path")
+    ax2.set_xlabel("q2 [rad]")
+    ax2.set_ylabel("q3 [rad]")
+    ax2.set_aspect("equal")
+    ax2.grid(alpha=0.3)
+    ax2.legend(loc="upper right", fontsize=8)
+    fig.suptitle(f"path, cost {result.cost:.4f} rad" if result.solved else "no path")
     return _png(fig)
 
 
