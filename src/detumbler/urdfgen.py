@@ -228,6 +228,9 @@ The paper's geometry rests the shoulder and elbow housings (r = 0.15 m) exactly
 on the deck (d0 - 0.8 m = 0.15 m) at q2 = 0, so exact contact must be valid.
 """
 
+WRIST_ASSEMBLY = frozenset({"link_4", "link_5", "link_6", "brush"})
+"""Links of the spherical wrist and the brush mounted in it."""
+
 STOWED_Q = (math.pi / 4, 0.0, math.pi, 0.0, math.pi / 2, 0.0)
 """The paper's start pose (section 4.2): arm folded flat over the deck."""
 
@@ -241,6 +244,10 @@ def build_srdf(urdf_text: str, samples: int = 2000, seed: int = 0) -> str:
     pose, which is the paper's stowed start: with no lateral DH offsets the
     folded L2 lies on L1 and the wrist housings on the shoulder's. Pairs with
     the platform, the panels or obstacles are only dropped when adjacent.
+    Pairs inside the spherical wrist (:data:`WRIST_ASSEMBLY`) are disabled as
+    ``User``: the three housings share one centre and the brush leaves from
+    it, so they overlap whenever q5 is away from pi/2 without that meaning
+    anything.
 
     Args:
         urdf_text: the URDF from :func:`build_urdf`.
@@ -286,6 +293,8 @@ def build_srdf(urdf_text: str, samples: int = 2000, seed: int = 0) -> str:
             reason = "Always"
         elif default[k] and not ({a, b} & base_links):
             reason = "Default"
+        elif {a, b} <= WRIST_ASSEMBLY:
+            reason = "User"
         else:
             continue
         reasons.setdefault((a, b), reason)
