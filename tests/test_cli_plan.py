@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from detumbler.cli.main import main
+from detumbler.viewer_page import read_page_commands
 
 
 def test_json_output(capsys: pytest.CaptureFixture[str]) -> None:
@@ -74,6 +75,30 @@ def test_collision_validity(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_ompl_planner_through_the_plugin(capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("detumbler_ompl.solve")
-    assert main(["plan", "--planner", "RRTConnect", "--samples", "200", "--json"]) == 0
+    # OMPL's planners draw from OMPL's process-wide RNG, so RRTConnect's path
+    # depends on what ran before in this process; a generous T_plan keeps the
+    # timing step from rejecting a long (unsimplified) path.
+    argv = ["plan", "--planner", "RRTConnect", "--samples", "200", "--T-plan", "20000"]
+    assert main([*argv, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "exact_solution" and out["planner"] == "RRTConnect"
+
+
+def test_plan_writes_the_page(tmp_path: Path) -> None:
+    page = tmp_path / "plan.html"
+    assert main(["plan", "--samples", "150", "--html", str(page), "--html-speed", "60"]) == 0
+    (anim,) = [c for c in read_page_commands(page.read_text()) if c["type"] == "set_animation"]
+    clip = anim["animations"][0]["clip"]
+    assert clip["tracks"][0]["keys"][-1]["time"] / clip["fps"] == pytest.approx(10.0)
+
+
+def test_plan_html_errors_come_before_planning(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    page = tmp_path / "missing" / "plan.html"
+    assert main(["plan", "--samples", "150", "--html", str(page)]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    page = tmp_path / "plan.html"
+    assert main(["plan", "--samples", "150", "--html", str(page), "--html-speed", "0"]) == 2
+    assert "--html-speed must be a finite number > 0" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
