@@ -78,7 +78,8 @@ def test_arm6_has_a_usable_valid_set_and_valid_queries() -> None:
     q = queries[0]
     assert q.lower.shape == (6,)
     Q = np.random.default_rng(1).uniform(q.lower, q.upper, (400, 6))
-    assert q.is_valid(Q).mean() > 0.2  # 0.9 % with the always-touching pair kept
+    # 0.9 % while the SRDF kept the always-touching wrist-housing/brush pair
+    assert q.is_valid(Q).mean() > 0.2
     for q in queries:
         assert q.is_valid(np.vstack([q.start, q.goal])).all()
 

@@ -254,31 +254,9 @@ def _deck_random(n: int, seed: int) -> list[Query]:
     return random_queries(p, n, seed, blocked=True, state_valid=collision_state_check(p))
 
 
-#: Collision pair left out of ``arm6``: the brush's base sits at the wrist
-#: centre inside joint 5's housing (d6 = 0), so the two overlap whenever q5 is
-#: off pi/2. The committed SRDF keeps the pair, which leaves 0.9 % of the
-#: free-wrist box valid (37 % without it); it should be disabled there, as
-#: MoveIt's setup assistant disables always-touching pairs.
-ARM6_DISABLED_PAIR = ("link_4_0", "brush_0")
-
-
-def arm6_robot() -> Any:
-    """Our robot with :data:`ARM6_DISABLED_PAIR` removed from its collision pairs."""
-    import pinocchio as pin
-
-    from detumbler.robot import load_robot
-
-    robot = load_robot()
-    names = [g.name for g in robot.collision_model.geometryObjects]
-    a, b = (names.index(n) for n in ARM6_DISABLED_PAIR)
-    robot.collision_model.removeCollisionPair(pin.CollisionPair(a, b))
-    return robot
-
-
 def _arm6(n: int, seed: int) -> list[Query]:
-    robot = arm6_robot()
-    base = _deployment(validity="collision", wrist="free", robot=robot)
-    return random_queries(base, n, seed, state_valid=collision_state_check(base, robot))
+    base = _deployment(validity="collision", wrist="free")
+    return random_queries(base, n, seed, state_valid=collision_state_check(base))
 
 
 def _ur5(n: int, seed: int) -> list[Query]:
