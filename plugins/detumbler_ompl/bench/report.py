@@ -9,7 +9,16 @@ from typing import Any
 
 import numpy as np
 
-ANYTIME = ("RRTstar", "BITstar", "PRMstar", "InformedRRTstar", "BiFMTstar", "FMTstar")
+#: Planners drawn in the best-cost-over-time plot (BITstar logs as kBITstar).
+ANYTIME = (
+    "RRTstar",
+    "BITstar",
+    "kBITstar",
+    "PRMstar",
+    "InformedRRTstar",
+    "BiFMTstar",
+    "FMTstar",
+)
 
 
 def load_runs(database: Path) -> list[dict[str, Any]]:
