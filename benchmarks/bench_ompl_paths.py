@@ -1,0 +1,66 @@
+"""Bi-FMT* through OMPL: per-state validity vs the batch fast path, beside BFMT.
+
+Usage::
+
+    python benchmarks/bench_ompl_paths.py [--seeds 50] [--samples 1000]
+
+The paper query (analytic validity, eqs. 27-29) through
+``detumbler_ompl.solve.solve``, which builds an ``og.SimpleSetup`` and times
+``planner.solve(timedPlannerTerminationCondition)`` alone. Three rows:
+
+- ``BFMT``: OMPL's planner, one C++ -> Python validity call per state
+  (the problem's scalar twin of the analytic check);
+- ``BiFMTstar per-state``: our planner with ``batch=False``, so every state and
+  motion goes through ``si.isValid`` / ``si.checkMotion`` like OMPL's planners;
+- ``BiFMTstar batch``: our planner on the ``BatchStateValidityChecker`` fast
+  path (whole arrays per call).
+
+Prints a Markdown table and the time ratios against BFMT.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+
+import ompl.util as ou
+
+from detumbler.problem import DeploymentProblem
+from detumbler_ompl.bench.experiments import Query
+from detumbler_ompl.solve import solve
+
+CONFIGS = (
+    ("BFMT", "BFMT", {}),
+    ("BiFMTstar per-state", "BiFMTstar", {"batch": False}),
+    ("BiFMTstar batch", "BiFMTstar", {"batch": True}),
+)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=50)
+    parser.add_argument("--samples", type=int, default=1000)
+    args = parser.parse_args()
+    ou.setLogLevel(ou.LOG_WARN)
+    base = DeploymentProblem.paper()
+    query = Query(base, base.start, base.goal)
+    for _, planner, settings in CONFIGS:  # warm up compiled kernels and OMPL
+        solve(query, planner=planner, samples=args.samples, seed=0, **settings)
+    rows: dict[str, list[tuple[bool, float, float]]] = {label: [] for label, _, _ in CONFIGS}
+    for seed in range(args.seeds):  # interleaved, so load changes hit every planner alike
+        for label, planner, settings in CONFIGS:
+            r = solve(query, planner=planner, samples=args.samples, seed=seed + 1, **settings)
+            rows[label].append((r.solved, r.stats.seconds, r.cost))
+    bfmt = statistics.median(t for _, t, _ in rows["BFMT"])
+    print(f"paper query, N = {args.samples}, {args.seeds} seeds\n")
+    print("| planner | success | median time [ms] | ratio to BFMT | median cost |")
+    print("|---|---|---|---|---|")
+    for label, runs in rows.items():
+        ok = [r for r in runs if r[0]]
+        t = statistics.median(r[1] for r in runs)
+        cost = statistics.median(r[2] for r in ok) if ok else float("nan")
+        print(f"| {label} | {len(ok)}/{len(runs)} | {1e3 * t:.2f} | {t / bfmt:.2f} | {cost:.4f} |")
+
+
+if __name__ == "__main__":
+    main()
