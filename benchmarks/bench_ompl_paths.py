@@ -24,10 +24,10 @@ import argparse
 import statistics
 
 import ompl.util as ou
-
-from detumbler.problem import DeploymentProblem
 from detumbler_ompl.bench.experiments import Query
 from detumbler_ompl.solve import solve
+
+from detumbler.problem import DeploymentProblem
 
 CONFIGS = (
     ("BFMT", "BFMT", {}),
