@@ -56,32 +56,39 @@ def paper() -> DeploymentProblem:
     return DeploymentProblem.paper()
 
 
+@pytest.mark.parametrize("heuristic", [True, False])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_paper_query_near_the_straight_line(paper: DeploymentProblem, seed: int) -> None:
-    """At N = 1000 the cost is within 4 % of pi sqrt(21)/4 (measured: 1.1-3.6 % over
-    seeds 0-7, median 2.3 %), never below it, and no worse than FMT* on the same samples.
+def test_paper_query_near_the_straight_line(
+    paper: DeploymentProblem, seed: int, heuristic: bool
+) -> None:
+    """At N = 1000 the cost is within 4 % of pi sqrt(21)/4, never below it, and
+    no worse than FMT* on the same samples (measured over seeds 0-7: 1.1-3.6 %,
+    median 2.3 %, without the heuristic; 1.0-3.5 %, median 2.2 %, with it).
 
     With the bidirectional-Dijkstra termination rule the two trees pick the same
     best path as the single tree here (measured: equal costs on seeds 0-7), so
     the margin over FMT* is only round-off.
     """
-    bi = BiFMTStar(samples=1000, seed=seed).plan(paper)
-    fmt = FMTStar(samples=1000, seed=seed).plan(paper)
+    bi = BiFMTStar(samples=1000, seed=seed, heuristic=heuristic).plan(paper)
+    fmt = FMTStar(samples=1000, seed=seed, heuristic=heuristic).plan(paper)
     assert bi.status is PlanStatus.EXACT_SOLUTION and fmt.solved
     assert OPTIMUM - 1e-9 <= bi.cost <= 1.04 * OPTIMUM
     assert bi.cost <= fmt.cost + 1e-9
-    # the bidirectional search expands fewer nodes for the same answer
-    assert bi.stats.iterations < fmt.stats.iterations
+    if not heuristic:
+        # in Dijkstra order the bidirectional search expands fewer nodes for the
+        # same answer; in A* order it does not (13 vs 13 on seed 0)
+        assert bi.stats.iterations < fmt.stats.iterations
     np.testing.assert_array_equal(bi.path[0], paper.start)
     np.testing.assert_array_equal(bi.path[-1], paper.goal)
     assert edges_valid(paper, bi.path)
     assert bi.cost == pytest.approx(float(np.sum(np.linalg.norm(np.diff(bi.path, axis=0), axis=1))))
 
 
-def test_same_seed_same_answer(paper: DeploymentProblem) -> None:
-    a = BiFMTStar(samples=500, seed=7).plan(paper)
-    b = BiFMTStar(samples=500, seed=7).plan(paper)
-    c = BiFMTStar(samples=500, seed=8).plan(paper)
+@pytest.mark.parametrize("heuristic", [True, False])
+def test_same_seed_same_answer(paper: DeploymentProblem, heuristic: bool) -> None:
+    a = BiFMTStar(samples=500, seed=7, heuristic=heuristic).plan(paper)
+    b = BiFMTStar(samples=500, seed=7, heuristic=heuristic).plan(paper)
+    c = BiFMTStar(samples=500, seed=8, heuristic=heuristic).plan(paper)
     np.testing.assert_array_equal(a.path, b.path)
     assert a.cost == b.cost and a.stats.collision_checks == b.stats.collision_checks
     assert not np.array_equal(a.extra["samples"], c.extra["samples"])
@@ -105,17 +112,45 @@ def test_stats_and_trees(paper: DeploymentProblem) -> None:
     assert r.extra["tree_cost"] == pytest.approx(r.cost)
 
 
-def test_obstacle_blocking_the_straight_segment() -> None:
+def ball_problem() -> BoxProblem:
     start, goal = np.array([0.1, 0.5, 0.5]), np.array([0.9, 0.5, 0.5])
-    ball = (np.array([0.5, 0.5, 0.5]), 0.2)
-    problem = BoxProblem(start, goal, spheres=(ball,))
+    return BoxProblem(start, goal, spheres=((np.array([0.5, 0.5, 0.5]), 0.2),))
+
+
+@pytest.mark.parametrize("heuristic", [True, False])
+def test_obstacle_blocking_the_straight_segment(heuristic: bool) -> None:
+    problem = ball_problem()
     for cls in (BiFMTStar, FMTStar):
-        r = cls(samples=1500, seed=0).plan(problem)
+        r = cls(samples=1500, seed=0, heuristic=heuristic).plan(problem)
         assert r.solved
         assert edges_valid(problem, r.path)
         # around the ball: longer than the straight 0.8, no longer than the box detour
         assert 0.8 < r.cost < 1.2
         assert r.extra["rounds"] > 1  # speculation met invalid edges and was redone
+
+
+@pytest.mark.parametrize("cls", [BiFMTStar, FMTStar])
+def test_heuristic_expands_fewer_nodes(paper: DeploymentProblem, cls: type[BiFMTStar]) -> None:
+    """A*-ordered open sets reach the answer after fewer expansions and edge
+    checks, on the paper query and around an obstacle (measured at seed 0:
+    BiFMTStar 13 vs 225 and 452 vs 2983 expansions), at no higher cost there."""
+    for problem, n in ((paper, 1000), (ball_problem(), 1500)):
+        on = cls(samples=n, seed=0, heuristic=True).plan(problem)
+        off = cls(samples=n, seed=0, heuristic=False).plan(problem)
+        assert on.solved and off.solved
+        assert edges_valid(problem, on.path)
+        assert on.stats.iterations < off.stats.iterations / 3
+        assert on.stats.collision_checks < off.stats.collision_checks
+        assert on.cost <= off.cost + 1e-9
+
+
+def test_heuristic_ignored_without_cost_per_length(paper: DeploymentProblem) -> None:
+    """An objective with no ``cost_per_length`` bound gets Dijkstra order."""
+    obj = JacobianTrace.for_problem(paper)
+    on = BiFMTStar(samples=300, seed=0, objective=obj, heuristic=True).plan(paper)
+    off = BiFMTStar(samples=300, seed=0, objective=obj, heuristic=False).plan(paper)
+    np.testing.assert_array_equal(on.path, off.path)
+    assert on.stats.iterations == off.stats.iterations
 
 
 def test_six_dimensions() -> None:
@@ -169,7 +204,9 @@ def test_settings_are_validated_properties() -> None:
     p.samples = 2000
     p.eta = 0.5
     p.seed = 3
-    assert (p.samples, p.eta, p.seed) == (2000, 0.5, 3)
+    p.heuristic = False
+    assert (p.samples, p.eta, p.seed, p.heuristic) == (2000, 0.5, 3, False)
+    assert BiFMTStar().heuristic and FMTStar().heuristic
     for kwargs, match in [
         ({"samples": 1}, "samples"),
         ({"samples": 2.5}, "samples"),
@@ -178,6 +215,8 @@ def test_settings_are_validated_properties() -> None:
         ({"eta": float("nan")}, "eta"),
         ({"seed": -1}, "seed"),
         ({"objective": "length"}, "objective"),
+        ({"heuristic": 1}, "heuristic"),
+        ({"heuristic": "yes"}, "heuristic"),
     ]:
         with pytest.raises(InvalidInputError, match=match):
             BiFMTStar(**kwargs)  # type: ignore[arg-type]

@@ -40,6 +40,11 @@ def test_settings_are_attributes_and_reach_the_core() -> None:
     assert (core.samples, core.seed, core.eta) == (123, 9, 1.5)
     assert planner.getName() == "BiFMTstar"
     assert planner.settings()["samples"] == 123
+    # the core's default, then settable like the others
+    assert planner.heuristic is True and planner.settings()["heuristic"] is True
+    planner.heuristic = False
+    assert planner.make_core().heuristic is False
+    assert planner.settings()["heuristic"] is False
 
 
 def test_same_answer_through_fast_path_and_per_state_path() -> None:

@@ -10,7 +10,7 @@ planner core :class:`detumbler.bifmt.BiFMTStar` (``FMTstar``:
     ss.solve(1.0)
 
 Settings are constructor keywords and plain attributes with the core's names
-(``samples``, ``eta``, ``seed``, ``k_nearest``): OMPL 2.0.1's Python bindings
+(``samples``, ``eta``, ``seed``, ``k_nearest``, ``heuristic``): OMPL 2.0.1's Python bindings
 cannot declare planner parameters (DESIGN.md). The core gets a fresh instance
 with the current settings on every :meth:`solve`.
 """
@@ -32,7 +32,7 @@ from detumbler_ompl.objectives import core_for_pdef
 from detumbler_ompl.problem import InvalidStartError, OMPLProblem
 
 # Keywords the OMPL planners forward to the core under the same names.
-_SETTINGS = ("samples", "eta", "seed", "k_nearest")
+_SETTINGS = ("samples", "eta", "seed", "k_nearest", "heuristic")
 
 # OMPL has no "no solution within the sample set" status; its FMT and BFMT
 # report an exhausted tree as TIMEOUT (PlannerStatus(false, false)), and so do we.
@@ -56,12 +56,15 @@ class _CorePlanner(ob.Planner):
         seed: seed of the core's Halton scrambling; ``None`` draws a fresh one
             on every solve.
         k_nearest: the core's k-nearest option; ``None`` takes its default.
+        heuristic: the core's A*-ordered open sets (OMPL FMT/BFMT's
+            ``heuristics``); ``None`` takes its default.
         batch: use the batch validity fast path when ``si`` carries a
             :class:`~detumbler_ompl.validity.BatchStateValidityChecker`.
         **options: further keywords of the core's constructor.
 
     Attributes:
-        samples, eta, seed, k_nearest, batch, options: as above, settable.
+        samples, eta, seed, k_nearest, heuristic, batch, options: as above,
+            settable.
         last_result: the core's :class:`~detumbler.protocol.PlanResult` of the
             latest :meth:`solve` (``None`` before the first); benchmarks read
             its stats and its solution time from here.
@@ -77,6 +80,7 @@ class _CorePlanner(ob.Planner):
         eta: float | None = None,
         seed: int | None = None,
         k_nearest: Any = None,
+        heuristic: Any = None,
         batch: bool = True,
         **options: Any,
     ) -> None:
@@ -86,6 +90,7 @@ class _CorePlanner(ob.Planner):
         self.eta = defaults.get("eta") if eta is None else eta
         self.seed = seed
         self.k_nearest = defaults.get("k_nearest") if k_nearest is None else k_nearest
+        self.heuristic = defaults.get("heuristic") if heuristic is None else heuristic
         self.batch = batch
         self.options = dict(options)
         self.last_result: PlanResult | None = None

@@ -4,7 +4,9 @@ The graph is a CSR neighbour list (``indptr``, ``indices``, edge costs ``w``).
 Per tree ``t`` (0: from the start, node 0; 1: to the goal, node 1) the arrays
 ``cost[t]``, ``parent[t]`` and ``state[t]`` hold the paper's sets: state 0 is
 S_check (unvisited), 1 is S_tree (open), 2 is S_cut (closed). Open nodes sit
-in a binary min-heap keyed on cost.
+in a binary min-heap keyed on ``cost[t, x] + h[t, x]``: ``h`` is zero
+(Dijkstra order) or a consistent estimate of the cost still to go from ``x``
+to tree ``t``'s target (A* order, OMPL FMT/BFMT's ``heuristics``).
 
 Rows not yet ``filled`` are computed on first use by the grid k-nearest
 search of :mod:`detumbler._neighbours`, with ``w`` the Euclidean distance
@@ -83,21 +85,27 @@ def expand(  # type: ignore[no-untyped-def]
     hc,
     hn,
     hsize,
+    h,
     assumed,
     newbuf,
     ictl,
     fctl,
     bidirectional,
     balanced,
+    astar,
     max_iter,
 ):
     """Run up to ``max_iter`` expansions (table 3, steps 5-11).
 
     ``ictl`` = [next tree, iterations, meeting node, assumed count];
-    ``fctl`` = [best meeting cost]. Stops (SOLVED) when a meeting node exists
-    and the smallest open costs of the two trees sum to at least the best
-    meeting cost (single tree: the smallest open cost reaches the goal's
-    cost); EXHAUSTED when no tree can grow.
+    ``fctl`` = [best meeting cost]; ``h`` ``(trees, n)`` the heap keys'
+    cost-to-go part. Stops (SOLVED) when a meeting node exists and either
+    (``astar`` False, ``h`` zero) the smallest open costs of the two trees sum
+    to at least the best meeting cost, or (``astar`` True) the larger of the
+    two trees' smallest keys reaches it: with a consistent ``h`` each tree's
+    smallest key bounds any path through its open set from below. Single
+    tree: the smallest key reaches the goal's cost. EXHAUSTED when no tree
+    can grow.
     """
     inf = np.inf
     it = 0
@@ -108,7 +116,7 @@ def expand(  # type: ignore[no-untyped-def]
             m1 = hc[1, 0] if hsize[1] > 0 else inf
         else:
             m1 = 0.0
-        if mu < inf and m0 + m1 >= mu:
+        if mu < inf and (max(m0, m1) >= mu if astar else m0 + m1 >= mu):
             return SOLVED
         if hsize[0] == 0 and (not bidirectional or hsize[1] == 0):
             return EXHAUSTED
@@ -159,7 +167,7 @@ def expand(  # type: ignore[no-untyped-def]
         for i in range(nnew):
             x = newbuf[i]
             state[t, x] = OPEN
-            _push(hc, hn, hsize, t, cost[t, x], x)
+            _push(hc, hn, hsize, t, cost[t, x] + h[t, x], x)
             if bidirectional:
                 if state[1 - t, x] != UNVISITED:
                     total = cost[0, x] + cost[1, x]

@@ -16,6 +16,13 @@ start tree only. The steps of table 3:
    at least that sum. This costs more expansions than Starek's "first
    meeting" rule (OMPL's BFMT) and gives better paths at equal N. FMT*
    stops when the goal has the smallest open cost.
+   With ``heuristic`` on, each tree's open set is ordered A*-like on cost +
+   the straight-line distance to its target (the start tree's is the goal,
+   the goal tree's the start), as OMPL's FMT/BFMT ``heuristics``. The sum
+   rule above assumes Dijkstra order, so Bi-FMT* then stops once a meeting
+   point exists and the larger of the two trees' smallest keys reaches the
+   best total cost (bidirectional A* with a consistent heuristic: each
+   tree's smallest key bounds any path through its open set from below).
 11. Otherwise the trees expand in turn (strictly alternating, or the one with
    the smaller open cost when ``balanced``), each expansion an FMT* step:
    for every unvisited neighbour x of the cheapest open node z, connect x to
@@ -102,8 +109,12 @@ class BiFMTStar:
         k_nearest: neighbours are the k nearest (:func:`nearest_count`) rather
             than the eq. (20) ball (:func:`radius`).
         objective: edge cost, default :class:`~detumbler.objectives.PathLength`.
-        balanced: expand the tree with the smaller open cost instead of
-            strictly alternating (Bi-FMT* only).
+        balanced: expand the tree with the smaller open cost (open key with
+            ``heuristic``) instead of strictly alternating (Bi-FMT* only).
+        heuristic: order the open sets on cost + cost-to-go estimate, the
+            Euclidean distance to the tree's target times the objective's
+            ``cost_per_length`` lower bound (1 for path length); an objective
+            without that attribute gets no heuristic (Dijkstra order).
     """
 
     bidirectional: ClassVar[bool] = True
@@ -118,12 +129,14 @@ class BiFMTStar:
         k_nearest: bool = True,
         objective: Objective | None = None,
         balanced: bool = False,
+        heuristic: bool = True,
     ) -> None:
         """Set up a planner; see the class attributes for the settings.
 
         Raises:
             InvalidInputError: ``samples < 2``, ``eta <= 0`` or NaN, a negative
-                seed, or an objective without ``edge_costs``/``path_cost``.
+                seed, an objective without ``edge_costs``/``path_cost``, or a
+                ``heuristic`` that is not a bool.
         """
         self.samples = samples
         self.eta = eta
@@ -131,6 +144,7 @@ class BiFMTStar:
         self.k_nearest = k_nearest
         self.objective = PathLength() if objective is None else objective
         self.balanced = balanced
+        self.heuristic = heuristic
 
     @property
     def samples(self) -> int:
@@ -197,6 +211,17 @@ class BiFMTStar:
     def balanced(self, value: bool) -> None:
         self._balanced = bool(value)
 
+    @property
+    def heuristic(self) -> bool:
+        """A*-ordered open sets (True) or Dijkstra order on cost (False)."""
+        return self._heuristic
+
+    @heuristic.setter
+    def heuristic(self, value: bool) -> None:
+        if not isinstance(value, bool | np.bool_):
+            raise InvalidInputError(f"heuristic must be True or False, got {value!r}")
+        self._heuristic = bool(value)
+
     def plan(
         self,
         problem: PlanningProblem,
@@ -242,18 +267,19 @@ class BiFMTStar:
         trees = 2 if self.bidirectional else 1
         checks = rounds = iterations = 0
         code = wf.PAUSED
-        cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees)
+        h, astar = self._cost_to_go(X, trees)
+        cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees, h)
         timed_out = stop()
         while not timed_out:
             if rounds > 0:
-                cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees)
+                cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees, h)
             rounds += 1
             code = wf.PAUSED
             while code == wf.PAUSED and not timed_out:
                 code = wf.expand(
                     indptr, indices, w, filled, graph.k, X, lower, graph.grid, edge,
-                    cost, parent, state, hc, hn, hsize, assumed, newbuf, ictl, fctl,
-                    self.bidirectional, self.balanced, CHUNK,
+                    cost, parent, state, hc, hn, hsize, h, assumed, newbuf, ictl, fctl,
+                    self.bidirectional, self.balanced, astar, CHUNK,
                 )  # fmt: skip
                 timed_out = code == wf.PAUSED and stop()
             iterations += int(ictl[1])
@@ -287,6 +313,20 @@ class BiFMTStar:
             "%s: n=%d, cost=%.6g, rounds=%d, checks=%d", self.name, n, cost_value, rounds, checks
         )
         return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, extra, t0)
+
+    def _cost_to_go(self, X: NDArray[np.float64], trees: int) -> tuple[NDArray[np.float64], bool]:
+        """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).
+
+        Tree 0 heads for the goal (node 1), tree 1 for the start (node 0). The
+        Euclidean distance times a lower bound on the objective's cost per
+        unit length is consistent, so A* order and its stopping rule hold.
+        """
+        rate = getattr(self.objective, "cost_per_length", None)
+        if not self.heuristic or rate is None or not float(rate) > 0.0:
+            return np.zeros((trees, X.shape[0])), False
+        targets = X[[1, 0][:trees]]
+        h = float(rate) * np.linalg.norm(X[None, :, :] - targets[:, None, :], axis=2)
+        return np.ascontiguousarray(h), True
 
     def _graph(
         self,
@@ -331,7 +371,8 @@ class BiFMTStar:
     def __repr__(self) -> str:
         return (
             f"{type(self).__name__}(samples={self.samples}, eta={self.eta}, seed={self.seed}, "
-            f"k_nearest={self.k_nearest}, objective={self.objective!r})"
+            f"k_nearest={self.k_nearest}, objective={self.objective!r}, "
+            f"balanced={self.balanced}, heuristic={self.heuristic})"
         )
 
 
@@ -371,8 +412,11 @@ def _never() -> bool:
     return False
 
 
-def _fresh(n: int, trees: int) -> tuple[NDArray[Any], ...]:
-    """Empty trees: start (node 0) open in tree 0, goal (node 1) open in tree 1."""
+def _fresh(n: int, trees: int, h: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
+    """Empty trees: start (node 0) open in tree 0, goal (node 1) open in tree 1.
+
+    ``h`` ``(trees, n)``: the cost-to-go part of the heap keys.
+    """
     cost = np.full((trees, n), np.inf)
     parent = np.full((trees, n), -1, dtype=np.int64)
     state = np.zeros((trees, n), dtype=np.int8)
@@ -382,7 +426,7 @@ def _fresh(n: int, trees: int) -> tuple[NDArray[Any], ...]:
     for t in range(trees):
         cost[t, t] = 0.0
         state[t, t] = wf.OPEN
-        hc[t, 0] = 0.0
+        hc[t, 0] = h[t, t]
         hn[t, 0] = t
     ictl = np.zeros(4, dtype=np.int64)
     ictl[2] = -1

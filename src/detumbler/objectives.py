@@ -87,7 +87,14 @@ class _Additive:
 
 
 class PathLength(_Additive):
-    """Euclidean length in joint space [rad], the planners' default objective."""
+    """Euclidean length in joint space [rad], the planners' default objective.
+
+    Attributes:
+        cost_per_length: lower bound on cost per unit of Euclidean length, 1;
+            planners scale their straight-line cost-to-go estimate by it.
+    """
+
+    cost_per_length: float = 1.0
 
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
         """Segment lengths ``|B[i] - A[i]|`` [rad], an ``(m,)`` array."""

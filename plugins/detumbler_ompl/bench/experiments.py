@@ -23,10 +23,11 @@ from detumbler.errors import PlanningError
 
 #: Planner configurations run by default: (name in logs, registry name, settings).
 #: FMT runs with BFMT's default heuristics on, so the two differ only by the
-#: second tree; our planners run with the core's defaults (reported in logs).
+#: second tree; our planners run with their cost-to-go heuristic on to match
+#: (the core's default too) and otherwise the core's defaults (reported in logs).
 PLANNERS: tuple[tuple[str, str, dict[str, Any]], ...] = (
-    ("BiFMTstar", "BiFMTstar", {}),
-    ("FMTstar", "FMTstar", {}),
+    ("BiFMTstar", "BiFMTstar", {"heuristic": True}),
+    ("FMTstar", "FMTstar", {"heuristic": True}),
     ("FMT", "FMT", {"heuristics": True}),
     ("BFMT", "BFMT", {}),
     ("RRTstar", "RRTstar", {}),
