@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import operator
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -28,7 +29,7 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         is_valid: batch validity, ``(n, d)`` array -> ``(n,)`` bool array,
             for example ``DeploymentProblem.is_valid``.
         state_valid: optional scalar twin of ``is_valid`` for OMPL's
-            per-state calls, ``list of d floats -> bool``. A batch function
+            per-state calls, ``tuple of d floats -> bool``. A batch function
             called on one row pays numpy's per-call overhead (about 30 us for
             ``DeploymentProblem.is_valid`` with analytic validity, against
             0.4 us for the C++ -> Python call itself); give this when the
@@ -44,7 +45,7 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         self,
         si: Any,
         is_valid: BatchValidity,
-        state_valid: Callable[[list[float]], bool] | None = None,
+        state_valid: Callable[[Sequence[float]], bool] | None = None,
     ) -> None:
         super().__init__(si)
         if not callable(is_valid):
@@ -58,12 +59,16 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         self.dim = int(si.getStateDimension())
         self.state_checks = 0
         self._row = np.empty((1, self.dim))
+        # itemgetter reads the state's coordinates in C; a list comprehension
+        # here doubled the cost of every per-state call of OMPL's planners.
+        getter = operator.itemgetter(*range(self.dim))
+        self._read = getter if self.dim > 1 else (lambda state: (getter(state),))
 
     def isValid(self, state: Any) -> bool:  # noqa: N802 - OMPL's name
         """Validity of one OMPL state (called from C++)."""
         self.state_checks += 1
         if self._state_valid is not None:
-            return bool(self._state_valid([state[i] for i in range(self.dim)]))
+            return bool(self._state_valid(self._read(state)))
         row = self._row
         for i in range(self.dim):
             row[0, i] = state[i]
