@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_matrix, as_vector, positive
+from detumbler.errors import InvalidInputError
 from detumbler.robot import Robot, load_robot
 from detumbler.urdfgen import PENETRATION_TOLERANCE
 
@@ -126,7 +127,9 @@ class CollisionChecker:
 
         self.robot = robot if robot is not None else load_robot("fixed")
         if self.robot.base != "fixed":
-            raise ValueError("CollisionChecker needs the fixed-base robot")
+            raise InvalidInputError(
+                f"CollisionChecker needs load_robot('fixed'), got base={self.robot.base!r}"
+            )
         self.obstacles = tuple(obstacles)
         model = self.robot.model
         gmodel = self.robot.collision_model.copy()

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from detumbler.errors import InvalidInputError
 from detumbler.trajectory import Trajectory
 
 Lift = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -60,7 +61,10 @@ def _lift_derivative(lift: Lift | None, dim: int) -> NDArray[np.float64]:
     if dim == 6:
         return np.eye(6)
     if lift is None:
-        raise ValueError("a lift (e.g. DeploymentProblem.to_full) is needed for dim != 6")
+        raise InvalidInputError(
+            f"a {dim}-joint trajectory needs lift=, e.g. DeploymentProblem.to_full "
+            "(which holds the wrist at (0, pi/2, 0)); a 6-joint one needs none"
+        )
     S = np.zeros((6, dim))
     S[:dim, :dim] = np.eye(dim)
     return S

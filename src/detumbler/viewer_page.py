@@ -21,6 +21,8 @@ from typing import Any
 import umsgpack
 from meshcat.servers.tree import SceneTree, find_node, walk
 
+from detumbler.errors import InvalidInputError
+
 COMMANDS_ELEMENT_ID = "detumbler-commands"
 """``id`` of the page's ``<script type="application/json">`` holding the commands."""
 
@@ -175,7 +177,9 @@ def read_page_commands(html: str) -> list[dict[str, Any]]:
     start_tag = f'<script type="application/json" id="{COMMANDS_ELEMENT_ID}">'
     start = html.find(start_tag)
     if start < 0:
-        raise ValueError(f"no {COMMANDS_ELEMENT_ID!r} block in the page")
+        raise InvalidInputError(
+            f"no {COMMANDS_ELEMENT_ID!r} block in the page: not a page written by detumbler"
+        )
     end = html.index("</script>", start)
     encoded = json.loads(html[start + len(start_tag) : end])
     return [umsgpack.unpackb(base64.b64decode(e)) for e in encoded]
