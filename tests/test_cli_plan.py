@@ -60,7 +60,7 @@ def test_errors_write_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert "samples" in capsys.readouterr().err
     assert main(["plan", "--eta", "-1"]) == 2
     assert main(["plan", "--omega-max", "-0.5"]) == 2
-    assert "omega_max" in capsys.readouterr().err
+    assert "--omega-max [deg/s] must be a finite number > 0, got -0.5" in capsys.readouterr().err
 
 
 def test_fmtstar(capsys: pytest.CaptureFixture[str]) -> None:

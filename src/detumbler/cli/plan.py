@@ -121,6 +121,12 @@ def plan_and_time(args: argparse.Namespace) -> tuple[Any, Any, Any]:
 
     if args.time_limit <= 0 or not math.isfinite(args.time_limit):
         raise InvalidInputError(f"--time-limit must be > 0, got {args.time_limit}")
+    for flag, value in (
+        ("--omega-max [deg/s]", args.omega_max),
+        ("--domega-max [deg/s^2]", args.domega_max),
+    ):
+        if not (math.isfinite(value) and value > 0):
+            raise InvalidInputError(f"{flag} must be a finite number > 0, got {value}")
     problem = DeploymentProblem.paper(validity=args.validity)
     result = solve(args, problem)
     traj = None
