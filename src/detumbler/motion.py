@@ -40,10 +40,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._output import write_text
 from detumbler.errors import InvalidInputError
+from detumbler.params import LOCKED_WRIST
 from detumbler.robot import ARM_JOINTS
-
-LOCKED_WRIST = (0.0, math.pi / 2, 0.0)
-"""Wrist angles (q4, q5, q6) [rad] while planning in (q1, q2, q3), eq. (26)."""
 
 _JOINT_LIKE = re.compile(r"^(q|joint_?)\d+$")
 """Column names that name a joint (of this robot or another): all must fit the arm."""

@@ -6,6 +6,7 @@ table lives in :class:`RobotParameters`. Units: [m], [kg], [kg m^2].
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -46,3 +47,7 @@ class RobotParameters:
 
 PAPER = RobotParameters()
 """The paper's robot."""
+
+
+LOCKED_WRIST: tuple[float, float, float] = (0.0, math.pi / 2, 0.0)
+"""Wrist angles (q4, q5, q6) [rad] while planning in (q1, q2, q3), eq. (26)."""

@@ -26,11 +26,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector, choice, positive
 from detumbler.errors import InvalidInputError, InvalidStateError
+from detumbler.params import LOCKED_WRIST
 
 BatchValidity = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
 
 #: Locked wrist (q4, q5, q6) [rad], eq. (26).
-WRIST = np.array([0.0, math.pi / 2, 0.0])
+WRIST = np.array(LOCKED_WRIST)
 #: Paper start (q1, q2, q3) [rad], section 4.2. It lies on q2 = 0 and q2 + q3 = pi.
 PAPER_START = np.array([math.pi / 4, 0.0, math.pi])
 #: Paper goal (q1, q2, q3) [rad], section 4.2.

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from detumbler._checks import choice
 from detumbler.errors import PlanningError
+from detumbler.params import LOCKED_WRIST
 
 #: Planner configurations run by default: (name in logs, registry name, settings).
 #: FMT runs with BFMT's default heuristics on, so the two differ only by the
@@ -122,7 +123,7 @@ def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]
     checker = CollisionChecker(robot, obstacles=base.obstacles)
     lo = [float(x) - base.tolerance for x in base.lower]
     hi = [float(x) + base.tolerance for x in base.upper]
-    wrist = [] if base.dim == 6 else [0.0, math.pi / 2, 0.0]  # eq. (26)
+    wrist = [] if base.dim == 6 else list(LOCKED_WRIST)  # eq. (26)
     bounds = list(zip(lo, hi, strict=True))
 
     def valid(q: list[float]) -> bool:
