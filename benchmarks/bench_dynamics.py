@@ -20,8 +20,8 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from detumbler.lagrangian import LagrangianArm
-from detumbler.robot import load_robot
+from detumbler.dynamics.lagrangian import LagrangianArm
+from detumbler.model.robot import load_robot
 
 
 def cpu_name() -> str:

@@ -27,7 +27,7 @@ import ompl.util as ou
 from detumbler_ompl.bench.experiments import Query
 from detumbler_ompl.solve import solve
 
-from detumbler.problem import DeploymentProblem
+from detumbler.planning.problem import DeploymentProblem
 
 CONFIGS = (
     ("BFMT", "BFMT", {}),

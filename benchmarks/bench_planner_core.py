@@ -22,8 +22,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from detumbler.bifmt import BiFMTStar, FMTStar
-from detumbler.problem import DeploymentProblem
+from detumbler.planning.bifmt import BiFMTStar, FMTStar
+from detumbler.planning.problem import DeploymentProblem
 
 OPTIMUM = math.pi * math.sqrt(21) / 4
 PAPER_MATLAB_S = 0.567

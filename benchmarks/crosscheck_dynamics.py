@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from detumbler import floating
-from detumbler.lagrangian import LagrangianArm
-from detumbler.lagrangian_floating import FloatingLagrangianArm
-from detumbler.robot import load_robot
-from detumbler.simulation import simulate
+from detumbler.dynamics import freeflyer
+from detumbler.dynamics.lagrangian import LagrangianArm
+from detumbler.dynamics.lagrangian_floating import FloatingLagrangianArm
+from detumbler.dynamics.simulation import simulate
+from detumbler.model.robot import load_robot
 
 Q0 = np.deg2rad([0.0, 0.0, 0.0, 90.0, 90.0, 0.0])
 TAU = np.full(6, 0.1)
@@ -77,7 +77,7 @@ def floating_errors(n: int = 200) -> dict[str, float]:
         q = np.concatenate([rng.normal(size=3), quat / np.linalg.norm(quat), q_arm])
         M = sym(pin.crba(m, d, q))
         Hb, Hbm = arm.base_inertias(q_arm)
-        v = floating.zero_momentum_velocity(m, d, q, v_arm)
+        v = freeflyer.zero_momentum_velocity(m, d, q, v_arm)
         a = pin.aba(m, d, q, v, np.concatenate([np.zeros(6), tau]))
         for key, value in (
             (
@@ -102,7 +102,7 @@ def momentum_drift(model: str) -> float:
     res = simulate(Q0, np.zeros(6), TAU, 10.0, model, "floating", t_eval=np.linspace(0, 10, 1001))
     assert res.base_q is not None and res.base_v is not None
     return max(
-        float(np.abs(floating.momentum(robot.model, robot.data, np.r_[bq, q], np.r_[bv, v])).max())
+        float(np.abs(freeflyer.momentum(robot.model, robot.data, np.r_[bq, q], np.r_[bv, v])).max())
         for bq, bv, q, v in zip(res.base_q, res.base_v, res.q, res.v, strict=True)
     )
 

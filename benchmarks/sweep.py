@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from detumbler.bifmt import BiFMTStar, FMTStar, warm_up
-from detumbler.problem import DeploymentProblem, segments_valid
+from detumbler.planning.bifmt import BiFMTStar, FMTStar, warm_up
+from detumbler.planning.problem import DeploymentProblem, segments_valid
 
 SIZES = (250, 500, 1000, 2000, 4000, 8000, 16000, 32000, 64000)
 

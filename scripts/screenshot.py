@@ -2,7 +2,7 @@
 
 It takes the browser test's path (``tests/test_viewer_browser.py``): the
 paper's deployment planned and written by ``detumbler plan --html``, rendered
-by :func:`detumbler.screenshot.screenshot` in headless chromium at a chosen
+by :func:`detumbler.viewer.screenshot.screenshot` in headless chromium at a chosen
 animation time. Run from the repository root::
 
     python scripts/screenshot.py            # writes docs/viewer.png
@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 
 from detumbler.cli.main import main as detumbler
-from detumbler.screenshot import screenshot
+from detumbler.viewer.screenshot import screenshot
 
 T_PLAN = 600.0  # the paper's deployment time [s], plan's default
 SPEED = 60.0  # the page shows it in 10 s

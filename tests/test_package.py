@@ -7,10 +7,11 @@ import sys
 def test_core_import_does_not_touch_ompl_or_meshcat() -> None:
     code = (
         "import sys, detumbler;"
-        "import detumbler.protocol, detumbler.errors, detumbler.robot, detumbler.collision;"
-        "import detumbler.motion, detumbler.cli.main, detumbler.cli.view;"
+        "import detumbler.protocol, detumbler.errors;"
+        "import detumbler.model.robot, detumbler.model.collision;"
+        "import detumbler.viewer.motion, detumbler.cli.main, detumbler.cli.view;"
         "detumbler.cli.main.build_parser();"
-        "bad = [m for m in ('ompl', 'meshcat', 'detumbler.viewer') if m in sys.modules];"
+        "bad = [m for m in ('ompl', 'meshcat', 'detumbler.viewer.viewer') if m in sys.modules];"
         "assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

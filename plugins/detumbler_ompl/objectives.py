@@ -2,9 +2,9 @@
 
 Every planner in a benchmark must optimise the same thing. Path length is
 OMPL's own ``ob.PathLengthOptimizationObjective`` (Euclidean in joint space,
-as :class:`detumbler.objectives.PathLength`). The paper's cost, the integral
+as :class:`detumbler.planning.objectives.PathLength`). The paper's cost, the integral
 of tr(J J^T) along the path (section 3.2), is :class:`CoreObjective` wrapping
-:class:`detumbler.objectives.JacobianTrace`: its ``motionCost`` is the core's
+:class:`detumbler.planning.objectives.JacobianTrace`: its ``motionCost`` is the core's
 ``edge_costs`` on that one edge, so OMPL's planners and ours add up the same
 numbers.
 """
@@ -25,7 +25,7 @@ OBJECTIVES = ("length", "jacobian-trace")
 
 
 class EdgeCostObjective(Protocol):
-    """What detumbler's objectives offer (``detumbler.objectives``)."""
+    """What detumbler's objectives offer (``detumbler.planning.objectives``)."""
 
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
         """Costs of the segments ``A[i] -> B[i]``; ``(m,)`` array."""
@@ -41,7 +41,7 @@ class CoreObjective(ob.OptimizationObjective):
     Args:
         si: the ``ob.SpaceInformation``.
         core: a detumbler objective with batch ``edge_costs(A, B)``, e.g.
-            ``detumbler.objectives.JacobianTrace``.
+            ``detumbler.planning.objectives.JacobianTrace``.
         description: a name for logs (OMPL's own description cannot be set
             from Python).
 
@@ -75,19 +75,19 @@ def core_objective(name: str, problem: Any = None) -> Any:
         name: ``"length"`` or ``"jacobian-trace"``.
         problem: the problem whose configurations the objective sees. The
             Jacobian-trace objective is tr(J J^T) of the paper's arm
-            (``detumbler.objectives.paper_jacobians``): states are lifted to the six
+            (``detumbler.planning.objectives.paper_jacobians``): states are lifted to the six
             joints with ``problem.to_full`` when the problem has it (the
             locked-wrist subspace), else they must be 6-vectors.
 
     Returns:
-        A ``detumbler.objectives.PathLength`` or ``JacobianTrace`` instance.
+        A ``detumbler.planning.objectives.PathLength`` or ``JacobianTrace`` instance.
 
     Raises:
         InvalidInputError: unknown ``name``, or ``"jacobian-trace"`` for a
             problem that is neither 6-D nor liftable to the arm's six joints.
     """
     choice("objective", name, OBJECTIVES)
-    from detumbler.objectives import JacobianTrace, PathLength
+    from detumbler.planning.objectives import JacobianTrace, PathLength
 
     if name == "length":
         return PathLength()
@@ -107,7 +107,7 @@ def ompl_objective(si: Any, name: str = "length", problem: Any = None) -> Any:
         si: the ``ob.SpaceInformation``.
         name: ``"length"`` (``ob.PathLengthOptimizationObjective``) or
             ``"jacobian-trace"`` (:class:`CoreObjective` on
-            ``detumbler.objectives.JacobianTrace``).
+            ``detumbler.planning.objectives.JacobianTrace``).
         problem: passed to :func:`core_objective`.
 
     Returns:

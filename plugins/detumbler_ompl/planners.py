@@ -1,8 +1,8 @@
 """detumbler's Bi-FMT* and FMT* as ``ompl.base.Planner`` subclasses.
 
 ``BiFMTstar(si)`` plans any problem on an ``ob.RealVectorStateSpace`` with the
-planner core :class:`detumbler.bifmt.BiFMTStar` (``FMTstar``:
-:class:`detumbler.bifmt.FMTStar`). It runs under ``og.SimpleSetup`` and
+planner core :class:`detumbler.planning.bifmt.BiFMTStar` (``FMTstar``:
+:class:`detumbler.planning.bifmt.FMTStar`). It runs under ``og.SimpleSetup`` and
 ``ompl.tools.Benchmark`` like OMPL's own planners::
 
     planner = BiFMTstar(ss.getSpaceInformation(), samples=2000, seed=1)
@@ -98,8 +98,8 @@ class _CorePlanner(ob.Planner):
 
     @classmethod
     def core_class(cls) -> Any:
-        """The planner core class, ``detumbler.bifmt.<core_name>``."""
-        return getattr(importlib.import_module("detumbler.bifmt"), cls.core_name)
+        """The planner core class, ``detumbler.planning.bifmt.<core_name>``."""
+        return getattr(importlib.import_module("detumbler.planning.bifmt"), cls.core_name)
 
     def make_core(self, objective: Any = None) -> Any:
         """A core planner with the current settings (and ``objective`` if given)."""
@@ -166,7 +166,7 @@ class BiFMTstar(_CorePlanner):
     """Bidirectional FMT* (paper table 3) as an OMPL planner named ``BiFMTstar``.
 
     See :class:`_CorePlanner` for the arguments; the core is
-    :class:`detumbler.bifmt.BiFMTStar`.
+    :class:`detumbler.planning.bifmt.BiFMTStar`.
     """
 
     ompl_name = "BiFMTstar"
@@ -177,7 +177,7 @@ class FMTstar(_CorePlanner):
     """Single-tree FMT* from the same core, as an OMPL planner named ``FMTstar``.
 
     See :class:`_CorePlanner` for the arguments; the core is
-    :class:`detumbler.bifmt.FMTStar`.
+    :class:`detumbler.planning.bifmt.FMTStar`.
     """
 
     ompl_name = "FMTstar"

@@ -1,7 +1,7 @@
 """What a planner needs from a problem, and what it gives back.
 
-The planner core (:mod:`detumbler.bifmt`) works on anything that satisfies
-:class:`PlanningProblem`: our own :class:`~detumbler.problem.DeploymentProblem`,
+The planner core (:mod:`detumbler.planning.bifmt`) works on anything that satisfies
+:class:`PlanningProblem`: our own :class:`~detumbler.planning.problem.DeploymentProblem`,
 or the OMPL adapter in ``plugins/detumbler_ompl`` that wraps an OMPL
 ``SpaceInformation``. Validity is batch-first: one call checks many states.
 """

@@ -3,7 +3,7 @@
 Each experiment builds a list of single-query problems from its seed, so the
 same name gives the same queries in every process (the runner rebuilds them
 in each worker). Problems on our robot come from
-:class:`detumbler.problem.DeploymentProblem`; ``ur5`` is a robot we did not
+:class:`detumbler.planning.problem.DeploymentProblem`; ``ur5`` is a robot we did not
 design (:mod:`detumbler_ompl.bench.ur5`).
 """
 
@@ -109,7 +109,7 @@ def _analytic_state_check(base: Any) -> Callable[[list[float]], bool]:
 def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]], bool]:
     """Scalar twin of ``DeploymentProblem.is_valid`` with collision validity.
 
-    A :class:`detumbler.collision.CollisionChecker` on the same robot and
+    A :class:`detumbler.model.collision.CollisionChecker` on the same robot and
     obstacles, called on one configuration: the batch function costs about
     three times the coal query itself per one-row call, which would slow
     OMPL's per-state checks and not ours.
@@ -118,7 +118,7 @@ def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]
         base: a ``DeploymentProblem`` with ``validity="collision"``.
         robot: the robot ``base`` was built with (``None``: ``load_robot()``).
     """
-    from detumbler.collision import CollisionChecker
+    from detumbler.model.collision import CollisionChecker
 
     checker = CollisionChecker(robot, obstacles=base.obstacles)
     lo = [float(x) - base.tolerance for x in base.lower]
@@ -164,10 +164,10 @@ class Experiment:
 
 def _deployment(**kwargs: Any) -> Any:
     try:
-        module = importlib.import_module("detumbler.problem")
+        module = importlib.import_module("detumbler.planning.problem")
     except ModuleNotFoundError as exc:
         raise PlanningError(
-            "this experiment needs detumbler.problem.DeploymentProblem (planner core), "
+            "this experiment needs detumbler.planning.problem.DeploymentProblem (planner core), "
             "which is not installed"
         ) from exc
     return module.DeploymentProblem.paper(**kwargs)
@@ -220,13 +220,13 @@ def deck_obstacles() -> tuple[Any, ...]:
     The mast (a cylinder, 0.12 m radius) stands on the deck under the
     elbow's position at the middle of the straight start-goal segment.
     """
-    from detumbler.collision import Cylinder
+    from detumbler.model.collision import Cylinder
 
     base = _deployment(validity="analytic")
     mid_q = base.to_full(0.5 * (base.start + base.goal)[None])[0]
     import pinocchio as pin
 
-    from detumbler.robot import load_robot
+    from detumbler.model.robot import load_robot
 
     robot = load_robot()
     q = robot.neutral().copy()

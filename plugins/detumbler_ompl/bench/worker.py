@@ -48,7 +48,7 @@ def run_job(spec: dict[str, Any]) -> None:
         if hasattr(planner, "last_result") and not warm:
             # Load our compiled kernels (numba's on-disk cache) before the
             # timed runs, as OMPL's planners are compiled ahead of time.
-            from detumbler.bifmt import warm_up
+            from detumbler.planning.bifmt import warm_up
 
             warm_up()
             warm = True

@@ -80,7 +80,7 @@ def solve(args: argparse.Namespace, problem: Any) -> Any:
     import time
 
     if args.planner in NATIVE:
-        from detumbler.bifmt import BiFMTStar, FMTStar, warm_up
+        from detumbler.planning.bifmt import BiFMTStar, FMTStar, warm_up
 
         warm_up()  # so that the planning time excludes loading compiled code
         cls = BiFMTStar if args.planner == "BiFMTstar" else FMTStar
@@ -116,8 +116,8 @@ def plan_and_time(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         ``(problem, result, trajectory)``: the ``DeploymentProblem``, the
         ``PlanResult`` and the ``Trajectory`` (``None`` when unsolved).
     """
-    from detumbler.problem import DeploymentProblem
-    from detumbler.trajectory import time_path
+    from detumbler.planning.problem import DeploymentProblem
+    from detumbler.planning.trajectory import time_path
 
     if args.time_limit <= 0 or not math.isfinite(args.time_limit):
         raise InvalidInputError(f"--time-limit must be > 0, got {args.time_limit}")
@@ -171,12 +171,12 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.out is not None:
         from detumbler.cli._plan_output import write_outputs
-        from detumbler.loads import trajectory_loads
+        from detumbler.dynamics.loads import trajectory_loads
 
         loads = None if traj is None else trajectory_loads(traj, lift=problem.to_full)
         write_outputs(args.out, problem, result, traj, report, loads)
     if args.html is not None:
-        from detumbler.viewer import write_plan_page
+        from detumbler.viewer.viewer import write_plan_page
 
         write_plan_page(args.html, problem, result, traj, speed=args.html_speed)
     if args.json:

@@ -7,7 +7,7 @@ URDF, both integrated by scipy's DOP853 at the stated tolerances.
 
 With ``--base floating`` both models float (platform and panels free, zero
 total momentum): the hand-derived side is then the zero-momentum reduction of
-the Lagrangian model (:mod:`detumbler.lagrangian_floating`), the other
+the Lagrangian model (:mod:`detumbler.dynamics.lagrangian_floating`), the other
 Pinocchio's ABA on the free-flyer model. The command also prints how far the
 floating arm drifts from the fixed-base one: the platform's reaction.
 """
@@ -122,7 +122,7 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run both models, print the largest deviation, write ``--out`` files."""
-    from detumbler.simulation import simulate
+    from detumbler.dynamics.simulation import simulate
 
     if args.out is not None:
         _check_writable(args.out)

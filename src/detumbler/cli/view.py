@@ -34,7 +34,7 @@ def add_parser(subparsers: Any) -> None:
         "--trajectory",
         metavar="FILE",
         help="trajectory file to animate (CSV or JSON from 'detumbler plan --out', "
-        "format in detumbler.motion)",
+        "format in detumbler.viewer.motion)",
     )
     p.add_argument(
         "--plan",
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     from detumbler._checks import positive
     from detumbler._output import check_writable
     from detumbler.errors import InvalidInputError
-    from detumbler.motion import load_motion
+    from detumbler.viewer.motion import load_motion
 
     # Check every input before the slow work, so nothing is written half-way.
     positive("--speed", args.speed)
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
 
         plan = plan_and_time(args)
 
-    from detumbler.viewer import Viewer
+    from detumbler.viewer.viewer import Viewer
 
     viewer = Viewer(live=not args.html)
     try:

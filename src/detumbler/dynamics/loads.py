@@ -1,0 +1,131 @@
+"""Joint torques and platform loads along a timed trajectory (Pinocchio RNEA).
+
+Three views of the same motion, no gravity (orbit):
+
+* fixed platform (the paper's Lagrangian model): ``tau = rnea(q, v, a)`` on
+  the 6-joint model;
+* platform reaction: on the free-flyer model with the platform held still
+  (base twist and acceleration zero), the first six RNEA entries are the
+  wrench [N, N m] that must act on the platform to hold it, in the platform
+  frame; the arm pushes on the platform with its opposite;
+* free-floating platform, zero initial momentum: the base accelerates so that
+  no wrench acts on it. In free-flyer coordinates (local frame, no gravity)
+  the dynamics do not depend on the base pose, and zero momentum stays zero,
+  so ``v_b = -M_bb^-1 M_ba v_a`` and
+  ``a_b = -M_bb^-1 (M_ba a_a + b_b(q, v))``; the arm torques follow from the
+  arm rows of ``M a + b``.
+
+The locked wrist joints get zero velocity and acceleration; their torques are
+those needed to hold them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler.errors import InvalidInputError
+from detumbler.planning.trajectory import Trajectory
+
+Lift = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+@dataclass(frozen=True)
+class Loads:
+    """Loads sampled along a trajectory.
+
+    Attributes:
+        t: sample times ``(m,)`` [s].
+        tau: arm joint torques, platform fixed, ``(m, 6)`` [N m].
+        platform_wrench: wrench holding the platform still, ``(m, 6)``
+            ``[f; tau]`` [N, N m] in the platform frame.
+        tau_floating: arm joint torques with a free-floating platform,
+            ``(m, 6)`` [N m].
+        base_velocity: free-floating platform twist ``(m, 6)`` [m/s, rad/s]
+            (local frame).
+    """
+
+    t: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    platform_wrench: NDArray[np.float64]
+    tau_floating: NDArray[np.float64]
+    base_velocity: NDArray[np.float64]
+
+
+def _lift_derivative(lift: Lift | None, dim: int) -> NDArray[np.float64]:
+    """Map ``(dim,)`` planning velocities to the six arm joints: a selection matrix."""
+    if dim == 6:
+        return np.eye(6)
+    if lift is None:
+        raise InvalidInputError(
+            f"a {dim}-joint trajectory needs lift=, e.g. DeploymentProblem.to_full "
+            "(which holds the wrist at (0, pi/2, 0)); a 6-joint one needs none"
+        )
+    S = np.zeros((6, dim))
+    S[:dim, :dim] = np.eye(dim)
+    return S
+
+
+def trajectory_loads(
+    traj: Trajectory,
+    *,
+    lift: Lift | None = None,
+    times: ArrayLike | None = None,
+    fixed_robot: Any = None,
+    floating_robot: Any = None,
+) -> Loads:
+    """Torques and platform loads along ``traj``.
+
+    Args:
+        traj: the timed path (planning coordinates).
+        lift: planning states ``(n, d)`` -> arm joints ``(n, 6)``, e.g.
+            ``DeploymentProblem.to_full`` (the first ``d`` joints move, the
+            rest are held); not needed when ``d = 6``.
+        times: sample times [s]; default 20 per step.
+        fixed_robot: ``load_robot("fixed")`` (loaded when omitted).
+        floating_robot: ``load_robot("floating")`` (loaded when omitted).
+
+    Returns:
+        :class:`Loads`.
+    """
+    import pinocchio as pin
+
+    from detumbler.model.robot import load_robot
+
+    fixed = fixed_robot if fixed_robot is not None else load_robot("fixed")
+    floating = floating_robot if floating_robot is not None else load_robot("floating")
+    t = traj.grid(20) if times is None else np.asarray(times, dtype=float)
+    q, v, a = traj.sample(t)
+    d = q.shape[1]
+    S = _lift_derivative(lift, d)
+    Q6 = lift(q) if lift is not None and d != 6 else q
+    V6, A6 = v @ S.T, a @ S.T
+    m = t.shape[0]
+    tau = np.empty((m, 6))
+    wrench = np.empty((m, 6))
+    tau_ff = np.empty((m, 6))
+    vb = np.empty((m, 6))
+    fm, fd = fixed.model, fixed.data
+    gm, gd = floating.model, floating.data
+    qs, vs = floating.arm_q_slice, floating.arm_v_slice
+    qf = np.asarray(pin.neutral(gm))
+    for i in range(m):
+        tau[i] = pin.rnea(fm, fd, Q6[i], V6[i], A6[i])
+        qf[qs] = Q6[i]
+        vf = np.zeros(gm.nv)
+        af = np.zeros(gm.nv)
+        vf[vs], af[vs] = V6[i], A6[i]
+        wrench[i] = pin.rnea(gm, gd, qf, vf, af)[:6]
+        M = pin.crba(gm, gd, qf)
+        M = np.triu(M) + np.triu(M, 1).T
+        Mbb, Mba = M[:6, :6], M[:6, 6:]
+        vf[:6] = -np.linalg.solve(Mbb, Mba @ V6[i])
+        b = pin.nonLinearEffects(gm, gd, qf, vf)
+        af[:6] = -np.linalg.solve(Mbb, Mba @ A6[i] + b[:6])
+        tau_ff[i] = (M @ af + b)[6:]
+        vb[i] = vf[:6]
+    return Loads(t, tau, wrench, tau_ff, vb)

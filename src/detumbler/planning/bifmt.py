@@ -1,0 +1,467 @@
+"""Bidirectional fast marching tree, Bi-FMT* (paper table 3; Starek et al. 2015).
+
+One code path serves both planners: :class:`BiFMTStar` grows a tree from the
+start and one from the goal; :class:`FMTStar` (Janson et al. 2015) grows the
+start tree only. The steps of table 3:
+
+3. Halton samples over the box, kept when valid (:func:`sample_free`);
+   nodes are ``[start, goal, samples...]``.
+4. Each tree holds S_tree (open), S_check (unvisited) and S_cut (closed);
+   the neighbour graph is the eq. (20) ball or its k-nearest analogue.
+5-9. A node in both trees is a meeting point with total cost
+   ``cost_from_start + cost_to_goal``; the answer is the meeting point of
+   least total cost. Termination rule (bidirectional Dijkstra's): stop once a
+   meeting point exists and the smallest open costs of the two trees sum to
+   at least the best total cost, since every meeting found later would cost
+   at least that sum. This costs more expansions than Starek's "first
+   meeting" rule (OMPL's BFMT) and gives better paths at equal N. FMT*
+   stops when the goal has the smallest open cost.
+   With ``heuristic`` on, each tree's open set is ordered A*-like on cost +
+   the straight-line distance to its target (the start tree's is the goal,
+   the goal tree's the start), as OMPL's FMT/BFMT ``heuristics``. The sum
+   rule above assumes Dijkstra order, so Bi-FMT* then stops once a meeting
+   point exists and the larger of the two trees' smallest keys reaches the
+   best total cost (bidirectional A* with a consistent heuristic: each
+   tree's smallest key bounds any path through its open set from below).
+11. Otherwise the trees expand in turn (strictly alternating, or the one with
+   the smaller open cost when ``balanced``), each expansion an FMT* step:
+   for every unvisited neighbour x of the cheapest open node z, connect x to
+   its locally best open neighbour, checking only that edge (lazy collision
+   checking); a blocked x stays unvisited.
+
+The wavefront runs compiled (:mod:`detumbler.planning._wavefront`) and resolves edge
+validity speculatively: a round assumes unknown edges valid, then checks all
+edges it assumed in one ``motions_valid`` call; if any was invalid it is
+marked so and the round is rerun from scratch. The round that meets no
+invalid assumption made exactly the decisions lazy FMT* makes, so the answer
+is that of the lazy algorithm; failed rounds only cost extra edge checks.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from detumbler.errors import InvalidInputError
+from detumbler.planning import _neighbours as nb
+from detumbler.planning import _wavefront as wf
+from detumbler.planning.objectives import Objective, PathLength
+from detumbler.planning.sampling import sample_free
+from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
+
+logger = logging.getLogger(__name__)
+
+#: Expansions between two polls of ``should_stop``.
+CHUNK = 1024
+
+
+def ball_volume(d: int) -> float:
+    """Volume of the unit ball in R^d, V_d of eq. (20)."""
+    return math.pi ** (d / 2) / math.gamma(d / 2 + 1)
+
+
+def radius(n: int, d: int, mu_free: float, eta: float) -> float:
+    """Neighbourhood radius, eq. (20) [rad].
+
+    ``r_n = (2 + eta) (1/d)^(1/d) (mu(X_free) / V_d)^(1/d) (log n / n)^(1/d)``.
+
+    Args:
+        n: number of graph nodes (samples, start and goal).
+        d: dimension.
+        mu_free: Lebesgue measure of the free space [rad^d].
+        eta: radius coefficient, > 0.
+    """
+    return (
+        (2.0 + eta)
+        * (1.0 / d) ** (1.0 / d)
+        * (mu_free / ball_volume(d)) ** (1.0 / d)
+        * (math.log(n) / n) ** (1.0 / d)
+    )
+
+
+def nearest_count(n: int, d: int, eta: float) -> int:
+    """Neighbour count of the k-nearest variant: ``ceil(e (2 + eta)^d / d ln n)``.
+
+    That is e times the expected number of samples in the eq. (20) ball; with
+    ``eta = 2 (rm - 1)`` it is OMPL's FMT/BFMT ``k = ceil((2 rm)^d e / d ln n)``.
+    """
+    return math.ceil(math.e * (2.0 + eta) ** d / d * math.log(n))
+
+
+class BiFMTStar:
+    """Bi-FMT* planner (table 3) on any :class:`~detumbler.protocol.PlanningProblem`.
+
+    Settings are validated properties, readable and settable
+    (``planner.samples = 2000``).
+
+    Attributes:
+        samples: number of valid samples, >= 2 (as OMPL FMT's ``num_samples``).
+        eta: radius coefficient of eq. (20), > 0.
+        seed: seed of the Halton scrambling; same seed, same answer.
+        k_nearest: neighbours are the k nearest (:func:`nearest_count`) rather
+            than the eq. (20) ball (:func:`radius`).
+        objective: edge cost, default :class:`~detumbler.planning.objectives.PathLength`.
+        balanced: expand the tree with the smaller open cost (open key with
+            ``heuristic``) instead of strictly alternating (Bi-FMT* only).
+        heuristic: order the open sets on cost + cost-to-go estimate, the
+            Euclidean distance to the tree's target times the objective's
+            ``cost_per_length`` lower bound (1 for path length); an objective
+            without that attribute gets no heuristic (Dijkstra order).
+    """
+
+    bidirectional: ClassVar[bool] = True
+    name: ClassVar[str] = "BiFMTstar"
+
+    def __init__(
+        self,
+        samples: int = 1000,
+        eta: float = 0.2,
+        seed: int | None = 0,
+        *,
+        k_nearest: bool = True,
+        objective: Objective | None = None,
+        balanced: bool = False,
+        heuristic: bool = True,
+    ) -> None:
+        """Set up a planner; see the class attributes for the settings.
+
+        Raises:
+            InvalidInputError: ``samples < 2``, ``eta <= 0`` or NaN, a negative
+                seed, an objective without ``edge_costs``/``path_cost``, or a
+                ``heuristic`` that is not a bool.
+        """
+        self.samples = samples
+        self.eta = eta
+        self.seed = seed
+        self.k_nearest = k_nearest
+        self.objective = PathLength() if objective is None else objective
+        self.balanced = balanced
+        self.heuristic = heuristic
+
+    @property
+    def samples(self) -> int:
+        """Number of valid samples, >= 2."""
+        return self._samples
+
+    @samples.setter
+    def samples(self, value: int) -> None:
+        if isinstance(value, bool) or int(value) != value or int(value) < 2:
+            raise InvalidInputError(f"samples must be an integer >= 2, got {value!r}")
+        self._samples = int(value)
+
+    @property
+    def eta(self) -> float:
+        """Radius coefficient of eq. (20), > 0."""
+        return self._eta
+
+    @eta.setter
+    def eta(self, value: float) -> None:
+        v = float(value)
+        if not math.isfinite(v) or v <= 0.0:
+            raise InvalidInputError(f"eta must be a finite number > 0, got {value!r}")
+        self._eta = v
+
+    @property
+    def seed(self) -> int | None:
+        """Seed of the sampling (None: fresh entropy each run)."""
+        return self._seed
+
+    @seed.setter
+    def seed(self, value: int | None) -> None:
+        if value is not None and (isinstance(value, bool) or int(value) != value or value < 0):
+            raise InvalidInputError(f"seed must be an integer >= 0 or None, got {value!r}")
+        self._seed = None if value is None else int(value)
+
+    @property
+    def objective(self) -> Objective:
+        """The edge cost."""
+        return self._objective
+
+    @objective.setter
+    def objective(self, value: Objective) -> None:
+        if not isinstance(value, Objective):
+            raise InvalidInputError(
+                f"objective must have edge_costs(A, B) and path_cost(path), got {value!r}"
+            )
+        self._objective = value
+
+    @property
+    def k_nearest(self) -> bool:
+        """k-nearest neighbours (True) or the eq. (20) ball (False)."""
+        return self._k_nearest
+
+    @k_nearest.setter
+    def k_nearest(self, value: bool) -> None:
+        self._k_nearest = bool(value)
+
+    @property
+    def balanced(self) -> bool:
+        """Expand the cheaper tree (True) or alternate strictly (False)."""
+        return self._balanced
+
+    @balanced.setter
+    def balanced(self, value: bool) -> None:
+        self._balanced = bool(value)
+
+    @property
+    def heuristic(self) -> bool:
+        """A*-ordered open sets (True) or Dijkstra order on cost (False)."""
+        return self._heuristic
+
+    @heuristic.setter
+    def heuristic(self, value: bool) -> None:
+        if not isinstance(value, bool | np.bool_):
+            raise InvalidInputError(f"heuristic must be True or False, got {value!r}")
+        self._heuristic = bool(value)
+
+    def plan(
+        self,
+        problem: PlanningProblem,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> PlanResult:
+        """Solve one query.
+
+        Args:
+            problem: start, goal, box and batch validity.
+            should_stop: polled between batches of expansions and between
+                rounds; when it returns True the run ends with TIMEOUT.
+
+        Returns:
+            A :class:`~detumbler.protocol.PlanResult`: ``path`` ``(k, d)`` from
+            start to goal, its ``cost``, ``status`` (EXACT_SOLUTION, TIMEOUT,
+            INVALID_START, INVALID_GOAL, FAILURE), ``stats`` and ``extra``
+            (``samples``: ``(n, d)`` nodes; ``parents``: ``(trees, n)`` parent
+            indices, -1 for none; ``meeting``; ``rounds``; ``neighbours`` or
+            ``radius``).
+        """
+        t0 = time.perf_counter()
+        start = np.asarray(problem.start, dtype=float)
+        goal = np.asarray(problem.goal, dtype=float)
+        d = start.shape[0]
+        stop = should_stop if should_stop is not None else _never
+        ends_ok = np.asarray(problem.is_valid(np.vstack([start, goal])), dtype=bool)
+        if not ends_ok[0] or not ends_ok[1]:
+            status = PlanStatus.INVALID_START if not ends_ok[0] else PlanStatus.INVALID_GOAL
+            stats = PlanStats(state_checks=2, seconds=time.perf_counter() - t0)
+            return PlanResult(np.zeros((0, d)), math.inf, status, stats)
+
+        samples, drawn = sample_free(problem, self.samples, self.seed)
+        X = np.vstack([start, goal, samples])
+        n = X.shape[0]
+        lower = np.asarray(problem.lower, dtype=float)
+        upper = np.asarray(problem.upper, dtype=float)
+        mu_free = float(np.prod(upper - lower)) * samples.shape[0] / max(drawn, 1)
+        graph = self._graph(X, lower, upper, mu_free)
+        indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
+        edge = np.zeros(indices.shape[0], dtype=np.int8)
+        assumed = np.empty(indices.shape[0], dtype=np.int64)
+        newbuf = np.empty(n, dtype=np.int64)
+        trees = 2 if self.bidirectional else 1
+        checks = rounds = iterations = 0
+        code = wf.PAUSED
+        h, astar = self._cost_to_go(X, trees)
+        cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees, h)
+        timed_out = stop()
+        while not timed_out:
+            if rounds > 0:
+                cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees, h)
+            rounds += 1
+            code = wf.PAUSED
+            while code == wf.PAUSED and not timed_out:
+                code = wf.expand(
+                    indptr, indices, w, filled, graph.k, X, lower, graph.grid, edge,
+                    cost, parent, state, hc, hn, hsize, h, assumed, newbuf, ictl, fctl,
+                    self.bidirectional, self.balanced, astar, CHUNK,
+                )  # fmt: skip
+                timed_out = code == wf.PAUSED and stop()
+            iterations += int(ictl[1])
+            slots = assumed[: ictl[3]]
+            checks += slots.shape[0]
+            src = np.searchsorted(indptr, slots, side="right") - 1
+            ok = np.asarray(problem.motions_valid(X[src], X[indices[slots]]), dtype=bool)
+            edge[slots] = np.where(ok, 1, -1)
+            if ok.all():
+                break
+            timed_out = timed_out or stop()
+
+        stats = PlanStats(
+            samples=samples.shape[0],
+            collision_checks=checks,
+            state_checks=drawn + 2,
+            iterations=iterations,
+            seconds=0.0,
+        )
+        extra: dict[str, Any] = {"samples": X, "rounds": rounds, **graph.info}
+        if timed_out or code != wf.SOLVED:
+            status = PlanStatus.TIMEOUT if timed_out else PlanStatus.FAILURE
+            if not timed_out:
+                extra["parents"] = parent.copy()
+            return _result(np.zeros((0, d)), math.inf, status, stats, extra, t0)
+        meet = int(ictl[2])
+        path = _join(X, parent, meet)
+        extra.update(parents=parent.copy(), meeting=meet, tree_cost=float(fctl[0]))
+        cost_value = float(self.objective.path_cost(path))
+        logger.debug(
+            "%s: n=%d, cost=%.6g, rounds=%d, checks=%d", self.name, n, cost_value, rounds, checks
+        )
+        return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, extra, t0)
+
+    def _cost_to_go(self, X: NDArray[np.float64], trees: int) -> tuple[NDArray[np.float64], bool]:
+        """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).
+
+        Tree 0 heads for the goal (node 1), tree 1 for the start (node 0). The
+        Euclidean distance times a lower bound on the objective's cost per
+        unit length is consistent, so A* order and its stopping rule hold.
+        """
+        rate = getattr(self.objective, "cost_per_length", None)
+        if not self.heuristic or rate is None or not float(rate) > 0.0:
+            return np.zeros((trees, X.shape[0])), False
+        targets = X[[1, 0][:trees]]
+        h = float(rate) * np.linalg.norm(X[None, :, :] - targets[:, None, :], axis=2)
+        return np.ascontiguousarray(h), True
+
+    def _graph(
+        self,
+        X: NDArray[np.float64],
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        mu_free: float,
+    ) -> _Graph:
+        """Neighbour lists (table 3, step 4): k nearest or the eq. (20) ball.
+
+        With k nearest and the path-length objective, rows are left for the
+        wavefront to fill on first use; otherwise all rows are built and
+        priced with the objective here.
+        """
+        n, d = X.shape
+        k = min(nearest_count(n, d, self.eta), n - 1) if self.k_nearest else 0
+        # first search radius: 1.2 x the k-nearest distance at the mean density
+        R0 = 1.2 * (max(k, 1) * mu_free / (n * ball_volume(d))) ** (1.0 / d)
+        grid = nb.build_grid(X, lower, upper, R0, R0 / 2.0)
+        if self.k_nearest:
+            indptr = np.arange(0, n * k + 1, k, dtype=np.int64)
+            indices = np.empty(n * k, dtype=np.int64)
+            w = np.empty(n * k)
+            if type(self.objective) is PathLength:
+                return _Graph(indptr, indices, w, np.zeros(n, np.uint8), k, grid, {"neighbours": k})
+            nb.knn_all(k, X, lower, grid, indices, w)
+            info: dict[str, Any] = {"neighbours": k}
+        else:
+            r = radius(n, d, mu_free, self.eta)
+            pairs = cKDTree(X).query_pairs(r, output_type="ndarray")
+            rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
+            cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
+            order = np.lexsort((cols, rows))
+            indices = np.ascontiguousarray(cols[order], dtype=np.int64)
+            indptr = np.zeros(n + 1, dtype=np.int64)
+            np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+            info = {"radius": r}
+        src = np.repeat(np.arange(n), np.diff(indptr))
+        w = np.ascontiguousarray(self.objective.edge_costs(X[src], X[indices]), dtype=float)
+        return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, info)
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(samples={self.samples}, eta={self.eta}, seed={self.seed}, "
+            f"k_nearest={self.k_nearest}, objective={self.objective!r}, "
+            f"balanced={self.balanced}, heuristic={self.heuristic})"
+        )
+
+
+class FMTStar(BiFMTStar):
+    """Single-tree FMT* (Janson et al. 2015) from the same code, for ablations.
+
+    Same settings as :class:`BiFMTStar`; ``balanced`` has no effect.
+    """
+
+    bidirectional: ClassVar[bool] = False
+    name: ClassVar[str] = "FMTstar"
+
+
+@dataclass(frozen=True)
+class _Graph:
+    """CSR neighbour lists; rows with ``filled[p] == 0`` are computed on demand."""
+
+    indptr: NDArray[np.int64]
+    indices: NDArray[np.int64]
+    w: NDArray[np.float64]
+    filled: NDArray[np.uint8]
+    k: int
+    grid: tuple[NDArray[Any], ...]
+    info: dict[str, Any]
+
+
+def warm_up() -> None:
+    """Load the compiled kernels (numba's on-disk cache) so that a timed run excludes it."""
+    from detumbler.planning.problem import DeploymentProblem
+
+    problem = DeploymentProblem.paper()
+    BiFMTStar(samples=20).plan(problem)
+    BiFMTStar(samples=20, k_nearest=False).plan(problem)
+
+
+def _never() -> bool:
+    return False
+
+
+def _fresh(n: int, trees: int, h: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
+    """Empty trees: start (node 0) open in tree 0, goal (node 1) open in tree 1.
+
+    ``h`` ``(trees, n)``: the cost-to-go part of the heap keys.
+    """
+    cost = np.full((trees, n), np.inf)
+    parent = np.full((trees, n), -1, dtype=np.int64)
+    state = np.zeros((trees, n), dtype=np.int8)
+    hc = np.empty((trees, n))
+    hn = np.empty((trees, n), dtype=np.int64)
+    hsize = np.ones(trees, dtype=np.int64)
+    for t in range(trees):
+        cost[t, t] = 0.0
+        state[t, t] = wf.OPEN
+        hc[t, 0] = h[t, t]
+        hn[t, 0] = t
+    ictl = np.zeros(4, dtype=np.int64)
+    ictl[2] = -1
+    fctl = np.array([np.inf])
+    return cost, parent, state, hc, hn, hsize, ictl, fctl
+
+
+def _join(X: NDArray[np.float64], parent: NDArray[np.int64], meet: int) -> NDArray[np.float64]:
+    """Path start -> meet (tree 0) -> goal (tree 1), table 3 step 9."""
+    head = [meet]
+    while head[-1] != 0:
+        head.append(int(parent[0, head[-1]]))
+    head.reverse()
+    if parent.shape[0] > 1:
+        node = meet
+        while node != 1:
+            node = int(parent[1, node])
+            head.append(node)
+    return X[np.asarray(head)]
+
+
+def _result(
+    path: NDArray[np.float64],
+    cost: float,
+    status: PlanStatus,
+    stats: PlanStats,
+    extra: dict[str, Any],
+    t0: float,
+) -> PlanResult:
+    seconds = time.perf_counter() - t0
+    stats = PlanStats(
+        samples=stats.samples,
+        collision_checks=stats.collision_checks,
+        state_checks=stats.state_checks,
+        iterations=stats.iterations,
+        seconds=seconds,
+    )
+    return PlanResult(path, cost, status, stats, extra)

@@ -1,0 +1,186 @@
+"""Path objectives for the planners: joint-space length and the paper's tr(J J^T).
+
+Objectives are batch-first: :meth:`Objective.edge_costs` prices many straight
+segments in one call; the planners price every graph edge once, up front.
+Both objectives are additive over segments and symmetric (a segment costs the
+same in both directions), which the bidirectional planner relies on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler.errors import InvalidInputError
+
+Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+def paper_jacobians(Q6: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Brush-tip Jacobians of the paper's chain (table 5, eqs. 1 and 10), batched.
+
+    The same numbers as :meth:`detumbler.model.dh.DHChain.jacobian` (rows
+    ``[v; omega]``, joint axes ``-z`` of the frame before each joint row, see
+    :mod:`detumbler.model.dh`), computed for many configurations at once.
+
+    Args:
+        Q6: ``(n, 6)`` joint angles [rad].
+
+    Returns:
+        ``(n, 6, 6)`` array.
+    """
+    from detumbler.model.dh import PAPER_ROWS
+
+    Q6 = np.asarray(Q6, dtype=float).reshape(-1, 6)
+    n = Q6.shape[0]
+    T = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+    origins, axes = [], []
+    for row in PAPER_ROWS:
+        if row.joint is not None:
+            origins.append(T[:, :3, 3].copy())
+            axes.append(-T[:, :3, 2].copy())
+        theta = row.theta + (Q6[:, row.joint - 1] if row.joint is not None else 0.0)
+        ct, st = np.cos(theta) * np.ones(n), np.sin(theta) * np.ones(n)
+        ca, sa = np.cos(row.alpha), np.sin(row.alpha)
+        A = np.zeros((n, 4, 4))  # eq. (1)
+        A[:, 0] = np.stack([ct, st * ca, st * sa, row.a * ct], axis=1)
+        A[:, 1] = np.stack([-st, ct * ca, ct * sa, -row.a * st], axis=1)
+        A[:, 2, 1:] = [-sa, ca, row.d]
+        A[:, 3, 3] = 1.0
+        T = T @ A
+    tip = T[:, :3, 3]
+    J = np.empty((n, 6, 6))
+    for j, (o, z) in enumerate(zip(origins, axes, strict=True)):
+        J[:, :3, j] = np.cross(z, tip - o)
+        J[:, 3:, j] = z
+    return J
+
+
+@runtime_checkable
+class Objective(Protocol):
+    """An additive, symmetric path cost."""
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Costs of the segments ``A[i] -> B[i]``, an ``(m,)`` array."""
+        ...
+
+    def path_cost(self, path: ArrayLike) -> float:
+        """Cost of a ``(k, d)`` polyline: the sum of its segment costs."""
+        ...
+
+
+class _Additive:
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        raise NotImplementedError
+
+    def path_cost(self, path: ArrayLike) -> float:
+        """Cost of a ``(k, d)`` polyline: the sum of its segment costs."""
+        P = np.asarray(path, dtype=float)
+        if P.ndim != 2:
+            raise InvalidInputError(f"path must be a (k, d) array, got shape {P.shape}")
+        if P.shape[0] < 2:
+            return 0.0
+        return float(np.sum(self.edge_costs(P[:-1], P[1:])))
+
+
+class PathLength(_Additive):
+    """Euclidean length in joint space [rad], the planners' default objective.
+
+    Attributes:
+        cost_per_length: lower bound on cost per unit of Euclidean length, 1;
+            planners scale their straight-line cost-to-go estimate by it.
+    """
+
+    cost_per_length: float = 1.0
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Segment lengths ``|B[i] - A[i]|`` [rad], an ``(m,)`` array."""
+        return np.linalg.norm(np.asarray(B, dtype=float) - np.asarray(A, dtype=float), axis=1)
+
+    def __repr__(self) -> str:
+        return "PathLength()"
+
+
+class JacobianTrace(_Additive):
+    """The paper's cost J = tr(J J^T) (section 3.2), integrated along the path.
+
+    A segment ``a -> b`` costs ``integral_0^L tr(J(q(s)) J(q(s))^T) ds`` with
+    ``q(s) = a + s (b - a) / L`` and ``L = |b - a|`` the joint-space length
+    [rad]; the integral is computed by ``nodes``-point Gauss-Legendre
+    quadrature (exact for polynomials of degree ``2 nodes - 1`` in ``s``).
+    tr(J J^T) is the squared Frobenius norm of the 6 x 6 brush-tip Jacobian
+    (eq. 10); it is the same in the paper's mirrored DH convention and the
+    standard one.
+
+    Attributes:
+        nodes: quadrature points per segment.
+    """
+
+    def __init__(
+        self,
+        jacobian: Jacobian | None = None,
+        *,
+        batch_jacobian: Jacobian | None = None,
+        lift: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+        nodes: int = 3,
+    ) -> None:
+        """Build the objective from a Jacobian.
+
+        Args:
+            jacobian: ``q6 (6,) -> (6, 6)`` Jacobian, called once per point.
+            batch_jacobian: ``(n, 6) -> (n, 6, 6)``; faster. With neither,
+                the paper's chain (:func:`paper_jacobians`).
+            lift: maps planning states ``(n, d)`` to joint vectors ``(n, 6)``,
+                e.g. ``DeploymentProblem.to_full``; identity when omitted.
+            nodes: Gauss-Legendre points per segment, >= 1.
+
+        Raises:
+            InvalidInputError: both Jacobians given, ``nodes < 1``.
+        """
+        if jacobian is not None and batch_jacobian is not None:
+            raise InvalidInputError("give at most one of jacobian= or batch_jacobian=")
+        if jacobian is None and batch_jacobian is None:
+            batch_jacobian = paper_jacobians
+        if int(nodes) < 1:
+            raise InvalidInputError(f"nodes must be >= 1, got {nodes!r}")
+        self.nodes = int(nodes)
+        self._jacobian = jacobian
+        self._batch = batch_jacobian
+        self._lift = lift
+        x, wts = np.polynomial.legendre.leggauss(self.nodes)
+        self._s = 0.5 * (x + 1.0)
+        self._w = 0.5 * wts
+
+    @classmethod
+    def for_problem(cls, problem: object, **kwargs: object) -> JacobianTrace:
+        """The paper's objective on a problem's states, lifted by its ``to_full`` if any."""
+        lift = getattr(problem, "to_full", None)
+        return cls(lift=lift, **kwargs)  # type: ignore[arg-type]
+
+    def trace(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """tr(J J^T) at each row of an ``(n, d)`` array; ``(n,)`` array."""
+        Q6 = np.asarray(Q, dtype=float)
+        if self._lift is not None:
+            Q6 = self._lift(Q6)
+        if self._batch is not None:
+            J = np.asarray(self._batch(Q6), dtype=float)
+        else:
+            assert self._jacobian is not None
+            f = self._jacobian
+            J = np.array([np.asarray(f(q), dtype=float) for q in Q6]).reshape(-1, 6, 6)
+        return np.einsum("nij,nij->n", J, J)
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Integral of tr(J J^T) over each segment [rad]; an ``(m,)`` array."""
+        A = np.asarray(A, dtype=float)
+        D = np.asarray(B, dtype=float) - A
+        m, k = A.shape[0], self.nodes
+        P = (A[:, None, :] + self._s[None, :, None] * D[:, None, :]).reshape(m * k, -1)
+        tr = self.trace(P).reshape(m, k)
+        return np.linalg.norm(D, axis=1) * (tr @ self._w)
+
+    def __repr__(self) -> str:
+        return f"JacobianTrace(nodes={self.nodes})"

@@ -1,0 +1,310 @@
+"""The arm-deployment planning problem of the paper's section 4.2.
+
+:class:`DeploymentProblem` satisfies :class:`~detumbler.protocol.PlanningProblem`.
+Its validity is a pluggable batch function:
+
+* ``"analytic"``: the paper's simplification of collision avoidance on the
+  subspace (q1, q2, q3) with the wrist locked, eqs. (26)-(29);
+* ``"collision"``: coal collision checking of the arm against the platform,
+  the panels, itself and any extra obstacles (:mod:`detumbler.model.collision`,
+  imported on first use);
+* any callable mapping an ``(n, dim)`` array to ``(n,)`` bools.
+
+Motions are checked by interpolating each segment at ``resolution`` [rad]
+(:func:`segments_valid`), so the same check serves non-convex validity.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler._checks import as_vector, choice, positive
+from detumbler.errors import InvalidInputError, InvalidStateError
+from detumbler.params import LOCKED_WRIST
+
+BatchValidity = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
+
+#: Locked wrist (q4, q5, q6) [rad], eq. (26).
+WRIST = np.array(LOCKED_WRIST)
+#: Paper start (q1, q2, q3) [rad], section 4.2. It lies on q2 = 0 and q2 + q3 = pi.
+PAPER_START = np.array([math.pi / 4, 0.0, math.pi])
+#: Paper goal (q1, q2, q3) [rad], section 4.2.
+PAPER_GOAL = np.array([0.0, math.pi / 2, 0.0])
+#: Default validity tolerance [rad]: the paper start lies on the boundary of eq. (29).
+DEFAULT_TOLERANCE = 1e-9
+#: Default motion-check resolution [rad]: the largest step between checked states
+#: (about half of OMPL's default 1 % of the space extent, 0.094 rad here).
+DEFAULT_RESOLUTION = 0.05
+
+_NAMES = ("q1", "q2", "q3", "q4", "q5", "q6")
+
+
+def segments_valid(
+    is_valid: BatchValidity,
+    A: NDArray[np.float64],
+    B: NDArray[np.float64],
+    resolution: float,
+) -> NDArray[np.bool_]:
+    """Check straight segments ``A[i] -> B[i]`` by interpolation, in one batch.
+
+    Each segment is split into ``ceil(|B - A| / resolution)`` equal steps and
+    every step end (both endpoints included) is checked with one call of
+    ``is_valid``.
+
+    Args:
+        is_valid: batch state validity, ``(n, d) -> (n,)`` bools.
+        A: segment starts, ``(m, d)`` array [rad].
+        B: segment ends, ``(m, d)`` array [rad].
+        resolution: largest step between checked states [rad].
+
+    Returns:
+        ``(m,)`` bool array, True where every checked state is valid.
+    """
+    if A.shape[0] == 0:
+        return np.zeros(0, dtype=bool)
+    A = np.ascontiguousarray(A, dtype=float)
+    B = np.ascontiguousarray(B, dtype=float)
+    steps = np.maximum(np.ceil(np.linalg.norm(B - A, axis=1) / resolution), 1.0).astype(np.int64)
+    offsets = np.zeros(steps.shape[0] + 1, dtype=np.int64)
+    np.cumsum(steps + 1, out=offsets[1:])
+    P = _interpolate(A, B, steps, offsets)
+    ok = np.asarray(is_valid(P), dtype=bool)
+    return np.logical_and.reduceat(ok, offsets[:-1])
+
+
+@njit(cache=True)
+def _interpolate(A, B, steps, offsets):  # type: ignore[no-untyped-def]
+    """States ``A[i] + j / steps[i] (B[i] - A[i])``, ``j = 0..steps[i]``, stacked."""
+    d = A.shape[1]
+    P = np.empty((offsets[-1], d))
+    for i in range(A.shape[0]):
+        k = steps[i]
+        for j in range(k + 1):
+            s = j / k
+            r = offsets[i] + j
+            for c in range(d):
+                P[r, c] = A[i, c] + s * (B[i, c] - A[i, c])
+    return P
+
+
+class DeploymentProblem:
+    """Single-query deployment problem: start, goal, box bounds and validity.
+
+    Attributes:
+        start: start configuration, ``(dim,)`` array [rad].
+        goal: goal configuration, ``(dim,)`` array [rad].
+        lower: lower box bounds, ``(dim,)`` array [rad].
+        upper: upper box bounds, ``(dim,)`` array [rad].
+        dim: 3 with the wrist locked (q1, q2, q3), 6 with it free.
+        wrist: ``"locked"`` or ``"free"``.
+        validity: ``"analytic"``, ``"collision"`` or ``"custom"``.
+        tolerance: slack on bounds and on eqs. (27)-(29) [rad]; a state is
+            valid when it violates none by more than this.
+        resolution: largest step between states checked along a motion [rad].
+    """
+
+    def __init__(
+        self,
+        start: ArrayLike,
+        goal: ArrayLike,
+        *,
+        validity: str | BatchValidity = "analytic",
+        wrist: str = "locked",
+        obstacles: Sequence[Any] = (),
+        tolerance: float = DEFAULT_TOLERANCE,
+        resolution: float = DEFAULT_RESOLUTION,
+        robot: Any = None,
+    ) -> None:
+        """Build and check a problem.
+
+        Args:
+            start: start configuration, ``(dim,)`` [rad].
+            goal: goal configuration, ``(dim,)`` [rad].
+            validity: ``"analytic"`` (eqs. 27-29, wrist locked only),
+                ``"collision"`` (coal, through :mod:`detumbler.model.collision`) or a
+                batch function ``(n, dim) -> (n,)`` bools.
+            wrist: ``"locked"`` at (0, pi/2, 0), eq. (26), giving the subspace
+                (q1, q2, q3) with q1, q3 in [-pi, pi] and q2 in [0, pi];
+                ``"free"`` gives all six joints in [-pi, pi].
+            obstacles: extra ``Box``/``Sphere``/``Cylinder`` obstacles in the
+                platform frame (collision validity only).
+            tolerance: validity slack [rad], >= 0.
+            resolution: motion-check step [rad], > 0.
+            robot: robot model for collision validity; default
+                ``detumbler.load_robot()``.
+
+        Raises:
+            InvalidInputError: unknown names, NaN, wrong shapes, analytic
+                validity with a free wrist, obstacles with analytic validity.
+            InvalidStateError: start or goal outside the bounds or invalid; the
+                message names the violated constraint and its value.
+        """
+        self.wrist = choice("wrist", wrist, ("locked", "free"))
+        self.dim = 3 if self.wrist == "locked" else 6
+        tol = float(tolerance)
+        if not math.isfinite(tol) or tol < 0.0:
+            raise InvalidInputError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
+        self.tolerance = tol
+        self.resolution = positive("resolution", resolution)
+        self.obstacles = tuple(obstacles)
+        pi = math.pi
+        if self.wrist == "locked":
+            self.lower = np.array([-pi, 0.0, -pi])
+            self.upper = np.array([pi, pi, pi])
+        else:
+            self.lower = np.full(6, -pi)
+            self.upper = np.full(6, pi)
+        self._valid_fn = self._make_validity(validity, robot)
+        self.start = as_vector("start", start, self.dim)
+        self.goal = as_vector("goal", goal, self.dim)
+        self._check_state("start", self.start)
+        self._check_state("goal", self.goal)
+
+    @classmethod
+    def paper(
+        cls,
+        validity: str | BatchValidity = "analytic",
+        **kwargs: Any,
+    ) -> DeploymentProblem:
+        """The paper's query, section 4.2: start (pi/4, 0, pi), goal (0, pi/2, 0).
+
+        With ``wrist="free"`` the locked wrist values (0, pi/2, 0) are appended.
+
+        Args:
+            validity: as in the constructor.
+            **kwargs: other constructor keywords.
+
+        Returns:
+            A :class:`DeploymentProblem`.
+        """
+        start, goal = PAPER_START, PAPER_GOAL
+        if kwargs.get("wrist", "locked") == "free":
+            start, goal = np.r_[start, WRIST], np.r_[goal, WRIST]
+        return cls(start, goal, validity=validity, **kwargs)
+
+    def _make_validity(self, validity: str | BatchValidity, robot: Any) -> BatchValidity:
+        if callable(validity):
+            self.validity = "custom"
+            return validity
+        self.validity = choice("validity", validity, ("analytic", "collision"))
+        if self.validity == "analytic":
+            if self.wrist != "locked":
+                raise InvalidInputError(
+                    "analytic validity (eqs. 27-29) needs wrist='locked'; "
+                    "use validity='collision' with wrist='free'"
+                )
+            if self.obstacles:
+                raise InvalidInputError("obstacles need validity='collision'")
+            return self._analytic
+        from detumbler.model.collision import CollisionChecker  # lazy: coal is heavy
+
+        if robot is None:
+            from detumbler.model.robot import load_robot
+
+            robot = load_robot()
+        checker = CollisionChecker(robot, obstacles=self.obstacles)
+        to_full = self.to_full
+
+        def collision_free(Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+            return np.asarray(checker.is_valid(to_full(Q)), dtype=bool)
+
+        return collision_free
+
+    def _analytic(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        # Eqs. (27)-(29): 0 <= q2 <= pi (a box bound here) and 0 <= q2 + q3 <= pi;
+        # -2 q2 <= q3 of eq. (27) then holds automatically.
+        s = Q[:, 1] + Q[:, 2]
+        tol = self.tolerance
+        return (s >= -tol) & (s <= math.pi + tol)
+
+    def in_bounds(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Box-bound check (with ``tolerance``) of an ``(n, dim)`` array; ``(n,)`` bools."""
+        Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        tol = self.tolerance
+        ok = (Q[:, 0] >= self.lower[0] - tol) & (Q[:, 0] <= self.upper[0] + tol)
+        for i in range(1, self.dim):
+            ok &= (Q[:, i] >= self.lower[i] - tol) & (Q[:, i] <= self.upper[i] + tol)
+        return ok
+
+    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Validity of each row: in bounds and valid under ``validity``.
+
+        Args:
+            Q: ``(n, dim)`` array of configurations [rad] (NaN rows are invalid).
+
+        Returns:
+            ``(n,)`` bool array.
+        """
+        Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        ok = self.in_bounds(Q)
+        if self.validity == "analytic":  # cheap: no need to skip out-of-bounds rows
+            return ok & self._analytic(Q)
+        if np.any(ok):
+            idx = np.flatnonzero(ok)
+            ok[idx] = np.asarray(self._valid_fn(Q[idx]), dtype=bool)
+        return ok
+
+    def motions_valid(self, A: ArrayLike, B: ArrayLike) -> NDArray[np.bool_]:
+        """Validity of straight segments ``A[i] -> B[i]`` at ``resolution``.
+
+        Args:
+            A: ``(m, dim)`` segment starts [rad].
+            B: ``(m, dim)`` segment ends [rad].
+
+        Returns:
+            ``(m,)`` bool array (see :func:`segments_valid`).
+        """
+        A = np.asarray(A, dtype=float).reshape(-1, self.dim)
+        B = np.asarray(B, dtype=float).reshape(-1, self.dim)
+        if A.shape != B.shape:
+            raise InvalidInputError(f"A and B must have equal shapes, got {A.shape}, {B.shape}")
+        return segments_valid(self.is_valid, A, B, self.resolution)
+
+    def motion_valid(self, a: ArrayLike, b: ArrayLike) -> bool:
+        """Validity of one straight segment ``a -> b`` at ``resolution``."""
+        return bool(self.motions_valid(a, b)[0])
+
+    def to_full(self, Q: ArrayLike) -> NDArray[np.float64]:
+        """Full 6-joint configurations: ``(n, dim) -> (n, 6)`` [rad].
+
+        With the wrist locked, (q4, q5, q6) = (0, pi/2, 0) is appended, eq. (26).
+        """
+        Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        if self.dim == 6:
+            return Q.copy()
+        return np.hstack([Q, np.broadcast_to(WRIST, (Q.shape[0], 3))])
+
+    def _check_state(self, name: str, q: NDArray[np.float64]) -> None:
+        tol = self.tolerance
+        for i in range(self.dim):
+            lo, hi = self.lower[i], self.upper[i]
+            if not lo - tol <= q[i] <= hi + tol:
+                bound = f"{_angle(lo)} <= {_NAMES[i]} <= {_angle(hi)}"
+                raise InvalidStateError(name, bound, f"{_NAMES[i]} = {q[i]:.6g}")
+        if self.validity == "analytic":
+            s = q[1] + q[2]
+            if not -tol <= s <= math.pi + tol:
+                raise InvalidStateError(name, "0 <= q2+q3 <= pi (eq. 28)", f"q2+q3 = {s:.6g}")
+        elif not self.is_valid(q[None, :])[0]:
+            what = "collision-free" if self.validity == "collision" else "the validity function"
+            raise InvalidStateError(name, what, f"q = {np.round(q, 6).tolist()} is invalid")
+
+    def __repr__(self) -> str:
+        return (
+            f"DeploymentProblem(start={self.start.tolist()}, goal={self.goal.tolist()}, "
+            f"validity={self.validity!r}, wrist={self.wrist!r})"
+        )
+
+
+def _angle(x: float) -> str:
+    """Format a bound, spelling multiples of pi/2 as such ("-pi", "pi/2")."""
+    k = 2.0 * x / math.pi
+    if abs(k - round(k)) < 1e-12:
+        return {0: "0", 1: "pi/2", -1: "-pi/2", 2: "pi", -2: "-pi"}.get(round(k), f"{x:.6g}")
+    return f"{x:.6g}"

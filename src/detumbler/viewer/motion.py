@@ -1,0 +1,341 @@
+"""Timed joint motions as the viewer reads them: arrays and trajectory files.
+
+A :class:`JointMotion` is knot times ``t`` ``(n,)`` [s] and the arm's six joint
+angles ``q`` ``(n, 6)`` [rad]. A motion in the planning subspace (q1, q2, q3)
+is completed with the locked wrist (q4, q5, q6) = (0, pi/2, 0), eq. (26).
+
+Trajectory files (what :func:`load_motion` reads, :func:`save_motion` writes):
+
+- **CSV**: a header line, then one row per knot. Column ``t`` (or ``time``)
+  holds the time [s]; the joint columns are ``q1`` ... ``q6`` (or the URDF's
+  ``joint_1`` ... ``joint_6``), all six or just ``q1, q2, q3``. Angles are in
+  [rad]. Another joint-like column (``q7``, ``joint_0``) is an error; other
+  columns (velocities ``v1``..., accelerations ``a1``...) are ignored; lines
+  starting with ``#`` are comments.
+- **JSON**: an object with ``"t"`` (list of n times [s]) and ``"q"`` (n lists
+  of 6 or 3 angles [rad]); optional ``"joint_names"`` naming the columns of
+  ``"q"`` as above; other keys are ignored. Such an object may also sit under
+  the key ``"trajectory"`` (as in ``plan.json``).
+
+``detumbler plan --out DIR`` writes ``DIR/trajectory.csv``
+(``t,q1,q2,q3,v1,...,a3``) and ``DIR/plan.json``; both read here.
+
+Times must be finite and strictly increasing; the motion starts at ``t[0]``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler._output import write_text
+from detumbler.errors import InvalidInputError
+from detumbler.model.robot import ARM_JOINTS
+from detumbler.params import LOCKED_WRIST
+
+_JOINT_LIKE = re.compile(r"^(q|joint_?)\d+$")
+"""Column names that name a joint (of this robot or another): all must fit the arm."""
+_SHORT_NAMES = tuple(f"q{j}" for j in range(1, 7))
+_VALID_NAMES = (
+    "q1..q6 or joint_1..joint_6: all six in order, or the first three "
+    "(the wrist is then locked at (0, pi/2, 0), eq. 26)"
+)
+
+
+def _joint_index(name: str) -> int | None:
+    """Index 0..5 of a joint column name, ``None`` if it names no arm joint."""
+    key = name.strip()
+    if key in _SHORT_NAMES:
+        return _SHORT_NAMES.index(key)
+    if key in ARM_JOINTS:
+        return ARM_JOINTS.index(key)
+    return None
+
+
+def _check_joint_names(names: Sequence[str], source: str) -> int:
+    """Check that ``names`` are q1..q6 or q1..q3 in order; return their count."""
+    idx = [_joint_index(n) for n in names]
+    if idx not in (list(range(6)), list(range(3))):
+        raise InvalidInputError(
+            f"{source}: joint columns {list(names)} do not fit this robot's arm; "
+            f"valid: {_VALID_NAMES}"
+        )
+    return len(idx)
+
+
+@dataclass(frozen=True)
+class JointMotion:
+    """Knot times and joint angles of a timed arm motion.
+
+    Attributes:
+        t: knot times, ``(n,)`` array [s], strictly increasing.
+        q: joint angles of the six arm joints at the knots, ``(n, 6)`` array [rad].
+        joint_names: the URDF names of the six columns of ``q``.
+    """
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    joint_names: tuple[str, ...] = field(default=ARM_JOINTS)
+
+    def __post_init__(self) -> None:
+        t = np.array(self.t, dtype=float)
+        q = np.array(self.q, dtype=float)
+        if t.ndim != 1 or t.shape[0] < 1:
+            raise InvalidInputError(f"motion times must have shape (n,) with n >= 1, got {t.shape}")
+        if q.ndim != 2 or q.shape != (t.shape[0], 6):
+            raise InvalidInputError(
+                f"motion joint angles must have shape ({t.shape[0]}, 6) to match "
+                f"{t.shape[0]} times, got {q.shape}"
+            )
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+            raise InvalidInputError("motion times and angles must be finite (no NaN or inf)")
+        if np.any(np.diff(t) <= 0.0):
+            k = int(np.argmax(np.diff(t) <= 0.0))
+            raise InvalidInputError(
+                f"motion times must be strictly increasing; t[{k}] = {t[k]:.6g} "
+                f"is followed by t[{k + 1}] = {t[k + 1]:.6g}"
+            )
+        if tuple(self.joint_names) != ARM_JOINTS:
+            raise InvalidInputError(
+                f"motion joint names {list(self.joint_names)} do not match the arm's "
+                f"{list(ARM_JOINTS)}"
+            )
+        t.setflags(write=False)
+        q.setflags(write=False)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "joint_names", tuple(self.joint_names))
+
+    @classmethod
+    def from_arrays(cls, t: ArrayLike, q: ArrayLike) -> JointMotion:
+        """Build a motion from times ``(n,)`` [s] and angles ``(n, 6)`` or ``(n, 3)`` [rad].
+
+        Three columns are (q1, q2, q3); the wrist is locked at (0, pi/2, 0), eq. (26).
+
+        Raises:
+            InvalidInputError: wrong shapes, non-finite values, times not increasing.
+        """
+        Q = np.asarray(q, dtype=float)
+        if Q.ndim == 2 and Q.shape[1] == 3:
+            Q = np.hstack([Q, np.broadcast_to(LOCKED_WRIST, (Q.shape[0], 3))])
+        elif Q.ndim != 2 or Q.shape[1] != 6:
+            raise InvalidInputError(
+                f"joint angles must have shape (n, 6) or (n, 3) (q1, q2, q3 with the "
+                f"wrist locked), got {Q.shape}"
+            )
+        return cls(np.asarray(t, dtype=float), Q)
+
+    @property
+    def duration(self) -> float:
+        """``t[-1] - t[0]`` [s]."""
+        return float(self.t[-1] - self.t[0])
+
+    def sample(self, times: ArrayLike) -> NDArray[np.float64]:
+        """Joint angles at ``times`` [s] (clamped to the knots), linear between knots.
+
+        Args:
+            times: ``(m,)`` array of times [s] on the motion's clock.
+
+        Returns:
+            ``(m, 6)`` array [rad].
+        """
+        ts = np.atleast_1d(np.asarray(times, dtype=float))
+        return np.stack([np.interp(ts, self.t, self.q[:, j]) for j in range(6)], axis=1)
+
+
+def _read_csv(text: str, source: str) -> JointMotion:
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise InvalidInputError(f"{source}: empty file; expected a header line t,q1,...,q6")
+    rows = list(csv.reader(io.StringIO("\n".join(lines))))
+    header = [h.strip() for h in rows[0]]
+    time_cols = [i for i, h in enumerate(header) if h in ("t", "time")]
+    if len(time_cols) != 1:
+        raise InvalidInputError(
+            f"{source}: header {header} needs exactly one time column 't' (or 'time'); "
+            "a path without times (path.csv) cannot be animated, give trajectory.csv"
+        )
+    joint_cols = [i for i, h in enumerate(header) if _JOINT_LIKE.match(h)]
+    _check_joint_names([header[i] for i in joint_cols], source)
+    try:
+        data = np.array([[float(x) for x in row] for row in rows[1:]], dtype=float)
+    except ValueError as exc:
+        raise InvalidInputError(f"{source}: every value must be a number: {exc}") from exc
+    if data.ndim != 2 or data.shape[0] == 0 or data.shape[1] != len(header):
+        widths = sorted({len(r) for r in rows[1:]}) or [0]
+        raise InvalidInputError(
+            f"{source}: expected at least one row of {len(header)} values (one per header "
+            f"column), got rows of {widths} values"
+        )
+    return _motion(data[:, time_cols[0]], data[:, joint_cols], source)
+
+
+def _read_json(text: str, source: str) -> JointMotion:
+    try:
+        doc: Any = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InvalidInputError(f"{source}: not valid JSON: {exc}") from exc
+    if isinstance(doc, dict) and "q" not in doc and isinstance(doc.get("trajectory"), dict):
+        doc = doc["trajectory"]  # plan.json of 'detumbler plan --out'
+    if not isinstance(doc, dict) or "t" not in doc or "q" not in doc:
+        raise InvalidInputError(
+            f"{source}: expected an object with 't' (n times [s]) and 'q' (n rows of 6 or 3 "
+            "joint angles [rad])"
+        )
+    try:
+        t = np.asarray(doc["t"], dtype=float)
+        q = np.asarray(doc["q"], dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{source}: 't' and 'q' must hold numbers: {exc}") from exc
+    if q.ndim != 2 or q.shape[1] not in (3, 6):
+        raise InvalidInputError(
+            f"{source}: 'q' must be n rows of 6 joint angles (or 3: q1, q2, q3), got shape "
+            f"{q.shape}"
+        )
+    names = doc.get("joint_names")
+    if names is not None:
+        if not isinstance(names, list) or len(names) != q.shape[1]:
+            raise InvalidInputError(
+                f"{source}: 'joint_names' must list one name per column of 'q' "
+                f"({q.shape[1]}), got {names!r}"
+            )
+        _check_joint_names([str(n) for n in names], source)
+    return _motion(t, q, source)
+
+
+def _motion(t: NDArray[np.float64], q: NDArray[np.float64], source: str) -> JointMotion:
+    try:
+        return JointMotion.from_arrays(t, q)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{source}: {exc}") from exc
+
+
+def load_motion(path: str | Path) -> JointMotion:
+    """Read a trajectory file (CSV or JSON, see the module docstring).
+
+    Args:
+        path: a ``.csv`` or ``.json`` file; other suffixes are read as CSV
+            unless the text starts with ``{``.
+
+    Returns:
+        The :class:`JointMotion`.
+
+    Raises:
+        InvalidInputError: the file is missing or unreadable, or its columns,
+            shape or values do not describe this robot's six-joint arm.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(
+            f"cannot read trajectory file {p}: {exc}; give a CSV or JSON file written "
+            "by 'detumbler plan --out' or in the format of detumbler.viewer.motion"
+        ) from exc
+    source = f"trajectory file {p}"
+    if p.suffix.lower() == ".json" or text.lstrip().startswith("{"):
+        return _read_json(text, source)
+    return _read_csv(text, source)
+
+
+def save_motion(path: str | Path, motion: JointMotion) -> Path:
+    """Write ``motion`` as CSV (``t,q1,...,q6``) or, for a ``.json`` path, JSON.
+
+    The file is written whole or not at all.
+
+    Returns:
+        The path written.
+
+    Raises:
+        InvalidInputError: the path cannot be written.
+    """
+    p = Path(path)
+    if p.suffix.lower() == ".json":
+        text = json.dumps(
+            {"joint_names": list(_SHORT_NAMES), "t": motion.t.tolist(), "q": motion.q.tolist()}
+        )
+    else:
+        lines = ["t," + ",".join(_SHORT_NAMES)]
+        lines += [
+            ",".join(repr(float(x)) for x in (ti, *qi))
+            for ti, qi in zip(motion.t, motion.q, strict=True)
+        ]
+        text = "\n".join(lines) + "\n"
+    return write_text(p, text, what="trajectory file")
+
+
+def time_span(trajectory: Any) -> tuple[float, float]:
+    """Start time and duration [s] of a motion (a :class:`JointMotion` or a trajectory).
+
+    A trajectory is any object with ``duration`` [s] and ``sample(t)``; its
+    clock starts at ``t[0]`` when it has knot times ``t``, else at 0.
+
+    Raises:
+        InvalidInputError: neither, or a duration that is not finite and >= 0.
+    """
+    if isinstance(trajectory, JointMotion):
+        return float(trajectory.t[0]), trajectory.duration
+    if not hasattr(trajectory, "sample") or not hasattr(trajectory, "duration"):
+        raise InvalidInputError(
+            f"cannot play {type(trajectory).__name__}: give a detumbler.viewer.motion.JointMotion "
+            "or a trajectory with 'duration' and 'sample(t)'"
+        )
+    duration = float(trajectory.duration)
+    if not math.isfinite(duration) or duration < 0.0:
+        raise InvalidInputError(f"trajectory duration must be finite and >= 0, got {duration}")
+    knots = getattr(trajectory, "t", None)
+    start = float(np.asarray(knots).reshape(-1)[0]) if knots is not None else 0.0
+    return start, duration
+
+
+def sample_arm(trajectory: Any, ts: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Arm angles of a motion at times ``ts`` ``(m,)`` [s].
+
+    ``trajectory.sample(t)`` may return the angles or a tuple starting with
+    them (``q, v, a``); three columns get the locked wrist, eq. (26).
+
+    Returns:
+        ``(m, 6)`` array [rad].
+
+    Raises:
+        InvalidInputError: the samples are not ``(m, 6)`` or ``(m, 3)``.
+    """
+    if isinstance(trajectory, JointMotion):
+        return trajectory.sample(ts)
+    out = trajectory.sample(ts)
+    q = np.asarray(out[0] if isinstance(out, tuple) else out, dtype=float)
+    if q.ndim != 2 or q.shape[0] != ts.shape[0] or q.shape[1] not in (3, 6):
+        raise InvalidInputError(
+            f"trajectory.sample(t) must give ({ts.shape[0]}, 6) or ({ts.shape[0]}, 3) joint "
+            f"angles for {ts.shape[0]} times, got shape {q.shape}"
+        )
+    if q.shape[1] == 3:
+        q = np.hstack([q, np.broadcast_to(LOCKED_WRIST, (q.shape[0], 3))])
+    return q
+
+
+def densify(Q: NDArray[np.float64], per_segment: int = 20) -> NDArray[np.float64]:
+    """Points along the straight joint-space segments of a path.
+
+    Args:
+        Q: ``(k, 6)`` waypoints [rad].
+        per_segment: points per segment (its start included, its end not).
+
+    Returns:
+        ``((k - 1) * per_segment + 1, 6)`` array [rad]; ``Q`` itself when ``k < 2``.
+    """
+    if Q.shape[0] < 2:
+        return Q
+    s = np.linspace(0.0, 1.0, per_segment, endpoint=False)
+    inner = (Q[:-1, None, :] + s[None, :, None] * (Q[1:] - Q[:-1])[:, None, :]).reshape(-1, 6)
+    return np.vstack([inner, Q[-1:]])

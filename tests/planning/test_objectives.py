@@ -1,0 +1,78 @@
+"""Objectives: path length and the integrated tr(J J^T) of the paper (section 3.2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from detumbler.errors import InvalidInputError
+from detumbler.model.dh import DHChain
+from detumbler.planning.objectives import JacobianTrace, Objective, PathLength, paper_jacobians
+from detumbler.planning.problem import DeploymentProblem
+
+
+def test_path_length() -> None:
+    pl = PathLength()
+    assert isinstance(pl, Objective)
+    np.testing.assert_allclose(pl.edge_costs(np.zeros((2, 3)), np.eye(3)[:2] * 2), [2, 2])
+    assert pl.path_cost([[0, 0], [3, 4], [3, 5]]) == pytest.approx(6.0)
+    assert pl.path_cost([[0, 0]]) == 0.0
+
+
+def test_jacobian_trace_constant_integrand_is_exact() -> None:
+    # J = 2 I everywhere: tr(J J^T) = 24, so a segment costs 24 L
+    obj = JacobianTrace(lambda q: 2 * np.eye(6))
+    A = np.zeros((1, 6))
+    B = np.full((1, 6), 0.5)
+    np.testing.assert_allclose(obj.edge_costs(A, B), 24 * np.linalg.norm(B - A))
+
+
+def test_jacobian_trace_matches_fine_quadrature_on_the_paper_chain() -> None:
+    chain = DHChain.paper()
+    p = DeploymentProblem.paper()
+    obj = JacobianTrace(chain.jacobian, lift=p.to_full, nodes=3)
+    fine = JacobianTrace(chain.jacobian, lift=p.to_full, nodes=24)
+    A = np.array([[0.1, 0.2, 0.3], [0.5, 1.2, -0.5]])
+    B = np.array([[0.2, 0.4, 0.5], [0.4, 1.0, 0.2]])
+    # tr(J J^T) is smooth: 3 Gauss points are within 1e-4 relative on these short edges
+    np.testing.assert_allclose(obj.edge_costs(A, B), fine.edge_costs(A, B), rtol=1e-4)
+    # symmetric, additive
+    np.testing.assert_allclose(obj.edge_costs(A, B), obj.edge_costs(B, A))
+    path = np.vstack([A[0], B[0], B[1]])
+    assert obj.path_cost(path) == pytest.approx(float(np.sum(obj.edge_costs(path[:-1], path[1:]))))
+
+
+def test_jacobian_trace_batch_equals_single() -> None:
+    chain = DHChain.paper()
+    p = DeploymentProblem.paper()
+
+    def batch(Q6: np.ndarray) -> np.ndarray:
+        return np.array([chain.jacobian(q) for q in Q6])
+
+    a = JacobianTrace(chain.jacobian, lift=p.to_full)
+    b = JacobianTrace(batch_jacobian=batch, lift=p.to_full)
+    Q = np.array([[0.0, 0.5, 0.5], [1.0, 1.0, -0.5]])
+    np.testing.assert_allclose(a.trace(Q), b.trace(Q))
+    # q1 turns the whole arm about joint 1's axis: tr(J J^T) does not depend on it
+    np.testing.assert_allclose(a.trace(Q + [[math.pi / 3, 0, 0]] * 2), a.trace(Q), rtol=1e-12)
+
+
+def test_paper_batch_jacobian_matches_dh_chain() -> None:
+    chain = DHChain.paper()
+    Q = np.random.default_rng(2).uniform(-np.pi, np.pi, (20, 6))
+    np.testing.assert_allclose(paper_jacobians(Q), [chain.jacobian(q) for q in Q], atol=1e-12)
+    p = DeploymentProblem.paper()
+    default = JacobianTrace.for_problem(p)
+    single = JacobianTrace(chain.jacobian, lift=p.to_full)
+    np.testing.assert_allclose(default.trace(Q[:, :3]), single.trace(Q[:, :3]), rtol=1e-12)
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(InvalidInputError, match="at most one"):
+        JacobianTrace(lambda q: np.eye(6), batch_jacobian=lambda Q: np.eye(6)[None])
+    with pytest.raises(InvalidInputError, match="nodes"):
+        JacobianTrace(lambda q: np.eye(6), nodes=0)
+    with pytest.raises(InvalidInputError, match="path"):
+        PathLength().path_cost([1.0, 2.0])

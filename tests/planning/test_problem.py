@@ -1,0 +1,194 @@
+"""DeploymentProblem: eqs. (26)-(29), bounds, motions, bad input, collision validity."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from detumbler.errors import InvalidInputError, InvalidStateError
+from detumbler.planning.problem import (
+    DEFAULT_TOLERANCE,
+    PAPER_GOAL,
+    PAPER_START,
+    DeploymentProblem,
+    segments_valid,
+)
+from detumbler.protocol import PlanningProblem
+
+PI = math.pi
+
+
+def test_paper_problem_satisfies_protocol() -> None:
+    p = DeploymentProblem.paper()
+    assert isinstance(p, PlanningProblem)
+    assert p.dim == 3
+    np.testing.assert_array_equal(p.start, [PI / 4, 0.0, PI])
+    np.testing.assert_array_equal(p.goal, [0.0, PI / 2, 0.0])
+    np.testing.assert_array_equal(p.lower, [-PI, 0.0, -PI])
+    np.testing.assert_array_equal(p.upper, [PI, PI, PI])
+    assert p.tolerance == DEFAULT_TOLERANCE == 1e-9
+
+
+def test_start_lies_on_the_boundary_and_tolerance_decides() -> None:
+    # start has q2 = 0 and q2 + q3 = pi: valid exactly, and within 1e-9 of it
+    p = DeploymentProblem.paper()
+    eps = np.array([0.0, -0.5e-9, 0.0])
+    assert p.is_valid(np.vstack([PAPER_START, PAPER_START + eps])).all()
+    assert not p.is_valid(PAPER_START - [0.0, 2e-9, 0.0])[0]
+    assert not p.is_valid(PAPER_START + [0.0, 0.0, 2e-9])[0]
+
+
+def test_analytic_validity_eqs_27_to_29() -> None:
+    p = DeploymentProblem.paper()
+    Q = np.array(
+        [
+            [0.0, 1.0, 0.5],  # inside
+            [0.0, 1.0, -1.0],  # q2 + q3 = 0: boundary
+            [0.0, 1.0, -1.1],  # q2 + q3 < 0
+            [0.0, 2.0, 1.2],  # q2 + q3 > pi
+            [0.0, -0.1, 0.5],  # q2 < 0
+            [3.2, 1.0, 0.5],  # q1 > pi
+            [0.0, np.nan, 0.0],  # NaN is invalid, not an error
+        ]
+    )
+    np.testing.assert_array_equal(p.is_valid(Q), [1, 1, 0, 0, 0, 0, 0])
+    # eq. (27)'s -2 q2 <= q3 is implied by the others on the whole box
+    rng = np.random.default_rng(0)
+    R = p.lower + rng.random((5000, 3)) * (p.upper - p.lower)
+    ok = p.is_valid(R)
+    assert np.all(R[ok, 2] >= -2 * R[ok, 1] - 1e-12)
+
+
+def test_to_full_appends_locked_wrist_eq_26() -> None:
+    p = DeploymentProblem.paper()
+    F = p.to_full(np.array([[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]]))
+    np.testing.assert_array_equal(F[:, 3:], [[0.0, PI / 2, 0.0]] * 2)
+    np.testing.assert_array_equal(F[:, :3], [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]])
+
+
+def test_motions_interpolate_at_resolution() -> None:
+    p = DeploymentProblem.paper()
+    A = np.array([[0.0, 0.2, 0.2], [0.0, 0.2, 0.2], [0.0, 1.0, 0.1]])
+    B = np.array([[0.0, 2.0, 0.2], [0.0, 3.0, 0.2], [0.0, 1.0, 0.1]])
+    np.testing.assert_array_equal(p.motions_valid(A, B), [True, False, True])
+    assert p.motion_valid(A[0], B[0]) and not p.motion_valid(A[1], B[1])
+
+
+def test_segments_valid_catches_an_obstacle_between_valid_ends() -> None:
+    # a thin slab at x in [0.49, 0.51]: endpoints valid, middle not
+    def free(Q: np.ndarray) -> np.ndarray:
+        return np.abs(Q[:, 0] - 0.5) > 0.01
+
+    A, B = np.array([[0.0, 0.0]]), np.array([[1.0, 0.0]])
+    assert not segments_valid(free, A, B, 0.01)[0]
+    assert segments_valid(free, A, B, 0.4)[0]  # too coarse to see it: resolution matters
+    assert segments_valid(free, np.zeros((0, 2)), np.zeros((0, 2)), 0.01).shape == (0,)
+
+
+@pytest.mark.parametrize(
+    ("start", "message"),
+    [
+        ([0.0, 0.2, 3.0], "start violates 0 <= q2+q3 <= pi (eq. 28): q2+q3 = 3.2"),
+        ([0.0, -0.5, 0.6], "start violates 0 <= q2 <= pi: q2 = -0.5"),
+        ([4.0, 0.5, 0.0], "start violates -pi <= q1 <= pi: q1 = 4"),
+        ([0.0, 1.0, -1.5], "start violates 0 <= q2+q3 <= pi (eq. 28): q2+q3 = -0.5"),
+    ],
+)
+def test_invalid_start_names_the_constraint(start: list[float], message: str) -> None:
+    with pytest.raises(InvalidStateError) as info:
+        DeploymentProblem(start, PAPER_GOAL)
+    assert str(info.value) == message
+    assert info.value.name == "start"
+
+
+def test_invalid_goal_and_bad_input() -> None:
+    with pytest.raises(InvalidStateError, match="goal violates"):
+        DeploymentProblem(PAPER_START, [0.0, 2.0, 2.0])
+    with pytest.raises(InvalidInputError, match="finite"):
+        DeploymentProblem([np.nan, 0.0, 0.0], PAPER_GOAL)
+    with pytest.raises(InvalidInputError, match="length 3"):
+        DeploymentProblem([0.0, 0.0], PAPER_GOAL)
+    with pytest.raises(InvalidInputError, match="validity"):
+        DeploymentProblem.paper(validity="magic")
+    with pytest.raises(InvalidInputError, match="wrist='locked'"):
+        DeploymentProblem.paper(wrist="free")
+    with pytest.raises(InvalidInputError, match="resolution"):
+        DeploymentProblem.paper(resolution=0.0)
+    with pytest.raises(InvalidInputError, match="tolerance"):
+        DeploymentProblem.paper(tolerance=-1.0)
+
+
+def test_custom_validity_callable() -> None:
+    def no_q1_positive(Q: np.ndarray) -> np.ndarray:
+        return Q[:, 0] <= 0.5
+
+    p = DeploymentProblem([0.0, 0.5, 0.5], [0.3, 1.0, 0.0], validity=no_q1_positive)
+    assert p.validity == "custom"
+    np.testing.assert_array_equal(p.is_valid([[0.0, 1.0, 1.0], [1.0, 1.0, 1.0]]), [1, 0])
+    with pytest.raises(InvalidStateError, match="validity function"):
+        DeploymentProblem([1.0, 0.5, 0.5], [0.3, 1.0, 0.0], validity=no_q1_positive)
+
+
+# --- collision validity (coal through Pinocchio, detumbler.model.collision) ---------------
+
+
+@pytest.fixture(scope="module")
+def collision_problem() -> DeploymentProblem:
+    return DeploymentProblem.paper(validity="collision")
+
+
+def grid() -> np.ndarray:
+    q1 = np.linspace(-PI, PI, 5)
+    q2 = np.linspace(0.0, PI, 9)
+    q3 = np.linspace(-PI, PI, 17)
+    return np.array(np.meshgrid(q1, q2, q3, indexing="ij")).reshape(3, -1).T
+
+
+def test_analytic_set_is_collision_free(collision_problem: DeploymentProblem) -> None:
+    """The paper's set (27)-(29) is a conservative simplification of the geometry.
+
+    Measured on this 5 x 9 x 17 grid: 75 % agreement; every analytically valid
+    point is collision-free, and the disagreements are all collision-free
+    points the analytic set rejects (the arm folded below the deck plane,
+    q2 + q3 < 0, or past vertical, q2 + q3 > pi, yet clear of the platform and
+    panels). So we assert what is physically necessary: analytic-valid implies
+    collision-free, and agreement stays near the measured fraction.
+    """
+    Q = grid()
+    va = DeploymentProblem.paper().is_valid(Q)
+    vc = collision_problem.is_valid(Q)
+    assert not np.any(va & ~vc)
+    assert (va == vc).mean() > 0.65
+    s = Q[vc & ~va, 1] + Q[vc & ~va, 2]
+    assert np.all((s < 0) | (s > PI))
+
+
+def test_known_platform_and_panel_hits_are_invalid_under_both(
+    collision_problem: DeploymentProblem,
+) -> None:
+    hits = np.array(
+        [
+            [0.0, PI / 4, -5 * PI / 6],  # forearm folded down into the platform
+            [PI / 4, 2.88, PI],  # folded back over the deck
+            [0.0, PI, 1.05],  # reaches down onto the left panel
+        ]
+    )
+    assert not collision_problem.is_valid(hits).any()
+    assert not DeploymentProblem.paper().is_valid(hits).any()
+    assert collision_problem.is_valid(np.vstack([PAPER_START, PAPER_GOAL])).all()
+
+
+def test_free_wrist_and_obstacles() -> None:
+    from detumbler.model.collision import Sphere
+
+    p = DeploymentProblem.paper(validity="collision", wrist="free")
+    assert p.dim == 6 and p.start.shape == (6,)
+    np.testing.assert_array_equal(p.lower, [-PI] * 6)
+    # a sphere on the goal pose's brush (tip at (0.75, 0, 2.95) m) makes the goal invalid
+    mast = Sphere(radius=0.2, position=(0.4, 0.0, 2.95))
+    with pytest.raises(InvalidStateError, match="goal violates collision-free"):
+        DeploymentProblem.paper(validity="collision", obstacles=[mast])
+    with pytest.raises(InvalidInputError, match="obstacles need"):
+        DeploymentProblem.paper(obstacles=[mast])

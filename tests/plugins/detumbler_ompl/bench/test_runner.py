@@ -1,0 +1,124 @@
+"""The benchmark runner in quick mode: logs, database, progress rows, crashes."""
+
+from __future__ import annotations
+
+import importlib.util
+import sqlite3
+from pathlib import Path
+
+import pytest
+from detumbler_ompl.bench import logs
+from detumbler_ompl.bench.runner import run_experiment
+
+from detumbler.errors import InvalidInputError
+
+HAVE_CORE = importlib.util.find_spec("detumbler.planning.bifmt") is not None
+
+
+def _counts(db: Path) -> dict[str, int]:
+    con = sqlite3.connect(db)
+    try:
+        rows = con.execute(
+            "SELECT p.name, COUNT(*) FROM runs JOIN plannerConfigs p ON runs.plannerid = p.id"
+            " GROUP BY p.name"
+        ).fetchall()
+        return {name.removeprefix("geometric_"): n for name, n in rows}
+    finally:
+        con.close()
+
+
+def test_quick_ur5_builds_database_with_crash_recorded(tmp_path: Path) -> None:
+    outcome = run_experiment(
+        "ur5",
+        quick=True,
+        out=tmp_path,
+        jobs=2,
+        planners=["BFMT", "RRTConnect"],
+        crash_at={"BFMT": 1},
+    )
+    con = sqlite3.connect(outcome.database)
+    tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    con.close()
+    assert {"experiments", "plannerConfigs", "runs", "progress", "enums"} <= tables
+    assert _counts(outcome.database) == {"BFMT": 2, "RRTConnect": 2}
+    assert outcome.worker_crashes == {"BFMT": 1}
+    assert outcome.crashes == {"BFMT": 1}
+    table = (outcome.database.parent / "results.md").read_text()
+    assert "| BFMT | 2 |" in table
+    for png in ("time.png", "cost.png", "success.png", "progress.png"):
+        assert (outcome.database.parent / png).stat().st_size > 0
+    merged = logs.parse(outcome.logs[0])
+    bfmt = next(b for b in merged.planners if b.name == "geometric_BFMT")
+    status = [p.rsplit(" ", 1)[0] for p in bfmt.properties].index("status")
+    assert sum(run.split("; ")[status] == "7" for run in bfmt.runs) == 1
+
+
+@pytest.mark.skipif(not HAVE_CORE, reason="detumbler.planning.bifmt (planner core) has not landed")
+def test_quick_paper_has_progress_rows_for_our_planner(tmp_path: Path) -> None:
+    outcome = run_experiment(
+        "paper", quick=True, out=tmp_path, planners=["BiFMTstar", "BFMT", "RRTstar"]
+    )
+    con = sqlite3.connect(outcome.database)
+    rows = con.execute(
+        "SELECT COUNT(*) FROM progress JOIN runs ON progress.runid = runs.id"
+        " JOIN plannerConfigs p ON runs.plannerid = p.id"
+        " WHERE p.name = 'geometric_BiFMTstar' AND progress.best_cost IS NOT NULL"
+    ).fetchone()[0]
+    con.close()
+    assert rows >= 1
+
+
+def test_unknown_experiment_and_planner_are_rejected(tmp_path: Path) -> None:
+    with pytest.raises(InvalidInputError, match="valid: paper, paper-random"):
+        run_experiment("moon", out=tmp_path)
+    with pytest.raises(InvalidInputError, match="unknown planner"):
+        run_experiment("ur5", quick=True, out=tmp_path, planners=["Dijkstra"])
+
+
+def _results(db: Path) -> dict[tuple[str, str, int], tuple[int, float | None]]:
+    """(query, planner, run) -> (solved, solution length), runs in log order."""
+    con = sqlite3.connect(db)
+    try:
+        rows = con.execute(
+            "SELECT e.name, p.name, runs.solved, runs.solution_length FROM runs"
+            " JOIN experiments e ON runs.experimentid = e.id"
+            " JOIN plannerConfigs p ON runs.plannerid = p.id ORDER BY runs.id"
+        ).fetchall()
+    finally:
+        con.close()
+    out: dict[tuple[str, str, int], tuple[int, float | None]] = {}
+    seen: dict[tuple[str, str], int] = {}
+    for exp, planner, solved, length in rows:
+        k = seen.get((exp, planner), 0)
+        seen[(exp, planner)] = k + 1
+        out[(exp, planner, k)] = (solved, length)
+    return out
+
+
+def test_jobs_give_the_same_results_as_serial(tmp_path: Path) -> None:
+    # Deterministic planners only (anytime planners' answers depend on timing);
+    # serially the 3 quick queries run in jobs of 2, with jobs=3 one per job.
+    planners = ["BiFMTstar", "BFMT"]
+    serial = run_experiment(
+        "paper-random", quick=True, out=tmp_path / "serial", jobs=1, planners=planners
+    )
+    parallel = run_experiment(
+        "paper-random", quick=True, out=tmp_path / "jobs", jobs=3, planners=planners
+    )
+    a, b = _results(serial.database), _results(parallel.database)
+    assert len(a) == 3 * 2 * len(planners)  # 3 queries x 2 runs in quick mode
+    assert a == b
+
+
+def test_quick_cli_writes_only_into_out(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from detumbler.cli.main import main
+
+    work = tmp_path / "cwd"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    code = main(["benchmark", "paper", "--quick", "--out", str(tmp_path / "out"),
+                 "--planners", "BiFMTstar", "BFMT"])  # fmt: skip
+    assert code == 0
+    assert list(work.iterdir()) == []  # no .console or other stray files in the cwd
+    root = tmp_path / "out" / "paper"
+    assert (root / "paper.db").exists() and (root / "results.md").exists()

@@ -1,0 +1,86 @@
+"""OMPLProblem: an OMPL problem seen through the PlanningProblem protocol."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from detumbler_ompl import OMPLProblem
+
+from detumbler.errors import PlanningError
+from detumbler.protocol import PlanningProblem
+
+
+@pytest.fixture
+def problems(disc_problem, simple_setup):
+    """``problems(checker)``: the fast-path and the per-state OMPLProblem of one setup."""
+
+    def make(checker: str = "batch") -> tuple[OMPLProblem, OMPLProblem]:
+        return _problems(simple_setup(disc_problem(), checker))
+
+    return make
+
+
+def _problems(ss) -> tuple[OMPLProblem, OMPLProblem]:
+    ss.setup()
+    si, pdef = ss.getSpaceInformation(), ss.getProblemDefinition()
+    return OMPLProblem(si, pdef), OMPLProblem(si, pdef, batch=False)
+
+
+def test_reads_bounds_start_goal_and_satisfies_protocol(problems) -> None:
+    fast, slow = problems()
+    assert isinstance(fast, PlanningProblem)
+    np.testing.assert_array_equal(fast.lower, [-1.0, -1.0])
+    np.testing.assert_array_equal(fast.upper, [1.0, 1.0])
+    np.testing.assert_array_equal(fast.start, [-0.8, 0.0])
+    np.testing.assert_array_equal(fast.goal, [0.8, 0.0])
+    assert fast.fast and not slow.fast
+    # OMPL's default: 1 % of the extent 2 sqrt(2).
+    assert fast.resolution == pytest.approx(0.02 * np.sqrt(2.0))
+
+
+def test_plain_callback_checker_has_no_fast_path(problems) -> None:
+    problem, _ = problems("callback")
+    assert not problem.fast
+
+
+def test_fast_path_matches_ompl_state_by_state(problems) -> None:
+    fast, slow = problems()
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(-1.2, 1.2, (400, 2))  # some outside the bounds
+    np.testing.assert_array_equal(fast.is_valid(Q), slow.is_valid(Q))
+
+
+def test_fast_motion_checks_match_ompl_check_motion(problems) -> None:
+    fast, slow = problems()
+    rng = np.random.default_rng(4)
+    A = rng.uniform(-1.0, 1.0, (300, 2))
+    B = rng.uniform(-1.0, 1.0, (300, 2))
+    # Grazing segments: tangent lines to the disc, where discretisation matters.
+    B[:50] = A[:50] + rng.normal(0.0, 0.05, (50, 2))
+    got, want = fast.motions_valid(A, B), slow.motions_valid(A, B)
+    assert 0 < want.sum() < len(want)
+    np.testing.assert_array_equal(got, want)
+
+
+def test_segment_counts_match_ompl(disc_problem, simple_setup) -> None:
+    ss = simple_setup(disc_problem())
+    ss.setup()
+    problem = OMPLProblem(ss.getSpaceInformation(), ss.getProblemDefinition())
+    space = ss.getStateSpace()
+    rng = np.random.default_rng(5)
+    A, B = rng.uniform(-1, 1, (50, 2)), rng.uniform(-1, 1, (50, 2))
+    a, b = space.allocState(), space.allocState()
+    want = []
+    for x, y in zip(A, B, strict=True):
+        a[0], a[1], b[0], b[1] = *x, *y
+        want.append(space.validSegmentCount(a, b))
+    np.testing.assert_array_equal(problem.segment_counts(A, B), want)
+
+
+def test_missing_start_is_reported(disc_problem, simple_setup) -> None:
+    ss = simple_setup(disc_problem())
+    ss.setup()
+    pdef = ss.getProblemDefinition()
+    pdef.clearStartStates()
+    with pytest.raises(PlanningError, match="no start state"):
+        OMPLProblem(ss.getSpaceInformation(), pdef)

@@ -1,0 +1,192 @@
+"""Trajectory files and JointMotion: round trips and every kind of bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from detumbler.errors import InvalidInputError
+from detumbler.viewer.motion import LOCKED_WRIST, JointMotion, load_motion, save_motion
+
+START3 = np.array([math.pi / 4, 0.0, math.pi])
+GOAL3 = np.array([0.0, math.pi / 2, 0.0])
+
+
+def straight(n: int = 11, T: float = 600.0) -> JointMotion:
+    t = np.linspace(0.0, T, n)
+    return JointMotion.from_arrays(t, START3 + (GOAL3 - START3) * (t / T)[:, None])
+
+
+def test_three_columns_get_the_locked_wrist() -> None:
+    m = straight()
+    assert m.q.shape == (11, 6)
+    np.testing.assert_array_equal(m.q[:, 3:], np.broadcast_to(LOCKED_WRIST, (11, 3)))
+    assert m.duration == 600.0
+
+
+def test_sample_interpolates_and_clamps() -> None:
+    m = straight(n=3, T=2.0)
+    q = m.sample([-1.0, 0.5, 1.0, 5.0])
+    np.testing.assert_allclose(q[0], m.q[0])
+    np.testing.assert_allclose(q[1], 0.5 * m.q[0] + 0.5 * m.q[1])
+    np.testing.assert_allclose(q[2], m.q[1])
+    np.testing.assert_allclose(q[3], m.q[2])
+
+
+def test_arrays_are_read_only() -> None:
+    m = straight()
+    with pytest.raises(ValueError):
+        m.q[0, 0] = 1.0
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".json"])
+def test_round_trip(tmp_path: Path, suffix: str) -> None:
+    m = straight()
+    path = save_motion(tmp_path / f"traj{suffix}", m)
+    back = load_motion(path)
+    np.testing.assert_array_equal(back.t, m.t)
+    np.testing.assert_array_equal(back.q, m.q)
+
+
+def test_csv_with_urdf_names_extra_columns_and_comments(tmp_path: Path) -> None:
+    path = tmp_path / "t.csv"
+    path.write_text(
+        "# from a planner\n"
+        "time,joint_1,joint_2,joint_3,v1,v2,v3\n"
+        "0,0.1,0.2,0.3,0,0,0\n"
+        "1,0.2,0.3,0.4,0,0,0\n"
+    )
+    m = load_motion(path)
+    np.testing.assert_allclose(m.q[1], [0.2, 0.3, 0.4, *LOCKED_WRIST])
+
+
+@pytest.mark.parametrize(
+    ("text", "expect"),
+    [
+        ("t,q1,q2\n0,1,2\n", "valid: q1..q6"),  # wrong joint count
+        ("t,a,b,c,d,e,f\n0,1,2,3,4,5,6\n", "valid: q1..q6"),  # another robot's names
+        ("t,q1,q2,q3,q4,q5,q6,q7\n0,1,2,3,4,5,6,7\n", "valid: q1..q6"),  # seven joints
+        ("t,q2,q1,q3\n0,1,2,3\n", "in order"),  # wrong order
+        ("q1,q2,q3\n1,2,3\n", "time column"),
+        ("t,q1,q2,q3\n0,1,2\n", "one per header column"),
+        ("t,q1,q2,q3\n", "at least one row"),
+        ("t,q1,q2,q3\n0,1,x,3\n", "must be a number"),
+        ("t,q1,q2,q3\n1,1,2,3\n0,1,2,3\n", "strictly increasing"),
+        ("t,q1,q2,q3\n0,nan,2,3\n", "finite"),
+        ("", "empty file"),
+    ],
+)
+def test_bad_csv(tmp_path: Path, text: str, expect: str) -> None:
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(InvalidInputError, match=expect):
+        load_motion(path)
+
+
+@pytest.mark.parametrize(
+    ("doc", "expect"),
+    [
+        ([1, 2], "expected an object"),
+        ({"t": [0, 1]}, "expected an object"),
+        ({"t": [0, 1], "q": [[0, 1], [1, 2]]}, "6 joint angles"),
+        ({"t": [0, 1], "q": [[0] * 6]}, r"shape \(2, 6\)"),
+        ({"t": [0], "q": [[0] * 6], "joint_names": ["a"] * 6}, "valid: q1..q6"),
+        ({"t": [0], "q": [[0] * 6], "joint_names": ["q1"]}, "one name per column"),
+        ({"t": [0], "q": [["x"] * 6]}, "must hold numbers"),
+    ],
+)
+def test_bad_json(tmp_path: Path, doc: object, expect: str) -> None:
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InvalidInputError, match=expect):
+        load_motion(path)
+
+
+def test_plan_out_files(tmp_path: Path) -> None:
+    """The two shapes 'detumbler plan --out' writes: trajectory.csv and plan.json."""
+    csv_path = tmp_path / "trajectory.csv"
+    csv_path.write_text(
+        "t,q1,q2,q3,v1,v2,v3,a1,a2,a3\n0,0.785,0,3.14,0,0,0,0,0,0\n600,0,1.57,0,0,0,0,0,0,0\n"
+    )
+    json_path = tmp_path / "plan.json"
+    json_path.write_text(
+        json.dumps(
+            {
+                "status": "exact_solution",
+                "path": [[0.785, 0, 3.14], [0, 1.57, 0]],
+                "trajectory": {"t": [0, 600], "q": [[0.785, 0, 3.14], [0, 1.57, 0]]},
+            }
+        )
+    )
+    for path in (csv_path, json_path):
+        m = load_motion(path)
+        assert m.duration == 600.0
+        np.testing.assert_allclose(m.q[-1], [0, 1.57, 0, *LOCKED_WRIST])
+
+
+def test_a_path_without_times(tmp_path: Path) -> None:
+    path = tmp_path / "path.csv"
+    path.write_text("q1,q2,q3\n0,0,0\n1,1,1\n")
+    with pytest.raises(InvalidInputError, match="give trajectory.csv"):
+        load_motion(path)
+
+
+def test_invalid_json_text(tmp_path: Path) -> None:
+    path = tmp_path / "bad.json"
+    path.write_text("{not json")
+    with pytest.raises(InvalidInputError, match="not valid JSON"):
+        load_motion(path)
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(InvalidInputError, match="cannot read trajectory file"):
+        load_motion(tmp_path / "nope.csv")
+
+
+def test_from_arrays_rejects_other_shapes() -> None:
+    with pytest.raises(InvalidInputError, match=r"\(n, 6\) or \(n, 3\)"):
+        JointMotion.from_arrays([0.0, 1.0], np.zeros((2, 7)))
+    with pytest.raises(InvalidInputError, match="shape"):
+        JointMotion(np.zeros((2, 2)), np.zeros((2, 6)))
+
+
+def test_unwritable_path_leaves_nothing(tmp_path: Path) -> None:
+    with pytest.raises(InvalidInputError, match="does not exist"):
+        save_motion(tmp_path / "missing" / "t.csv", straight())
+    assert not (tmp_path / "missing").exists()
+    with pytest.raises(InvalidInputError, match="is a folder"):
+        save_motion(tmp_path, straight())
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_densify_keeps_the_waypoints() -> None:
+    from detumbler.viewer.motion import densify
+
+    Q = np.array([[0.0] * 6, [1.0] * 6, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]])
+    dense = densify(Q, per_segment=4)
+    assert dense.shape == (9, 6)
+    np.testing.assert_allclose(dense[::4], Q)
+    np.testing.assert_allclose(dense[1], 0.25 * Q[1])
+
+
+def test_time_span_and_sample_arm_of_a_trajectory_object() -> None:
+    from detumbler.viewer.motion import sample_arm, time_span
+
+    class Timed:
+        t = np.array([5.0, 15.0])
+        duration = 10.0
+
+        def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            q = np.outer((t - 5.0) / 10.0, GOAL3 - START3) + START3
+            return q, np.zeros_like(q)
+
+    assert time_span(Timed()) == (5.0, 10.0)
+    q = sample_arm(Timed(), np.array([5.0, 15.0]))
+    np.testing.assert_allclose(q, [[*START3, *LOCKED_WRIST], [*GOAL3, *LOCKED_WRIST]])
+    assert time_span(straight()) == (0.0, 600.0)
+    with pytest.raises(InvalidInputError, match="duration"):
+        time_span(type("Bad", (), {"duration": -1.0, "sample": None})())
