@@ -11,7 +11,7 @@ numbers.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import ompl.base as ob
@@ -19,17 +19,10 @@ from numpy.typing import NDArray
 
 from detumbler._checks import choice
 from detumbler.errors import InvalidInputError
+from detumbler.planning.objectives import AdditiveObjective, Objective
 from detumbler_ompl._states import to_array
 
 OBJECTIVES = ("length", "jacobian-trace")
-
-
-class EdgeCostObjective(Protocol):
-    """What detumbler's objectives offer (``detumbler.planning.objectives``)."""
-
-    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Costs of the segments ``A[i] -> B[i]``; ``(m,)`` array."""
-        ...
 
 
 class CoreObjective(ob.OptimizationObjective):
@@ -51,7 +44,7 @@ class CoreObjective(ob.OptimizationObjective):
         description: the objective's name.
     """
 
-    def __init__(self, si: Any, core: EdgeCostObjective, description: str = "") -> None:
+    def __init__(self, si: Any, core: Objective, description: str = "") -> None:
         super().__init__(si)
         self.core = core
         self._dim = int(si.getStateDimension())
@@ -122,7 +115,7 @@ def ompl_objective(si: Any, name: str = "length", problem: Any = None) -> Any:
     return CoreObjective(si, core_objective(name, problem), description="tr(J J^T) integral")
 
 
-class OMPLObjectiveAsCore:
+class OMPLObjectiveAsCore(AdditiveObjective):
     """Any OMPL objective seen as a detumbler objective (one callback per edge).
 
     Lets detumbler's planners optimise objectives they do not know natively,
@@ -151,13 +144,6 @@ class OMPLObjectiveAsCore:
                 sb[i] = float(value)
             out[k] = self.objective.motionCost(sa, sb).value()
         return out
-
-    def path_cost(self, path: NDArray[np.float64]) -> float:
-        """Sum of the edge costs along a ``(k, d)`` path."""
-        path = np.asarray(path, dtype=float)
-        if path.shape[0] < 2:
-            return 0.0
-        return float(np.sum(self.edge_costs(path[:-1], path[1:])))
 
 
 def core_for_pdef(si: Any, pdef: Any) -> Any | None:

@@ -26,23 +26,14 @@ import ompl.base as ob
 import ompl.geometric as og
 
 from detumbler.errors import PlanningError
-from detumbler.protocol import PlanResult, PlanStatus
+from detumbler.protocol import PlanResult
 from detumbler_ompl._states import fill_state
+from detumbler_ompl._status import to_ompl
 from detumbler_ompl.objectives import core_for_pdef
 from detumbler_ompl.problem import InvalidStartError, OMPLProblem
 
 # Keywords the OMPL planners forward to the core under the same names.
 _SETTINGS = ("samples", "eta", "seed", "k_nearest", "heuristic")
-
-# OMPL has no "no solution within the sample set" status; its FMT and BFMT
-# report an exhausted tree as TIMEOUT (PlannerStatus(false, false)), and so do we.
-_STATUS = {
-    PlanStatus.EXACT_SOLUTION: ob.PlannerStatus.EXACT_SOLUTION,
-    PlanStatus.TIMEOUT: ob.PlannerStatus.TIMEOUT,
-    PlanStatus.INVALID_START: ob.PlannerStatus.INVALID_START,
-    PlanStatus.INVALID_GOAL: ob.PlannerStatus.INVALID_GOAL,
-    PlanStatus.FAILURE: ob.PlannerStatus.TIMEOUT,
-}
 
 
 class _CorePlanner(ob.Planner):
@@ -142,7 +133,7 @@ class _CorePlanner(ob.Planner):
         self.last_result = result
         self.solve_seconds = time.perf_counter() - t0
         if not result.solved:
-            return ob.PlannerStatus(_STATUS[result.status])
+            return to_ompl(result.status)
         path = og.PathGeometric(si)
         state = si.allocState()
         for q in result.path:

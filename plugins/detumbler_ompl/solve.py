@@ -23,17 +23,10 @@ from detumbler._checks import as_vector, positive
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
 from detumbler_ompl._states import new_state, path_to_array
+from detumbler_ompl._status import from_ompl
 from detumbler_ompl.objectives import ompl_objective
 from detumbler_ompl.registry import BUILTIN, SAMPLE_BASED, make_planner
 from detumbler_ompl.validity import BatchStateValidityChecker
-
-_FROM_OMPL = {
-    "EXACT_SOLUTION": PlanStatus.EXACT_SOLUTION,
-    "TIMEOUT": PlanStatus.TIMEOUT,
-    "APPROXIMATE_SOLUTION": PlanStatus.TIMEOUT,
-    "INVALID_START": PlanStatus.INVALID_START,
-    "INVALID_GOAL": PlanStatus.INVALID_GOAL,
-}
 
 
 def setup_for(
@@ -142,8 +135,7 @@ def solve(
     status = plan.solve(ptc)
     seconds = time.perf_counter() - t0
     name = status.asString() if hasattr(status, "asString") else str(status)
-    key = _status_key(status)
-    result_status = _FROM_OMPL.get(key, PlanStatus.FAILURE)
+    result_status = from_ompl(status)
     dim = si.getStateDimension()
     pdef = ss.getProblemDefinition()
     path = np.zeros((0, dim))
@@ -170,13 +162,6 @@ def solve(
         stats=stats,
         extra={"planner": planner, "ompl_status": name},
     )
-
-
-def _status_key(status: Any) -> str:
-    for key in _FROM_OMPL:
-        if status == getattr(ob.PlannerStatus, key):
-            return key
-    return "OTHER"
 
 
 def _seed_ompl(seed: int) -> None:

@@ -11,8 +11,7 @@ import ompl.base as ob
 from numpy.typing import NDArray
 
 from detumbler.errors import InvalidInputError
-
-BatchValidity = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
+from detumbler.protocol import BatchValidity
 
 
 class BatchStateValidityChecker(ob.StateValidityChecker):

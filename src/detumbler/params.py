@@ -1,13 +1,20 @@
-"""Physical parameters of the detumbling robot (paper table 4, DESIGN.md).
+"""Physical parameters of the detumbling robot (paper table 4, DESIGN.md) and the paper's poses.
 
 Everything the URDF generator and the hand-derived model need besides the DH
-table lives in :class:`RobotParameters`. Units: [m], [kg], [kg m^2].
+table lives in :class:`RobotParameters`. Units: [m], [kg], [kg m^2]. The
+paper's locked wrist (eq. 26), its query (section 4.2) and :func:`lock_wrist`
+are defined here once for the model, the planner, the viewer and the CLI.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler.errors import InvalidInputError
 
 
 @dataclass(frozen=True)
@@ -51,3 +58,35 @@ PAPER = RobotParameters()
 
 LOCKED_WRIST: tuple[float, float, float] = (0.0, math.pi / 2, 0.0)
 """Wrist angles (q4, q5, q6) [rad] while planning in (q1, q2, q3), eq. (26)."""
+
+PAPER_START: tuple[float, float, float] = (math.pi / 4, 0.0, math.pi)
+"""The paper's start (q1, q2, q3) [rad], section 4.2: the arm folded flat over the
+deck. It lies on the boundaries q2 = 0 and q2 + q3 = pi of eqs. (27)-(29)."""
+
+PAPER_GOAL: tuple[float, float, float] = (0.0, math.pi / 2, 0.0)
+"""The paper's goal (q1, q2, q3) [rad], section 4.2."""
+
+
+def lock_wrist(Q: ArrayLike) -> NDArray[np.float64]:
+    """Append the locked wrist (q4, q5, q6) = (0, pi/2, 0) to subspace states, eq. (26).
+
+    Args:
+        Q: ``(n, 3)`` array of (q1, q2, q3) [rad], or one ``(3,)`` state.
+
+    Returns:
+        ``(n, 6)`` joint angles [rad] (``(6,)`` for a ``(3,)`` input).
+
+    Raises:
+        InvalidInputError: ``Q`` does not have 3 columns.
+    """
+    A = np.asarray(Q, dtype=float)
+    if A.shape[-1:] != (3,) or A.ndim > 2:
+        raise InvalidInputError(
+            f"lock_wrist needs (n, 3) or (3,) states (q1, q2, q3), got shape {A.shape}"
+        )
+    wrist = np.broadcast_to(np.asarray(LOCKED_WRIST), (*A.shape[:-1], 3))
+    return np.concatenate([A, wrist], axis=-1)
+
+
+STOWED: tuple[float, ...] = tuple(float(x) for x in lock_wrist(PAPER_START))
+"""The six joint angles of the paper's start [rad]: the SRDF's ``stowed`` state."""

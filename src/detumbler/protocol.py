@@ -9,11 +9,15 @@ or the OMPL adapter in ``plugins/detumbler_ompl`` that wraps an OMPL
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
+
+BatchValidity = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
+"""Batch state validity: an ``(n, d)`` array of states in, ``(n,)`` bools out."""
 
 
 @runtime_checkable

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from detumbler.dynamics.freeflyer import with_heavier_platform
 from detumbler.dynamics.loads import trajectory_loads
 from detumbler.model.robot import load_robot
 from detumbler.planning.problem import DeploymentProblem
@@ -39,16 +42,10 @@ def test_platform_reaction_about_joint_1_equals_tau_1(
 def test_heavy_platform_limit_matches_fixed_base(
     setup: tuple[DeploymentProblem, object],
 ) -> None:
-    import pinocchio as pin
-
     problem, traj = setup
-    heavy = load_robot("floating")
-    inertia = heavy.model.inertias[1]
-    heavy.model.inertias[1] = pin.Inertia(inertia.mass * 1e8, inertia.lever, inertia.inertia * 1e8)
-    heavy = type(heavy)(
-        heavy.model, heavy.model.createData(), heavy.collision_model,
-        heavy.visual_model, heavy.base, heavy.urdf,
-    )  # fmt: skip
+    floating = load_robot("floating")
+    model = with_heavier_platform(floating.model, 1e8)
+    heavy = dataclasses.replace(floating, model=model, data=model.createData())
     L = trajectory_loads(traj, lift=problem.to_full, floating_robot=heavy)  # type: ignore[arg-type]
     scale = np.abs(L.tau).max()
     np.testing.assert_allclose(L.tau_floating, L.tau, atol=1e-6 * scale)

@@ -9,6 +9,7 @@ import pytest
 
 from detumbler.errors import InvalidInputError
 from detumbler.model.dh import DHChain
+from detumbler.params import lock_wrist
 from detumbler.planning.objectives import JacobianTrace, Objective, PathLength, paper_jacobians
 from detumbler.planning.problem import DeploymentProblem
 
@@ -59,14 +60,30 @@ def test_jacobian_trace_batch_equals_single() -> None:
     np.testing.assert_allclose(a.trace(Q + [[math.pi / 3, 0, 0]] * 2), a.trace(Q), rtol=1e-12)
 
 
-def test_paper_batch_jacobian_matches_dh_chain() -> None:
-    chain = DHChain.paper()
+def test_paper_batch_jacobian_matches_pinocchio() -> None:
+    # Independent computation: Pinocchio's frame Jacobian on the generated URDF (1e-12).
+    import pinocchio as pin
+
+    from detumbler.model.robot import TIP_FRAME, load_robot
+
+    robot = load_robot()
+    fid = robot.model.getFrameId(TIP_FRAME)
     Q = np.random.default_rng(2).uniform(-np.pi, np.pi, (20, 6))
-    np.testing.assert_allclose(paper_jacobians(Q), [chain.jacobian(q) for q in Q], atol=1e-12)
-    p = DeploymentProblem.paper()
-    default = JacobianTrace.for_problem(p)
-    single = JacobianTrace(chain.jacobian, lift=p.to_full)
-    np.testing.assert_allclose(default.trace(Q[:, :3]), single.trace(Q[:, :3]), rtol=1e-12)
+    want = [
+        pin.computeFrameJacobian(robot.model, robot.data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        for q in Q
+    ]
+    np.testing.assert_allclose(paper_jacobians(Q), want, atol=1e-12)
+    # The problem's objective lifts (q1, q2, q3) with the locked wrist, eq. (26).
+    default = JacobianTrace.for_problem(DeploymentProblem.paper())
+    locked = lock_wrist(Q[:, :3])
+    want_trace = [
+        np.sum(
+            pin.computeFrameJacobian(robot.model, robot.data, q, fid, pin.LOCAL_WORLD_ALIGNED) ** 2
+        )
+        for q in locked
+    ]
+    np.testing.assert_allclose(default.trace(Q[:, :3]), want_trace, rtol=1e-12)
 
 
 def test_bad_arguments() -> None:

@@ -8,16 +8,13 @@ import numpy as np
 import pytest
 
 from detumbler.errors import InvalidInputError, InvalidStateError
-from detumbler.planning.problem import (
-    DEFAULT_TOLERANCE,
-    PAPER_GOAL,
-    PAPER_START,
-    DeploymentProblem,
-    segments_valid,
-)
+from detumbler.params import PAPER_GOAL, PAPER_START
+from detumbler.planning.problem import DEFAULT_TOLERANCE, DeploymentProblem, segments_valid
 from detumbler.protocol import PlanningProblem
 
 PI = math.pi
+START = np.array(PAPER_START)
+GOAL = np.array(PAPER_GOAL)
 
 
 def test_paper_problem_satisfies_protocol() -> None:
@@ -35,9 +32,9 @@ def test_start_lies_on_the_boundary_and_tolerance_decides() -> None:
     # start has q2 = 0 and q2 + q3 = pi: valid exactly, and within 1e-9 of it
     p = DeploymentProblem.paper()
     eps = np.array([0.0, -0.5e-9, 0.0])
-    assert p.is_valid(np.vstack([PAPER_START, PAPER_START + eps])).all()
-    assert not p.is_valid(PAPER_START - [0.0, 2e-9, 0.0])[0]
-    assert not p.is_valid(PAPER_START + [0.0, 0.0, 2e-9])[0]
+    assert p.is_valid(np.vstack([PAPER_START, START + eps])).all()
+    assert not p.is_valid(START - [0.0, 2e-9, 0.0])[0]
+    assert not p.is_valid(START + [0.0, 0.0, 2e-9])[0]
 
 
 def test_analytic_validity_eqs_27_to_29() -> None:
@@ -98,7 +95,7 @@ def test_segments_valid_catches_an_obstacle_between_valid_ends() -> None:
 )
 def test_invalid_start_names_the_constraint(start: list[float], message: str) -> None:
     with pytest.raises(InvalidStateError) as info:
-        DeploymentProblem(start, PAPER_GOAL)
+        DeploymentProblem(start, GOAL)
     assert str(info.value) == message
     assert info.value.name == "start"
 
@@ -107,9 +104,9 @@ def test_invalid_goal_and_bad_input() -> None:
     with pytest.raises(InvalidStateError, match="goal violates"):
         DeploymentProblem(PAPER_START, [0.0, 2.0, 2.0])
     with pytest.raises(InvalidInputError, match="finite"):
-        DeploymentProblem([np.nan, 0.0, 0.0], PAPER_GOAL)
+        DeploymentProblem([np.nan, 0.0, 0.0], GOAL)
     with pytest.raises(InvalidInputError, match="length 3"):
-        DeploymentProblem([0.0, 0.0], PAPER_GOAL)
+        DeploymentProblem([0.0, 0.0], GOAL)
     with pytest.raises(InvalidInputError, match="validity"):
         DeploymentProblem.paper(validity="magic")
     with pytest.raises(InvalidInputError, match="wrist='locked'"):
@@ -177,7 +174,7 @@ def test_known_platform_and_panel_hits_are_invalid_under_both(
     )
     assert not collision_problem.is_valid(hits).any()
     assert not DeploymentProblem.paper().is_valid(hits).any()
-    assert collision_problem.is_valid(np.vstack([PAPER_START, PAPER_GOAL])).all()
+    assert collision_problem.is_valid(np.vstack([PAPER_START, GOAL])).all()
 
 
 def test_free_wrist_and_obstacles() -> None:

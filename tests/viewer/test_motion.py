@@ -3,17 +3,17 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from detumbler.errors import InvalidInputError
-from detumbler.viewer.motion import LOCKED_WRIST, JointMotion, load_motion, save_motion
+from detumbler.params import LOCKED_WRIST, PAPER_GOAL, PAPER_START
+from detumbler.viewer.motion import JointMotion, load_motion, save_motion
 
-START3 = np.array([math.pi / 4, 0.0, math.pi])
-GOAL3 = np.array([0.0, math.pi / 2, 0.0])
+START3 = np.array(PAPER_START)
+GOAL3 = np.array(PAPER_GOAL)
 
 
 def straight(n: int = 11, T: float = 600.0) -> JointMotion:

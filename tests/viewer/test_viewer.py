@@ -14,17 +14,17 @@ import pytest
 from detumbler.errors import InvalidInputError
 from detumbler.model.collision import Box, Cylinder, Sphere
 from detumbler.model.dh import DHChain
-from detumbler.viewer.motion import LOCKED_WRIST, JointMotion
+from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
+from detumbler.viewer.motion import JointMotion
 from detumbler.viewer.page import read_page_commands
 from detumbler.viewer.viewer import LAYERS, Viewer, write_plan_page
 
-START3 = np.array([math.pi / 4, 0.0, math.pi])
-GOAL3 = np.array([0.0, math.pi / 2, 0.0])
+START3 = np.array(PAPER_START)
+GOAL3 = np.array(PAPER_GOAL)
 
 
 def to_full(Q: Any) -> np.ndarray:
-    Q = np.asarray(Q, dtype=float).reshape(-1, 3)
-    return np.hstack([Q, np.broadcast_to(LOCKED_WRIST, (Q.shape[0], 3))])
+    return lock_wrist(np.asarray(Q, dtype=float).reshape(-1, 3))
 
 
 def straight_motion(T: float = 600.0, n: int = 13) -> JointMotion:

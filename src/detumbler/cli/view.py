@@ -18,9 +18,6 @@ from typing import Any
 
 from detumbler.cli.plan import add_planning_arguments
 
-PAPER_START_DEG = (45.0, 0.0, 180.0, 0.0, 90.0, 0.0)
-"""The paper's start pose (q1..q6) [deg], section 4.2."""
-
 
 def add_parser(subparsers: Any) -> None:
     """Register ``view`` and its options."""
@@ -96,11 +93,12 @@ def run(args: argparse.Namespace) -> int:
 
         plan = plan_and_time(args)
 
+    from detumbler.params import STOWED
     from detumbler.viewer.viewer import Viewer
 
     viewer = Viewer(live=not args.html)
     try:
-        start = [math.radians(x) for x in (args.q or PAPER_START_DEG)]
+        start = [math.radians(x) for x in args.q] if args.q else list(STOWED)
         if plan is not None:
             problem, result, motion = plan
             viewer.add_plan(problem, result, show_trees=args.show_trees)

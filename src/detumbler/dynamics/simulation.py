@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector, choice, positive
 from detumbler.errors import DetumblerError, InvalidInputError
+from detumbler.model.robot import BASES
 
 log = logging.getLogger(__name__)
 
@@ -40,7 +41,6 @@ Unpacked = tuple[Array, Array, Array | None, Array | None]
 """``(q, v, base_q, base_v)`` sampled from the integrator's states."""
 
 MODELS = ("hand", "pinocchio")
-BASES = ("fixed", "floating")
 METHODS = ("DOP853", "RK45", "Radau", "LSODA")
 NQ = 6
 DEFAULT_SAMPLES = 201

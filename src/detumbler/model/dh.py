@@ -55,23 +55,38 @@ class DHRow:
     joint: int | None = None
 
 
+def dh_transforms(a: float, alpha: float, d: float, theta: ArrayLike) -> NDArray[np.float64]:
+    """Row transforms of the paper, eq. (1), for many joint angles at once.
+
+    Args:
+        a: link length [m].
+        alpha: link twist [rad].
+        d: link offset [m].
+        theta: ``(n,)`` joint angles of the row, offset included [rad].
+
+    Returns:
+        ``(n, 4, 4)`` homogeneous transforms from the frame before the row to
+        the frame after it.
+    """
+    th = np.asarray(theta, dtype=float).reshape(-1)
+    ct, st = np.cos(th), np.sin(th)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    A = np.zeros((th.shape[0], 4, 4))
+    A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = ct, st * ca, st * sa, a * ct
+    A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = -st, ct * ca, ct * sa, -a * st
+    A[:, 2, 1], A[:, 2, 2], A[:, 2, 3] = -sa, ca, d
+    A[:, 3, 3] = 1.0
+    return A
+
+
 def dh_transform(a: float, alpha: float, d: float, theta: float) -> NDArray[np.float64]:
-    """Row transform of the paper, eq. (1).
+    """Row transform of the paper, eq. (1) (one angle of :func:`dh_transforms`).
 
     Returns:
         ``(4, 4)`` homogeneous transform from the frame before the row to the
         frame after it.
     """
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    return np.array(
-        [
-            [ct, st * ca, st * sa, a * ct],
-            [-st, ct * ca, ct * sa, -a * st],
-            [0.0, -sa, ca, d],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+    return dh_transforms(a, alpha, d, [theta])[0]
 
 
 def dh_transform_standard(a: float, alpha: float, d: float, theta: float) -> NDArray[np.float64]:
@@ -131,6 +146,33 @@ class DHChain:
     def _q(self, q: ArrayLike) -> NDArray[np.float64]:
         return as_vector("q", q, self.nq)
 
+    def _Q(self, Q: ArrayLike) -> NDArray[np.float64]:
+        A = np.asarray(Q, dtype=float)
+        if A.ndim != 2 or A.shape[1] != self.nq:
+            raise InvalidInputError(f"Q must have shape (n, {self.nq}), got {A.shape}")
+        if not np.all(np.isfinite(A)):
+            raise InvalidInputError("Q must be finite (no NaN or inf)")
+        return A
+
+    def frames_batch(self, Q: ArrayLike) -> NDArray[np.float64]:
+        """Poses of all DH frames in the platform frame, eq. (2), for many configurations.
+
+        Args:
+            Q: ``(n, nq)`` joint angles [rad].
+
+        Returns:
+            ``(n, len(rows) + 1, 4, 4)`` transforms: the platform frame
+            (identity) first, then the frame after each row.
+        """
+        A = self._Q(Q)
+        n = A.shape[0]
+        out = np.empty((n, len(self.rows) + 1, 4, 4))
+        out[:, 0] = np.eye(4)
+        for i, row in enumerate(self.rows):
+            theta = row.theta + (A[:, row.joint - 1] if row.joint is not None else np.zeros(n))
+            out[:, i + 1] = out[:, i] @ dh_transforms(row.a, row.alpha, row.d, theta)
+        return out
+
     def frames(self, q: ArrayLike) -> list[NDArray[np.float64]]:
         """Poses of all DH frames in the platform frame, eq. (2).
 
@@ -141,12 +183,7 @@ class DHChain:
             ``len(rows) + 1`` transforms ``(4, 4)``: the platform frame
             (identity) first, then the frame after each row.
         """
-        qv = self._q(q)
-        out = [np.eye(4)]
-        for row in self.rows:
-            theta = row.theta + (qv[row.joint - 1] if row.joint is not None else 0.0)
-            out.append(out[-1] @ dh_transform(row.a, row.alpha, row.d, theta))
-        return out
+        return list(self.frames_batch(self._q(q)[None, :])[0])
 
     def joint_axes(self, frames: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
         """Unit rotation axes of the joints in the platform frame.
@@ -160,6 +197,33 @@ class DHChain:
         """
         return np.array([-frames[i][:3, 2] for i in self.joint_rows])
 
+    def jacobians(self, Q: ArrayLike, frame: int = -1) -> NDArray[np.float64]:
+        """Geometric Jacobians of a DH frame's origin, eqs. (8) and (10), batched.
+
+        Args:
+            Q: ``(n, nq)`` joint angles [rad].
+            frame: index into :meth:`frames` (``-1``: the brush tip).
+
+        Returns:
+            ``(n, 6, nq)`` array, rows ``[v; omega]`` in the platform frame, such
+            that ``[v; omega] = J @ qd``. Joints after the frame give zero columns.
+        """
+        return self._jacobians(self.frames_batch(Q), frame)
+
+    def _jacobians(self, F: NDArray[np.float64], frame: int) -> NDArray[np.float64]:
+        k = frame % F.shape[1]
+        p = F[:, k, :3, 3]
+        J = np.zeros((F.shape[0], 6, self.nq))
+        for j, row_index in enumerate(self.joint_rows):
+            # Joint j moves the frames after its row: indices > row_index in F
+            # (the platform frame is index 0).
+            if row_index + 1 > k:
+                continue
+            axis = -F[:, row_index, :3, 2]
+            J[:, :3, j] = np.cross(axis, p - F[:, row_index, :3, 3])
+            J[:, 3:, j] = axis
+        return J
+
     def jacobian(self, q: ArrayLike, frame: int = -1) -> NDArray[np.float64]:
         """Geometric Jacobian of a DH frame's origin, eqs. (8) and (10).
 
@@ -171,26 +235,13 @@ class DHChain:
             ``(6, nq)`` array, rows ``[v; omega]`` in the platform frame, such
             that ``[v; omega] = J @ qd``. Joints after the frame give zero columns.
         """
-        frames = self.frames(q)
-        return self.jacobian_from_frames(frames, frame)
+        return self.jacobians(self._q(q)[None, :], frame)[0]
 
     def jacobian_from_frames(
         self, frames: Sequence[NDArray[np.float64]], frame: int = -1
     ) -> NDArray[np.float64]:
         """Same as :meth:`jacobian`, reusing already computed ``frames``."""
-        k = frame % len(frames)
-        p = frames[k][:3, 3]
-        axes = self.joint_axes(frames)
-        J = np.zeros((6, self.nq))
-        for j, row_index in enumerate(self.joint_rows):
-            # Joint j moves frames after its row, i.e. frame indices > row_index + 0
-            # in `frames` (which has the platform at index 0).
-            if row_index + 1 > k:
-                continue
-            origin = frames[row_index][:3, 3]
-            J[:3, j] = np.cross(axes[j], p - origin)
-            J[3:, j] = axes[j]
-        return J
+        return self._jacobians(np.asarray(frames)[None], frame)[0]
 
     def tip(self, q: ArrayLike) -> NDArray[np.float64]:
         """Position ``(3,)`` [m] of the last frame (the brush tip) in the platform frame."""

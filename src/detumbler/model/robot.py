@@ -19,13 +19,14 @@ import numpy as np
 
 from detumbler._checks import choice
 from detumbler.errors import ModelError
+from detumbler.model.urdfgen import ARM_JOINTS, TIP_FRAME
+
+__all__ = ["ARM_JOINTS", "BASES", "TIP_FRAME", "Robot", "load_robot", "srdf_path", "urdf_path"]
 
 log = logging.getLogger(__name__)
 
 BASES = ("fixed", "floating")
-TIP_FRAME = "brush_tip"
-"""Name of the brush-tip frame (the last DH frame) in the URDF."""
-ARM_JOINTS = tuple(f"joint_{j}" for j in range(1, 7))
+"""Base models :func:`load_robot` builds: the paper's fixed platform or a free flyer."""
 
 
 def urdf_path() -> Path:

@@ -23,10 +23,13 @@ import numpy as np
 
 from detumbler.errors import ModelError
 from detumbler.model.dh import PAPER_ROWS, DHRow, dh_transform
-from detumbler.params import PAPER, RobotParameters
+from detumbler.params import PAPER, STOWED, RobotParameters
 
 ROBOT_NAME = "detumbler"
 TIP_FRAME = "brush_tip"
+"""Name of the brush-tip frame (the last DH frame) in the URDF."""
+ARM_JOINTS = tuple(f"joint_{j}" for j in range(1, 7))
+"""Names of the arm's revolute joints in the URDF, q1..q6."""
 
 COLOURS = {
     "platform": (0.85, 0.65, 0.13, 1.0),
@@ -184,7 +187,7 @@ def build_urdf(params: RobotParameters = PAPER, rows: tuple[DHRow, ...] = PAPER_
                 (0.0, math.pi / 2, 0.0),
                 name=f"tube_{j}",
             )
-        joint = ET.SubElement(robot, "joint", name=f"joint_{j}", type="revolute")
+        joint = ET.SubElement(robot, "joint", name=ARM_JOINTS[j - 1], type="revolute")
         _origin(joint, (0.0, 0.0, 0.0), (0.0, 0.0, -row.theta))
         ET.SubElement(joint, "parent", link=parent)
         ET.SubElement(joint, "child", link=f"link_{j}")
@@ -231,9 +234,6 @@ on the deck (d0 - 0.8 m = 0.15 m) at q2 = 0, so exact contact must be valid.
 WRIST_ASSEMBLY = frozenset({"link_4", "link_5", "link_6", "brush"})
 """Links of the spherical wrist and the brush mounted in it."""
 
-STOWED_Q = (math.pi / 4, 0.0, math.pi, 0.0, math.pi / 2, 0.0)
-"""The paper's start pose (section 4.2): arm folded flat over the deck."""
-
 
 def build_srdf(urdf_text: str, samples: int = 2000, seed: int = 0) -> str:
     """Return an SRDF that disables collision pairs the way MoveIt's setup assistant does.
@@ -276,7 +276,7 @@ def build_srdf(urdf_text: str, samples: int = 2000, seed: int = 0) -> str:
     always = np.ones(len(collision_model.collisionPairs), dtype=bool)
     for _ in range(samples):
         always &= colliding(rng.uniform(-np.pi, np.pi, model.nq))
-    default = colliding(np.array(STOWED_Q))
+    default = colliding(np.array(STOWED))
 
     def link_of(geom_index: int) -> str:
         return str(model.frames[collision_model.geometryObjects[geom_index].parentFrame].name)
@@ -303,8 +303,8 @@ def build_srdf(urdf_text: str, samples: int = 2000, seed: int = 0) -> str:
     group = ET.SubElement(root, "group", name="arm")
     ET.SubElement(group, "chain", base_link="platform", tip_link=TIP_FRAME)
     state = ET.SubElement(root, "group_state", name="stowed", group="arm")
-    for j, value in enumerate(STOWED_Q, start=1):
-        ET.SubElement(state, "joint", name=f"joint_{j}", value=_f(value))
+    for j, value in enumerate(STOWED, start=1):
+        ET.SubElement(state, "joint", name=ARM_JOINTS[j - 1], value=_f(value))
     for (a, b), reason in sorted(reasons.items()):
         ET.SubElement(root, "disable_collisions", link1=a, link2=b, reason=reason)
     ET.indent(root, space="  ")

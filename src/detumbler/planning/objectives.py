@@ -8,6 +8,7 @@ same in both directions), which the bidirectional planner relies on.
 
 from __future__ import annotations
 
+import abc
 from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
@@ -22,9 +23,8 @@ Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 def paper_jacobians(Q6: NDArray[np.float64]) -> NDArray[np.float64]:
     """Brush-tip Jacobians of the paper's chain (table 5, eqs. 1 and 10), batched.
 
-    The same numbers as :meth:`detumbler.model.dh.DHChain.jacobian` (rows
-    ``[v; omega]``, joint axes ``-z`` of the frame before each joint row, see
-    :mod:`detumbler.model.dh`), computed for many configurations at once.
+    :meth:`detumbler.model.dh.DHChain.jacobians` of the paper's chain (rows
+    ``[v; omega]``, joint axes ``-z`` of the frame before each joint row).
 
     Args:
         Q6: ``(n, 6)`` joint angles [rad].
@@ -32,31 +32,9 @@ def paper_jacobians(Q6: NDArray[np.float64]) -> NDArray[np.float64]:
     Returns:
         ``(n, 6, 6)`` array.
     """
-    from detumbler.model.dh import PAPER_ROWS
+    from detumbler.model.dh import DHChain
 
-    Q6 = np.asarray(Q6, dtype=float).reshape(-1, 6)
-    n = Q6.shape[0]
-    T = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
-    origins, axes = [], []
-    for row in PAPER_ROWS:
-        if row.joint is not None:
-            origins.append(T[:, :3, 3].copy())
-            axes.append(-T[:, :3, 2].copy())
-        theta = row.theta + (Q6[:, row.joint - 1] if row.joint is not None else 0.0)
-        ct, st = np.cos(theta) * np.ones(n), np.sin(theta) * np.ones(n)
-        ca, sa = np.cos(row.alpha), np.sin(row.alpha)
-        A = np.zeros((n, 4, 4))  # eq. (1)
-        A[:, 0] = np.stack([ct, st * ca, st * sa, row.a * ct], axis=1)
-        A[:, 1] = np.stack([-st, ct * ca, ct * sa, -row.a * st], axis=1)
-        A[:, 2, 1:] = [-sa, ca, row.d]
-        A[:, 3, 3] = 1.0
-        T = T @ A
-    tip = T[:, :3, 3]
-    J = np.empty((n, 6, 6))
-    for j, (o, z) in enumerate(zip(origins, axes, strict=True)):
-        J[:, :3, j] = np.cross(z, tip - o)
-        J[:, 3:, j] = z
-    return J
+    return DHChain.paper().jacobians(np.asarray(Q6, dtype=float).reshape(-1, 6))
 
 
 @runtime_checkable
@@ -72,9 +50,12 @@ class Objective(Protocol):
         ...
 
 
-class _Additive:
+class AdditiveObjective(abc.ABC):
+    """Base of additive objectives: a subclass prices segments, the path cost is their sum."""
+
+    @abc.abstractmethod
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
-        raise NotImplementedError
+        """Costs of the segments ``A[i] -> B[i]``, an ``(m,)`` array."""
 
     def path_cost(self, path: ArrayLike) -> float:
         """Cost of a ``(k, d)`` polyline: the sum of its segment costs."""
@@ -86,7 +67,7 @@ class _Additive:
         return float(np.sum(self.edge_costs(P[:-1], P[1:])))
 
 
-class PathLength(_Additive):
+class PathLength(AdditiveObjective):
     """Euclidean length in joint space [rad], the planners' default objective.
 
     Attributes:
@@ -104,7 +85,7 @@ class PathLength(_Additive):
         return "PathLength()"
 
 
-class JacobianTrace(_Additive):
+class JacobianTrace(AdditiveObjective):
     """The paper's cost J = tr(J J^T) (section 3.2), integrated along the path.
 
     A segment ``a -> b`` costs ``integral_0^L tr(J(q(s)) J(q(s))^T) ds`` with

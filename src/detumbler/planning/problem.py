@@ -17,7 +17,7 @@ Motions are checked by interpolating each segment at ``resolution`` [rad]
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -26,16 +26,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector, choice, positive
 from detumbler.errors import InvalidInputError, InvalidStateError
-from detumbler.params import LOCKED_WRIST
+from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
+from detumbler.protocol import BatchValidity
 
-BatchValidity = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
-
-#: Locked wrist (q4, q5, q6) [rad], eq. (26).
-WRIST = np.array(LOCKED_WRIST)
-#: Paper start (q1, q2, q3) [rad], section 4.2. It lies on q2 = 0 and q2 + q3 = pi.
-PAPER_START = np.array([math.pi / 4, 0.0, math.pi])
-#: Paper goal (q1, q2, q3) [rad], section 4.2.
-PAPER_GOAL = np.array([0.0, math.pi / 2, 0.0])
 #: Default validity tolerance [rad]: the paper start lies on the boundary of eq. (29).
 DEFAULT_TOLERANCE = 1e-9
 #: Default motion-check resolution [rad]: the largest step between checked states
@@ -183,9 +176,9 @@ class DeploymentProblem:
         Returns:
             A :class:`DeploymentProblem`.
         """
-        start, goal = PAPER_START, PAPER_GOAL
+        start, goal = np.array(PAPER_START), np.array(PAPER_GOAL)
         if kwargs.get("wrist", "locked") == "free":
-            start, goal = np.r_[start, WRIST], np.r_[goal, WRIST]
+            start, goal = lock_wrist(start), lock_wrist(goal)
         return cls(start, goal, validity=validity, **kwargs)
 
     def _make_validity(self, validity: str | BatchValidity, robot: Any) -> BatchValidity:
@@ -278,7 +271,7 @@ class DeploymentProblem:
         Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
         if self.dim == 6:
             return Q.copy()
-        return np.hstack([Q, np.broadcast_to(WRIST, (Q.shape[0], 3))])
+        return lock_wrist(Q)
 
     def _check_state(self, name: str, q: NDArray[np.float64]) -> None:
         tol = self.tolerance

@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from detumbler._output import write_text
 from detumbler.errors import InvalidInputError
 from detumbler.model.robot import ARM_JOINTS
-from detumbler.params import LOCKED_WRIST
+from detumbler.params import lock_wrist
 
 _JOINT_LIKE = re.compile(r"^(q|joint_?)\d+$")
 """Column names that name a joint (of this robot or another): all must fit the arm."""
@@ -127,7 +127,7 @@ class JointMotion:
         """
         Q = np.asarray(q, dtype=float)
         if Q.ndim == 2 and Q.shape[1] == 3:
-            Q = np.hstack([Q, np.broadcast_to(LOCKED_WRIST, (Q.shape[0], 3))])
+            Q = lock_wrist(Q)
         elif Q.ndim != 2 or Q.shape[1] != 6:
             raise InvalidInputError(
                 f"joint angles must have shape (n, 6) or (n, 3) (q1, q2, q3 with the "
@@ -320,7 +320,7 @@ def sample_arm(trajectory: Any, ts: NDArray[np.float64]) -> NDArray[np.float64]:
             f"angles for {ts.shape[0]} times, got shape {q.shape}"
         )
     if q.shape[1] == 3:
-        q = np.hstack([q, np.broadcast_to(LOCKED_WRIST, (q.shape[0], 3))])
+        q = lock_wrist(q)
     return q
 
 

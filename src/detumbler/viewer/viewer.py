@@ -35,7 +35,8 @@ from detumbler._output import check_writable, write_text
 from detumbler.errors import InvalidInputError
 from detumbler.model.collision import Obstacle, obstacle_placement
 from detumbler.model.robot import TIP_FRAME, Robot, load_robot
-from detumbler.viewer.motion import LOCKED_WRIST, densify, sample_arm, time_span
+from detumbler.params import STOWED, lock_wrist
+from detumbler.viewer.motion import densify, sample_arm, time_span
 from detumbler.viewer.page import SceneRecorder
 from detumbler.viewer.scene import (
     BACKGROUND,
@@ -62,9 +63,6 @@ log = logging.getLogger(__name__)
 LAYERS = ("robot", "start_pose", "goal_pose", "tip_path", "obstacles", "trees", "samples")
 """Top-level scene paths, one switch each in meshcat's controls."""
 
-STOWED = (math.pi / 4, 0.0, math.pi, 0.0, math.pi / 2, 0.0)
-"""Pose shown until :meth:`Viewer.show` or :meth:`Viewer.play` [rad]: the SRDF's
-``stowed`` state, the paper's start."""
 MAX_FRAMES = 3600
 """Most animation frames in one page; a longer animation gets a lower frame rate."""
 TIP_PATH_POINTS = 400
@@ -189,7 +187,7 @@ class Viewer:
         if arr.shape[0] == nq and nq != 6:
             full = arr
         elif arr.shape[0] in (3, 6):
-            arm = np.r_[arr, LOCKED_WRIST] if arr.shape[0] == 3 else arr
+            arm = lock_wrist(arr) if arr.shape[0] == 3 else arr
             full = self.robot.neutral()
             full[self.robot.arm_q_slice] = arm
         else:
