@@ -5,7 +5,7 @@ Usage::
     python benchmarks/bench_ompl_paths.py [--seeds 50] [--samples 1000]
 
 The paper query (analytic validity, eqs. 27-29) through
-``detumbler_ompl.solve.solve``, which builds an ``og.SimpleSetup`` and times
+``detumbler_ompl.solver.solve``, which builds an ``og.SimpleSetup`` and times
 ``planner.solve(timedPlannerTerminationCondition)`` alone. Three rows:
 
 - ``BFMT``: OMPL's planner, one C++ -> Python validity call per state
@@ -25,7 +25,7 @@ import statistics
 
 import ompl.util as ou
 from detumbler_ompl.bench.experiments import Query
-from detumbler_ompl.solve import solve
+from detumbler_ompl.solver import solve
 
 from detumbler.planning.problem import DeploymentProblem
 

@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 
 def test_core_import_does_not_touch_ompl_or_meshcat() -> None:
@@ -26,3 +27,41 @@ def test_unknown_attribute_raises() -> None:
         assert "does_not_exist" in str(exc)
     else:
         raise AssertionError("expected AttributeError")
+
+
+def _imported_modules(path: Path) -> set[str]:
+    """Top-level names of every module a source file imports (at any depth)."""
+    import ast
+
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+def test_only_viewer_imports_meshcat_and_only_plugins_import_ompl() -> None:
+    import detumbler
+
+    core = Path(detumbler.__file__).parent
+    viewer = core / "viewer"
+    files = sorted(core.rglob("*.py"))
+    assert len(files) > 20  # the scan sees the whole core
+    for path in files:
+        roots = {name.split(".")[0] for name in _imported_modules(path)}
+        assert "ompl" not in roots, f"{path} imports ompl; only plugins/ may"
+        if viewer not in path.parents:
+            assert "meshcat" not in roots, f"{path} imports meshcat; only detumbler/viewer/ may"
+
+
+def test_export_maps_match_all() -> None:
+    import detumbler_ompl
+
+    import detumbler
+
+    for package in (detumbler, detumbler_ompl):
+        assert sorted(package.__all__) == sorted(package._EXPORTS)
+        for name in package.__all__:
+            assert getattr(package, name) is not None

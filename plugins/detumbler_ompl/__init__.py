@@ -4,16 +4,36 @@
 ``og.SimpleSetup`` or ``ompl.tools.Benchmark`` can run; they are registered in
 the ``detumbler.planners`` entry-point group. :func:`solve` plans a detumbler
 problem with any of those planners or OMPL's own by name.
+
+The names below load on first use: ``detumbler_ompl.registry`` lists planner
+names without importing ompl, so ``detumbler --help`` stays cheap.
 """
 
 from __future__ import annotations
 
-from detumbler_ompl.objectives import CoreObjective, ompl_objective
-from detumbler_ompl.planners import BiFMTstar, FMTstar
-from detumbler_ompl.problem import OMPLProblem
-from detumbler_ompl.registry import available_planners, make_planner
-from detumbler_ompl.solve import setup_for, solve
-from detumbler_ompl.validity import BatchStateValidityChecker
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from detumbler_ompl.objectives import CoreObjective, ompl_objective
+    from detumbler_ompl.planners import BiFMTstar, FMTstar
+    from detumbler_ompl.problem import OMPLProblem
+    from detumbler_ompl.registry import available_planners, make_planner
+    from detumbler_ompl.solver import setup_for, solve
+    from detumbler_ompl.validity import BatchStateValidityChecker
+
+_EXPORTS = {
+    "BatchStateValidityChecker": "detumbler_ompl.validity",
+    "BiFMTstar": "detumbler_ompl.planners",
+    "CoreObjective": "detumbler_ompl.objectives",
+    "FMTstar": "detumbler_ompl.planners",
+    "OMPLProblem": "detumbler_ompl.problem",
+    "available_planners": "detumbler_ompl.registry",
+    "make_planner": "detumbler_ompl.registry",
+    "ompl_objective": "detumbler_ompl.objectives",
+    "setup_for": "detumbler_ompl.solver",
+    "solve": "detumbler_ompl.solver",
+}
 
 __all__ = [
     "BatchStateValidityChecker",
@@ -27,3 +47,16 @@ __all__ = [
     "setup_for",
     "solve",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'detumbler_ompl' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(list(globals()) + __all__)

@@ -7,6 +7,8 @@ Any installed package can add a planner to ``detumbler plan`` and
     MyPlanner = "my_package.planners:MyPlanner"
 
 where ``MyPlanner(si, **settings)`` is an ``ompl.base.Planner`` subclass.
+Listing the names (:func:`available_planners`) imports neither ompl nor any
+plugin, so ``detumbler plan --help`` stays cheap; building a planner does.
 """
 
 from __future__ import annotations
@@ -16,28 +18,20 @@ import inspect
 from collections.abc import Callable
 from typing import Any
 
-import ompl.geometric as og
-
 from detumbler.errors import InvalidInputError, PlanningError
 
 ENTRY_POINT_GROUP = "detumbler.planners"
 
-#: OMPL's planners offered by name, and the class building each.
-BUILTIN: dict[str, Callable[..., Any]] = {
-    "FMT": og.FMT,
-    "BFMT": og.BFMT,
-    "RRTstar": og.RRTstar,
-    "RRTConnect": og.RRTConnect,
-    "BITstar": og.BITstar,
-    "PRMstar": og.PRMstar,
-    "InformedRRTstar": og.InformedRRTstar,
-}
-
-#: Planners that keep improving their solution until the time limit.
-ANYTIME = ("RRTstar", "BITstar", "PRMstar", "InformedRRTstar")
-
-#: Planners that take a sample count N (``setNumSamples`` or ``samples=``).
-SAMPLE_BASED = ("FMT", "BFMT", "BiFMTstar", "FMTstar")
+#: OMPL's geometric planners offered by name (classes of ``ompl.geometric``).
+OMPL_PLANNERS: tuple[str, ...] = (
+    "FMT",
+    "BFMT",
+    "RRTstar",
+    "RRTConnect",
+    "BITstar",
+    "PRMstar",
+    "InformedRRTstar",
+)
 
 
 def plugin_planners() -> dict[str, Any]:
@@ -47,8 +41,18 @@ def plugin_planners() -> dict[str, Any]:
 
 def available_planners() -> tuple[str, ...]:
     """Names of every planner :func:`make_planner` builds, OMPL's first."""
-    plugins = sorted(n for n in plugin_planners() if n not in BUILTIN)
-    return tuple(BUILTIN) + tuple(plugins)
+    plugins = sorted(n for n in plugin_planners() if n not in OMPL_PLANNERS)
+    return OMPL_PLANNERS + tuple(plugins)
+
+
+def is_ompl_planner(name: str) -> bool:
+    """True for one of OMPL's own planners (seeded through OMPL's process-wide RNG)."""
+    return name in OMPL_PLANNERS
+
+
+def takes_samples(planner: Any) -> bool:
+    """True when a built planner has a sample count N (``setNumSamples`` or ``samples``)."""
+    return hasattr(planner, "setNumSamples") or hasattr(planner, "samples")
 
 
 def planner_class(name: str) -> Callable[..., Any]:
@@ -58,8 +62,10 @@ def planner_class(name: str) -> Callable[..., Any]:
         InvalidInputError: unknown name; the message lists the known ones.
         PlanningError: the entry point exists but cannot be loaded.
     """
-    if name in BUILTIN:
-        return BUILTIN[name]
+    if name in OMPL_PLANNERS:
+        import ompl.geometric as og
+
+        return getattr(og, name)  # type: ignore[no-any-return]
     plugins = plugin_planners()
     if name not in plugins:
         known = ", ".join(available_planners())
@@ -97,7 +103,7 @@ def make_planner(
         InvalidInputError: unknown planner or setting.
     """
     cls = planner_class(name)
-    if name in BUILTIN:
+    if name in OMPL_PLANNERS:
         planner = cls(si)
         if samples is not None and hasattr(planner, "setNumSamples"):
             planner.setNumSamples(int(samples))

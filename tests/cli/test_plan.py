@@ -74,7 +74,6 @@ def test_collision_validity(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_ompl_planner_through_the_plugin(capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("detumbler_ompl.solve")
     # OMPL's planners draw from OMPL's process-wide RNG, so RRTConnect's path
     # depends on what ran before in this process; a generous T_plan keeps the
     # timing step from rejecting a long (unsimplified) path.

@@ -9,17 +9,6 @@ from typing import Any
 
 import numpy as np
 
-#: Planners drawn in the best-cost-over-time plot (BITstar logs as kBITstar).
-ANYTIME = (
-    "RRTstar",
-    "BITstar",
-    "kBITstar",
-    "PRMstar",
-    "InformedRRTstar",
-    "BiFMTstar",
-    "FMTstar",
-)
-
 
 def load_runs(database: Path) -> list[dict[str, Any]]:
     """Every run as a dict: experiment, planner, solved, time, length, status."""
@@ -176,7 +165,9 @@ def _progress_plot(
     tmax = max((t for pts in progress.values() for t, _ in pts), default=1.0)
     grid = np.geomspace(1e-4, max(tmax, 1e-3), 60)
     fig, ax = plt.subplots(figsize=(8, 4))
-    for planner in ANYTIME:
+    # Every planner with best-cost rows, in the order of the runs table.
+    planners = dict.fromkeys(by_id[i]["planner"] for i in sorted(progress) if i in by_id)
+    for planner in planners:
         curves = []
         for run_id, pts in progress.items():
             r = by_id.get(run_id)

@@ -25,11 +25,9 @@ from typing import Any, TextIO
 
 from detumbler.errors import InvalidInputError, PlanningError
 from detumbler_ompl.bench import experiments, logs
+from detumbler_ompl.registry import available_planners
 
 log = logging.getLogger(__name__)
-
-#: Planners whose progress rows we add to the database ourselves.
-OURS = ("BiFMTstar", "FMTstar")
 
 
 @dataclass(frozen=True)
@@ -126,7 +124,10 @@ def run_experiment(
         out: output directory; ``out/NAME/`` receives the files.
         jobs: worker processes at a time.
         quick: the experiment's quick settings (for tests).
-        planners: labels from :data:`experiments.PLANNERS` to run (all if None).
+        planners: labels from :data:`experiments.PLANNERS` (run with the
+            experiment's settings) or any other name of
+            :func:`~detumbler_ompl.registry.available_planners` (run with its
+            defaults); all of :data:`experiments.PLANNERS` if None.
         stream: where the progress bar goes (``None``: no bar).
         crash_at: fault injection for tests: planner label -> run index at
             which that planner's worker kills itself with SIGSEGV.
@@ -148,13 +149,7 @@ def run_experiment(
         exp = replace(exp, samples=int(samples))
     if exp.runs < 1 or exp.time_limit <= 0 or exp.samples < 2 or jobs < 1:
         raise InvalidInputError("runs >= 1, time_limit > 0, samples >= 2 and jobs >= 1 required")
-    configs = list(experiments.PLANNERS)
-    if planners is not None:
-        known = [c[0] for c in configs]
-        for p in planners:
-            if p not in known:
-                raise InvalidInputError(f"unknown planner {p!r}; valid: {', '.join(known)}")
-        configs = [c for c in configs if c[0] in planners]
+    configs = _planner_configs(planners)
     exp.build(exp.queries, exp.seed)  # fail here, once, if the problem cannot be built
     root = Path(out) / exp.name
     if root.exists():
@@ -253,6 +248,32 @@ def _statistics(database: Path, merged: list[Path]) -> None:
         raise PlanningError(f"ompl_benchmark_statistics failed: {done.stderr[-2000:]}")
 
 
+def _planner_configs(planners: Sequence[str] | None) -> list[tuple[str, str, dict[str, Any]]]:
+    """(label, registry name, settings) of the planners to run.
+
+    Raises:
+        InvalidInputError: a name that is neither a label of
+            :data:`experiments.PLANNERS` nor a registered planner.
+    """
+    configs = list(experiments.PLANNERS)
+    if planners is None:
+        return configs
+    labels = [c[0] for c in configs]
+    known = list(dict.fromkeys(labels + list(available_planners())))
+    for p in planners:
+        if p not in known:
+            raise InvalidInputError(f"unknown planner {p!r}; valid: {', '.join(known)}")
+    chosen = [c for c in configs if c[0] in planners]
+    return chosen + [(p, p, {}) for p in dict.fromkeys(planners) if p not in labels]
+
+
+def _side_file(spec: dict[str, Any]) -> dict[str, Any]:
+    """The worker's JSON beside its OMPL log: per-run ``[seconds, cost]`` and whether
+    the planner reported them (``reports_progress``)."""
+    path = Path(spec["log"] + ".json")
+    return json.loads(path.read_text()) if path.exists() else {"runs": []}  # type: ignore[no-any-return]
+
+
 def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[str, Any]]) -> int:
     """Add best-cost-over-time rows for our planners; returns the rows added.
 
@@ -265,15 +286,18 @@ def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[s
         if "best_cost" not in cols:
             con.execute("ALTER TABLE progress ADD best_cost REAL")
         added = 0
+        # Planners that report their own solution time and cost (detumbler's
+        # adapters: OMPL 2.0.1's bindings cannot record progress properties).
+        labels = sorted({s["label"] for s in done if _side_file(s).get("reports_progress")})
         for q in range(exp.queries):
-            for label in OURS:
+            for label in labels:
                 specs = sorted(
                     (s for s in done if s["query"] == q and s["label"] == label),
                     key=lambda s: s["run_offset"],
                 )
                 records = []
                 for s in specs:
-                    records += json.loads(Path(s["log"] + ".json").read_text())["runs"]
+                    records += _side_file(s)["runs"]
                 run_ids = [
                     r[0]
                     for r in con.execute(

@@ -31,7 +31,7 @@ def run_job(spec: dict[str, Any]) -> None:
 
     from detumbler_ompl.bench import experiments
     from detumbler_ompl.registry import make_planner
-    from detumbler_ompl.solve import setup_for
+    from detumbler_ompl.solver import setup_for
 
     ou.setLogLevel(ou.LOG_NONE)
     exp = experiments.get(spec["experiment"], quick=spec["quick"])
@@ -86,7 +86,8 @@ def _benchmark(ot: Any, ss: Any, planner: Any, spec: dict[str, Any], q: int, log
     request.simplify = False
     bench.benchmark(request)
     bench.saveResultsToFile(log)
-    Path(log + ".json").write_text(json.dumps({"runs": records}))
+    side = {"runs": records, "reports_progress": hasattr(planner, "last_result")}
+    Path(log + ".json").write_text(json.dumps(side))
 
 
 def main() -> None:

@@ -15,19 +15,17 @@ from typing import Any
 
 from detumbler.errors import InvalidInputError, PlanningError
 
-#: Planners run natively; other names go to OMPL through ``detumbler_ompl.solve``.
+#: Planners run by detumbler's own core (the names of their OMPL adapters); every
+#: other name of :func:`planner_names` is planned through OMPL (``detumbler_ompl.solver``).
 NATIVE = ("BiFMTstar", "FMTstar")
-#: OMPL planners ``--planner`` accepts (run by the OMPL plugin).
-OMPL = (
-    "FMT",
-    "BFMT",
-    "RRTstar",
-    "RRTConnect",
-    "PRMstar",
-    "LazyPRMstar",
-    "BITstar",
-    "InformedRRTstar",
-)
+
+
+def planner_names() -> tuple[str, ...]:
+    """Every name ``--planner`` accepts: OMPL's planners and the ``detumbler.planners``
+    entry points (ours and any installed package's), from the plugin registry."""
+    from detumbler_ompl.registry import available_planners
+
+    return available_planners()
 
 
 def add_parser(subparsers: Any) -> None:
@@ -64,7 +62,7 @@ def add_planning_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--planner",
         default="BiFMTstar",
-        help=f"{', '.join(NATIVE)} (ours) or an OMPL planner: {', '.join(OMPL)}",
+        help=f"one of {', '.join(planner_names())} (default BiFMTstar)",
     )
     p.add_argument("--validity", choices=("analytic", "collision"), default="analytic")
     p.add_argument("--time-limit", type=float, default=10.0, help="planning time limit [s]")
@@ -83,22 +81,18 @@ def solve(args: argparse.Namespace, problem: Any) -> Any:
         from detumbler.planning.bifmt import BiFMTStar, FMTStar, warm_up
 
         warm_up()  # so that the planning time excludes loading compiled code
-        cls = BiFMTStar if args.planner == "BiFMTstar" else FMTStar
+        cls = {c.name: c for c in (BiFMTStar, FMTStar)}[args.planner]
         kwargs: dict[str, Any] = {"samples": args.samples, "seed": args.seed}
         if args.eta is not None:
             kwargs["eta"] = args.eta
         deadline = time.perf_counter() + args.time_limit
         return cls(**kwargs).plan(problem, lambda: time.perf_counter() > deadline)
-    if args.planner not in OMPL:
-        raise InvalidInputError(
-            f"unknown planner {args.planner!r}; known: {', '.join(NATIVE + OMPL)}"
-        )
     try:
-        from detumbler_ompl.solve import solve as ompl_solve
+        from detumbler_ompl.solver import solve as ompl_solve
     except ImportError as exc:
         raise PlanningError(
             f"planner {args.planner!r} runs through OMPL, but the OMPL plugin "
-            f"(detumbler_ompl.solve) cannot be imported: {exc}"
+            f"(detumbler_ompl.solver) cannot be imported: {exc}"
         ) from exc
     return ompl_solve(
         problem,
@@ -127,6 +121,9 @@ def plan_and_time(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     ):
         if not (math.isfinite(value) and value > 0):
             raise InvalidInputError(f"{flag} must be a finite number > 0, got {value}")
+    known = planner_names()
+    if args.planner not in known:
+        raise InvalidInputError(f"unknown planner {args.planner!r}; valid: {', '.join(known)}")
     problem = DeploymentProblem.paper(validity=args.validity)
     result = solve(args, problem)
     traj = None
@@ -151,7 +148,9 @@ def run(args: argparse.Namespace) -> int:
         from detumbler._output import check_writable
 
         positive("--html-speed", args.html_speed)
-        check_writable(args.html, "HTML page")
+        # A page inside --out is checked once --out exists (it is made first).
+        if args.out is None or args.html.resolve().parent != args.out.resolve():
+            check_writable(args.html, "HTML page")
     problem, result, traj = plan_and_time(args)
     report: dict[str, Any] = {
         "planner": args.planner,

@@ -10,8 +10,11 @@ detumbler's :class:`~detumbler.protocol.PlanResult`. ``detumbler plan
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
 import time
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -25,8 +28,10 @@ from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatu
 from detumbler_ompl._states import new_state, path_to_array
 from detumbler_ompl._status import from_ompl
 from detumbler_ompl.objectives import ompl_objective
-from detumbler_ompl.registry import BUILTIN, SAMPLE_BASED, make_planner
+from detumbler_ompl.registry import is_ompl_planner, make_planner, takes_samples
 from detumbler_ompl.validity import BatchStateValidityChecker
+
+log = logging.getLogger(__name__)
 
 
 def setup_for(
@@ -95,8 +100,8 @@ def solve(
     Args:
         problem: any :class:`~detumbler.protocol.PlanningProblem`.
         planner: a name from
-            :func:`~detumbler_ompl.registry.available_planners` (OMPL's FMT,
-            BFMT, RRTstar, RRTConnect, BITstar, PRMstar, InformedRRTstar, and
+            :func:`~detumbler_ompl.registry.available_planners` (OMPL's
+            planners in :data:`~detumbler_ompl.registry.OMPL_PLANNERS` and
             the ``detumbler.planners`` entry points such as BiFMTstar).
         samples: sample count N for the FMT family.
         seed: seed for detumbler's planners. OMPL's planners have no seed of
@@ -123,17 +128,18 @@ def solve(
     positive("time_limit", time_limit)
     ss = setup_for(problem, objective, resolution)
     si = ss.getSpaceInformation()
-    if seed is not None and planner in BUILTIN:
+    if seed is not None and is_ompl_planner(planner):
         _seed_ompl(int(seed))
     plan = make_planner(planner, si, samples=samples, seed=seed, **settings)
     plan.setProblemDefinition(ss.getProblemDefinition())
-    plan.setup()
     checker = ss.getStateValidityChecker()
-    checker.state_checks = 0
-    ptc = ob.timedPlannerTerminationCondition(float(time_limit))
-    t0 = time.perf_counter()
-    status = plan.solve(ptc)
-    seconds = time.perf_counter() - t0
+    with _ompl_logging():
+        plan.setup()
+        checker.state_checks = 0
+        ptc = ob.timedPlannerTerminationCondition(float(time_limit))
+        t0 = time.perf_counter()
+        status = plan.solve(ptc)
+        seconds = time.perf_counter() - t0
     name = status.asString() if hasattr(status, "asString") else str(status)
     result_status = from_ompl(status)
     dim = si.getStateDimension()
@@ -147,7 +153,7 @@ def solve(
     core = getattr(plan, "last_result", None)
     core_stats = core.stats if core is not None else None
     stats = PlanStats(
-        samples=int(samples) if planner in SAMPLE_BASED else 0,
+        samples=int(samples) if takes_samples(plan) else 0,
         collision_checks=(
             core_stats.collision_checks if core_stats else int(si.getCheckedMotionCount())
         ),
@@ -162,6 +168,21 @@ def solve(
         stats=stats,
         extra={"planner": planner, "ompl_status": name},
     )
+
+
+@contextlib.contextmanager
+def _ompl_logging() -> Iterator[None]:
+    """OMPL's console messages follow this module's logger: shown at DEBUG, else warnings only.
+
+    OMPL prints its Info/Debug lines to standard output, where they would
+    break ``detumbler plan --json``; the library leaves output to its caller.
+    """
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_DEBUG if log.isEnabledFor(logging.DEBUG) else ou.LOG_WARN)
+    try:
+        yield
+    finally:
+        ou.setLogLevel(level)
 
 
 def _seed_ompl(seed: int) -> None:
