@@ -65,3 +65,32 @@ def test_export_maps_match_all() -> None:
         assert sorted(package.__all__) == sorted(package._EXPORTS)
         for name in package.__all__:
             assert getattr(package, name) is not None
+
+
+def test_every_exception_lives_in_errors_and_is_exported() -> None:
+    import ast
+    import inspect
+
+    import detumbler_ompl
+
+    import detumbler
+    from detumbler import errors
+
+    roots = [Path(detumbler.__file__).parent, Path(detumbler_ompl.__file__).parent]
+    for root in roots:
+        for path in root.rglob("*.py"):
+            if path == Path(errors.__file__):
+                continue
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.ClassDef):
+                    bases = {ast.unparse(b) for b in node.bases}
+                    assert not any(b.endswith(("Error", "Exception")) for b in bases), (
+                        f"{path}: exception {node.name} belongs in detumbler/errors.py"
+                    )
+    defined = [
+        c for _, c in inspect.getmembers(errors, inspect.isclass) if c.__module__ == errors.__name__
+    ]
+    assert len(defined) >= 10
+    for cls in defined:
+        assert issubclass(cls, errors.DetumblerError)
+        assert getattr(detumbler, cls.__name__) is cls

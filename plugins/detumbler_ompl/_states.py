@@ -58,7 +58,7 @@ def start_states(pdef: Any, dim: int) -> list[NDArray[np.float64]]:
     """
     pis = ob.PlannerInputStates()
     pis.use(pdef)
-    out = []
+    out: list[NDArray[np.float64]] = []
     while True:
         state = pis.nextStart()
         if state is None:

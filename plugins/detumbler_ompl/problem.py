@@ -16,14 +16,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler.errors import PlanningError
+from detumbler.errors import InvalidStartError, PlanningError
 from detumbler_ompl._states import fill_state, start_states, to_array
 from detumbler_ompl.validity import BatchStateValidityChecker
-
-
-class InvalidStartError(PlanningError):
-    """No start state of the problem definition is valid (OMPL's INVALID_START)."""
-
 
 # States per batch call of the fast path, to bound memory on long edges.
 _CHUNK = 65536

@@ -65,13 +65,13 @@ def planner_class(name: str) -> Callable[..., Any]:
     if name in OMPL_PLANNERS:
         import ompl.geometric as og
 
-        return getattr(og, name)  # type: ignore[no-any-return]
+        return getattr(og, name)
     plugins = plugin_planners()
     if name not in plugins:
         known = ", ".join(available_planners())
         raise InvalidInputError(f"unknown planner {name!r}; valid: {known}")
     try:
-        return plugins[name].load()  # type: ignore[no-any-return]
+        return plugins[name].load()
     except Exception as exc:  # a broken plugin must not look like a bad name
         raise PlanningError(f"planner {name!r} could not be loaded: {exc}") from exc
 

@@ -7,7 +7,35 @@ cheap and never imports ompl or meshcat.
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on first use
+    from detumbler.dynamics.lagrangian import LagrangianArm
+    from detumbler.dynamics.lagrangian_floating import FloatingLagrangianArm
+    from detumbler.dynamics.loads import trajectory_loads
+    from detumbler.dynamics.simulation import SimulationResult, simulate
+    from detumbler.errors import (
+        BenchmarkError,
+        BrowserError,
+        DetumblerError,
+        InvalidInputError,
+        InvalidStartError,
+        InvalidStateError,
+        ModelError,
+        PlanningError,
+        SimulationError,
+        TrajectoryError,
+    )
+    from detumbler.model.collision import Box, CollisionChecker, Cylinder, Sphere
+    from detumbler.model.dh import DHChain, DHRow
+    from detumbler.model.robot import Robot, load_robot
+    from detumbler.planning.bifmt import BiFMTStar, FMTStar
+    from detumbler.planning.objectives import JacobianTrace, PathLength
+    from detumbler.planning.problem import DeploymentProblem
+    from detumbler.planning.trajectory import Trajectory, time_path
+    from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
+    from detumbler.viewer.motion import JointMotion, load_motion, save_motion
+    from detumbler.viewer.viewer import Viewer
 
 __version__ = "0.1.0"
 
@@ -18,6 +46,10 @@ _EXPORTS = {
     "ModelError": "detumbler.errors",
     "PlanningError": "detumbler.errors",
     "TrajectoryError": "detumbler.errors",
+    "BenchmarkError": "detumbler.errors",
+    "BrowserError": "detumbler.errors",
+    "SimulationError": "detumbler.errors",
+    "InvalidStartError": "detumbler.errors",
     "PlanResult": "detumbler.protocol",
     "PlanStats": "detumbler.protocol",
     "PlanStatus": "detumbler.protocol",
@@ -48,7 +80,46 @@ _EXPORTS = {
     "save_motion": "detumbler.viewer.motion",
 }
 
-__all__ = sorted(_EXPORTS)
+__all__ = [
+    "BenchmarkError",
+    "BiFMTStar",
+    "Box",
+    "BrowserError",
+    "CollisionChecker",
+    "Cylinder",
+    "DHChain",
+    "DHRow",
+    "DeploymentProblem",
+    "DetumblerError",
+    "FMTStar",
+    "FloatingLagrangianArm",
+    "InvalidInputError",
+    "InvalidStartError",
+    "InvalidStateError",
+    "JacobianTrace",
+    "JointMotion",
+    "LagrangianArm",
+    "ModelError",
+    "PathLength",
+    "PlanResult",
+    "PlanStats",
+    "PlanStatus",
+    "PlanningError",
+    "PlanningProblem",
+    "Robot",
+    "SimulationError",
+    "SimulationResult",
+    "Sphere",
+    "Trajectory",
+    "TrajectoryError",
+    "Viewer",
+    "load_motion",
+    "load_robot",
+    "save_motion",
+    "simulate",
+    "time_path",
+    "trajectory_loads",
+]
 
 
 def __getattr__(name: str) -> Any:

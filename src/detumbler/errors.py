@@ -42,6 +42,22 @@ class PlanningError(DetumblerError):
     """A planner could not be set up or run."""
 
 
+class InvalidStartError(PlanningError):
+    """No start state of an OMPL problem definition is valid (OMPL's INVALID_START)."""
+
+
+class SimulationError(DetumblerError):
+    """The integrator failed; the message carries scipy's reason."""
+
+
+class BrowserError(DetumblerError):
+    """The browser is missing or did not produce a screenshot."""
+
+
+class BenchmarkError(DetumblerError):
+    """A benchmark log or database is malformed, or an experiment produced no runs."""
+
+
 class TrajectoryError(DetumblerError):
     """A path cannot be timed within the given limits.
 

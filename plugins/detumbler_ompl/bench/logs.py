@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from detumbler.errors import BenchmarkError
+
 
 @dataclass
 class PlannerBlock:
@@ -54,7 +56,7 @@ class Log:
         for line in self.header:
             if line.startswith("status|"):
                 return line.split("|")[1:].index(label)
-        raise ValueError("log has no status enum")
+        raise BenchmarkError(f"OMPL log has no status enum entry {label!r} (no 'status|' line)")
 
 
 def parse(path: Path) -> Log:
@@ -83,7 +85,8 @@ def parse(path: Path) -> Log:
             n = int(lines[i].split()[0])
             block.progress_runs = lines[i + 1 : i + 1 + n]
             i += 1 + n
-        assert lines[i] == ".", f"{path}: expected '.' at line {i + 1}"
+        if lines[i] != ".":
+            raise BenchmarkError(f"{path}: malformed OMPL log, expected '.' at line {i + 1}")
         i += 1
         blocks.append(block)
     return Log(header, blocks)
@@ -107,7 +110,7 @@ def merge(logs: list[Log], crashes: dict[str, int], labels: list[str]) -> Log:
         labels: planner labels in the order the merged log lists them.
     """
     if not logs:
-        raise ValueError("nothing to merge: every job of this query crashed")
+        raise BenchmarkError("nothing to merge: every job of this query crashed")
     header = list(logs[0].header)
     crash = logs[0].status_value("Crash")
     merged: dict[str, PlannerBlock] = {}

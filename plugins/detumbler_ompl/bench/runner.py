@@ -271,7 +271,7 @@ def _side_file(spec: dict[str, Any]) -> dict[str, Any]:
     """The worker's JSON beside its OMPL log: per-run ``[seconds, cost]`` and whether
     the planner reported them (``reports_progress``)."""
     path = Path(spec["log"] + ".json")
-    return json.loads(path.read_text()) if path.exists() else {"runs": []}  # type: ignore[no-any-return]
+    return json.loads(path.read_text()) if path.exists() else {"runs": []}
 
 
 def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[str, Any]]) -> int:

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector, choice, positive
-from detumbler.errors import DetumblerError, InvalidInputError
+from detumbler.errors import InvalidInputError, SimulationError
 from detumbler.model.robot import BASES
 
 log = logging.getLogger(__name__)
@@ -44,10 +44,6 @@ MODELS = ("hand", "pinocchio")
 METHODS = ("DOP853", "RK45", "Radau", "LSODA")
 NQ = 6
 DEFAULT_SAMPLES = 201
-
-
-class SimulationError(DetumblerError):
-    """The integrator failed; the message carries scipy's reason."""
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from detumbler.errors import DetumblerError, InvalidInputError
+from detumbler.errors import BrowserError, InvalidInputError
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser")
 CHROMIUM_FLAGS = (
@@ -29,10 +29,6 @@ CHROMIUM_FLAGS = (
     "--disable-sync",
     "--hide-scrollbars",
 )
-
-
-class BrowserError(DetumblerError):
-    """The browser is missing or did not produce a screenshot."""
 
 
 def find_chromium() -> str | None:
