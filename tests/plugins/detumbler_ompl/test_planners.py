@@ -117,10 +117,20 @@ def test_many_problem_definitions_come_and_go(disc_problem, simple_setup) -> Non
     # state wrapper behind every problem definition; nanobind later handed it
     # out for a new state at the same address and writing to it crashed
     # (about once in 50 solves).
+    solved = 0
     for k in range(150):
-        ss = simple_setup(disc_problem())
+        problem = disc_problem()
+        ss = simple_setup(problem)
         ss.setPlanner(BiFMTstar(ss.getSpaceInformation(), samples=30, seed=k))
-        ss.solve(1.0)
+        if ss.solve(1.0) == ob.PlannerStatus.EXACT_SOLUTION:
+            path = path_to_array(ss.getSolutionPath(), 2)
+            # The start state was read intact; every waypoint avoids the disc.
+            np.testing.assert_array_equal(path[0], problem.start)
+            np.testing.assert_array_equal(path[-1], problem.goal)
+            assert problem.is_valid(path).all()
+            solved += 1
         del ss
         if k % 10 == 0:
             gc.collect()
+    # 30 samples in a blocked square: most seeds find a way round the disc.
+    assert solved >= 100

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import sqlite3
 from pathlib import Path
 
@@ -11,8 +10,6 @@ from detumbler_ompl.bench import logs
 from detumbler_ompl.bench.runner import run_experiment
 
 from detumbler.errors import InvalidInputError
-
-HAVE_CORE = importlib.util.find_spec("detumbler.planning.bifmt") is not None
 
 
 def _counts(db: Path) -> dict[str, int]:
@@ -53,7 +50,6 @@ def test_quick_ur5_builds_database_with_crash_recorded(tmp_path: Path) -> None:
     assert sum(run.split("; ")[status] == "7" for run in bfmt.runs) == 1
 
 
-@pytest.mark.skipif(not HAVE_CORE, reason="detumbler.planning.bifmt (planner core) has not landed")
 def test_quick_paper_has_progress_rows_for_our_planner(tmp_path: Path) -> None:
     outcome = run_experiment(
         "paper", quick=True, out=tmp_path, planners=["BiFMTstar", "BFMT", "RRTstar"]
