@@ -1,14 +1,18 @@
 """The arm-deployment planning problem of the paper's section 4.2.
 
 :class:`DeploymentProblem` satisfies :class:`~detumbler.protocol.PlanningProblem`.
-Its validity is a pluggable batch function:
+It checks its box bounds and leaves the rest of validity to a strategy from
+:mod:`detumbler.planning.validity`, chosen by name or given:
 
-* ``"analytic"``: the paper's simplification of collision avoidance on the
-  subspace (q1, q2, q3) with the wrist locked, eqs. (26)-(29);
-* ``"collision"``: coal collision checking of the arm against the platform,
-  the panels, itself and any extra obstacles (:mod:`detumbler.model.collision`,
-  imported on first use);
-* any callable mapping an ``(n, dim)`` array to ``(n,)`` bools.
+* ``"analytic"``: :class:`~detumbler.planning.validity.AnalyticValidity`, the
+  paper's simplification of collision avoidance on the subspace (q1, q2, q3)
+  with the wrist locked, eqs. (26)-(29);
+* ``"collision"``: :class:`~detumbler.planning.validity.CollisionValidity`,
+  coal collision checking of the arm against the platform, the panels, itself
+  and any extra obstacles (coal and Pinocchio are imported on first use);
+* any callable mapping an ``(n, dim)`` array to ``(n,)`` bools, wrapped in a
+  :class:`~detumbler.planning.validity.CustomValidity`;
+* a :class:`~detumbler.planning.validity.Validity` instance.
 
 Motions are checked by interpolating each segment at ``resolution`` [rad]
 (:func:`segments_valid`), so the same check serves non-convex validity.
@@ -18,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
@@ -27,10 +31,21 @@ from numpy.typing import ArrayLike, NDArray
 from detumbler._checks import as_vector, choice, positive
 from detumbler.errors import InvalidInputError, InvalidStateError
 from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
+from detumbler.planning.validity import (
+    DEFAULT_TOLERANCE,
+    CollisionValidity,
+    Validity,
+    as_tolerance,
+    make_validity,
+)
 from detumbler.protocol import BatchValidity
 
-#: Default validity tolerance [rad]: the paper start lies on the boundary of eq. (29).
-DEFAULT_TOLERANCE = 1e-9
+if TYPE_CHECKING:
+    from detumbler.model.collision import Obstacle
+    from detumbler.model.robot import Robot
+
+__all__ = ["DEFAULT_RESOLUTION", "DEFAULT_TOLERANCE", "DeploymentProblem", "segments_valid"]
+
 #: Default motion-check resolution [rad]: the largest step between checked states
 #: (about half of OMPL's default 1 % of the space extent, 0.094 rad here).
 DEFAULT_RESOLUTION = 0.05
@@ -96,7 +111,7 @@ class DeploymentProblem:
         upper: upper box bounds, ``(dim,)`` array [rad].
         dim: 3 with the wrist locked (q1, q2, q3), 6 with it free.
         wrist: ``"locked"`` or ``"free"``.
-        validity: ``"analytic"``, ``"collision"`` or ``"custom"``.
+        obstacles: extra obstacles in the platform frame, a tuple.
         tolerance: slack on bounds and on eqs. (27)-(29) [rad]; a state is
             valid when it violates none by more than this.
         resolution: largest step between states checked along a motion [rad].
@@ -107,12 +122,12 @@ class DeploymentProblem:
         start: ArrayLike,
         goal: ArrayLike,
         *,
-        validity: str | BatchValidity = "analytic",
+        validity: str | Validity | BatchValidity = "analytic",
         wrist: str = "locked",
-        obstacles: Sequence[Any] = (),
+        obstacles: Sequence[Obstacle] = (),
         tolerance: float = DEFAULT_TOLERANCE,
         resolution: float = DEFAULT_RESOLUTION,
-        robot: Any = None,
+        robot: Robot | None = None,
     ) -> None:
         """Build and check a problem.
 
@@ -120,32 +135,34 @@ class DeploymentProblem:
             start: start configuration, ``(dim,)`` [rad].
             goal: goal configuration, ``(dim,)`` [rad].
             validity: ``"analytic"`` (eqs. 27-29, wrist locked only),
-                ``"collision"`` (coal, through :mod:`detumbler.model.collision`) or a
-                batch function ``(n, dim) -> (n,)`` bools.
+                ``"collision"`` (coal, through :mod:`detumbler.model.collision`),
+                a batch function ``(n, dim) -> (n,)`` bools, or a
+                :class:`~detumbler.planning.validity.Validity` strategy.
             wrist: ``"locked"`` at (0, pi/2, 0), eq. (26), giving the subspace
                 (q1, q2, q3) with q1, q3 in [-pi, pi] and q2 in [0, pi];
                 ``"free"`` gives all six joints in [-pi, pi].
             obstacles: extra ``Box``/``Sphere``/``Cylinder`` obstacles in the
-                platform frame (collision validity only).
+                platform frame (``validity="collision"`` only; a
+                :class:`~detumbler.planning.validity.CollisionValidity` brings
+                its own).
             tolerance: validity slack [rad], >= 0.
             resolution: motion-check step [rad], > 0.
-            robot: robot model for collision validity; default
+            robot: robot model for ``validity="collision"``; default
                 ``detumbler.load_robot()``.
 
         Raises:
             InvalidInputError: unknown names, NaN, wrong shapes, analytic
-                validity with a free wrist, obstacles with analytic validity.
+                validity with a free wrist, obstacles with analytic validity,
+                a strategy that does not fit the other arguments
+                (:func:`~detumbler.planning.validity.make_validity`).
             InvalidStateError: start or goal outside the bounds or invalid; the
                 message names the violated constraint and its value.
         """
         self.wrist = choice("wrist", wrist, ("locked", "free"))
         self.dim = 3 if self.wrist == "locked" else 6
-        tol = float(tolerance)
-        if not math.isfinite(tol) or tol < 0.0:
-            raise InvalidInputError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
-        self.tolerance = tol
+        tol = self.tolerance = as_tolerance(tolerance)
         self.resolution = positive("resolution", resolution)
-        self.obstacles = tuple(obstacles)
+        self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
         pi = math.pi
         if self.wrist == "locked":
             self.lower = np.array([-pi, 0.0, -pi])
@@ -153,7 +170,11 @@ class DeploymentProblem:
         else:
             self.lower = np.full(6, -pi)
             self.upper = np.full(6, pi)
-        self._valid_fn = self._make_validity(validity, robot)
+        self._validity = make_validity(
+            validity, wrist=self.wrist, obstacles=self.obstacles, tolerance=tol, robot=robot
+        )
+        if isinstance(self._validity, CollisionValidity):
+            self.obstacles = self._validity.obstacles
         self.start = as_vector("start", start, self.dim)
         self.goal = as_vector("goal", goal, self.dim)
         self._check_state("start", self.start)
@@ -162,7 +183,7 @@ class DeploymentProblem:
     @classmethod
     def paper(
         cls,
-        validity: str | BatchValidity = "analytic",
+        validity: str | Validity | BatchValidity = "analytic",
         **kwargs: Any,
     ) -> DeploymentProblem:
         """The paper's query, section 4.2: start (pi/4, 0, pi), goal (0, pi/2, 0).
@@ -181,40 +202,15 @@ class DeploymentProblem:
             start, goal = lock_wrist(start), lock_wrist(goal)
         return cls(start, goal, validity=validity, **kwargs)
 
-    def _make_validity(self, validity: str | BatchValidity, robot: Any) -> BatchValidity:
-        if callable(validity):
-            self.validity = "custom"
-            return validity
-        self.validity = choice("validity", validity, ("analytic", "collision"))
-        if self.validity == "analytic":
-            if self.wrist != "locked":
-                raise InvalidInputError(
-                    "analytic validity (eqs. 27-29) needs wrist='locked'; "
-                    "use validity='collision' with wrist='free'"
-                )
-            if self.obstacles:
-                raise InvalidInputError("obstacles need validity='collision'")
-            return self._analytic
-        from detumbler.model.collision import CollisionChecker  # lazy: coal is heavy
+    @property
+    def validity(self) -> str:
+        """Name of the validity strategy: ``"analytic"``, ``"collision"`` or ``"custom"``."""
+        return self._validity.name
 
-        if robot is None:
-            from detumbler.model.robot import load_robot
-
-            robot = load_robot()
-        checker = CollisionChecker(robot, obstacles=self.obstacles)
-        to_full = self.to_full
-
-        def collision_free(Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-            return np.asarray(checker.is_valid(to_full(Q)), dtype=bool)
-
-        return collision_free
-
-    def _analytic(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        # Eqs. (27)-(29): 0 <= q2 <= pi (a box bound here) and 0 <= q2 + q3 <= pi;
-        # -2 q2 <= q3 of eq. (27) then holds automatically.
-        s = Q[:, 1] + Q[:, 2]
-        tol = self.tolerance
-        return (s >= -tol) & (s <= math.pi + tol)
+    @property
+    def validity_checker(self) -> Validity:
+        """The validity strategy (:mod:`detumbler.planning.validity`)."""
+        return self._validity
 
     def in_bounds(self, Q: ArrayLike) -> NDArray[np.bool_]:
         """Box-bound check (with ``tolerance``) of an ``(n, dim)`` array; ``(n,)`` bools."""
@@ -226,7 +222,7 @@ class DeploymentProblem:
         return ok
 
     def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Validity of each row: in bounds and valid under ``validity``.
+        """Validity of each row: in bounds and valid under :attr:`validity_checker`.
 
         Args:
             Q: ``(n, dim)`` array of configurations [rad] (NaN rows are invalid).
@@ -236,11 +232,12 @@ class DeploymentProblem:
         """
         Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
         ok = self.in_bounds(Q)
-        if self.validity == "analytic":  # cheap: no need to skip out-of-bounds rows
-            return ok & self._analytic(Q)
+        checker = self._validity
+        if checker.cheap:  # no need to skip out-of-bounds rows
+            return ok & checker.is_valid(Q)
         if np.any(ok):
             idx = np.flatnonzero(ok)
-            ok[idx] = np.asarray(self._valid_fn(Q[idx]), dtype=bool)
+            ok[idx] = np.asarray(checker.is_valid(Q[idx]), dtype=bool)
         return ok
 
     def motions_valid(self, A: ArrayLike, B: ArrayLike) -> NDArray[np.bool_]:
@@ -280,13 +277,9 @@ class DeploymentProblem:
             if not lo - tol <= q[i] <= hi + tol:
                 bound = f"{_angle(lo)} <= {_NAMES[i]} <= {_angle(hi)}"
                 raise InvalidStateError(name, bound, f"{_NAMES[i]} = {q[i]:.6g}")
-        if self.validity == "analytic":
-            s = q[1] + q[2]
-            if not -tol <= s <= math.pi + tol:
-                raise InvalidStateError(name, "0 <= q2+q3 <= pi (eq. 28)", f"q2+q3 = {s:.6g}")
-        elif not self.is_valid(q[None, :])[0]:
-            what = "collision-free" if self.validity == "collision" else "the validity function"
-            raise InvalidStateError(name, what, f"q = {np.round(q, 6).tolist()} is invalid")
+        violation = self._validity.explain(q)
+        if violation is not None:
+            raise InvalidStateError(name, violation.constraint, violation.value)
 
     def __repr__(self) -> str:
         return (

@@ -1,0 +1,315 @@
+"""State validity of the deployment problem, as strategy objects.
+
+A :class:`~detumbler.planning.problem.DeploymentProblem` checks its box bounds
+itself and asks one :class:`Validity` strategy about the rest:
+
+* :class:`AnalyticValidity`: the paper's simplification of collision avoidance
+  on the subspace (q1, q2, q3) with the wrist locked, eqs. (26)-(29);
+* :class:`CollisionValidity`: coal collision checking of the arm against the
+  platform, the panels, itself and any extra obstacles
+  (:class:`~detumbler.model.collision.CollisionChecker`, imported on first use
+  so that analytic problems never load coal or Pinocchio);
+* :class:`CustomValidity`: a user's batch function ``(n, d) -> (n,)`` bools.
+
+Each strategy checks a batch (:meth:`Validity.is_valid`) and explains why one
+state fails (:meth:`Validity.explain`), which the problem turns into an
+:class:`~detumbler.errors.InvalidStateError` for an invalid start or goal.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from detumbler._checks import choice
+from detumbler.errors import InvalidInputError
+from detumbler.params import lock_wrist
+from detumbler.protocol import BatchValidity
+
+if TYPE_CHECKING:
+    from detumbler.model.collision import CollisionChecker, Obstacle
+    from detumbler.model.robot import Robot
+
+#: Default validity tolerance [rad]: the paper start lies on the boundary of eq. (29).
+DEFAULT_TOLERANCE = 1e-9
+
+
+def as_tolerance(value: float) -> float:
+    """Return a validity tolerance [rad] as a float.
+
+    Args:
+        value: slack on bounds and constraints [rad].
+
+    Returns:
+        ``value`` as a float.
+
+    Raises:
+        InvalidInputError: ``value`` is not a finite number >= 0.
+    """
+    tol = float(value)
+    if not math.isfinite(tol) or tol < 0.0:
+        raise InvalidInputError(f"tolerance must be a finite number >= 0, got {value!r}")
+    return tol
+
+
+@dataclass(frozen=True)
+class Violation:
+    """Why one state is invalid, in the terms of :class:`~detumbler.errors.InvalidStateError`.
+
+    Attributes:
+        constraint: the violated constraint, as text (``"collision-free"``).
+        value: the offending value, as text (``"q2+q3 = 3.2"``).
+    """
+
+    constraint: str
+    value: str
+
+
+class Validity(abc.ABC):
+    """A state validity strategy: a batch check and an explanation of a failure.
+
+    Box bounds are the problem's business; a strategy checks everything else.
+
+    Attributes:
+        name: short name, reported as ``DeploymentProblem.validity``.
+        cheap: True when :meth:`is_valid` is cheap and defined on every row
+            (out of bounds or NaN), so that the problem checks all rows at once
+            instead of only the in-bounds ones.
+        constraint: what a valid state satisfies, as text, for
+            :meth:`explain`'s default.
+    """
+
+    name: ClassVar[str]
+    cheap: ClassVar[bool] = False
+    constraint: ClassVar[str]
+
+    @abc.abstractmethod
+    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Validity of each row.
+
+        Args:
+            Q: ``(n, d)`` array of configurations [rad].
+
+        Returns:
+            ``(n,)`` bool array.
+        """
+
+    def explain(self, q: ArrayLike) -> Violation | None:
+        """Why ``q`` is invalid, or ``None`` when it is valid.
+
+        Args:
+            q: one configuration, ``(d,)`` [rad].
+
+        Returns:
+            A :class:`Violation` naming :attr:`constraint` and listing ``q``,
+            or ``None``.
+        """
+        qv = np.array(q, dtype=float)
+        if self.is_valid(qv[None, :])[0]:
+            return None
+        return Violation(self.constraint, f"q = {np.round(qv, 6).tolist()} is invalid")
+
+
+class AnalyticValidity(Validity):
+    """The paper's validity on (q1, q2, q3) with the wrist locked, eqs. (27)-(29).
+
+    With the box bounds ``0 <= q2 <= pi`` (eq. 29) the problem already checks,
+    a state is valid when ``0 <= q2 + q3 <= pi`` (eq. 28); ``-2 q2 <= q3`` of
+    eq. (27) then holds automatically.
+
+    Args:
+        tolerance: slack on eq. (28) [rad], >= 0.
+
+    Attributes:
+        tolerance: slack on eq. (28) [rad].
+
+    Raises:
+        InvalidInputError: ``tolerance`` is negative or not finite.
+    """
+
+    name = "analytic"
+    cheap = True
+    constraint = "0 <= q2+q3 <= pi (eq. 28)"
+
+    def __init__(self, tolerance: float = DEFAULT_TOLERANCE) -> None:
+        self.tolerance = as_tolerance(tolerance)
+
+    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Eq. (28) with the tolerance for each row of an ``(n, 3)`` array; ``(n,)`` bools.
+
+        NaN rows are invalid.
+        """
+        Qm = np.asarray(Q, dtype=float).reshape(-1, 3)
+        s = Qm[:, 1] + Qm[:, 2]
+        tol = self.tolerance
+        ok: NDArray[np.bool_] = (s >= -tol) & (s <= math.pi + tol)
+        return ok
+
+    def explain(self, q: ArrayLike) -> Violation | None:
+        """Why ``q`` ``(3,)`` [rad] violates eq. (28), giving ``q2 + q3``; ``None`` if valid."""
+        qv = np.asarray(q, dtype=float)
+        s = qv[1] + qv[2]
+        if -self.tolerance <= s <= math.pi + self.tolerance:
+            return None
+        return Violation(self.constraint, f"q2+q3 = {s:.6g}")
+
+    def __repr__(self) -> str:
+        return f"AnalyticValidity(tolerance={self.tolerance!r})"
+
+
+class CollisionValidity(Validity):
+    """Coal collision checking of the arm, through Pinocchio.
+
+    Checks the arm against the platform, the panels, itself and ``obstacles``
+    (:class:`~detumbler.model.collision.CollisionChecker`). With the wrist
+    locked, states are (q1, q2, q3) and the wrist (0, pi/2, 0) of eq. (26) is
+    appended before checking.
+
+    Args:
+        robot: fixed-base robot model; default ``detumbler.load_robot()``.
+        obstacles: extra ``Box``/``Sphere``/``Cylinder`` obstacles in the
+            platform frame.
+        wrist: ``"locked"`` (states ``(3,)``) or ``"free"`` (states ``(6,)``).
+
+    Attributes:
+        obstacles: the extra obstacles, a tuple.
+        wrist: ``"locked"`` or ``"free"``.
+        dim: state dimension, 3 or 6.
+        checker: the underlying
+            :class:`~detumbler.model.collision.CollisionChecker`.
+
+    Raises:
+        InvalidInputError: unknown ``wrist``, or a robot that is not fixed-base.
+    """
+
+    name = "collision"
+    constraint = "collision-free"
+
+    def __init__(
+        self,
+        robot: Robot | None = None,
+        obstacles: Sequence[Obstacle] = (),
+        wrist: str = "locked",
+    ) -> None:
+        self.wrist = choice("wrist", wrist, ("locked", "free"))
+        self.dim = 3 if self.wrist == "locked" else 6
+        self.obstacles = tuple(obstacles)
+        from detumbler.model.collision import CollisionChecker  # lazy: coal is heavy
+
+        if robot is None:
+            from detumbler.model.robot import load_robot
+
+            robot = load_robot()
+        self.checker: CollisionChecker = CollisionChecker(robot, obstacles=self.obstacles)
+
+    @property
+    def robot(self) -> Robot:
+        """The robot model checked."""
+        return self.checker.robot
+
+    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Collision-free flags of an ``(n, dim)`` array of states [rad]; ``(n,)`` bools."""
+        Qm = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        full = lock_wrist(Qm) if self.dim == 3 else Qm
+        return np.asarray(self.checker.is_valid(full), dtype=bool)
+
+    def __repr__(self) -> str:
+        return f"CollisionValidity(obstacles={list(self.obstacles)!r}, wrist={self.wrist!r})"
+
+
+class CustomValidity(Validity):
+    """A user's batch validity function.
+
+    Args:
+        fn: batch validity, ``(n, d)`` array [rad] -> ``(n,)`` bools.
+
+    Attributes:
+        fn: the wrapped function.
+
+    Raises:
+        InvalidInputError: ``fn`` is not callable.
+    """
+
+    name = "custom"
+    constraint = "the validity function"
+
+    def __init__(self, fn: BatchValidity) -> None:
+        if not callable(fn):
+            raise InvalidInputError(f"CustomValidity needs a callable, got {fn!r}")
+        self.fn = fn
+
+    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """``fn(Q)`` as an ``(n,)`` bool array."""
+        return np.asarray(self.fn(np.asarray(Q, dtype=float)), dtype=bool)
+
+    def __repr__(self) -> str:
+        return f"CustomValidity({self.fn!r})"
+
+
+def make_validity(
+    validity: str | Validity | BatchValidity,
+    *,
+    wrist: str = "locked",
+    obstacles: Sequence[Obstacle] = (),
+    tolerance: float = DEFAULT_TOLERANCE,
+    robot: Robot | None = None,
+) -> Validity:
+    """The validity strategy of a deployment problem, by name, function or instance.
+
+    Args:
+        validity: ``"analytic"``, ``"collision"``, a batch function
+            ``(n, d) -> (n,)`` bools (wrapped in :class:`CustomValidity`), or a
+            :class:`Validity` instance (returned once checked against the
+            other arguments).
+        wrist: the problem's wrist, ``"locked"`` or ``"free"``.
+        obstacles: extra obstacles for ``"collision"`` (ignored by functions).
+        tolerance: the problem's tolerance [rad].
+        robot: robot model for ``"collision"``; default ``detumbler.load_robot()``.
+
+    Returns:
+        A :class:`Validity`.
+
+    Raises:
+        InvalidInputError: an unknown name; analytic validity with a free
+            wrist, with obstacles or with another tolerance; a
+            :class:`CollisionValidity` with another wrist, or given together
+            with ``obstacles`` or ``robot``.
+    """
+    if isinstance(validity, Validity):
+        checker = validity
+    elif callable(validity):
+        return CustomValidity(validity)
+    elif choice("validity", validity, ("analytic", "collision")) == "analytic":
+        checker = AnalyticValidity(tolerance)
+    else:
+        return CollisionValidity(robot, obstacles, wrist=wrist)
+    if isinstance(checker, AnalyticValidity):
+        if wrist != "locked":
+            raise InvalidInputError(
+                "analytic validity (eqs. 27-29) needs wrist='locked'; "
+                "use validity='collision' with wrist='free'"
+            )
+        if obstacles:
+            raise InvalidInputError("obstacles need validity='collision'")
+        if checker.tolerance != tolerance:
+            raise InvalidInputError(
+                f"AnalyticValidity has tolerance={checker.tolerance!r}, "
+                f"the problem tolerance={tolerance!r}; give equal ones"
+            )
+    elif isinstance(checker, CollisionValidity):
+        if checker.wrist != wrist:
+            raise InvalidInputError(
+                f"CollisionValidity has wrist={checker.wrist!r}, "
+                f"the problem wrist={wrist!r}; give equal ones"
+            )
+        if obstacles or robot is not None:
+            raise InvalidInputError(
+                "give obstacles and robot to CollisionValidity, not to DeploymentProblem"
+            )
+    return checker
