@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from detumbler.dynamics.lagrangian import LagrangianArm
+from detumbler.dynamics.lagrangian import ArmKinematics, LagrangianArm, christoffel_coriolis
 from detumbler.errors import InvalidInputError
 from detumbler.model.robot import load_robot
 from detumbler.params import RobotParameters
@@ -135,6 +135,26 @@ def test_body_jacobians_shape_and_tip_jacobian() -> None:
     J = pin.computeFrameJacobian(MODEL, DATA, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
     assert np.abs(ARM.jacobian(q) - J).max() < 1e-12
     assert len(ARM.frames(q)) == 10
+
+
+def test_public_kinematics_serve_the_mass_matrix_and_its_derivatives() -> None:
+    q, v = SAMPLES[3, 0], SAMPLES[3, 1]
+    kin = ARM.kinematics(q)
+    assert isinstance(kin, ArmKinematics)
+    assert kin.p.shape == kin.z.shape == (6, 3) and kin.r.shape == (6, 6, 3)
+    assert kin.Ib.shape == (6, 3, 3) and kin.Jv.shape == kin.Jw.shape == (6, 3, 6)
+    np.testing.assert_allclose(np.linalg.norm(kin.z, axis=1), 1.0, atol=1e-12)
+    Jv, Jw = ARM.body_jacobians(q)
+    np.testing.assert_array_equal(kin.Jv, Jv)
+    np.testing.assert_array_equal(kin.Jw, Jw)
+    np.testing.assert_array_equal(ARM.mass_matrix_at(kin), ARM.mass_matrix(q))
+    dkin = ARM.kinematics_derivatives(kin)
+    assert dkin.dJv.shape == dkin.dJw.shape == (6, 6, 3, 6) and dkin.dIb.shape == (6, 6, 3, 3)
+    dM = ARM.mass_matrix_derivatives(q)
+    np.testing.assert_array_equal(ARM.mass_matrix_derivatives_at(kin, dkin), dM)
+    np.testing.assert_array_equal(christoffel_coriolis(dM, v), ARM.coriolis_matrix(q, v))
+    with pytest.raises(InvalidInputError, match="q must be"):
+        ARM.kinematics([0.0] * 5)
 
 
 def test_kinetic_energy_matches_pinocchio() -> None:

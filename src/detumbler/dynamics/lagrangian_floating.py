@@ -31,7 +31,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector
-from detumbler.dynamics.lagrangian import LagrangianArm, _skew
+from detumbler.dynamics.lagrangian import ArmKinematics, LagrangianArm, christoffel_coriolis
+from detumbler.dynamics.spatial import skew
 from detumbler.model.dh import DHChain
 from detumbler.params import PAPER, RobotParameters
 
@@ -76,36 +77,35 @@ class FloatingLagrangianArm:
             ``(H_b, H_bm)``: ``(6, 6)`` locked inertia of the whole robot and
             ``(6, nq)`` coupling, rows ``[linear; angular]`` about the platform CM.
         """
-        kin = self.fixed._kinematics(self._q(q))
-        return self._blocks(kin)
+        return self._blocks(self.fixed.kinematics(q))
 
     def mass_matrix(self, q: ArrayLike) -> Array:
         """Reduced mass matrix ``H*(q) = M - H_bm^T H_b^-1 H_bm``, ``(nq, nq)`` [kg m^2]."""
-        kin = self.fixed._kinematics(self._q(q))
+        kin = self.fixed.kinematics(q)
         Hb, Hbm = self._blocks(kin)
-        H = self.fixed._mass(kin) - Hbm.T @ np.linalg.solve(Hb, Hbm)
+        H = self.fixed.mass_matrix_at(kin) - Hbm.T @ np.linalg.solve(Hb, Hbm)
         return 0.5 * (H + H.T)
 
     def mass_matrix_derivatives(self, q: ArrayLike) -> Array:
         """Analytic ``dH*/dq_k``, ``(nq, nq, nq)`` [kg m^2/rad], indexed ``[k]``."""
-        return self._terms(self._q(q))[1]
+        return self._terms(q)[1]
 
     def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> Array:
         """Christoffel-form Coriolis matrix of ``H*``, eq. (19), ``(nq, nq)``."""
         vv = as_vector("v", v, self.nq)
-        return self.fixed._coriolis(self._terms(self._q(q))[1], vv)
+        return christoffel_coriolis(self._terms(q)[1], vv)
 
     def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> Array:
         """Joint torques ``H* a + C* v``, ``(nq,)`` [N m], at zero total momentum."""
         vv, av = as_vector("v", v, self.nq), as_vector("a", a, self.nq)
-        H, dH = self._terms(self._q(q))
-        return H @ av + self.fixed._coriolis(dH, vv) @ vv
+        H, dH = self._terms(q)
+        return H @ av + christoffel_coriolis(dH, vv) @ vv
 
     def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Array:
         """Joint accelerations ``H*^-1 (tau - C* v)``, ``(nq,)`` [rad/s^2], at zero momentum."""
         vv, tv = as_vector("v", v, self.nq), as_vector("tau", tau, self.nq)
-        H, dH = self._terms(self._q(q))
-        a: Array = np.asarray(np.linalg.solve(H, tv - self.fixed._coriolis(dH, vv) @ vv))
+        H, dH = self._terms(q)
+        a: Array = np.asarray(np.linalg.solve(H, tv - christoffel_coriolis(dH, vv) @ vv))
         return a
 
     def base_twist(self, q: ArrayLike, v: ArrayLike) -> Array:
@@ -120,13 +120,11 @@ class FloatingLagrangianArm:
 
     # -- internals ----------------------------------------------------------
 
-    def _q(self, q: ArrayLike) -> Array:
-        return as_vector("q", q, self.nq)
-
-    def _blocks(self, kin: dict[str, Array]) -> tuple[Array, Array]:
-        m, p, Ib, Jv, Jw = self.fixed.masses, kin["p"], kin["Ib"], kin["Jv"], kin["Jw"]
-        P = _skew(p)  # (n, 3, 3)
-        S = _skew(m @ p)
+    def _blocks(self, kin: ArmKinematics) -> tuple[Array, Array]:
+        """``(H_b, H_bm)`` of the module docstring from the arm's kinematics."""
+        m, p, Ib, Jv, Jw = self.fixed.masses, kin.p, kin.Ib, kin.Jv, kin.Jw
+        P = skew(p)  # (n, 3, 3)
+        S = skew(m @ p)
         Hb = np.zeros((6, 6))
         Hb[:3, :3] = self.total_mass * np.eye(3)
         Hb[:3, 3:], Hb[3:, :3] = -S, S
@@ -135,28 +133,29 @@ class FloatingLagrangianArm:
         Hbm = np.vstack([mJv.sum(axis=0), (P @ mJv + Ib @ Jw).sum(axis=0)])
         return Hb, Hbm
 
-    def _terms(self, q: Array) -> tuple[Array, Array]:
+    def _terms(self, q: ArrayLike) -> tuple[Array, Array]:
         """``H*`` and its analytic derivatives ``dH*[k]``."""
         arm = self.fixed
-        kin = arm._kinematics(q)
-        m, p, Ib, Jv, Jw = arm.masses, kin["p"], kin["Ib"], kin["Jv"], kin["Jw"]
-        dJv, dJw, dIb = arm._jacobian_derivatives(kin)  # [k, i, ...]
-        dM = arm._mass_derivatives(kin)
+        kin = arm.kinematics(q)
+        m, p, Ib, Jv, Jw = arm.masses, kin.p, kin.Ib, kin.Jv, kin.Jw
+        dkin = arm.kinematics_derivatives(kin)
+        dJv, dJw, dIb = dkin  # [k, i, ...]
+        dM = arm.mass_matrix_derivatives_at(kin, dkin)
         Hb, Hbm = self._blocks(kin)
         n = self.nq
         # dp[k, i] = d p_i / d q_k is column k of body i's J_v.
         dp = Jv.transpose(2, 0, 1)
-        P, dP = _skew(p), _skew(dp)  # (n, 3, 3), (k, n, 3, 3)
+        P, dP = skew(p), skew(dp)  # (n, 3, 3), (k, n, 3, 3)
         mm = m[None, :, None, None]
         dHb = np.zeros((n, 6, 6))
-        dS = _skew(np.einsum("i,kix->kx", m, dp))
+        dS = skew(np.einsum("i,kix->kx", m, dp))
         dHb[:, :3, 3:], dHb[:, 3:, :3] = -dS, dS
         dHb[:, 3:, 3:] = (dIb - mm * (dP @ P[None] + P[None] @ dP)).sum(axis=1)
         mJv, mdJv = m[:, None, None] * Jv, mm * dJv
         lower = dP @ mJv[None] + P[None] @ mdJv + dIb @ Jw[None] + Ib[None] @ dJw
         dHbm = np.concatenate([mdJv.sum(axis=1), lower.sum(axis=1)], axis=1)  # (k, 6, n)
         X = np.linalg.solve(Hb, Hbm)  # H_b^-1 H_bm
-        H = arm._mass(kin) - Hbm.T @ X
+        H = arm.mass_matrix_at(kin) - Hbm.T @ X
         cross = dHbm.transpose(0, 2, 1) @ X[None]
         dH = dM - cross - cross.transpose(0, 2, 1) + X.T[None] @ dHb @ X[None]
         return 0.5 * (H + H.T), dH
