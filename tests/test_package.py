@@ -94,3 +94,19 @@ def test_every_exception_lives_in_errors_and_is_exported() -> None:
     for cls in defined:
         assert issubclass(cls, errors.DetumblerError)
         assert getattr(detumbler, cls.__name__) is cls
+
+
+def test_version_is_defined_once() -> None:
+    import importlib.metadata
+
+    import detumbler
+    from detumbler.cli.main import main
+
+    assert importlib.metadata.version("detumbler") == detumbler.__version__
+    assert importlib.metadata.metadata("detumbler")["License-Expression"] == "BSD-3-Clause"
+    try:
+        main(["--version"])
+    except SystemExit as exc:
+        assert exc.code == 0
+    else:
+        raise AssertionError("--version should exit")

@@ -102,6 +102,7 @@ def test_plan_and_trajectory_together(trajectory: Path, capsys: pytest.CaptureFi
     assert "not both" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_reads_what_plan_out_writes(tmp_path: Path) -> None:
     out = tmp_path / "run"
     assert main(["plan", "--samples", "150", "--out", str(out)]) == 0

@@ -191,6 +191,7 @@ def test_statuses() -> None:
     assert timed.status is PlanStatus.TIMEOUT and not timed.solved
 
 
+@pytest.mark.slow
 def test_jacobian_trace_objective(paper: DeploymentProblem) -> None:
     obj = JacobianTrace.for_problem(paper)
     r = BiFMTStar(samples=1000, seed=0, objective=obj).plan(paper)

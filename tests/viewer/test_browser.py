@@ -19,6 +19,8 @@ from detumbler.cli.main import main
 from detumbler.errors import InvalidInputError
 from detumbler.viewer.screenshot import find_chromium, screenshot
 
+pytestmark = pytest.mark.slow  # subprocess workers / a real browser
+
 CHROMIUM = find_chromium()
 pytestmark = pytest.mark.skipif(
     CHROMIUM is None,

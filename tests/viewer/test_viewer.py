@@ -149,6 +149,7 @@ def test_play_returns_the_page_duration() -> None:
     assert viewer.duration == pytest.approx(15.0)
 
 
+@pytest.mark.slow
 def test_play_keeps_the_speed_exact() -> None:
     viewer = Viewer()
     assert viewer.play(straight_motion(T=10.0), speed=3.0, fps=7.0) == pytest.approx(10.0 / 3.0)

@@ -13,6 +13,7 @@ import os
 import sys
 from collections.abc import Sequence
 
+from detumbler import __version__
 from detumbler.errors import DetumblerError
 
 SUBCOMMANDS = ("simulate", "plan", "view", "benchmark")
@@ -25,15 +26,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Model, plan and check the arm deployment of a space detumbling robot.",
     )
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
+    parser.add_argument("--version", action="version", version=f"detumbler {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(f"detumbler.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"detumbler.cli.{name}":
-                raise
-            continue
-        module.add_parser(sub)
+        importlib.import_module(f"detumbler.cli.{name}").add_parser(sub)
     return parser
 
 

@@ -112,6 +112,7 @@ def test_runs_in_ompl_benchmark_next_to_fmt_bfmt_rrtstar(
     assert all(run[names.index("solved")] == "1" for run in runs)
 
 
+@pytest.mark.slow
 def test_many_problem_definitions_come_and_go(disc_problem, simple_setup) -> None:
     # Regression: reading the start through pdef.getStartState() left a dangling
     # state wrapper behind every problem definition; nanobind later handed it

@@ -11,6 +11,8 @@ from detumbler_ompl.bench.runner import run_experiment
 
 from detumbler.errors import InvalidInputError
 
+pytestmark = pytest.mark.slow  # subprocess workers / a real browser
+
 
 def _counts(db: Path) -> dict[str, int]:
     con = sqlite3.connect(db)
