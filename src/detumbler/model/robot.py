@@ -1,5 +1,9 @@
 """Load the robot into Pinocchio: kinematics, dynamics, collision and visual models.
 
+:class:`Robot` also completes arm angles to a full configuration and runs the
+forward kinematics the viewer and tests need (brush-tip positions, geometry
+placements). pinocchio ships no type stubs, so its objects are typed ``Any``.
+
 The URDF and SRDF ship in the data package ``detumbler_urdf`` (``urdf/`` in the
 repository) and are found through :mod:`importlib.resources`, never relative to
 the working directory.
@@ -16,10 +20,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import choice
-from detumbler.errors import ModelError
+from detumbler.errors import InvalidInputError, ModelError
 from detumbler.model.urdfgen import ARM_JOINTS, TIP_FRAME
+from detumbler.params import lock_wrist
 
 __all__ = ["ARM_JOINTS", "BASES", "TIP_FRAME", "Robot", "load_robot", "srdf_path", "urdf_path"]
 
@@ -42,6 +48,9 @@ def srdf_path() -> Path:
 @dataclass(frozen=True)
 class Robot:
     """The robot as Pinocchio models.
+
+    The dataclass is frozen; ``data`` is Pinocchio's mutable work space, which
+    the kinematics methods below overwrite (as every Pinocchio algorithm does).
 
     Attributes:
         model: kinematic and dynamic model (``pin.Model``).
@@ -77,6 +86,92 @@ class Robot:
         import pinocchio as pin
 
         return np.asarray(pin.neutral(self.model))
+
+    def full_q(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Complete arm angles to a full configuration of the model.
+
+        Args:
+            q: the six arm angles ``(6,)`` [rad]; or ``(3,)`` (q1, q2, q3) with
+                the wrist locked at (q4, q5, q6) = (0, pi/2, 0), eq. (26); or all
+                ``nq`` entries of the model. The rest of ``q`` (a floating base)
+                is taken from :meth:`neutral`.
+
+        Returns:
+            ``(nq,)`` array [rad] (a free flyer's entries in [m] and a unit quaternion).
+
+        Raises:
+            InvalidInputError: ``q`` has another length or non-finite entries.
+        """
+        arr = np.asarray(q, dtype=float).reshape(-1)
+        nq = self.model.nq
+        if arr.shape[0] == nq and nq != 6:
+            full = arr
+        elif arr.shape[0] in (3, 6):
+            arm = lock_wrist(arr) if arr.shape[0] == 3 else arr
+            full = self.neutral()
+            full[self.arm_q_slice] = arm
+        else:
+            raise InvalidInputError(
+                f"q must hold the 6 arm joint angles [rad] (or q1, q2, q3 with the wrist "
+                f"locked, or all {nq} entries of the model), got {arr.shape[0]} values"
+            )
+        if not np.all(np.isfinite(full)):
+            raise InvalidInputError(f"q must be finite, got {arr.tolist()}")
+        return full
+
+    def tip_positions(self, Q: ArrayLike) -> NDArray[np.float64]:
+        """Brush-tip positions (frame :data:`TIP_FRAME`) in the world frame.
+
+        The world frame is the platform frame: the fixed base, or the free
+        flyer at :meth:`neutral`.
+
+        Args:
+            Q: ``(n, 6)`` arm angles [rad], ``(n, 3)`` with the wrist locked
+                (eq. 26), or anything :meth:`full_q` takes per row; one
+                configuration may be given as a ``(6,)`` or ``(3,)`` vector.
+
+        Returns:
+            ``(n, 3)`` array [m].
+
+        Raises:
+            InvalidInputError: a row :meth:`full_q` rejects.
+        """
+        import pinocchio as pin
+
+        tip_id = self.model.getFrameId(TIP_FRAME)
+        rows = np.atleast_2d(np.asarray(Q, dtype=float))
+        out = np.empty((rows.shape[0], 3))
+        for i, row in enumerate(rows):
+            pin.framesForwardKinematics(self.model, self.data, self.full_q(row))
+            out[i] = self.data.oMf[tip_id].translation
+        return out
+
+    def geometry_placements(
+        self, q: ArrayLike, geometry_model: Any, geometry_data: Any = None
+    ) -> list[NDArray[np.float64]]:
+        """World placements of every object of a geometry model at ``q``.
+
+        Args:
+            q: a configuration as :meth:`full_q` takes it [rad].
+            geometry_model: :attr:`visual_model`, :attr:`collision_model` or
+                another ``pin.GeometryModel`` of this model.
+            geometry_data: its work space (``pin.GeometryData``), reused by
+                callers that ask often; a fresh one when omitted.
+
+        Returns:
+            One ``(4, 4)`` homogeneous transform [m] per geometry object, in
+            the order of ``geometry_model.geometryObjects``.
+
+        Raises:
+            InvalidInputError: a ``q`` :meth:`full_q` rejects.
+        """
+        import pinocchio as pin
+
+        full = self.full_q(q)
+        gdata = geometry_data if geometry_data is not None else pin.GeometryData(geometry_model)
+        pin.forwardKinematics(self.model, self.data, full)
+        pin.updateGeometryPlacements(self.model, self.data, geometry_model, gdata)
+        return [np.asarray(M.homogeneous) for M in gdata.oMg]
 
 
 def _models_from_text(urdf_text: str, root_joint: Any) -> tuple[Any, Any, Any]:
