@@ -176,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
         loads = None if traj is None else trajectory_loads(traj, lift=problem.to_full)
         write_outputs(args.out, problem, result, traj, report, loads)
     if args.html is not None:
-        from detumbler.viewer.viewer import write_plan_page
+        from detumbler.viewer.plan_page import write_plan_page
 
         write_plan_page(args.html, problem, result, traj, speed=args.html_speed)
     if args.json:

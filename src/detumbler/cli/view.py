@@ -94,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
         plan = plan_and_time(args)
 
     from detumbler.params import STOWED
+    from detumbler.viewer.plan_page import add_plan
     from detumbler.viewer.viewer import Viewer
 
     viewer = Viewer(live=not args.html)
@@ -101,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         start = [math.radians(x) for x in args.q] if args.q else list(STOWED)
         if plan is not None:
             problem, result, motion = plan
-            viewer.add_plan(problem, result, show_trees=args.show_trees)
+            add_plan(viewer, problem, result, show_trees=args.show_trees)
             print(f"plan: {result.status.value}, {len(result.path)} waypoints")
         if motion is not None:
             if plan is None:

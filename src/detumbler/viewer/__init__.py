@@ -1,5 +1,6 @@
 """Viewing: meshcat scenes, self-contained pages, trajectory files, screenshots.
 
-The scene modules (:mod:`~detumbler.viewer.viewer`, ``page``, ``scene``) import
-meshcat; importing this package or :mod:`~detumbler.viewer.motion` does not.
+The scene modules (:mod:`~detumbler.viewer.viewer`, ``plan_page``, ``page``,
+``scene``) import meshcat; importing this package or
+:mod:`~detumbler.viewer.motion` does not.
 """

@@ -33,7 +33,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -151,6 +151,28 @@ class JointMotion:
         """
         ts = np.atleast_1d(np.asarray(times, dtype=float))
         return np.stack([np.interp(ts, self.t, self.q[:, j]) for j in range(6)], axis=1)
+
+
+class TimedMotion(Protocol):
+    """A timed motion the viewer can play: a :class:`JointMotion`, a
+    :class:`detumbler.planning.trajectory.Trajectory` or any object like them.
+
+    ``sample(t)`` takes ``(m,)`` times [s] and returns ``(m, 6)`` or ``(m, 3)``
+    joint angles [rad] (three: q1, q2, q3 with the wrist locked, eq. 26), or a
+    tuple starting with them (``q, v, a``). Knot times ``t`` are optional: the
+    clock starts at ``t[0]`` when they exist, else at 0.
+    """
+
+    @property
+    def duration(self) -> float:
+        """Length of the motion [s]."""
+        ...
+
+    def sample(
+        self, t: NDArray[np.float64], /
+    ) -> NDArray[np.float64] | tuple[NDArray[np.float64], ...]:
+        """Joint angles (or ``(q, ...)``) at times ``t`` [s]."""
+        ...
 
 
 def _read_csv(text: str, source: str) -> JointMotion:
@@ -274,7 +296,7 @@ def save_motion(path: str | Path, motion: JointMotion) -> Path:
     return write_text(p, text, what="trajectory file")
 
 
-def time_span(trajectory: Any) -> tuple[float, float]:
+def time_span(trajectory: TimedMotion) -> tuple[float, float]:
     """Start time and duration [s] of a motion (a :class:`JointMotion` or a trajectory).
 
     A trajectory is any object with ``duration`` [s] and ``sample(t)``; its
@@ -298,7 +320,7 @@ def time_span(trajectory: Any) -> tuple[float, float]:
     return start, duration
 
 
-def sample_arm(trajectory: Any, ts: NDArray[np.float64]) -> NDArray[np.float64]:
+def sample_arm(trajectory: TimedMotion, ts: NDArray[np.float64]) -> NDArray[np.float64]:
     """Arm angles of a motion at times ``ts`` ``(m,)`` [s].
 
     ``trajectory.sample(t)`` may return the angles or a tuple starting with

@@ -10,7 +10,8 @@ The scene's top-level paths are its layers, each a switch in meshcat's
 "Scene" controls: ``robot``, ``start_pose`` and ``goal_pose`` (translucent
 ghosts), ``tip_path`` (the brush tip's path), ``obstacles``, ``trees``
 (Bi-FMT* tree edges between brush-tip positions) and ``samples`` (sampled
-states as brush-tip points).
+states as brush-tip points). :mod:`~detumbler.viewer.plan_page` fills them from
+a planning problem and the planner's result.
 
 Importing this module imports meshcat; ``import detumbler`` does not.
 """
@@ -21,9 +22,8 @@ import contextlib
 import io
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 import meshcat
 import meshcat.animation
@@ -34,9 +34,9 @@ from detumbler._checks import as_vector, positive
 from detumbler._output import check_writable, write_text
 from detumbler.errors import InvalidInputError
 from detumbler.model.collision import Obstacle, obstacle_placement
-from detumbler.model.robot import TIP_FRAME, Robot, load_robot
-from detumbler.params import STOWED, lock_wrist
-from detumbler.viewer.motion import densify, sample_arm, time_span
+from detumbler.model.robot import Robot, load_robot
+from detumbler.params import STOWED
+from detumbler.viewer.motion import TimedMotion, sample_arm, time_span
 from detumbler.viewer.page import SceneRecorder
 from detumbler.viewer.scene import (
     BACKGROUND,
@@ -100,10 +100,8 @@ class Viewer:
         import pinocchio as pin
 
         self.robot = robot if robot is not None else load_robot()
-        self._pin = pin
-        self._data = self.robot.model.createData()
+        # Reused by every placement update (one per animation frame).
         self._geom_data = pin.GeometryData(self.robot.visual_model)
-        self._tip_id = self.robot.model.getFrameId(TIP_FRAME)
         window = None
         if live:
             # meshcat prints the URL itself; the library leaves printing to the CLI.
@@ -147,7 +145,7 @@ class Viewer:
         for name in self._layers:
             self.vis[f"/{name}"].set_transform(self._scene_T)
 
-    def _layer(self, name: str, clear: bool = False) -> Any:
+    def _layer(self, name: str, clear: bool = False) -> meshcat.Visualizer:
         """The top-level node of layer ``name``, placed in the camera's frame."""
         node = self.vis[f"/{name}"]
         if clear:
@@ -180,50 +178,9 @@ class Viewer:
 
     # -- configurations -----------------------------------------------------
 
-    def _arm_q(self, q: ArrayLike) -> NDArray[np.float64]:
-        """Full ``q`` ``(nq,)`` from six arm angles, three (wrist locked, eq. 26) or ``nq``."""
-        arr = np.asarray(q, dtype=float).reshape(-1)
-        nq = self.robot.model.nq
-        if arr.shape[0] == nq and nq != 6:
-            full = arr
-        elif arr.shape[0] in (3, 6):
-            arm = lock_wrist(arr) if arr.shape[0] == 3 else arr
-            full = self.robot.neutral()
-            full[self.robot.arm_q_slice] = arm
-        else:
-            raise InvalidInputError(
-                f"q must hold the 6 arm joint angles [rad] (or q1, q2, q3 with the wrist "
-                f"locked, or all {nq} entries of the model), got {arr.shape[0]} values"
-            )
-        if not np.all(np.isfinite(full)):
-            raise InvalidInputError(f"q must be finite, got {arr.tolist()}")
-        return full
-
-    def _placements(self, q: NDArray[np.float64]) -> list[NDArray[np.float64]]:
-        """Homogeneous transforms ``(4, 4)`` of every visual geometry at ``q``."""
-        pin = self._pin
-        pin.forwardKinematics(self.robot.model, self._data, q)
-        pin.updateGeometryPlacements(
-            self.robot.model, self._data, self.robot.visual_model, self._geom_data
-        )
-        return [np.asarray(M.homogeneous) for M in self._geom_data.oMg]
-
-    def tip_positions(self, Q: ArrayLike) -> NDArray[np.float64]:
-        """Brush-tip positions in the platform frame for configurations ``Q``.
-
-        Args:
-            Q: ``(n, 6)`` arm angles [rad] (or ``(n, 3)``, wrist locked, eq. 26).
-
-        Returns:
-            ``(n, 3)`` array [m].
-        """
-        pin = self._pin
-        rows = np.atleast_2d(np.asarray(Q, dtype=float))
-        out = np.empty((rows.shape[0], 3))
-        for i, row in enumerate(rows):
-            pin.framesForwardKinematics(self.robot.model, self._data, self._arm_q(row))
-            out[i] = self._data.oMf[self._tip_id].translation
-        return out
+    def _placements(self, q: ArrayLike) -> list[NDArray[np.float64]]:
+        """Homogeneous transforms ``(4, 4)`` [m] of every visual geometry at ``q`` [rad]."""
+        return self.robot.geometry_placements(q, self.robot.visual_model, self._geom_data)
 
     def show(self, q: ArrayLike) -> None:
         """Put the robot at ``q``: six arm angles [rad] (three: wrist locked, eq. 26).
@@ -231,7 +188,7 @@ class Viewer:
         Raises:
             InvalidInputError: wrong length or non-finite entries.
         """
-        oMg = self._placements(self._arm_q(q))
+        oMg = self._placements(q)
         for path, gid in self._moving:
             self.vis[path].set_transform(oMg[gid])
 
@@ -239,7 +196,7 @@ class Viewer:
 
     def add_ghost(self, layer: str, q: ArrayLike, rgba: RGBA) -> None:
         """Draw the arm at ``q`` [rad] as a translucent copy under top-level ``layer``."""
-        oMg = self._placements(self._arm_q(q))
+        oMg = self._placements(q)
         for path, gid in self._load_robot(layer, rgba):
             self.vis[path].set_transform(oMg[gid])
 
@@ -262,7 +219,7 @@ class Viewer:
         Returns:
             The tip positions, ``(n, 3)`` [m].
         """
-        tips = self.tip_positions(Q)
+        tips = self.robot.tip_positions(Q)
         self._layer("tip_path").set_object(polyline(tips, TIP_PATH_COLOUR))
         return tips
 
@@ -270,7 +227,7 @@ class Viewer:
         self,
         samples: ArrayLike,
         parents: ArrayLike,
-        to_full: Any = None,
+        to_full: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
         visible: bool = False,
     ) -> int:
         """Draw planner trees as segments between brush-tip positions.
@@ -297,7 +254,7 @@ class Viewer:
             )
         if np.any(P >= X.shape[0]) or np.any(P < -1):
             raise InvalidInputError(f"parent indices must lie in -1..{X.shape[0] - 1}")
-        tips = self.tip_positions(X if to_full is None else to_full(X))
+        tips = self.robot.tip_positions(X if to_full is None else to_full(X))
         layer = self._layer("trees", clear=True)
         count = 0
         for k, row in enumerate(P):
@@ -310,55 +267,33 @@ class Viewer:
         layer.set_property("visible", bool(visible))
         return count
 
-    def add_samples(self, samples: ArrayLike, to_full: Any = None, visible: bool = False) -> None:
-        """Draw sampled states ``(n, d)`` [rad] as points at their brush-tip positions."""
+    def add_samples(
+        self,
+        samples: ArrayLike,
+        to_full: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+        visible: bool = False,
+    ) -> None:
+        """Draw sampled states ``(n, d)`` [rad] as points at their brush-tip positions.
+
+        ``to_full`` and ``visible`` as for :meth:`add_trees`.
+        """
         X = np.atleast_2d(np.asarray(samples, dtype=float))
-        tips = self.tip_positions(X if to_full is None else to_full(X))
+        tips = self.robot.tip_positions(X if to_full is None else to_full(X))
         layer = self._layer("samples")
         layer.set_object(points(tips, SAMPLE_COLOUR))
         layer.set_property("visible", bool(visible))
 
-    def add_plan(self, problem: Any, result: Any = None, show_trees: bool = False) -> None:
-        """Draw a planning problem and, if given, the planner's result.
-
-        Puts the robot at the start; :meth:`play` a trajectory afterwards to animate it.
-
-        Args:
-            problem: ``start``, ``goal`` and ``to_full`` (planning space to six
-                arm angles), and ``obstacles`` if it has any (a
-                :class:`detumbler.planning.problem.DeploymentProblem`).
-            result: a :class:`detumbler.protocol.PlanResult` or ``None``: its
-                ``path`` ``(k, d)`` becomes the tip path, ``extra["samples"]``
-                ``(n, d)`` and ``extra["parents"]`` ``(trees, n)`` the
-                ``samples`` and ``trees`` layers.
-            show_trees: whether the tree and sample layers start switched on.
-        """
-        to_full = problem.to_full
-        start = to_full(np.asarray(problem.start, dtype=float))[0]
-        goal = to_full(np.asarray(problem.goal, dtype=float))[0]
-        self.add_start_goal(start, goal)
-        self.add_obstacles(tuple(getattr(problem, "obstacles", ())))
-        self.show(start)
-        extra = getattr(result, "extra", None) or {}
-        if "samples" in extra:
-            samples = np.asarray(extra["samples"], dtype=float)
-            self.add_samples(samples, to_full, visible=show_trees)
-            if "parents" in extra:
-                self.add_trees(samples, extra["parents"], to_full, visible=show_trees)
-        waypoints = np.asarray(getattr(result, "path", np.zeros((0, 6))), dtype=float)
-        if waypoints.size:
-            self.add_tip_path(densify(to_full(waypoints)))
-
     # -- animation ------------------------------------------------------------
 
-    def play(self, trajectory: Any, speed: float = 10.0, fps: float = 30.0) -> float:
+    def play(self, trajectory: TimedMotion, speed: float = 10.0, fps: float = 30.0) -> float:
         """Animate a motion ``speed`` times faster than real time and draw the tip's path.
 
         Args:
             trajectory: a :class:`~detumbler.viewer.motion.JointMotion`, or any object
                 with ``duration`` [s] and ``sample(t)`` returning joint angles
                 (or a tuple starting with them) for an array of times (a
-                :class:`detumbler.planning.trajectory.Trajectory`); 3 angles per row
+                :class:`detumbler.planning.trajectory.Trajectory`; see
+                :class:`~detumbler.viewer.motion.TimedMotion`); 3 angles per row
                 are (q1, q2, q3) with the wrist locked, eq. (26).
             speed: speed-up over real time (> 0): the page shows
                 ``duration / speed`` seconds.
@@ -385,7 +320,7 @@ class Viewer:
         Q = sample_arm(trajectory, ts)
         anim = meshcat.animation.Animation(default_framerate=fps)
         for k, q in enumerate(Q):
-            oMg = self._placements(self._arm_q(q))
+            oMg = self._placements(q)
             frame = anim.at_frame(self.vis, k)
             for path, gid in self._moving:
                 frame[path].set_transform(oMg[gid])
@@ -436,44 +371,3 @@ class Viewer:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def write_plan_page(
-    path: str | Path,
-    problem: Any,
-    result: Any = None,
-    trajectory: Any = None,
-    speed: float = 20.0,
-    robot: Robot | None = None,
-    show_trees: bool = False,
-) -> Path:
-    """Write the self-contained page of a planned deployment (``detumbler plan --html``).
-
-    Args:
-        path: the HTML file to write.
-        problem: the planning problem: ``start``, ``goal`` and ``to_full``
-            (planning space to six arm angles); ``obstacles`` if it has any
-            (a :class:`detumbler.planning.problem.DeploymentProblem`).
-        result: the planner's result; its ``extra["samples"]`` ``(n, d)`` and
-            ``extra["parents"]`` ``(trees, n)`` become the ``samples`` and
-            ``trees`` layers, and ``path`` ``(k, d)`` is drawn when there is
-            no ``trajectory``.
-        trajectory: the timed motion to animate (see :meth:`Viewer.play`).
-        speed: animation speed-up over real time (> 0).
-        robot: the robot (default: loaded).
-        show_trees: whether the tree and sample layers start switched on.
-
-    Returns:
-        The path written.
-
-    Raises:
-        InvalidInputError: ``speed`` not > 0, an unwritable ``path`` (checked
-            before any work), or inputs of the wrong shape.
-    """
-    positive("speed", speed)
-    check_writable(path, "HTML page")
-    viewer = Viewer(robot)
-    viewer.add_plan(problem, result, show_trees=show_trees)
-    if trajectory is not None:
-        viewer.play(trajectory, speed=speed)
-    return viewer.save_html(path)

@@ -1,0 +1,111 @@
+"""The page of a planned deployment: a problem and the planner's result on a :class:`Viewer`.
+
+:func:`add_plan` reads a :class:`~detumbler.planning.problem.DeploymentProblem`
+and a :class:`~detumbler.protocol.PlanResult` and draws them through the
+viewer's layer methods; :func:`write_plan_page` builds the whole page
+(``detumbler plan --html``).
+
+Importing this module imports meshcat (through :mod:`~detumbler.viewer.viewer`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from detumbler._checks import positive
+from detumbler._output import check_writable
+from detumbler.model.robot import Robot
+from detumbler.viewer.motion import TimedMotion, densify
+from detumbler.viewer.viewer import Viewer
+
+if TYPE_CHECKING:
+    # Annotations only: the planning modules load numba and scipy.
+    from detumbler.planning.problem import DeploymentProblem
+    from detumbler.protocol import PlanResult
+
+
+def add_plan(
+    viewer: Viewer,
+    problem: DeploymentProblem,
+    result: PlanResult | None = None,
+    show_trees: bool = False,
+) -> None:
+    """Draw a planning problem and, if given, the planner's result onto ``viewer``.
+
+    Puts the robot at the start; :meth:`Viewer.play` a trajectory afterwards to animate it.
+
+    Args:
+        viewer: the scene to draw on.
+        problem: ``start``, ``goal`` and ``to_full`` (planning space to six
+            arm angles), and ``obstacles`` if it has any (a
+            :class:`detumbler.planning.problem.DeploymentProblem`).
+        result: a :class:`detumbler.protocol.PlanResult` or ``None``: its
+            ``path`` ``(k, d)`` becomes the tip path, ``extra["samples"]``
+            ``(n, d)`` and ``extra["parents"]`` ``(trees, n)`` the
+            ``samples`` and ``trees`` layers.
+        show_trees: whether the tree and sample layers start switched on.
+
+    Raises:
+        InvalidInputError: inputs of the wrong shape (samples and parents that
+            do not fit together, say).
+    """
+    to_full = problem.to_full
+    start = to_full(np.asarray(problem.start, dtype=float))[0]
+    goal = to_full(np.asarray(problem.goal, dtype=float))[0]
+    viewer.add_start_goal(start, goal)
+    viewer.add_obstacles(tuple(getattr(problem, "obstacles", ())))
+    viewer.show(start)
+    extra = getattr(result, "extra", None) or {}
+    if "samples" in extra:
+        samples = np.asarray(extra["samples"], dtype=float)
+        viewer.add_samples(samples, to_full, visible=show_trees)
+        if "parents" in extra:
+            viewer.add_trees(samples, extra["parents"], to_full, visible=show_trees)
+    waypoints = np.asarray(getattr(result, "path", np.zeros((0, 6))), dtype=float)
+    if waypoints.size:
+        viewer.add_tip_path(densify(to_full(waypoints)))
+
+
+def write_plan_page(
+    path: str | Path,
+    problem: DeploymentProblem,
+    result: PlanResult | None = None,
+    trajectory: TimedMotion | None = None,
+    speed: float = 20.0,
+    robot: Robot | None = None,
+    show_trees: bool = False,
+) -> Path:
+    """Write the self-contained page of a planned deployment (``detumbler plan --html``).
+
+    Args:
+        path: the HTML file to write.
+        problem: the planning problem: ``start``, ``goal`` and ``to_full``
+            (planning space to six arm angles); ``obstacles`` if it has any
+            (a :class:`detumbler.planning.problem.DeploymentProblem`).
+        result: the planner's result; its ``extra["samples"]`` ``(n, d)`` and
+            ``extra["parents"]`` ``(trees, n)`` become the ``samples`` and
+            ``trees`` layers, and ``path`` ``(k, d)`` is drawn when there is
+            no ``trajectory``.
+        trajectory: the timed motion to animate (a
+            :class:`detumbler.planning.trajectory.Trajectory`, see :meth:`Viewer.play`).
+        speed: animation speed-up over real time (> 0).
+        robot: the robot (default: loaded).
+        show_trees: whether the tree and sample layers start switched on.
+
+    Returns:
+        The path written.
+
+    Raises:
+        InvalidInputError: ``speed`` not > 0, an unwritable ``path`` (checked
+            before any work), or inputs of the wrong shape.
+    """
+    positive("speed", speed)
+    check_writable(path, "HTML page")
+    viewer = Viewer(robot)
+    add_plan(viewer, problem, result, show_trees=show_trees)
+    if trajectory is not None:
+        viewer.play(trajectory, speed=speed)
+    return viewer.save_html(path)
