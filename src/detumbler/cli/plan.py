@@ -11,9 +11,16 @@ import argparse
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from detumbler.errors import InvalidInputError, PlanningError
+
+if TYPE_CHECKING:
+    # Annotations only: the planning modules load numba and scipy, which the
+    # CLI imports when a command runs, not when it builds its parser.
+    from detumbler.planning.problem import DeploymentProblem
+    from detumbler.planning.trajectory import Trajectory
+    from detumbler.protocol import PlanResult
 
 #: Planners run natively; other names go to OMPL through ``detumbler_ompl.solve``.
 NATIVE = ("BiFMTstar", "FMTstar")
@@ -30,7 +37,7 @@ OMPL = (
 )
 
 
-def add_parser(subparsers: Any) -> None:
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``plan`` on the top-level parser's subparsers."""
     p = subparsers.add_parser(
         "plan",
@@ -56,8 +63,12 @@ def add_parser(subparsers: Any) -> None:
     p.set_defaults(run=run)
 
 
-def add_planning_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the options that set up, run and time the planner (``plan`` and ``view``)."""
+def add_planning_arguments(p: argparse._ActionsContainer) -> None:
+    """Add the options that set up, run and time the planner (``plan`` and ``view``).
+
+    Args:
+        p: a parser, or an argument group of one (``view`` groups them).
+    """
     p.add_argument("--samples", type=int, default=1000, help="valid samples N (default 1000)")
     p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
     p.add_argument("--eta", type=float, default=None, help="radius coefficient of eq. (20)")
@@ -75,7 +86,7 @@ def add_planning_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--waypoints", type=int, default=10, help="intermediate waypoints N, eq. (23)")
 
 
-def solve(args: argparse.Namespace, problem: Any) -> Any:
+def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
     """Run the planner named by ``args.planner``; returns a ``PlanResult``."""
     import time
 
@@ -109,7 +120,9 @@ def solve(args: argparse.Namespace, problem: Any) -> Any:
     )
 
 
-def plan_and_time(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+def plan_and_time(
+    args: argparse.Namespace,
+) -> tuple[DeploymentProblem, PlanResult, Trajectory | None]:
     """Plan with the options of :func:`add_planning_arguments`, then time the path.
 
     Returns:
@@ -186,7 +199,7 @@ def run(args: argparse.Namespace) -> int:
     return 0 if result.solved else 1
 
 
-def _dense(traj: Any, per_step: int = 20) -> dict[str, list[Any]]:
+def _dense(traj: Trajectory, per_step: int = 20) -> dict[str, list[Any]]:
     t = traj.grid(per_step)
     q, v, a = traj.sample(t)
     return {"t": t.tolist(), "q": q.tolist(), "v": v.tolist(), "a": a.tolist()}

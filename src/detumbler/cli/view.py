@@ -14,12 +14,11 @@ from __future__ import annotations
 import argparse
 import math
 import threading
-from typing import Any
 
 from detumbler.cli.plan import add_planning_arguments
 
 
-def add_parser(subparsers: Any) -> None:
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``view`` and its options."""
     p = subparsers.add_parser(
         "view",
@@ -77,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     from detumbler._checks import positive
     from detumbler._output import check_writable
     from detumbler.errors import InvalidInputError
-    from detumbler.viewer.motion import load_motion
+    from detumbler.viewer.motion import JointMotion, TimedMotion, load_motion
 
     # Check every input before the slow work, so nothing is written half-way.
     positive("--speed", args.speed)
@@ -86,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         check_writable(args.html, "HTML page")
     if args.plan and args.trajectory:
         raise InvalidInputError("give --trajectory FILE or --plan, not both")
-    motion = load_motion(args.trajectory) if args.trajectory else None
+    motion: TimedMotion | None = load_motion(args.trajectory) if args.trajectory else None
     plan = None
     if args.plan:
         from detumbler.cli.plan import plan_and_time
@@ -105,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
             add_plan(viewer, problem, result, show_trees=args.show_trees)
             print(f"plan: {result.status.value}, {len(result.path)} waypoints")
         if motion is not None:
-            if plan is None:
+            if isinstance(motion, JointMotion):  # a file's; a plan drew its start and goal
                 viewer.add_start_goal(motion.q[0], motion.q[-1])
             seconds = viewer.play(motion, speed=args.speed, fps=args.fps)
             print(

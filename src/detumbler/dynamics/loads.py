@@ -23,13 +23,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from detumbler.errors import InvalidInputError
 from detumbler.planning.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from detumbler.model.robot import Robot
 
 Lift = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
@@ -75,8 +78,8 @@ def trajectory_loads(
     *,
     lift: Lift | None = None,
     times: ArrayLike | None = None,
-    fixed_robot: Any = None,
-    floating_robot: Any = None,
+    fixed_robot: Robot | None = None,
+    floating_robot: Robot | None = None,
 ) -> Loads:
     """Torques and platform loads along ``traj``.
 
@@ -86,11 +89,15 @@ def trajectory_loads(
             ``DeploymentProblem.to_full`` (the first ``d`` joints move, the
             rest are held); not needed when ``d = 6``.
         times: sample times [s]; default 20 per step.
-        fixed_robot: ``load_robot("fixed")`` (loaded when omitted).
-        floating_robot: ``load_robot("floating")`` (loaded when omitted).
+        fixed_robot: the fixed-base :class:`~detumbler.model.robot.Robot`
+            (``load_robot("fixed")`` when omitted).
+        floating_robot: the free-flyer one (``load_robot("floating")`` when omitted).
 
     Returns:
         :class:`Loads`.
+
+    Raises:
+        InvalidInputError: a trajectory of fewer than six joints without ``lift``.
     """
     import pinocchio as pin
 
