@@ -12,7 +12,8 @@ def test_core_import_does_not_touch_ompl_or_meshcat() -> None:
         "import detumbler.model.robot, detumbler.model.collision;"
         "import detumbler.viewer.motion, detumbler.cli.main, detumbler.cli.view;"
         "detumbler.cli.main.build_parser();"
-        "bad = [m for m in ('ompl', 'meshcat', 'detumbler.viewer.viewer', 'detumbler.viewer.plan_page') if m in sys.modules];"
+        "heavy = ('ompl', 'meshcat', 'detumbler.viewer.viewer', 'detumbler.viewer.plan_page');"
+        "bad = [m for m in heavy if m in sys.modules];"
         "assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
