@@ -1,0 +1,59 @@
+"""The READMEs' code blocks run as written (in a fresh folder, in order).
+
+A block preceded by ``<!-- not run by tests/test_readme.py: REASON -->`` is
+skipped (the install commands, which ``.ci/run`` itself runs). In bash blocks
+``.venv/bin/`` means the interpreter's own folder, so the commands use the
+environment the tests run in. Python blocks of one README share a namespace,
+like a notebook.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+READMES = ("README.md", "plugins/detumbler_ompl/README.md")
+SKIP = "<!-- not run by tests/test_readme.py:"
+BLOCK = re.compile(r"(?P<before>[^\n]*)\n```(?P<lang>bash|python)\n(?P<code>.*?)\n```", re.S)
+
+
+def blocks(readme: str) -> list[tuple[str, str]]:
+    """``(language, code)`` of every block of ``readme`` that the tests run."""
+    text = (ROOT / readme).read_text()
+    return [
+        (m["lang"], m["code"]) for m in BLOCK.finditer(text) if not m["before"].startswith(SKIP)
+    ]
+
+
+def test_the_readmes_have_runnable_blocks() -> None:
+    langs = [lang for readme in READMES for lang, _ in blocks(readme)]
+    assert langs.count("python") >= 4 and langs.count("bash") >= 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("readme", READMES)
+def test_readme_blocks_run_as_written(
+    readme: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    bindir = str(Path(sys.executable).parent) + os.sep
+    namespace: dict[str, object] = {"__name__": "__readme__"}
+    for lang, code in blocks(readme):
+        if lang == "bash":
+            script = code.replace(".venv/bin/", bindir)
+            done = subprocess.run(
+                ["bash", "-euo", "pipefail", "-c", script],
+                capture_output=True,
+                text=True,
+                timeout=300,
+                check=False,
+            )
+            assert done.returncode == 0, f"{readme} block failed:\n{code}\n{done.stderr[-3000:]}"
+        else:
+            exec(compile(code, f"{readme} block", "exec"), namespace)  # noqa: S102
