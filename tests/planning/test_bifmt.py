@@ -133,7 +133,8 @@ def test_obstacle_blocking_the_straight_segment(heuristic: bool) -> None:
 def test_heuristic_expands_fewer_nodes(paper: DeploymentProblem, cls: type[BiFMTStar]) -> None:
     """A*-ordered open sets reach the answer after fewer expansions and edge
     checks, on the paper query and around an obstacle (measured at seed 0:
-    BiFMTStar 13 vs 225 and 452 vs 2983 expansions), at no higher cost there."""
+    BiFMTStar 13 vs 225 and 452 vs 2983 expansions), at no higher cost there.
+    """
     for problem, n in ((paper, 1000), (ball_problem(), 1500)):
         on = cls(samples=n, seed=0, heuristic=True).plan(problem)
         off = cls(samples=n, seed=0, heuristic=False).plan(problem)
@@ -232,7 +233,8 @@ def test_settings_are_validated_properties() -> None:
 )
 def test_random_valid_queries(q: list[float], seed: int) -> None:
     """Random queries in the paper's set: solved, valid, between the straight
-    line and 1.25 x it (the set is convex, so the straight line is optimal)."""
+    line and 1.25 x it (the set is convex, so the straight line is optimal).
+    """
     pi = math.pi
 
     def point(u: list[float]) -> np.ndarray:
@@ -250,7 +252,8 @@ def test_random_valid_queries(q: list[float], seed: int) -> None:
 
 def test_six_dof_collision_problem() -> None:
     """The free-wrist problem with coal collision validity (few samples: ~1 % of
-    the 6-D box is collision-free, so sampling draws ~100 states per sample)."""
+    the 6-D box is collision-free, so sampling draws ~100 states per sample).
+    """
     problem = DeploymentProblem.paper(validity="collision", wrist="free")
     r = BiFMTStar(samples=60, seed=0).plan(problem)
     assert r.solved and r.path.shape[1] == 6

@@ -120,7 +120,9 @@ def run_experiment(
 
     Args:
         name: an experiment of :data:`experiments.EXPERIMENTS`.
-        runs, time_limit, samples: override the experiment's defaults.
+        runs: runs per planner and query (default: the experiment's).
+        time_limit: per run [s] (default: the experiment's).
+        samples: sample count N of the FMT family (default: the experiment's).
         out: output directory; ``out/NAME/`` receives the files.
         jobs: worker processes at a time.
         quick: the experiment's quick settings (for tests).
@@ -268,8 +270,12 @@ def _planner_configs(planners: Sequence[str] | None) -> list[tuple[str, str, dic
 
 
 def _side_file(spec: dict[str, Any]) -> dict[str, Any]:
-    """The worker's JSON beside its OMPL log: per-run ``[seconds, cost]`` and whether
-    the planner reported them (``reports_progress``)."""
+    """The worker's JSON beside its OMPL log.
+
+    Returns:
+        ``{"runs": [[seconds, cost], ...], "reports_progress": bool}``: per-run
+        solution time and cost, and whether the planner reported them.
+    """
     path = Path(spec["log"] + ".json")
     return json.loads(path.read_text()) if path.exists() else {"runs": []}
 

@@ -1,0 +1,1 @@
+"""The ``detumbler`` command line: one module per subcommand (see :mod:`detumbler.cli.main`)."""

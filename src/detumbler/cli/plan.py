@@ -28,8 +28,12 @@ NATIVE = ("BiFMTstar", "FMTstar")
 
 
 def planner_names() -> tuple[str, ...]:
-    """Every name ``--planner`` accepts: OMPL's planners and the ``detumbler.planners``
-    entry points (ours and any installed package's), from the plugin registry."""
+    """Every name ``--planner`` accepts, from the plugin registry.
+
+    Returns:
+        OMPL's planners, then the ``detumbler.planners`` entry points (ours and
+        any installed package's).
+    """
     from detumbler_ompl.registry import available_planners
 
     return available_planners()

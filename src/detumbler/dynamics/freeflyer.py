@@ -34,8 +34,10 @@ def momentum(model: Any, data: Any, q: ArrayLike, v: ArrayLike) -> Array:
     """Total momentum of the robot about the world origin.
 
     Args:
-        model: floating ``pin.Model``; data: its ``pin.Data``.
-        q: configuration ``(13,)``; v: velocity ``(12,)``.
+        model: floating ``pin.Model``.
+        data: its ``pin.Data``.
+        q: configuration ``(13,)``.
+        v: velocity ``(12,)``.
 
     Returns:
         ``(6,)`` array ``[p; L_O]``: linear momentum [kg m/s] and angular
@@ -58,7 +60,8 @@ def zero_momentum_velocity(model: Any, data: Any, q: ArrayLike, v_arm: ArrayLike
     momentum matrix (Pinocchio's ``ccrba``).
 
     Args:
-        model: floating ``pin.Model``; data: its ``pin.Data``.
+        model: floating ``pin.Model``.
+        data: its ``pin.Data``.
         q: configuration ``(13,)``.
         v_arm: joint velocities ``(nv - 6,)`` [rad/s].
 

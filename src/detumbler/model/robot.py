@@ -176,7 +176,6 @@ class Robot:
 
 def _models_from_text(urdf_text: str, root_joint: Any) -> tuple[Any, Any, Any]:
     """Build (model, collision_model, visual_model) from URDF text."""
-
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "robot.urdf")
         Path(path).write_text(urdf_text)

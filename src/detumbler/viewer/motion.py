@@ -154,8 +154,10 @@ class JointMotion:
 
 
 class TimedMotion(Protocol):
-    """A timed motion the viewer can play: a :class:`JointMotion`, a
-    :class:`detumbler.planning.trajectory.Trajectory` or any object like them.
+    """A timed motion the viewer can play.
+
+    A :class:`JointMotion`, a :class:`detumbler.planning.trajectory.Trajectory`
+    or any object like them.
 
     ``sample(t)`` takes ``(m,)`` times [s] and returns ``(m, 6)`` or ``(m, 3)``
     joint angles [rad] (three: q1, q2, q3 with the wrist locked, eq. 26), or a

@@ -61,7 +61,7 @@ def phong(rgba: Sequence[float]) -> Any:
 
 
 def shape_geometry(shape: Any, name: str = "shape") -> Any:
-    """meshcat geometry of a coal primitive (``Box``, ``Cylinder``, ``Sphere``, ``Capsule``).
+    """Meshcat geometry of a coal primitive (``Box``, ``Cylinder``, ``Sphere``, ``Capsule``).
 
     Raises:
         InvalidInputError: another coal type; the message lists the valid ones.
@@ -80,7 +80,7 @@ def shape_geometry(shape: Any, name: str = "shape") -> Any:
 
 
 def obstacle_geometry(obstacle: Obstacle) -> Any:
-    """meshcat geometry of a :mod:`detumbler.model.collision` obstacle (in its own frame).
+    """Meshcat geometry of a :mod:`detumbler.model.collision` obstacle (in its own frame).
 
     Raises:
         InvalidInputError: not a ``Box``, ``Sphere`` or ``Cylinder``.
@@ -103,7 +103,7 @@ def polyline(points: NDArray[np.float64], rgba: Sequence[float]) -> Any:
 
 
 def segments(starts: NDArray[np.float64], ends: NDArray[np.float64], rgba: Sequence[float]) -> Any:
-    """meshcat line segments ``starts[i] -> ends[i]``, both ``(m, 3)`` [m]."""
+    """Meshcat line segments ``starts[i] -> ends[i]``, both ``(m, 3)`` [m]."""
     pts = np.empty((2 * starts.shape[0], 3), dtype=np.float32)
     pts[0::2] = starts
     pts[1::2] = ends
@@ -115,7 +115,7 @@ def segments(starts: NDArray[np.float64], ends: NDArray[np.float64], rgba: Seque
 
 
 def points(xyz: NDArray[np.float64], rgba: Sequence[float], size: float = 0.04) -> Any:
-    """meshcat points at ``xyz`` ``(n, 3)`` [m], ``size`` [m] across."""
+    """Meshcat points at ``xyz`` ``(n, 3)`` [m], ``size`` [m] across."""
     colours = np.broadcast_to(np.asarray(rgba[:3], dtype=np.float32), xyz.shape)
     geometry = mg.PointsGeometry(
         np.ascontiguousarray(xyz.T, dtype=np.float32), np.ascontiguousarray(colours.T)

@@ -1,5 +1,6 @@
 """Fixtures of the OMPL plugin tests: a toy problem with a blocked straight segment
-and an ``og.SimpleSetup`` around it."""
+and an ``og.SimpleSetup`` around it.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ from numpy.typing import NDArray
 
 class DiscProblem:
     """[-1, 1]^d minus a ball of radius ``r`` at the origin; start and goal on
-    either side, so the straight segment is blocked."""
+    either side, so the straight segment is blocked.
+    """
 
     def __init__(self, d: int = 2, r: float = 0.3) -> None:
         self.lower = -np.ones(d)
