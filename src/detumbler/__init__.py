@@ -29,10 +29,17 @@ if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on firs
     from detumbler.model.collision import Box, CollisionChecker, Cylinder, Sphere
     from detumbler.model.dh import DHChain, DHRow
     from detumbler.model.robot import Robot, load_robot
+    from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
     from detumbler.planning.bifmt import BiFMTStar, FMTStar
     from detumbler.planning.objectives import JacobianTrace, PathLength
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.planning.trajectory import Trajectory, time_path
+    from detumbler.planning.validity import (
+        AnalyticValidity,
+        CollisionValidity,
+        CustomValidity,
+        Validity,
+    )
     from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
     from detumbler.viewer.motion import JointMotion, load_motion, save_motion
     from detumbler.viewer.viewer import Viewer
@@ -63,6 +70,13 @@ _EXPORTS = {
     "simulate": "detumbler.dynamics.simulation",
     "SimulationResult": "detumbler.dynamics.simulation",
     "DeploymentProblem": "detumbler.planning.problem",
+    "PAPER_GOAL": "detumbler.params",
+    "PAPER_START": "detumbler.params",
+    "lock_wrist": "detumbler.params",
+    "CustomValidity": "detumbler.planning.validity",
+    "CollisionValidity": "detumbler.planning.validity",
+    "AnalyticValidity": "detumbler.planning.validity",
+    "Validity": "detumbler.planning.validity",
     "Box": "detumbler.model.collision",
     "Sphere": "detumbler.model.collision",
     "Cylinder": "detumbler.model.collision",
@@ -81,11 +95,14 @@ _EXPORTS = {
 }
 
 __all__ = [
+    "AnalyticValidity",
     "BenchmarkError",
     "BiFMTStar",
     "Box",
     "BrowserError",
     "CollisionChecker",
+    "CollisionValidity",
+    "CustomValidity",
     "Cylinder",
     "DHChain",
     "DHRow",
@@ -100,6 +117,8 @@ __all__ = [
     "JointMotion",
     "LagrangianArm",
     "ModelError",
+    "PAPER_GOAL",
+    "PAPER_START",
     "PathLength",
     "PlanResult",
     "PlanStats",
@@ -112,9 +131,11 @@ __all__ = [
     "Sphere",
     "Trajectory",
     "TrajectoryError",
+    "Validity",
     "Viewer",
     "load_motion",
     "load_robot",
+    "lock_wrist",
     "save_motion",
     "simulate",
     "time_path",
