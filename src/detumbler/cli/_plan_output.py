@@ -13,18 +13,27 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from detumbler.dynamics.loads import Loads
+    from detumbler.planning.problem import DeploymentProblem
+    from detumbler.planning.trajectory import Trajectory
+    from detumbler.protocol import PlanResult
 
 
 def write_outputs(
     out: Path,
-    problem: Any,
-    result: Any,
-    traj: Any,
+    problem: DeploymentProblem,
+    result: PlanResult,
+    traj: Trajectory | None,
     report: dict[str, Any],
-    loads: Any = None,
+    loads: Loads | None = None,
 ) -> list[Path]:
     """Write plan.json, path.csv/png (fig. 11), trajectory.csv/png (fig. 12), torques.csv/png.
 
@@ -70,7 +79,7 @@ def _csv(header: list[str], rows: np.ndarray) -> bytes:
     return buf.getvalue().encode()
 
 
-def _png(fig: Any) -> bytes:
+def _png(fig: Figure) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     import matplotlib.pyplot as plt
@@ -79,7 +88,7 @@ def _png(fig: Any) -> bytes:
     return buf.getvalue()
 
 
-def _figure_path(problem: Any, result: Any) -> bytes:
+def _figure_path(problem: DeploymentProblem, result: PlanResult) -> bytes:
     """Path in (q1, q2, q3) with the valid region (paper fig. 11).
 
     Left: the path in 3-D between the boundary planes q2 + q3 = 0 and pi of
@@ -124,7 +133,13 @@ def _figure_path(problem: Any, result: Any) -> bytes:
     return _png(fig)
 
 
-def _figure_trajectory(traj: Any, t: Any, q: Any, v: Any, a: Any) -> bytes:
+def _figure_trajectory(
+    traj: Trajectory,
+    t: NDArray[np.float64],
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    a: NDArray[np.float64],
+) -> bytes:
     """Joint angle, speed and acceleration against time (paper fig. 12), degrees."""
     import matplotlib
 
@@ -146,7 +161,7 @@ def _figure_trajectory(traj: Any, t: Any, q: Any, v: Any, a: Any) -> bytes:
     return _png(fig)
 
 
-def _figure_torques(loads: Any) -> bytes:
+def _figure_torques(loads: Loads) -> bytes:
     """Joint torques (fixed and free-floating platform) and the platform reaction."""
     import matplotlib
 

@@ -19,9 +19,14 @@ import io
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from detumbler.dynamics.simulation import SimulationResult
 
 from detumbler.errors import InvalidInputError
 
@@ -51,7 +56,7 @@ def _samples(text: str) -> int:
     return value
 
 
-def add_parser(subparsers: Any) -> None:
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``simulate`` with the ``detumbler`` command line."""
     p = subparsers.add_parser(
         "simulate",
@@ -184,10 +189,10 @@ def _write_all(out: Path, files: dict[str, bytes]) -> None:
         raise InvalidInputError(f"--out {out}: cannot write: {exc.strerror or exc}") from exc
 
 
-def _csv(res: Any) -> bytes:
+def _csv(res: SimulationResult) -> bytes:
     cols = ["t_s"] + [f"q{j}_rad" for j in range(1, 7)] + [f"v{j}_rad_s" for j in range(1, 7)]
     parts = [res.t[:, None], res.q, res.v]
-    if res.base_q is not None:
+    if res.base_q is not None and res.base_v is not None:
         cols += ["base_x_m", "base_y_m", "base_z_m", "base_qx", "base_qy", "base_qz", "base_qw"]
         cols += ["base_vx_m_s", "base_vy_m_s", "base_vz_m_s"]
         cols += ["base_wx_rad_s", "base_wy_rad_s", "base_wz_rad_s"]
@@ -200,9 +205,12 @@ def _csv(res: Any) -> bytes:
 
 
 def _build_outputs(
-    args: argparse.Namespace, hand: Any, ref: Any, reaction: float | None
+    args: argparse.Namespace,
+    hand: SimulationResult,
+    ref: SimulationResult,
+    reaction: float | None,
 ) -> dict[str, bytes]:
-    def record(res: Any) -> dict[str, Any]:
+    def record(res: SimulationResult) -> dict[str, Any]:
         out = {
             "model": res.model,
             "base": res.base,
@@ -210,7 +218,7 @@ def _build_outputs(
             "q_rad": res.q.tolist(),
             "v_rad_s": res.v.tolist(),
         }
-        if res.base_q is not None:
+        if res.base_q is not None and res.base_v is not None:
             out["base_q"] = res.base_q.tolist()
             out["base_v"] = res.base_v.tolist()
         return out
@@ -245,7 +253,7 @@ def _build_outputs(
     return files
 
 
-def _figures(hand: Any, ref: Any, base: str) -> dict[str, bytes]:
+def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[str, bytes]:
     from matplotlib.figure import Figure
 
     label = f"Pinocchio ABA ({base} base)"
@@ -287,7 +295,7 @@ def _figures(hand: Any, ref: Any, base: str) -> dict[str, bytes]:
     return pngs
 
 
-def _png(fig: Any) -> bytes:
+def _png(fig: Figure) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     return buf.getvalue()
