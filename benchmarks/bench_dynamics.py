@@ -62,6 +62,13 @@ def simulate_wall_s(runs: int) -> float:
 
 
 def main() -> None:
+    """Parse the options, time every pair of functions and print the Markdown table.
+
+    Draws ``--configs`` states ``(q, v, a)`` uniformly in [-pi, pi] (seed 0), times
+    the hand-derived mass matrix, inverse and forward dynamics against ``pin.crba``,
+    ``pin.rnea`` and ``pin.aba`` on the fixed-base robot with :func:`median_us`, then
+    the wall time of ``detumbler simulate`` with :func:`simulate_wall_s`.
+    """
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--configs", type=int, default=1000, help="random (q, v, a) samples")
     parser.add_argument("--repeat", type=int, default=20, help="calls per sample")

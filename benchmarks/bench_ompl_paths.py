@@ -37,6 +37,14 @@ CONFIGS = (
 
 
 def main() -> None:
+    """Parse the options, run the three configurations and print the Markdown table.
+
+    Each configuration is solved once first (seed 0) as a warm-up; then, for
+    seeds 1 to ``--seeds``, the three are run in turn on the same seed, so that
+    changes in machine load hit them alike. Prints per configuration the
+    success count, the median planning time [ms] over all runs, its ratio to
+    BFMT's median and the median cost over the solved runs.
+    """
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=50)
     parser.add_argument("--samples", type=int, default=1000)

@@ -30,6 +30,19 @@ PAPER_MATLAB_S = 0.567
 
 
 def run_ours(cls: type[BiFMTStar], n: int, seeds: range) -> list[tuple[bool, float, float]]:
+    """Plan the paper query once per seed with one of our planners.
+
+    One untimed run (seed 0) first compiles the kernels and warms the caches.
+
+    Args:
+        cls: :class:`BiFMTStar` or :class:`FMTStar`.
+        n: sample count N.
+        seeds: the seeds, one run each.
+
+    Returns:
+        Per seed ``(solved, seconds, cost)``: the planner's own wall time
+        (``stats.seconds``) [s] and the path cost (``inf`` when unsolved).
+    """
     problem = DeploymentProblem.paper()
     cls(samples=n, seed=0).plan(problem)  # compile / warm caches
     out = []
@@ -40,6 +53,22 @@ def run_ours(cls: type[BiFMTStar], n: int, seeds: range) -> list[tuple[bool, flo
 
 
 def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
+    """Build a runner of OMPL's BFMT on the paper query, if OMPL is installed.
+
+    The state space is the paper problem's box; validity is a plain-Python
+    per-state function for the same set as ``DeploymentProblem.is_valid``
+    (eqs. 27-29, with the problem's tolerance). OMPL's RNG is seeded once, with 1.
+
+    Args:
+        n: sample count N.
+
+    Returns:
+        ``solve(seed) -> (solved, seconds, cost)``, which plans once with a
+        fresh BFMT under a 10 s ``timedPlannerTerminationCondition``: ``seconds``
+        [s] times ``planner.solve`` alone, ``cost`` is the path length (``inf``
+        when unsolved); ``seed`` is ignored, OMPL's sequence runs on. ``None``
+        when ``ompl`` cannot be imported.
+    """
     try:
         from ompl import base as ob
         from ompl import geometric as og
@@ -96,6 +125,17 @@ def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
 
 
 def row(name: str, runs: list[tuple[bool, float, float]]) -> str:
+    """One Markdown table row summarising a planner's runs.
+
+    Args:
+        name: planner label, the first column.
+        runs: ``(solved, seconds, cost)`` per run, ``seconds`` [s].
+
+    Returns:
+        ``| name | solved/runs | median ms | q1-q3 ms | median cost | worst cost |``:
+        times over all runs (interquartile range from ``np.percentile``), costs
+        over the solved runs only (``- | -`` when none solved).
+    """
     ok = [r for r in runs if r[0]]
     t = sorted(r[1] * 1e3 for r in runs)
     c = [r[2] for r in ok]
@@ -108,6 +148,13 @@ def row(name: str, runs: list[tuple[bool, float, float]]) -> str:
 
 
 def main() -> None:
+    """Parse the options, run the benchmark and print both Markdown tables.
+
+    At N = 1000, after one warm-up run of each of our planners, every seed runs
+    BiFMTStar, FMTStar and (unless ``--no-ompl`` or OMPL is missing) OMPL's BFMT
+    in turn; then BiFMTStar alone with :func:`run_ours` over 5 seeds for each N
+    up to ``--max-n``.
+    """
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=50)
     parser.add_argument("--max-n", type=int, default=100000)

@@ -23,10 +23,33 @@ TAU = np.full(6, 0.1)
 
 
 def sym(M: np.ndarray) -> np.ndarray:
+    """Symmetric matrix from the upper triangle of ``M`` (``pin.crba`` fills only that).
+
+    Args:
+        M: square matrix ``(n, n)``.
+
+    Returns:
+        ``(n, n)`` matrix with the upper triangle of ``M`` mirrored below the diagonal.
+    """
     return np.triu(M) + np.triu(M, 1).T
 
 
 def fixed_base_errors(n: int = 200) -> dict[str, float]:
+    """Largest errors of the fixed-base hand-derived dynamics against Pinocchio.
+
+    Over ``n`` seeded random states (q in [-pi, pi] [rad], v in [-2, 2] [rad/s],
+    a in [-2, 2] [rad/s^2], tau in [-1, 1] [N m]) compares the mass matrix,
+    inverse and forward dynamics, the Coriolis matrix and the mass-matrix
+    derivatives with ``pin.crba``, ``pin.rnea``, ``pin.nonLinearEffects``,
+    ``pin.aba``, ``pin.computeRNEADerivatives``, ``pin.computeCoriolisMatrix``
+    and central differences, and checks that ``dM/dt - 2C`` is skew-symmetric.
+
+    Args:
+        n: number of random states.
+
+    Returns:
+        Per comparison (its label) the largest absolute entrywise error.
+    """
     arm, robot = LagrangianArm(), load_robot("fixed")
     m, d = robot.model, robot.data
     rng = np.random.default_rng(20240611)
@@ -67,6 +90,21 @@ def fixed_base_errors(n: int = 200) -> dict[str, float]:
 
 
 def floating_errors(n: int = 200) -> dict[str, float]:
+    """Largest errors of the free-floating hand-derived dynamics against Pinocchio.
+
+    Over ``n`` seeded random states (base position from a normal draw, a random
+    unit quaternion, arm q, v and tau in [-pi, pi]) compares the platform
+    inertia blocks ``H_b``, ``H_bm`` with the free-flyer ``pin.crba``, the
+    zero-momentum base twist with :func:`freeflyer.zero_momentum_velocity`
+    (``ccrba``) and the joint accelerations with the free-flyer ``pin.aba``
+    under zero base wrench.
+
+    Args:
+        n: number of random states.
+
+    Returns:
+        Per comparison (its label) the largest absolute entrywise error.
+    """
     arm, robot = FloatingLagrangianArm(), load_robot("floating")
     m, d = robot.model, robot.data
     rng = np.random.default_rng(99)
@@ -98,6 +136,19 @@ def floating_errors(n: int = 200) -> dict[str, float]:
 
 
 def momentum_drift(model: str) -> float:
+    """Momentum drift of the free-floating robot over the paper's 10 s run.
+
+    Simulates 10 s from ``Q0`` at rest under ``TAU`` (0.1 N m per joint) with
+    the integrator's defaults (DOP853, rtol 1e-10, atol 1e-12) and evaluates the
+    total momentum about the world origin at 1001 evenly spaced times. It starts
+    at zero, so any nonzero value is drift.
+
+    Args:
+        model: ``"hand"`` or ``"pinocchio"`` dynamics.
+
+    Returns:
+        The largest absolute momentum component (linear or angular) over the samples.
+    """
     robot = load_robot("floating")
     res = simulate(Q0, np.zeros(6), TAU, 10.0, model, "floating", t_eval=np.linspace(0, 10, 1001))
     assert res.base_q is not None and res.base_v is not None
@@ -108,6 +159,13 @@ def momentum_drift(model: str) -> float:
 
 
 def main() -> None:
+    """Print the four Markdown tables of measured errors.
+
+    Fixed-base errors, floating-base errors, momentum drift of both models and,
+    for platform scales 1 to 1e8 and durations 2 s and 10 s, the largest
+    differences in q [rad] and v [rad/s] between the floating-base and the
+    fixed-base simulation (Pinocchio dynamics).
+    """
     print("| fixed base, 200 random (q, v, a, tau) | max abs error |\n|---|---:|")
     for key, value in fixed_base_errors().items():
         print(f"| {key} | {value:.2e} |")

@@ -55,11 +55,24 @@ class BallProblem:
         assert self.optimum > dist
 
     def is_valid(self, Q: np.ndarray) -> np.ndarray:
+        """Batch validity: inside the box and strictly outside the ball.
+
+        Args:
+            Q: states ``(n, d)``.
+
+        Returns:
+            ``(n,)`` bools.
+        """
         Q = np.asarray(Q, dtype=float)
         inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
         return inside & (np.sum((Q - self.centre) ** 2, axis=1) > self.radius**2)
 
     def is_valid_state(self, q: list[float]) -> bool:
+        """Plain-Python validity of one state, for OMPL's per-state checker.
+
+        Hard-codes the unit box and its centre (0.5, ..., 0.5): the same set as
+        :meth:`is_valid`, one state ``(d,)`` at a time.
+        """
         r2 = 0.0
         for x in q:
             if not 0.0 <= x <= 1.0:
@@ -68,10 +81,26 @@ class BallProblem:
         return r2 > self.radius * self.radius
 
     def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        """Check segments ``A[i] -> B[i]`` at ``resolution`` with :func:`segments_valid`.
+
+        Args:
+            A: segment starts ``(m, d)``.
+            B: segment ends ``(m, d)``.
+
+        Returns:
+            ``(m,)`` bools, True where every checked state is valid.
+        """
         return segments_valid(self.is_valid, A, B, self.resolution)
 
 
 def paper_problem() -> Any:
+    """The paper query (d = 3, analytic validity, eqs. 27-29) set up for the sweep.
+
+    Returns:
+        ``DeploymentProblem.paper()`` with two attributes added: ``is_valid_state``,
+        a plain-Python per-state check of the same set for OMPL, and ``optimum``,
+        the analytic optimal cost pi sqrt(21) / 4.
+    """
     problem = DeploymentProblem.paper()
     tol = problem.tolerance
     pi = math.pi
@@ -91,6 +120,20 @@ def paper_problem() -> Any:
 
 
 def ours(cls: type[BiFMTStar], problem: Any, n: int, seed: int, limit: float) -> dict[str, Any]:
+    """Run one of our planners once, under a wall-clock limit.
+
+    Args:
+        cls: :class:`BiFMTStar` or :class:`FMTStar`.
+        problem: the planning problem.
+        n: sample count N.
+        seed: the planner's seed.
+        limit: time limit [s], polled through ``plan``'s ``should_stop``.
+
+    Returns:
+        ``solved``; ``time``, the planner's own wall time [s]; ``cost`` (``None``
+        when unsolved); ``expansions`` (wavefront expansions) and ``edge_checks``
+        (motion checks).
+    """
     deadline = time.perf_counter() + limit
     r = cls(samples=n, seed=seed).plan(problem, lambda: time.perf_counter() > deadline)
     return {
@@ -103,6 +146,22 @@ def ours(cls: type[BiFMTStar], problem: Any, n: int, seed: int, limit: float) ->
 
 
 def ompl_runner(problem: Any) -> Any:
+    """Set up OMPL on ``problem`` and return a runner of its FMT and BFMT.
+
+    The validity checker calls ``problem.is_valid_state`` per state; the motion
+    resolution is ``problem.resolution`` as a fraction of the box diagonal.
+
+    Args:
+        problem: a problem with ``lower``, ``upper``, ``start``, ``goal``,
+            ``resolution`` and ``is_valid_state``.
+
+    Returns:
+        ``run(name, n, seed, limit) -> dict``: for ``name`` ``"FMT"`` (heuristics
+        on) or ``"BFMT"``, reseeds OMPL's RNG with ``seed + 1``, plans once with
+        N = ``n`` under a ``limit`` [s] ``timedPlannerTerminationCondition``, and
+        gives ``solved``, ``time`` (``planner.solve`` alone) [s] and ``cost``
+        (path length, ``None`` when unsolved).
+    """
     import ompl.base as ob
     import ompl.geometric as og
     import ompl.util as ou
@@ -147,6 +206,22 @@ def ompl_runner(problem: Any) -> Any:
 
 
 def sweep(problem: Any, sizes: list[int], seeds: int, limit: float, log: Any) -> dict[str, Any]:
+    """Run the four planners for every N on one problem.
+
+    Each N gets ``seeds`` seeds (one above N = 16000); per seed BiFMTstar,
+    FMTstar, BFMT and FMT run in turn, so that load changes hit them alike.
+
+    Args:
+        problem: the planning problem (see :func:`ompl_runner` for what it needs).
+        sizes: sample counts N.
+        seeds: seeds per N up to 16000.
+        limit: time limit per run [s].
+        log: called after each N as ``log(n, {planner: median time [s]})``.
+
+    Returns:
+        ``{str(n): {planner: [run dict, ...]}}`` with the dicts of :func:`ours`
+        and :func:`ompl_runner`.
+    """
     run_ompl = ompl_runner(problem)
     out: dict[str, Any] = {}
     for n in sizes:
@@ -173,6 +248,22 @@ def _ratio(row: dict[str, list[dict[str, Any]]], key: str) -> float:
 
 
 def table(name: str, d: int, data: dict[str, Any], optimum: float) -> str:
+    """Markdown table of one problem's sweep, against the paper's 2^(d-1) claim.
+
+    Per N: runs, median times [ms] of the four planners (with the solved count
+    where not all solved), the speed-ups FMTstar / BiFMTstar and FMT / BFMT,
+    the ratio of median expansions, and median costs divided by ``optimum``.
+    Medians are over the solved runs.
+
+    Args:
+        name: problem name, for the heading.
+        d: dimension of the problem.
+        data: the output of :func:`sweep`.
+        optimum: the analytic optimal cost.
+
+    Returns:
+        The heading, the table and a note on costs, newline-terminated.
+    """
     claim = 2 ** (d - 1)
     lines = [
         f"### {name} (d = {d}; paper's claim: Bi-FMT* {claim}x faster than FMT*)",
@@ -204,6 +295,16 @@ def table(name: str, d: int, data: dict[str, Any], optimum: float) -> str:
 
 
 def plots(results: dict[str, Any], out: Path) -> None:
+    """Write ``time.png``, ``cost.png`` and ``ratio.png`` under ``out``.
+
+    Median time [s] and median cost / optimum against N (log axes), one panel
+    per problem; then the measured speed-ups FMTstar / BiFMTstar and OMPL
+    FMT / BFMT against N for every problem, with the paper's 2^(d-1) dotted.
+
+    Args:
+        results: ``{problem name: {"d", "optimum", "data"}}`` as in ``sweep.json``.
+        out: output folder.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -253,6 +354,12 @@ def plots(results: dict[str, Any], out: Path) -> None:
 
 
 def main() -> None:
+    """Parse the options, run the sweep and write ``sweep.json``, ``results.md`` and plots.
+
+    Loads the compiled kernels first (:func:`warm_up`), sweeps each problem in
+    ``--dims`` over the sizes up to ``--max-n``, printing each N's median times
+    as it goes, then prints the Markdown tables and the sweep's wall time.
+    """
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="benchmarks/results/sweep")
     parser.add_argument("--max-n", type=int, default=64000)
