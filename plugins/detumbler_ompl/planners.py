@@ -17,22 +17,25 @@ with the current settings on every :meth:`solve`.
 
 from __future__ import annotations
 
-import importlib
-import inspect
 import time
+from dataclasses import MISSING, fields
 from typing import Any, ClassVar
 
 import ompl.base as ob
 import ompl.geometric as og
 
 from detumbler.errors import PlanningError
+from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
 from detumbler.protocol import PlanResult
 from detumbler_ompl._states import fill_state
 from detumbler_ompl._status import to_ompl
 from detumbler_ompl.objectives import core_for_pdef
 from detumbler_ompl.problem import InvalidStartError, OMPLProblem
 
-# Keywords the OMPL planners forward to the core under the same names.
+# The core's defaults, by option name.
+_CORE_DEFAULTS = {f.name: f.default for f in fields(BiFMTOptions) if f.default is not MISSING}
+# Core options the OMPL planners take as keywords and attributes of the same
+# names; the objective comes from the problem definition.
 _SETTINGS = ("samples", "eta", "seed", "k_nearest", "heuristic")
 
 
@@ -56,13 +59,15 @@ class _CorePlanner(ob.Planner):
     Attributes:
         samples, eta, seed, k_nearest, heuristic, batch, options: as above,
             settable.
+        core: the planner core class (class attribute),
+            :class:`~detumbler.planning.bifmt.BiFMTStar` or ``FMTStar``.
         last_result: the core's :class:`~detumbler.protocol.PlanResult` of the
             latest :meth:`solve` (``None`` before the first); benchmarks read
             its stats and its solution time from here.
     """
 
     ompl_name: ClassVar[str]
-    core_name: ClassVar[str]
+    core: ClassVar[type[BiFMTStar]]
 
     def __init__(
         self,
@@ -76,30 +81,29 @@ class _CorePlanner(ob.Planner):
         **options: Any,
     ) -> None:
         super().__init__(si, self.ompl_name)
-        defaults = _core_defaults(self.core_class())
         self.samples = samples
-        self.eta = defaults.get("eta") if eta is None else eta
+        self.eta = _CORE_DEFAULTS["eta"] if eta is None else eta
         self.seed = seed
-        self.k_nearest = defaults.get("k_nearest") if k_nearest is None else k_nearest
-        self.heuristic = defaults.get("heuristic") if heuristic is None else heuristic
+        self.k_nearest = _CORE_DEFAULTS["k_nearest"] if k_nearest is None else k_nearest
+        self.heuristic = _CORE_DEFAULTS["heuristic"] if heuristic is None else heuristic
         self.batch = batch
         self.options = dict(options)
         self.last_result: PlanResult | None = None
         self.solve_seconds = float("nan")
 
     @classmethod
-    def core_class(cls) -> Any:
-        """The planner core class, ``detumbler.planning.bifmt.<core_name>``."""
-        return getattr(importlib.import_module("detumbler.planning.bifmt"), cls.core_name)
+    def core_class(cls) -> type[BiFMTStar]:
+        """The planner core class, :attr:`core`."""
+        return cls.core
 
-    def make_core(self, objective: Any = None) -> Any:
+    def make_core(self, objective: Any = None) -> BiFMTStar:
         """A core planner with the current settings (and ``objective`` if given)."""
         kwargs: dict[str, Any] = {name: getattr(self, name) for name in _SETTINGS}
         kwargs = {k: v for k, v in kwargs.items() if v is not None or k == "seed"}
         if objective is not None:
             kwargs["objective"] = objective
         kwargs.update(self.options)
-        return self.core_class()(**kwargs)
+        return self.core(**kwargs)
 
     def solve(self, ptc: Any) -> Any:
         """Plan from the problem definition's start to its goal.
@@ -161,7 +165,7 @@ class BiFMTstar(_CorePlanner):
     """
 
     ompl_name = "BiFMTstar"
-    core_name = "BiFMTStar"
+    core = BiFMTStar
 
 
 class FMTstar(_CorePlanner):
@@ -172,16 +176,4 @@ class FMTstar(_CorePlanner):
     """
 
     ompl_name = "FMTstar"
-    core_name = "FMTStar"
-
-
-def _core_defaults(cls: Any) -> dict[str, Any]:
-    try:
-        params = inspect.signature(cls).parameters
-    except (TypeError, ValueError):
-        return {}
-    return {
-        name: p.default
-        for name, p in params.items()
-        if name in _SETTINGS and p.default is not inspect.Parameter.empty
-    }
+    core = FMTStar

@@ -35,6 +35,7 @@ _EXPORTS = {
     "Sphere": "detumbler.model.collision",
     "Cylinder": "detumbler.model.collision",
     "CollisionChecker": "detumbler.model.collision",
+    "BiFMTOptions": "detumbler.planning.bifmt",
     "BiFMTStar": "detumbler.planning.bifmt",
     "FMTStar": "detumbler.planning.bifmt",
     "Trajectory": "detumbler.planning.trajectory",

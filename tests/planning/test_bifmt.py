@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import FrozenInstanceError, replace
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from detumbler.errors import InvalidInputError
-from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, radius
+from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar, nearest_count, radius
 from detumbler.planning.objectives import JacobianTrace
 from detumbler.planning.problem import DeploymentProblem, segments_valid
 from detumbler.protocol import PlanningProblem, PlanStatus
@@ -222,6 +223,25 @@ def test_settings_are_validated_properties() -> None:
             BiFMTStar(**kwargs)  # type: ignore[arg-type]
     with pytest.raises(InvalidInputError):
         p.samples = 0
+
+
+def test_settings_are_one_options_dataclass() -> None:
+    p = BiFMTStar(samples=500, seed=4, heuristic=False)
+    assert (p.options.samples, p.options.seed, p.options.heuristic) == (500, 4, False)
+    p.eta = 0.5  # a setting rebuilds the options
+    assert p.options.eta == 0.5 and p.options.samples == 500
+    opts = BiFMTOptions(samples=300, balanced=True)
+    for cls in (BiFMTStar, FMTStar):
+        q = cls(options=opts)
+        assert q.options is opts and (q.samples, q.balanced) == (300, True)
+    # the constructor's defaults are the options' defaults
+    assert repr(BiFMTStar()) == repr(BiFMTStar(options=BiFMTOptions()))
+    with pytest.raises(InvalidInputError, match="not both"):
+        BiFMTStar(samples=300, options=opts)
+    with pytest.raises(InvalidInputError, match="samples"):
+        replace(opts, samples=1)
+    with pytest.raises(FrozenInstanceError):
+        opts.samples = 10  # type: ignore[misc]
 
 
 @settings(max_examples=15, deadline=None)

@@ -43,8 +43,8 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, ClassVar
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar, Generic, TypeVar, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -96,16 +96,17 @@ def nearest_count(n: int, d: int, eta: float) -> int:
     return math.ceil(math.e * (2.0 + eta) ** d / d * math.log(n))
 
 
-class BiFMTStar:
-    """Bi-FMT* planner (table 3) on any :class:`~detumbler.protocol.PlanningProblem`.
+@dataclass(frozen=True)
+class BiFMTOptions:
+    """Settings of :class:`BiFMTStar` and :class:`FMTStar`, validated on construction.
 
-    Settings are validated properties, readable and settable
-    (``planner.samples = 2000``).
+    Change one with :func:`dataclasses.replace`, which validates again.
 
     Attributes:
         samples: number of valid samples, >= 2 (as OMPL FMT's ``num_samples``).
         eta: radius coefficient of eq. (20), > 0.
-        seed: seed of the Halton scrambling; same seed, same answer.
+        seed: seed of the Halton scrambling, >= 0; same seed, same answer.
+            ``None``: fresh entropy each run.
         k_nearest: neighbours are the k nearest (:func:`nearest_count`) rather
             than the eq. (20) ball (:func:`radius`).
         objective: edge cost, default :class:`~detumbler.planning.objectives.PathLength`.
@@ -115,112 +116,143 @@ class BiFMTStar:
             Euclidean distance to the tree's target times the objective's
             ``cost_per_length`` lower bound (1 for path length); an objective
             without that attribute gets no heuristic (Dijkstra order).
+
+    Raises:
+        InvalidInputError: ``samples < 2``, ``eta <= 0`` or NaN, a negative
+            seed, an objective without ``edge_costs``/``path_cost``, or a
+            ``heuristic`` that is not a bool.
+    """
+
+    samples: int = 1000
+    eta: float = 0.2
+    seed: int | None = 0
+    k_nearest: bool = True
+    objective: Objective = field(default_factory=PathLength)
+    balanced: bool = False
+    heuristic: bool = True
+
+    def __post_init__(self) -> None:
+        samples, eta, seed = self.samples, self.eta, self.seed
+        if isinstance(samples, bool) or int(samples) != samples or int(samples) < 2:
+            raise InvalidInputError(f"samples must be an integer >= 2, got {samples!r}")
+        if not math.isfinite(float(eta)) or float(eta) <= 0.0:
+            raise InvalidInputError(f"eta must be a finite number > 0, got {eta!r}")
+        if seed is not None and (isinstance(seed, bool) or int(seed) != seed or seed < 0):
+            raise InvalidInputError(f"seed must be an integer >= 0 or None, got {seed!r}")
+        if not isinstance(self.objective, Objective):
+            raise InvalidInputError(
+                f"objective must have edge_costs(A, B) and path_cost(path), got {self.objective!r}"
+            )
+        if not isinstance(self.heuristic, bool | np.bool_):
+            raise InvalidInputError(f"heuristic must be True or False, got {self.heuristic!r}")
+        # normalise in place: the dataclass is frozen to its users, not to itself
+        object.__setattr__(self, "samples", int(samples))
+        object.__setattr__(self, "eta", float(eta))
+        object.__setattr__(self, "seed", None if seed is None else int(seed))
+        object.__setattr__(self, "k_nearest", bool(self.k_nearest))
+        object.__setattr__(self, "balanced", bool(self.balanced))
+        object.__setattr__(self, "heuristic", bool(self.heuristic))
+
+
+_DEFAULT = BiFMTOptions()
+# BiFMTStar's arguments when only ``options`` is given
+_DEFAULT_ARGUMENTS = (
+    _DEFAULT.samples,
+    _DEFAULT.eta,
+    _DEFAULT.seed,
+    _DEFAULT.k_nearest,
+    None,
+    _DEFAULT.balanced,
+    _DEFAULT.heuristic,
+)
+
+T = TypeVar("T")
+
+
+class _Setting(Generic[T]):
+    """A planner attribute that reads one field of the planner's ``options``.
+
+    Setting it replaces ``options`` by a copy with that field changed, so the
+    value is validated as in :class:`BiFMTOptions`.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, planner: None, owner: type) -> _Setting[T]: ...
+    @overload
+    def __get__(self, planner: BiFMTStar, owner: type) -> T: ...
+    def __get__(self, planner: BiFMTStar | None, owner: type) -> T | _Setting[T]:
+        if planner is None:
+            return self
+        value: T = getattr(planner.options, self.name)
+        return value
+
+    def __set__(self, planner: BiFMTStar, value: T) -> None:
+        change: dict[str, Any] = {self.name: value}
+        planner.options = replace(planner.options, **change)
+
+
+class BiFMTStar:
+    """Bi-FMT* planner (table 3) on any :class:`~detumbler.protocol.PlanningProblem`.
+
+    The settings are one :class:`BiFMTOptions`, ``planner.options``. Each is
+    also an attribute with the option's name, readable and settable
+    (``planner.samples = 2000`` stands for
+    ``planner.options = dataclasses.replace(planner.options, samples=2000)``).
+
+    Attributes:
+        options: the :class:`BiFMTOptions`.
+        samples, eta, seed, k_nearest, objective, balanced, heuristic: the
+            fields of ``options``.
     """
 
     bidirectional: ClassVar[bool] = True
     name: ClassVar[str] = "BiFMTstar"
 
+    samples = _Setting[int]()
+    eta = _Setting[float]()
+    seed = _Setting["int | None"]()
+    k_nearest = _Setting[bool]()
+    objective = _Setting[Objective]()
+    balanced = _Setting[bool]()
+    heuristic = _Setting[bool]()
+
     def __init__(
         self,
-        samples: int = 1000,
-        eta: float = 0.2,
-        seed: int | None = 0,
+        samples: int = _DEFAULT.samples,
+        eta: float = _DEFAULT.eta,
+        seed: int | None = _DEFAULT.seed,
         *,
-        k_nearest: bool = True,
+        k_nearest: bool = _DEFAULT.k_nearest,
         objective: Objective | None = None,
-        balanced: bool = False,
-        heuristic: bool = True,
+        balanced: bool = _DEFAULT.balanced,
+        heuristic: bool = _DEFAULT.heuristic,
+        options: BiFMTOptions | None = None,
     ) -> None:
-        """Set up a planner; see the class attributes for the settings.
+        """Set up a planner from the settings, or from ``options`` alone.
+
+        Args:
+            samples, eta, seed, k_nearest, balanced, heuristic: as in
+                :class:`BiFMTOptions`.
+            objective: the edge cost; ``None``: path length.
+            options: all settings at once; the other arguments must then be
+                left at their defaults.
 
         Raises:
-            InvalidInputError: ``samples < 2``, ``eta <= 0`` or NaN, a negative
-                seed, an objective without ``edge_costs``/``path_cost``, or a
-                ``heuristic`` that is not a bool.
+            InvalidInputError: a setting out of range (see
+                :class:`BiFMTOptions`), or ``options`` together with settings.
         """
-        self.samples = samples
-        self.eta = eta
-        self.seed = seed
-        self.k_nearest = k_nearest
-        self.objective = PathLength() if objective is None else objective
-        self.balanced = balanced
-        self.heuristic = heuristic
-
-    @property
-    def samples(self) -> int:
-        """Number of valid samples, >= 2."""
-        return self._samples
-
-    @samples.setter
-    def samples(self, value: int) -> None:
-        if isinstance(value, bool) or int(value) != value or int(value) < 2:
-            raise InvalidInputError(f"samples must be an integer >= 2, got {value!r}")
-        self._samples = int(value)
-
-    @property
-    def eta(self) -> float:
-        """Radius coefficient of eq. (20), > 0."""
-        return self._eta
-
-    @eta.setter
-    def eta(self, value: float) -> None:
-        v = float(value)
-        if not math.isfinite(v) or v <= 0.0:
-            raise InvalidInputError(f"eta must be a finite number > 0, got {value!r}")
-        self._eta = v
-
-    @property
-    def seed(self) -> int | None:
-        """Seed of the sampling (None: fresh entropy each run)."""
-        return self._seed
-
-    @seed.setter
-    def seed(self, value: int | None) -> None:
-        if value is not None and (isinstance(value, bool) or int(value) != value or value < 0):
-            raise InvalidInputError(f"seed must be an integer >= 0 or None, got {value!r}")
-        self._seed = None if value is None else int(value)
-
-    @property
-    def objective(self) -> Objective:
-        """The edge cost."""
-        return self._objective
-
-    @objective.setter
-    def objective(self, value: Objective) -> None:
-        if not isinstance(value, Objective):
-            raise InvalidInputError(
-                f"objective must have edge_costs(A, B) and path_cost(path), got {value!r}"
-            )
-        self._objective = value
-
-    @property
-    def k_nearest(self) -> bool:
-        """k-nearest neighbours (True) or the eq. (20) ball (False)."""
-        return self._k_nearest
-
-    @k_nearest.setter
-    def k_nearest(self, value: bool) -> None:
-        self._k_nearest = bool(value)
-
-    @property
-    def balanced(self) -> bool:
-        """Expand the cheaper tree (True) or alternate strictly (False)."""
-        return self._balanced
-
-    @balanced.setter
-    def balanced(self, value: bool) -> None:
-        self._balanced = bool(value)
-
-    @property
-    def heuristic(self) -> bool:
-        """A*-ordered open sets (True) or Dijkstra order on cost (False)."""
-        return self._heuristic
-
-    @heuristic.setter
-    def heuristic(self, value: bool) -> None:
-        if not isinstance(value, bool | np.bool_):
-            raise InvalidInputError(f"heuristic must be True or False, got {value!r}")
-        self._heuristic = bool(value)
+        given = (samples, eta, seed, k_nearest, objective, balanced, heuristic)
+        if options is None:
+            obj = PathLength() if objective is None else objective
+            options = BiFMTOptions(samples, eta, seed, k_nearest, obj, balanced, heuristic)
+        elif given != _DEFAULT_ARGUMENTS:
+            raise InvalidInputError("give the settings as keywords or as options=, not both")
+        elif not isinstance(options, BiFMTOptions):
+            raise InvalidInputError(f"options must be a BiFMTOptions, got {options!r}")
+        self.options: BiFMTOptions = options
 
     def plan(
         self,
