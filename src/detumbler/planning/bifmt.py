@@ -300,26 +300,28 @@ class BiFMTStar:
         checks = rounds = iterations = 0
         code = wf.PAUSED
         h, astar = self._cost_to_go(X, trees)
-        cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees, h)
+        front = _Wavefront.fresh(n, trees, h)
         timed_out = stop()
         while not timed_out:
             if rounds > 0:
-                cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees, h)
+                front = _Wavefront.fresh(n, trees, h)
             rounds += 1
             code = wf.PAUSED
             while code == wf.PAUSED and not timed_out:
                 code = wf.expand(
                     indptr, indices, w, filled, graph.k, X, lower, graph.grid, edge,
-                    cost, parent, state, hc, hn, hsize, h, assumed, newbuf, ictl, fctl,
+                    front.cost, front.parent, front.state, front.hc, front.hn, front.hsize, h,
+                    assumed, newbuf, front.run, front.best_cost,
                     self.bidirectional, self.balanced, astar, CHUNK,
                 )  # fmt: skip
                 timed_out = code == wf.PAUSED and stop()
-            iterations += int(ictl[1])
-            slots = assumed[: ictl[3]]
+            iterations += int(front.run[wf.ITERATIONS])
+            # the round's speculation: check every edge it assumed valid, in one batch
+            slots = assumed[: front.run[wf.ASSUMED]]
             checks += slots.shape[0]
             src = np.searchsorted(indptr, slots, side="right") - 1
             ok = np.asarray(problem.motions_valid(X[src], X[indices[slots]]), dtype=bool)
-            edge[slots] = np.where(ok, 1, -1)
+            edge[slots] = np.where(ok, wf.EDGE_VALID, wf.EDGE_INVALID)
             if ok.all():
                 break
             timed_out = timed_out or stop()
@@ -335,11 +337,11 @@ class BiFMTStar:
         if timed_out or code != wf.SOLVED:
             status = PlanStatus.TIMEOUT if timed_out else PlanStatus.FAILURE
             if not timed_out:
-                extra["parents"] = parent.copy()
+                extra["parents"] = front.parent.copy()
             return _result(np.zeros((0, d)), math.inf, status, stats, extra, t0)
-        meet = int(ictl[2])
-        path = _join(X, parent, meet)
-        extra.update(parents=parent.copy(), meeting=meet, tree_cost=float(fctl[0]))
+        meet = int(front.run[wf.MEETING])
+        path = _trace_path(X, front.parent, meet)
+        extra.update(parents=front.parent.copy(), meeting=meet, tree_cost=float(front.best_cost[0]))
         cost_value = float(self.objective.path_cost(path))
         logger.debug(
             "%s: n=%d, cost=%.6g, rounds=%d, checks=%d", self.name, n, cost_value, rounds, checks
@@ -431,6 +433,54 @@ class _Graph:
     info: dict[str, Any]
 
 
+@dataclass(frozen=True)
+class _Wavefront:
+    """One round's wavefront: the trees (table 3, step 4) and the loop's state.
+
+    Attributes:
+        cost: ``(trees, n)`` cost-to-come in each tree; inf off the tree.
+        parent: ``(trees, n)`` parent node in each tree; -1 for none.
+        state: ``(trees, n)`` UNVISITED (S_check), OPEN (S_tree), CLOSED (S_cut).
+        hc, hn: ``(trees, n)`` keys and nodes of each tree's open-set heap.
+        hsize: ``(trees,)`` heap sizes.
+        run: the wavefront's integer state, slots
+            :data:`~detumbler.planning._wavefront.NEXT_TREE`, ``ITERATIONS``,
+            ``MEETING`` and ``ASSUMED``.
+        best_cost: ``(1,)`` total cost of the best meeting point; inf for none.
+    """
+
+    cost: NDArray[np.float64]
+    parent: NDArray[np.int64]
+    state: NDArray[np.int8]
+    hc: NDArray[np.float64]
+    hn: NDArray[np.int64]
+    hsize: NDArray[np.int64]
+    run: NDArray[np.int64]
+    best_cost: NDArray[np.float64]
+
+    @classmethod
+    def fresh(cls, n: int, trees: int, h: NDArray[np.float64]) -> _Wavefront:
+        """Empty trees: start (node 0) open in tree 0, goal (node 1) open in tree 1.
+
+        ``h`` ``(trees, n)``: the cost-to-go part of the heap keys.
+        """
+        cost = np.full((trees, n), np.inf)
+        parent = np.full((trees, n), -1, dtype=np.int64)
+        state = np.zeros((trees, n), dtype=np.int8)
+        hc = np.empty((trees, n))
+        hn = np.empty((trees, n), dtype=np.int64)
+        hsize = np.ones(trees, dtype=np.int64)
+        for t in range(trees):
+            cost[t, t] = 0.0
+            state[t, t] = wf.OPEN
+            hc[t, 0] = h[t, t]
+            hn[t, 0] = t
+        run = np.zeros(4, dtype=np.int64)
+        run[wf.MEETING] = -1
+        best_cost = np.array([np.inf])
+        return cls(cost, parent, state, hc, hn, hsize, run, best_cost)
+
+
 def warm_up() -> None:
     """Load the compiled kernels (numba's on-disk cache) so that a timed run excludes it."""
     from detumbler.planning.problem import DeploymentProblem
@@ -444,30 +494,18 @@ def _never() -> bool:
     return False
 
 
-def _fresh(n: int, trees: int, h: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
-    """Empty trees: start (node 0) open in tree 0, goal (node 1) open in tree 1.
+def _trace_path(
+    X: NDArray[np.float64], parent: NDArray[np.int64], meet: int
+) -> NDArray[np.float64]:
+    """Trace the path through the trees from the meeting node, table 3 step 9.
 
-    ``h`` ``(trees, n)``: the cost-to-go part of the heap keys.
+    Start -> ``meet`` along tree 0's parents (reversed), then ``meet`` -> goal
+    along tree 1's (OMPL BFMT's ``traceSolutionPathThroughTree``). FMT*'s
+    meeting node is the goal itself.
+
+    Returns:
+        ``(k, d)`` waypoints.
     """
-    cost = np.full((trees, n), np.inf)
-    parent = np.full((trees, n), -1, dtype=np.int64)
-    state = np.zeros((trees, n), dtype=np.int8)
-    hc = np.empty((trees, n))
-    hn = np.empty((trees, n), dtype=np.int64)
-    hsize = np.ones(trees, dtype=np.int64)
-    for t in range(trees):
-        cost[t, t] = 0.0
-        state[t, t] = wf.OPEN
-        hc[t, 0] = h[t, t]
-        hn[t, 0] = t
-    ictl = np.zeros(4, dtype=np.int64)
-    ictl[2] = -1
-    fctl = np.array([np.inf])
-    return cost, parent, state, hc, hn, hsize, ictl, fctl
-
-
-def _join(X: NDArray[np.float64], parent: NDArray[np.int64], meet: int) -> NDArray[np.float64]:
-    """Path start -> meet (tree 0) -> goal (tree 1), table 3 step 9."""
     head = [meet]
     while head[-1] != 0:
         head.append(int(parent[0, head[-1]]))
