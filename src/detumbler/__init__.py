@@ -19,6 +19,7 @@ _EXPORTS = {
     "PlanningError": "detumbler.errors",
     "TrajectoryError": "detumbler.errors",
     "PlanResult": "detumbler.protocol",
+    "PlannerTrees": "detumbler.protocol",
     "PlanStats": "detumbler.protocol",
     "PlanStatus": "detumbler.protocol",
     "PlanningProblem": "detumbler.protocol",

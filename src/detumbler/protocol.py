@@ -79,6 +79,35 @@ class PlanStats:
     seconds: float = 0.0
 
 
+@dataclass(frozen=True, eq=False)
+class PlannerTrees:
+    """The graph a sampling-based planner grew, for viewers and tests.
+
+    Attributes:
+        samples: ``(n, d)`` graph nodes [rad]: start (node 0), goal (node 1),
+            then the samples.
+        parents: ``(trees, n)`` parent of each node in each tree (tree 0 from
+            the start, tree 1 to the goal), -1 for none; ``None`` when the run
+            was stopped (TIMEOUT) and its trees are not final.
+        meeting: the node joining the start tree to the goal tree on the
+            solution path (the goal for a single tree); ``None`` when unsolved.
+        tree_cost: cost of the solution path summed along the tree edges;
+            ``None`` when unsolved.
+        rounds: how many times the trees were grown (rounds of speculative
+            edge checking).
+        neighbours: neighbours per node (k-nearest graph), or ``None``.
+        radius: neighbourhood radius of the ball graph, eq. (20) [rad], or ``None``.
+    """
+
+    samples: NDArray[np.float64]
+    parents: NDArray[np.int64] | None = None
+    meeting: int | None = None
+    tree_cost: float | None = None
+    rounds: int = 0
+    neighbours: int | None = None
+    radius: float | None = None
+
+
 @dataclass(frozen=True)
 class PlanResult:
     """Result of :meth:`BiFMTStar.plan`.
@@ -90,7 +119,9 @@ class PlanResult:
             unsolved.
         status: a :class:`PlanStatus`.
         stats: a :class:`PlanStats`.
-        extra: planner-specific data (trees, samples) for viewers and tests.
+        extra: planner-specific data (e.g. the OMPL planner's name and status).
+        trees: the planner's graph (:class:`PlannerTrees`), or ``None`` when the
+            planner gives none or failed before growing one.
     """
 
     path: NDArray[np.float64]
@@ -98,6 +129,7 @@ class PlanResult:
     status: PlanStatus
     stats: PlanStats
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    trees: PlannerTrees | None = field(default=None, compare=False, repr=False)
 
     @property
     def solved(self) -> bool:

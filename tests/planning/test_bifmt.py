@@ -92,7 +92,8 @@ def test_same_seed_same_answer(paper: DeploymentProblem, heuristic: bool) -> Non
     c = BiFMTStar(samples=500, seed=8, heuristic=heuristic).plan(paper)
     np.testing.assert_array_equal(a.path, b.path)
     assert a.cost == b.cost and a.stats.collision_checks == b.stats.collision_checks
-    assert not np.array_equal(a.extra["samples"], c.extra["samples"])
+    assert a.trees is not None and c.trees is not None
+    assert not np.array_equal(a.trees.samples, c.trees.samples)
 
 
 def test_stats_and_trees(paper: DeploymentProblem) -> None:
@@ -100,8 +101,10 @@ def test_stats_and_trees(paper: DeploymentProblem) -> None:
     s = r.stats
     assert s.samples == 300 and s.state_checks > 300 and s.collision_checks > 0
     assert s.iterations > 0 and s.seconds > 0
-    X, parents, meet = r.extra["samples"], r.extra["parents"], r.extra["meeting"]
+    assert r.trees is not None and r.trees.parents is not None and r.trees.meeting is not None
+    X, parents, meet = r.trees.samples, r.trees.parents, r.trees.meeting
     assert X.shape == (302, 3) and parents.shape == (2, 302)
+    assert r.trees.neighbours == nearest_count(302, 3, 0.2) and r.trees.radius is None
     # walking the trees from the meeting node rebuilds the path
     head = [meet]
     while head[-1] != 0:
@@ -110,7 +113,8 @@ def test_stats_and_trees(paper: DeploymentProblem) -> None:
     while tail[-1] != 1:
         tail.append(parents[1, tail[-1]])
     np.testing.assert_array_equal(X[head[::-1] + tail[1:]], r.path)
-    assert r.extra["tree_cost"] == pytest.approx(r.cost)
+    assert r.trees.tree_cost == pytest.approx(r.cost)
+    assert r.extra == {}  # the graph facts are typed, in ``trees``
 
 
 def ball_problem() -> BoxProblem:
@@ -127,7 +131,8 @@ def test_obstacle_blocking_the_straight_segment(heuristic: bool) -> None:
         assert edges_valid(problem, r.path)
         # around the ball: longer than the straight 0.8, no longer than the box detour
         assert 0.8 < r.cost < 1.2
-        assert r.extra["rounds"] > 1  # speculation met invalid edges and was redone
+        assert r.trees is not None
+        assert r.trees.rounds > 1  # speculation met invalid edges and was redone
 
 
 @pytest.mark.parametrize("cls", [BiFMTStar, FMTStar])
@@ -166,8 +171,8 @@ def test_six_dimensions() -> None:
 def test_radius_mode_eq_20() -> None:
     problem = BoxProblem(np.array([0.1, 0.1, 0.1]), np.array([0.9, 0.8, 0.7]))
     r = BiFMTStar(samples=1000, seed=0, k_nearest=False).plan(problem)
-    assert r.solved and "radius" in r.extra
-    assert r.extra["radius"] == pytest.approx(radius(1002, 3, 1.0, 0.2))
+    assert r.solved and r.trees is not None and r.trees.neighbours is None
+    assert r.trees.radius == pytest.approx(radius(1002, 3, 1.0, 0.2))
     assert r.cost < 1.05 * np.linalg.norm(problem.goal - problem.start)
 
 
@@ -183,13 +188,18 @@ def test_statuses() -> None:
     walled = BoxProblem(start, goal, wall=(0.45, 0.55))
     r = BiFMTStar(samples=300).plan(walled)
     assert r.status is PlanStatus.FAILURE and r.path.shape == (0, 2) and r.cost == math.inf
+    # a failed run still gives its final trees, without a meeting node
+    assert r.trees is not None and r.trees.parents is not None and r.trees.meeting is None
     bad_start = BoxProblem(np.array([1.5, 0.5]), goal)
-    assert BiFMTStar(samples=50).plan(bad_start).status is PlanStatus.INVALID_START
+    invalid = BiFMTStar(samples=50).plan(bad_start)
+    assert invalid.status is PlanStatus.INVALID_START and invalid.trees is None
     bad_goal = BoxProblem(start, np.array([0.5, -1.0]))
     assert FMTStar(samples=50).plan(bad_goal).status is PlanStatus.INVALID_GOAL
     free = BoxProblem(start, goal)
     timed = BiFMTStar(samples=300).plan(free, should_stop=lambda: True)
     assert timed.status is PlanStatus.TIMEOUT and not timed.solved
+    # stopped trees are not final: samples without parents
+    assert timed.trees is not None and timed.trees.parents is None
 
 
 def test_jacobian_trace_objective(paper: DeploymentProblem) -> None:

@@ -15,6 +15,7 @@ from detumbler.errors import InvalidInputError
 from detumbler.model.collision import Box, Cylinder, Sphere
 from detumbler.model.dh import DHChain
 from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
+from detumbler.protocol import PlannerTrees
 from detumbler.viewer.motion import JointMotion
 from detumbler.viewer.page import read_page_commands
 from detumbler.viewer.viewer import LAYERS, Viewer, write_plan_page
@@ -49,9 +50,7 @@ def problem_and_result() -> tuple[SimpleNamespace, SimpleNamespace]:
     parents = np.full((2, samples.shape[0]), -1)
     parents[0, 2:12] = 0
     parents[1, 12:] = 1
-    result = SimpleNamespace(
-        path=np.vstack([START3, GOAL3]), extra={"samples": samples, "parents": parents}
-    )
+    result = SimpleNamespace(path=np.vstack([START3, GOAL3]), trees=PlannerTrees(samples, parents))
     return problem, result
 
 

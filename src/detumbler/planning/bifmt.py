@@ -55,7 +55,7 @@ from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
 from detumbler.planning.objectives import Objective, PathLength
 from detumbler.planning.sampling import sample_free
-from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
+from detumbler.protocol import PlannerTrees, PlanningProblem, PlanResult, PlanStats, PlanStatus
 
 logger = logging.getLogger(__name__)
 
@@ -269,10 +269,10 @@ class BiFMTStar:
         Returns:
             A :class:`~detumbler.protocol.PlanResult`: ``path`` ``(k, d)`` from
             start to goal, its ``cost``, ``status`` (EXACT_SOLUTION, TIMEOUT,
-            INVALID_START, INVALID_GOAL, FAILURE), ``stats`` and ``extra``
-            (``samples``: ``(n, d)`` nodes; ``parents``: ``(trees, n)`` parent
-            indices, -1 for none; ``meeting``; ``rounds``; ``neighbours`` or
-            ``radius``).
+            INVALID_START, INVALID_GOAL, FAILURE), ``stats`` and ``trees``
+            (:class:`~detumbler.protocol.PlannerTrees`: the nodes, the parents
+            in each tree, the meeting node, rounds, ``neighbours`` or
+            ``radius``; ``None`` for an invalid start or goal).
         """
         t0 = time.perf_counter()
         start = np.asarray(problem.start, dtype=float)
@@ -296,15 +296,15 @@ class BiFMTStar:
         edge = np.zeros(indices.shape[0], dtype=np.int8)
         assumed = np.empty(indices.shape[0], dtype=np.int64)
         newbuf = np.empty(n, dtype=np.int64)
-        trees = 2 if self.bidirectional else 1
+        ntrees = 2 if self.bidirectional else 1
         checks = rounds = iterations = 0
         code = wf.PAUSED
-        h, astar = self._cost_to_go(X, trees)
-        front = _Wavefront.fresh(n, trees, h)
+        h, astar = self._cost_to_go(X, ntrees)
+        front = _Wavefront.fresh(n, ntrees, h)
         timed_out = stop()
         while not timed_out:
             if rounds > 0:
-                front = _Wavefront.fresh(n, trees, h)
+                front = _Wavefront.fresh(n, ntrees, h)
             rounds += 1
             code = wf.PAUSED
             while code == wf.PAUSED and not timed_out:
@@ -333,20 +333,26 @@ class BiFMTStar:
             iterations=iterations,
             seconds=0.0,
         )
-        extra: dict[str, Any] = {"samples": X, "rounds": rounds, **graph.info}
-        if timed_out or code != wf.SOLVED:
+        solved = not timed_out and code == wf.SOLVED
+        grown = PlannerTrees(
+            samples=X,
+            # stopped trees may hold unchecked or invalid edges: give only final ones
+            parents=None if timed_out else front.parent.copy(),
+            meeting=int(front.run[wf.MEETING]) if solved else None,
+            tree_cost=float(front.best_cost[0]) if solved else None,
+            rounds=rounds,
+            neighbours=graph.k if self.k_nearest else None,
+            radius=graph.radius,
+        )
+        if not solved:
             status = PlanStatus.TIMEOUT if timed_out else PlanStatus.FAILURE
-            if not timed_out:
-                extra["parents"] = front.parent.copy()
-            return _result(np.zeros((0, d)), math.inf, status, stats, extra, t0)
-        meet = int(front.run[wf.MEETING])
-        path = _trace_path(X, front.parent, meet)
-        extra.update(parents=front.parent.copy(), meeting=meet, tree_cost=float(front.best_cost[0]))
+            return _result(np.zeros((0, d)), math.inf, status, stats, grown, t0)
+        path = _trace_path(X, front.parent, int(front.run[wf.MEETING]))
         cost_value = float(self.objective.path_cost(path))
         logger.debug(
             "%s: n=%d, cost=%.6g, rounds=%d, checks=%d", self.name, n, cost_value, rounds, checks
         )
-        return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, extra, t0)
+        return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, grown, t0)
 
     def _cost_to_go(self, X: NDArray[np.float64], trees: int) -> tuple[NDArray[np.float64], bool]:
         """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).
@@ -385,9 +391,9 @@ class BiFMTStar:
             indices = np.empty(n * k, dtype=np.int64)
             w = np.empty(n * k)
             if type(self.objective) is PathLength:
-                return _Graph(indptr, indices, w, np.zeros(n, np.uint8), k, grid, {"neighbours": k})
+                return _Graph(indptr, indices, w, np.zeros(n, np.uint8), k, grid, None)
             nb.knn_all(k, X, lower, grid, indices, w)
-            info: dict[str, Any] = {"neighbours": k}
+            r = None
         else:
             r = radius(n, d, mu_free, self.eta)
             pairs = cKDTree(X).query_pairs(r, output_type="ndarray")
@@ -397,10 +403,9 @@ class BiFMTStar:
             indices = np.ascontiguousarray(cols[order], dtype=np.int64)
             indptr = np.zeros(n + 1, dtype=np.int64)
             np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-            info = {"radius": r}
         src = np.repeat(np.arange(n), np.diff(indptr))
         w = np.ascontiguousarray(self.objective.edge_costs(X[src], X[indices]), dtype=float)
-        return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, info)
+        return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, r)
 
     def __repr__(self) -> str:
         return (
@@ -422,7 +427,11 @@ class FMTStar(BiFMTStar):
 
 @dataclass(frozen=True)
 class _Graph:
-    """CSR neighbour lists; rows with ``filled[p] == 0`` are computed on demand."""
+    """CSR neighbour lists; rows with ``filled[p] == 0`` are computed on demand.
+
+    ``k``: neighbours per row of the k-nearest graph (0 for the ball graph);
+    ``radius``: the ball graph's eq. (20) radius (``None`` for k nearest).
+    """
 
     indptr: NDArray[np.int64]
     indices: NDArray[np.int64]
@@ -430,7 +439,7 @@ class _Graph:
     filled: NDArray[np.uint8]
     k: int
     grid: tuple[NDArray[Any], ...]
-    info: dict[str, Any]
+    radius: float | None
 
 
 @dataclass(frozen=True)
@@ -523,15 +532,9 @@ def _result(
     cost: float,
     status: PlanStatus,
     stats: PlanStats,
-    extra: dict[str, Any],
+    trees: PlannerTrees,
     t0: float,
 ) -> PlanResult:
-    seconds = time.perf_counter() - t0
-    stats = PlanStats(
-        samples=stats.samples,
-        collision_checks=stats.collision_checks,
-        state_checks=stats.state_checks,
-        iterations=stats.iterations,
-        seconds=seconds,
-    )
-    return PlanResult(path, cost, status, stats, extra)
+    """The result, its ``stats.seconds`` the wall time since ``t0``."""
+    stats = replace(stats, seconds=time.perf_counter() - t0)
+    return PlanResult(path, cost, status, stats, trees=trees)

@@ -328,8 +328,8 @@ class Viewer:
                 arm angles), and ``obstacles`` if it has any (a
                 :class:`detumbler.planning.problem.DeploymentProblem`).
             result: a :class:`detumbler.protocol.PlanResult` or ``None``: its
-                ``path`` ``(k, d)`` becomes the tip path, ``extra["samples"]``
-                ``(n, d)`` and ``extra["parents"]`` ``(trees, n)`` the
+                ``path`` ``(k, d)`` becomes the tip path, ``trees.samples``
+                ``(n, d)`` and ``trees.parents`` ``(trees, n)`` the
                 ``samples`` and ``trees`` layers.
             show_trees: whether the tree and sample layers start switched on.
         """
@@ -339,12 +339,12 @@ class Viewer:
         self.add_start_goal(start, goal)
         self.add_obstacles(tuple(getattr(problem, "obstacles", ())))
         self.show(start)
-        extra = getattr(result, "extra", None) or {}
-        if "samples" in extra:
-            samples = np.asarray(extra["samples"], dtype=float)
+        trees = getattr(result, "trees", None)
+        if trees is not None:
+            samples = np.asarray(trees.samples, dtype=float)
             self.add_samples(samples, to_full, visible=show_trees)
-            if "parents" in extra:
-                self.add_trees(samples, extra["parents"], to_full, visible=show_trees)
+            if trees.parents is not None:
+                self.add_trees(samples, trees.parents, to_full, visible=show_trees)
         waypoints = np.asarray(getattr(result, "path", np.zeros((0, 6))), dtype=float)
         if waypoints.size:
             self.add_tip_path(densify(to_full(waypoints)))
@@ -454,8 +454,8 @@ def write_plan_page(
         problem: the planning problem: ``start``, ``goal`` and ``to_full``
             (planning space to six arm angles); ``obstacles`` if it has any
             (a :class:`detumbler.planning.problem.DeploymentProblem`).
-        result: the planner's result; its ``extra["samples"]`` ``(n, d)`` and
-            ``extra["parents"]`` ``(trees, n)`` become the ``samples`` and
+        result: the planner's result; its ``trees.samples`` ``(n, d)`` and
+            ``trees.parents`` ``(trees, n)`` become the ``samples`` and
             ``trees`` layers, and ``path`` ``(k, d)`` is drawn when there is
             no ``trajectory``.
         trajectory: the timed motion to animate (see :meth:`Viewer.play`).
