@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on firs
     from detumbler.model.dh import DHChain, DHRow
     from detumbler.model.robot import Robot, load_robot
     from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
-    from detumbler.planning.bifmt import BiFMTStar, FMTStar
+    from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
     from detumbler.planning.objectives import JacobianTrace, PathLength
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.planning.trajectory import Trajectory, time_path
@@ -40,7 +40,7 @@ if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on firs
         CustomValidity,
         Validity,
     )
-    from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
+    from detumbler.protocol import PlannerTrees, PlanningProblem, PlanResult, PlanStats, PlanStatus
     from detumbler.viewer.motion import JointMotion, load_motion, save_motion
     from detumbler.viewer.viewer import Viewer
 
@@ -58,6 +58,7 @@ _EXPORTS = {
     "SimulationError": "detumbler.errors",
     "InvalidStartError": "detumbler.errors",
     "PlanResult": "detumbler.protocol",
+    "PlannerTrees": "detumbler.protocol",
     "PlanStats": "detumbler.protocol",
     "PlanStatus": "detumbler.protocol",
     "PlanningProblem": "detumbler.protocol",
@@ -81,6 +82,7 @@ _EXPORTS = {
     "Sphere": "detumbler.model.collision",
     "Cylinder": "detumbler.model.collision",
     "CollisionChecker": "detumbler.model.collision",
+    "BiFMTOptions": "detumbler.planning.bifmt",
     "BiFMTStar": "detumbler.planning.bifmt",
     "FMTStar": "detumbler.planning.bifmt",
     "Trajectory": "detumbler.planning.trajectory",
@@ -97,6 +99,7 @@ _EXPORTS = {
 __all__ = [
     "AnalyticValidity",
     "BenchmarkError",
+    "BiFMTOptions",
     "BiFMTStar",
     "Box",
     "BrowserError",
@@ -123,6 +126,7 @@ __all__ = [
     "PlanResult",
     "PlanStats",
     "PlanStatus",
+    "PlannerTrees",
     "PlanningError",
     "PlanningProblem",
     "Robot",

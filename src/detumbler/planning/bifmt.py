@@ -43,8 +43,8 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any, ClassVar
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar, Generic, TypeVar, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,7 +55,7 @@ from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
 from detumbler.planning.objectives import Objective, PathLength
 from detumbler.planning.sampling import sample_free
-from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
+from detumbler.protocol import PlannerTrees, PlanningProblem, PlanResult, PlanStats, PlanStatus
 
 logger = logging.getLogger(__name__)
 
@@ -96,16 +96,17 @@ def nearest_count(n: int, d: int, eta: float) -> int:
     return math.ceil(math.e * (2.0 + eta) ** d / d * math.log(n))
 
 
-class BiFMTStar:
-    """Bi-FMT* planner (table 3) on any :class:`~detumbler.protocol.PlanningProblem`.
+@dataclass(frozen=True)
+class BiFMTOptions:
+    """Settings of :class:`BiFMTStar` and :class:`FMTStar`, validated on construction.
 
-    Settings are validated properties, readable and settable
-    (``planner.samples = 2000``).
+    Change one with :func:`dataclasses.replace`, which validates again.
 
     Attributes:
         samples: number of valid samples, >= 2 (as OMPL FMT's ``num_samples``).
         eta: radius coefficient of eq. (20), > 0.
-        seed: seed of the Halton scrambling; same seed, same answer.
+        seed: seed of the Halton scrambling, >= 0; same seed, same answer.
+            ``None``: fresh entropy each run.
         k_nearest: neighbours are the k nearest (:func:`nearest_count`) rather
             than the eq. (20) ball (:func:`radius`).
         objective: edge cost, default :class:`~detumbler.planning.objectives.PathLength`.
@@ -115,112 +116,147 @@ class BiFMTStar:
             Euclidean distance to the tree's target times the objective's
             ``cost_per_length`` lower bound (1 for path length); an objective
             without that attribute gets no heuristic (Dijkstra order).
+
+    Raises:
+        InvalidInputError: ``samples < 2``, ``eta <= 0`` or NaN, a negative
+            seed, an objective without ``edge_costs``/``path_cost``, or a
+            ``heuristic`` that is not a bool.
+    """
+
+    samples: int = 1000
+    eta: float = 0.2
+    seed: int | None = 0
+    k_nearest: bool = True
+    objective: Objective = field(default_factory=PathLength)
+    balanced: bool = False
+    heuristic: bool = True
+
+    def __post_init__(self) -> None:
+        samples, eta, seed = self.samples, self.eta, self.seed
+        if isinstance(samples, bool) or int(samples) != samples or int(samples) < 2:
+            raise InvalidInputError(f"samples must be an integer >= 2, got {samples!r}")
+        if not math.isfinite(float(eta)) or float(eta) <= 0.0:
+            raise InvalidInputError(f"eta must be a finite number > 0, got {eta!r}")
+        if seed is not None and (isinstance(seed, bool) or int(seed) != seed or seed < 0):
+            raise InvalidInputError(f"seed must be an integer >= 0 or None, got {seed!r}")
+        if not isinstance(self.objective, Objective):
+            raise InvalidInputError(
+                f"objective must have edge_costs(A, B) and path_cost(path), got {self.objective!r}"
+            )
+        if not isinstance(self.heuristic, bool | np.bool_):
+            raise InvalidInputError(f"heuristic must be True or False, got {self.heuristic!r}")
+        # normalise in place: the dataclass is frozen to its users, not to itself
+        object.__setattr__(self, "samples", int(samples))
+        object.__setattr__(self, "eta", float(eta))
+        object.__setattr__(self, "seed", None if seed is None else int(seed))
+        object.__setattr__(self, "k_nearest", bool(self.k_nearest))
+        object.__setattr__(self, "balanced", bool(self.balanced))
+        object.__setattr__(self, "heuristic", bool(self.heuristic))
+
+
+_DEFAULT = BiFMTOptions()
+# BiFMTStar's arguments when only ``options`` is given
+_DEFAULT_ARGUMENTS = (
+    _DEFAULT.samples,
+    _DEFAULT.eta,
+    _DEFAULT.seed,
+    _DEFAULT.k_nearest,
+    None,
+    _DEFAULT.balanced,
+    _DEFAULT.heuristic,
+)
+
+T = TypeVar("T")
+
+
+class _Setting(Generic[T]):
+    """A planner attribute that reads one field of the planner's ``options``.
+
+    Setting it replaces ``options`` by a copy with that field changed, so the
+    value is validated as in :class:`BiFMTOptions`.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, planner: None, owner: type) -> _Setting[T]: ...
+    @overload
+    def __get__(self, planner: BiFMTStar, owner: type) -> T: ...
+    def __get__(self, planner: BiFMTStar | None, owner: type) -> T | _Setting[T]:
+        if planner is None:
+            return self
+        value: T = getattr(planner.options, self.name)
+        return value
+
+    def __set__(self, planner: BiFMTStar, value: T) -> None:
+        change: dict[str, Any] = {self.name: value}
+        planner.options = replace(planner.options, **change)
+
+
+class BiFMTStar:
+    """Bi-FMT* planner (table 3) on any :class:`~detumbler.protocol.PlanningProblem`.
+
+    The settings are one :class:`BiFMTOptions`, ``planner.options``. Each is
+    also an attribute with the option's name, readable and settable
+    (``planner.samples = 2000`` stands for
+    ``planner.options = dataclasses.replace(planner.options, samples=2000)``).
+
+    Attributes:
+        options: the :class:`BiFMTOptions`.
+        samples, eta, seed, k_nearest, objective, balanced, heuristic: the
+            fields of ``options``.
     """
 
     bidirectional: ClassVar[bool] = True
     name: ClassVar[str] = "BiFMTstar"
 
+    samples = _Setting[int]()
+    eta = _Setting[float]()
+    seed = _Setting["int | None"]()
+    k_nearest = _Setting[bool]()
+    objective = _Setting[Objective]()
+    balanced = _Setting[bool]()
+    heuristic = _Setting[bool]()
+
     def __init__(
         self,
-        samples: int = 1000,
-        eta: float = 0.2,
-        seed: int | None = 0,
+        samples: int = _DEFAULT.samples,
+        eta: float = _DEFAULT.eta,
+        seed: int | None = _DEFAULT.seed,
         *,
-        k_nearest: bool = True,
+        k_nearest: bool = _DEFAULT.k_nearest,
         objective: Objective | None = None,
-        balanced: bool = False,
-        heuristic: bool = True,
+        balanced: bool = _DEFAULT.balanced,
+        heuristic: bool = _DEFAULT.heuristic,
+        options: BiFMTOptions | None = None,
     ) -> None:
-        """Set up a planner; see the class attributes for the settings.
+        """Set up a planner from the settings, or from ``options`` alone.
+
+        Args:
+            samples: number of valid samples N, >= 2 (:class:`BiFMTOptions`).
+            eta: neighbourhood coefficient, > 0 (:class:`BiFMTOptions`).
+            seed: sampling seed, >= 0, or ``None`` (:class:`BiFMTOptions`).
+            k_nearest: k-nearest neighbours or the eq. (20) ball.
+            balanced: expand the cheaper tree instead of alternating.
+            heuristic: A*-ordered open sets.
+            objective: the edge cost; ``None``: path length.
+            options: all settings at once; the other arguments must then be
+                left at their defaults.
 
         Raises:
-            InvalidInputError: ``samples < 2``, ``eta <= 0`` or NaN, a negative
-                seed, an objective without ``edge_costs``/``path_cost``, or a
-                ``heuristic`` that is not a bool.
+            InvalidInputError: a setting out of range (see
+                :class:`BiFMTOptions`), or ``options`` together with settings.
         """
-        self.samples = samples
-        self.eta = eta
-        self.seed = seed
-        self.k_nearest = k_nearest
-        self.objective = PathLength() if objective is None else objective
-        self.balanced = balanced
-        self.heuristic = heuristic
-
-    @property
-    def samples(self) -> int:
-        """Number of valid samples, >= 2."""
-        return self._samples
-
-    @samples.setter
-    def samples(self, value: int) -> None:
-        if isinstance(value, bool) or int(value) != value or int(value) < 2:
-            raise InvalidInputError(f"samples must be an integer >= 2, got {value!r}")
-        self._samples = int(value)
-
-    @property
-    def eta(self) -> float:
-        """Radius coefficient of eq. (20), > 0."""
-        return self._eta
-
-    @eta.setter
-    def eta(self, value: float) -> None:
-        v = float(value)
-        if not math.isfinite(v) or v <= 0.0:
-            raise InvalidInputError(f"eta must be a finite number > 0, got {value!r}")
-        self._eta = v
-
-    @property
-    def seed(self) -> int | None:
-        """Seed of the sampling (None: fresh entropy each run)."""
-        return self._seed
-
-    @seed.setter
-    def seed(self, value: int | None) -> None:
-        if value is not None and (isinstance(value, bool) or int(value) != value or value < 0):
-            raise InvalidInputError(f"seed must be an integer >= 0 or None, got {value!r}")
-        self._seed = None if value is None else int(value)
-
-    @property
-    def objective(self) -> Objective:
-        """The edge cost."""
-        return self._objective
-
-    @objective.setter
-    def objective(self, value: Objective) -> None:
-        if not isinstance(value, Objective):
-            raise InvalidInputError(
-                f"objective must have edge_costs(A, B) and path_cost(path), got {value!r}"
-            )
-        self._objective = value
-
-    @property
-    def k_nearest(self) -> bool:
-        """k-nearest neighbours (True) or the eq. (20) ball (False)."""
-        return self._k_nearest
-
-    @k_nearest.setter
-    def k_nearest(self, value: bool) -> None:
-        self._k_nearest = bool(value)
-
-    @property
-    def balanced(self) -> bool:
-        """Expand the cheaper tree (True) or alternate strictly (False)."""
-        return self._balanced
-
-    @balanced.setter
-    def balanced(self, value: bool) -> None:
-        self._balanced = bool(value)
-
-    @property
-    def heuristic(self) -> bool:
-        """A*-ordered open sets (True) or Dijkstra order on cost (False)."""
-        return self._heuristic
-
-    @heuristic.setter
-    def heuristic(self, value: bool) -> None:
-        if not isinstance(value, bool | np.bool_):
-            raise InvalidInputError(f"heuristic must be True or False, got {value!r}")
-        self._heuristic = bool(value)
+        given = (samples, eta, seed, k_nearest, objective, balanced, heuristic)
+        if options is None:
+            obj = PathLength() if objective is None else objective
+            options = BiFMTOptions(samples, eta, seed, k_nearest, obj, balanced, heuristic)
+        elif given != _DEFAULT_ARGUMENTS:
+            raise InvalidInputError("give the settings as keywords or as options=, not both")
+        elif not isinstance(options, BiFMTOptions):
+            raise InvalidInputError(f"options must be a BiFMTOptions, got {options!r}")
+        self.options: BiFMTOptions = options
 
     def plan(
         self,
@@ -237,10 +273,10 @@ class BiFMTStar:
         Returns:
             A :class:`~detumbler.protocol.PlanResult`: ``path`` ``(k, d)`` from
             start to goal, its ``cost``, ``status`` (EXACT_SOLUTION, TIMEOUT,
-            INVALID_START, INVALID_GOAL, FAILURE), ``stats`` and ``extra``
-            (``samples``: ``(n, d)`` nodes; ``parents``: ``(trees, n)`` parent
-            indices, -1 for none; ``meeting``; ``rounds``; ``neighbours`` or
-            ``radius``).
+            INVALID_START, INVALID_GOAL, FAILURE), ``stats`` and ``trees``
+            (:class:`~detumbler.protocol.PlannerTrees`: the nodes, the parents
+            in each tree, the meeting node, rounds, ``neighbours`` or
+            ``radius``; ``None`` for an invalid start or goal).
         """
         t0 = time.perf_counter()
         start = np.asarray(problem.start, dtype=float)
@@ -264,30 +300,32 @@ class BiFMTStar:
         edge = np.zeros(indices.shape[0], dtype=np.int8)
         assumed = np.empty(indices.shape[0], dtype=np.int64)
         newbuf = np.empty(n, dtype=np.int64)
-        trees = 2 if self.bidirectional else 1
+        ntrees = 2 if self.bidirectional else 1
         checks = rounds = iterations = 0
         code = wf.PAUSED
-        h, astar = self._cost_to_go(X, trees)
-        cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees, h)
+        h, astar = self._cost_to_go(X, ntrees)
+        front = _Wavefront.fresh(n, ntrees, h)
         timed_out = stop()
         while not timed_out:
             if rounds > 0:
-                cost, parent, state, hc, hn, hsize, ictl, fctl = _fresh(n, trees, h)
+                front = _Wavefront.fresh(n, ntrees, h)
             rounds += 1
             code = wf.PAUSED
             while code == wf.PAUSED and not timed_out:
                 code = wf.expand(
                     indptr, indices, w, filled, graph.k, X, lower, graph.grid, edge,
-                    cost, parent, state, hc, hn, hsize, h, assumed, newbuf, ictl, fctl,
+                    front.cost, front.parent, front.state, front.hc, front.hn, front.hsize, h,
+                    assumed, newbuf, front.run, front.best_cost,
                     self.bidirectional, self.balanced, astar, CHUNK,
                 )  # fmt: skip
                 timed_out = code == wf.PAUSED and stop()
-            iterations += int(ictl[1])
-            slots = assumed[: ictl[3]]
+            iterations += int(front.run[wf.ITERATIONS])
+            # the round's speculation: check every edge it assumed valid, in one batch
+            slots = assumed[: front.run[wf.ASSUMED]]
             checks += slots.shape[0]
             src = np.searchsorted(indptr, slots, side="right") - 1
             ok = np.asarray(problem.motions_valid(X[src], X[indices[slots]]), dtype=bool)
-            edge[slots] = np.where(ok, 1, -1)
+            edge[slots] = np.where(ok, wf.EDGE_VALID, wf.EDGE_INVALID)
             if ok.all():
                 break
             timed_out = timed_out or stop()
@@ -299,20 +337,26 @@ class BiFMTStar:
             iterations=iterations,
             seconds=0.0,
         )
-        extra: dict[str, Any] = {"samples": X, "rounds": rounds, **graph.info}
-        if timed_out or code != wf.SOLVED:
+        solved = not timed_out and code == wf.SOLVED
+        grown = PlannerTrees(
+            samples=X,
+            # stopped trees may hold unchecked or invalid edges: give only final ones
+            parents=None if timed_out else front.parent.copy(),
+            meeting=int(front.run[wf.MEETING]) if solved else None,
+            tree_cost=float(front.best_cost[0]) if solved else None,
+            rounds=rounds,
+            neighbours=graph.k if self.k_nearest else None,
+            radius=graph.radius,
+        )
+        if not solved:
             status = PlanStatus.TIMEOUT if timed_out else PlanStatus.FAILURE
-            if not timed_out:
-                extra["parents"] = parent.copy()
-            return _result(np.zeros((0, d)), math.inf, status, stats, extra, t0)
-        meet = int(ictl[2])
-        path = _join(X, parent, meet)
-        extra.update(parents=parent.copy(), meeting=meet, tree_cost=float(fctl[0]))
+            return _result(np.zeros((0, d)), math.inf, status, stats, grown, t0)
+        path = _trace_path(X, front.parent, int(front.run[wf.MEETING]))
         cost_value = float(self.objective.path_cost(path))
         logger.debug(
             "%s: n=%d, cost=%.6g, rounds=%d, checks=%d", self.name, n, cost_value, rounds, checks
         )
-        return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, extra, t0)
+        return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, grown, t0)
 
     def _cost_to_go(self, X: NDArray[np.float64], trees: int) -> tuple[NDArray[np.float64], bool]:
         """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).
@@ -351,9 +395,9 @@ class BiFMTStar:
             indices = np.empty(n * k, dtype=np.int64)
             w = np.empty(n * k)
             if type(self.objective) is PathLength:
-                return _Graph(indptr, indices, w, np.zeros(n, np.uint8), k, grid, {"neighbours": k})
+                return _Graph(indptr, indices, w, np.zeros(n, np.uint8), k, grid, None)
             nb.knn_all(k, X, lower, grid, indices, w)
-            info: dict[str, Any] = {"neighbours": k}
+            r = None
         else:
             r = radius(n, d, mu_free, self.eta)
             pairs = cKDTree(X).query_pairs(r, output_type="ndarray")
@@ -363,10 +407,9 @@ class BiFMTStar:
             indices = np.ascontiguousarray(cols[order], dtype=np.int64)
             indptr = np.zeros(n + 1, dtype=np.int64)
             np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-            info = {"radius": r}
         src = np.repeat(np.arange(n), np.diff(indptr))
         w = np.ascontiguousarray(self.objective.edge_costs(X[src], X[indices]), dtype=float)
-        return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, info)
+        return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, r)
 
     def __repr__(self) -> str:
         return (
@@ -388,7 +431,11 @@ class FMTStar(BiFMTStar):
 
 @dataclass(frozen=True)
 class _Graph:
-    """CSR neighbour lists; rows with ``filled[p] == 0`` are computed on demand."""
+    """CSR neighbour lists; rows with ``filled[p] == 0`` are computed on demand.
+
+    ``k``: neighbours per row of the k-nearest graph (0 for the ball graph);
+    ``radius``: the ball graph's eq. (20) radius (``None`` for k nearest).
+    """
 
     indptr: NDArray[np.int64]
     indices: NDArray[np.int64]
@@ -396,7 +443,55 @@ class _Graph:
     filled: NDArray[np.uint8]
     k: int
     grid: tuple[NDArray[Any], ...]
-    info: dict[str, Any]
+    radius: float | None
+
+
+@dataclass(frozen=True)
+class _Wavefront:
+    """One round's wavefront: the trees (table 3, step 4) and the loop's state.
+
+    Attributes:
+        cost: ``(trees, n)`` cost-to-come in each tree; inf off the tree.
+        parent: ``(trees, n)`` parent node in each tree; -1 for none.
+        state: ``(trees, n)`` UNVISITED (S_check), OPEN (S_tree), CLOSED (S_cut).
+        hc, hn: ``(trees, n)`` keys and nodes of each tree's open-set heap.
+        hsize: ``(trees,)`` heap sizes.
+        run: the wavefront's integer state, slots
+            :data:`~detumbler.planning._wavefront.NEXT_TREE`, ``ITERATIONS``,
+            ``MEETING`` and ``ASSUMED``.
+        best_cost: ``(1,)`` total cost of the best meeting point; inf for none.
+    """
+
+    cost: NDArray[np.float64]
+    parent: NDArray[np.int64]
+    state: NDArray[np.int8]
+    hc: NDArray[np.float64]
+    hn: NDArray[np.int64]
+    hsize: NDArray[np.int64]
+    run: NDArray[np.int64]
+    best_cost: NDArray[np.float64]
+
+    @classmethod
+    def fresh(cls, n: int, trees: int, h: NDArray[np.float64]) -> _Wavefront:
+        """Empty trees: start (node 0) open in tree 0, goal (node 1) open in tree 1.
+
+        ``h`` ``(trees, n)``: the cost-to-go part of the heap keys.
+        """
+        cost = np.full((trees, n), np.inf)
+        parent = np.full((trees, n), -1, dtype=np.int64)
+        state = np.zeros((trees, n), dtype=np.int8)
+        hc = np.empty((trees, n))
+        hn = np.empty((trees, n), dtype=np.int64)
+        hsize = np.ones(trees, dtype=np.int64)
+        for t in range(trees):
+            cost[t, t] = 0.0
+            state[t, t] = wf.OPEN
+            hc[t, 0] = h[t, t]
+            hn[t, 0] = t
+        run = np.zeros(4, dtype=np.int64)
+        run[wf.MEETING] = -1
+        best_cost = np.array([np.inf])
+        return cls(cost, parent, state, hc, hn, hsize, run, best_cost)
 
 
 def warm_up() -> None:
@@ -412,30 +507,18 @@ def _never() -> bool:
     return False
 
 
-def _fresh(n: int, trees: int, h: NDArray[np.float64]) -> tuple[NDArray[Any], ...]:
-    """Empty trees: start (node 0) open in tree 0, goal (node 1) open in tree 1.
+def _trace_path(
+    X: NDArray[np.float64], parent: NDArray[np.int64], meet: int
+) -> NDArray[np.float64]:
+    """Trace the path through the trees from the meeting node, table 3 step 9.
 
-    ``h`` ``(trees, n)``: the cost-to-go part of the heap keys.
+    Start -> ``meet`` along tree 0's parents (reversed), then ``meet`` -> goal
+    along tree 1's (OMPL BFMT's ``traceSolutionPathThroughTree``). FMT*'s
+    meeting node is the goal itself.
+
+    Returns:
+        ``(k, d)`` waypoints.
     """
-    cost = np.full((trees, n), np.inf)
-    parent = np.full((trees, n), -1, dtype=np.int64)
-    state = np.zeros((trees, n), dtype=np.int8)
-    hc = np.empty((trees, n))
-    hn = np.empty((trees, n), dtype=np.int64)
-    hsize = np.ones(trees, dtype=np.int64)
-    for t in range(trees):
-        cost[t, t] = 0.0
-        state[t, t] = wf.OPEN
-        hc[t, 0] = h[t, t]
-        hn[t, 0] = t
-    ictl = np.zeros(4, dtype=np.int64)
-    ictl[2] = -1
-    fctl = np.array([np.inf])
-    return cost, parent, state, hc, hn, hsize, ictl, fctl
-
-
-def _join(X: NDArray[np.float64], parent: NDArray[np.int64], meet: int) -> NDArray[np.float64]:
-    """Path start -> meet (tree 0) -> goal (tree 1), table 3 step 9."""
     head = [meet]
     while head[-1] != 0:
         head.append(int(parent[0, head[-1]]))
@@ -453,15 +536,9 @@ def _result(
     cost: float,
     status: PlanStatus,
     stats: PlanStats,
-    extra: dict[str, Any],
+    trees: PlannerTrees,
     t0: float,
 ) -> PlanResult:
-    seconds = time.perf_counter() - t0
-    stats = PlanStats(
-        samples=stats.samples,
-        collision_checks=stats.collision_checks,
-        state_checks=stats.state_checks,
-        iterations=stats.iterations,
-        seconds=seconds,
-    )
-    return PlanResult(path, cost, status, stats, extra)
+    """The result, its ``stats.seconds`` the wall time since ``t0``."""
+    stats = replace(stats, seconds=time.perf_counter() - t0)
+    return PlanResult(path, cost, status, stats, trees=trees)
