@@ -43,7 +43,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Generic, TypeVar, overload
 
 import numpy as np
@@ -53,7 +53,9 @@ from scipy.spatial import cKDTree
 from detumbler.errors import InvalidInputError
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
+from detumbler.planning.budget import check_memory
 from detumbler.planning.objectives import Objective, PathLength
+from detumbler.planning.options import BiFMTOptions
 from detumbler.planning.sampling import sample_free
 from detumbler.protocol import PlannerTrees, PlanningProblem, PlanResult, PlanStats, PlanStatus
 
@@ -94,64 +96,6 @@ def nearest_count(n: int, d: int, eta: float) -> int:
     ``eta = 2 (rm - 1)`` it is OMPL's FMT/BFMT ``k = ceil((2 rm)^d e / d ln n)``.
     """
     return math.ceil(math.e * (2.0 + eta) ** d / d * math.log(n))
-
-
-@dataclass(frozen=True)
-class BiFMTOptions:
-    """Settings of :class:`BiFMTStar` and :class:`FMTStar`, validated on construction.
-
-    Change one with :func:`dataclasses.replace`, which validates again.
-
-    Attributes:
-        samples: number of valid samples, >= 2 (as OMPL FMT's ``num_samples``).
-        eta: radius coefficient of eq. (20), > 0.
-        seed: seed of the Halton scrambling, >= 0; same seed, same answer.
-            ``None``: fresh entropy each run.
-        k_nearest: neighbours are the k nearest (:func:`nearest_count`) rather
-            than the eq. (20) ball (:func:`radius`).
-        objective: edge cost, default :class:`~detumbler.planning.objectives.PathLength`.
-        balanced: expand the tree with the smaller open cost (open key with
-            ``heuristic``) instead of strictly alternating (Bi-FMT* only).
-        heuristic: order the open sets on cost + cost-to-go estimate, the
-            Euclidean distance to the tree's target times the objective's
-            ``cost_per_length`` lower bound (1 for path length); an objective
-            without that attribute gets no heuristic (Dijkstra order).
-
-    Raises:
-        InvalidInputError: ``samples < 2``, ``eta <= 0`` or NaN, a negative
-            seed, an objective without ``edge_costs``/``path_cost``, or a
-            ``heuristic`` that is not a bool.
-    """
-
-    samples: int = 1000
-    eta: float = 0.2
-    seed: int | None = 0
-    k_nearest: bool = True
-    objective: Objective = field(default_factory=PathLength)
-    balanced: bool = False
-    heuristic: bool = True
-
-    def __post_init__(self) -> None:
-        samples, eta, seed = self.samples, self.eta, self.seed
-        if isinstance(samples, bool) or int(samples) != samples or int(samples) < 2:
-            raise InvalidInputError(f"samples must be an integer >= 2, got {samples!r}")
-        if not math.isfinite(float(eta)) or float(eta) <= 0.0:
-            raise InvalidInputError(f"eta must be a finite number > 0, got {eta!r}")
-        if seed is not None and (isinstance(seed, bool) or int(seed) != seed or seed < 0):
-            raise InvalidInputError(f"seed must be an integer >= 0 or None, got {seed!r}")
-        if not isinstance(self.objective, Objective):
-            raise InvalidInputError(
-                f"objective must have edge_costs(A, B) and path_cost(path), got {self.objective!r}"
-            )
-        if not isinstance(self.heuristic, bool | np.bool_):
-            raise InvalidInputError(f"heuristic must be True or False, got {self.heuristic!r}")
-        # normalise in place: the dataclass is frozen to its users, not to itself
-        object.__setattr__(self, "samples", int(samples))
-        object.__setattr__(self, "eta", float(eta))
-        object.__setattr__(self, "seed", None if seed is None else int(seed))
-        object.__setattr__(self, "k_nearest", bool(self.k_nearest))
-        object.__setattr__(self, "balanced", bool(self.balanced))
-        object.__setattr__(self, "heuristic", bool(self.heuristic))
 
 
 _DEFAULT = BiFMTOptions()
@@ -289,18 +233,26 @@ class BiFMTStar:
             stats = PlanStats(state_checks=2, seconds=time.perf_counter() - t0)
             return PlanResult(np.zeros((0, d)), math.inf, status, stats)
 
-        samples, drawn = sample_free(problem, self.samples, self.seed)
+        ntrees = 2 if self.bidirectional else 1
+        check_memory(self.samples, d, self._neighbour_count(d), ntrees)
+        samples, drawn = sample_free(problem, self.samples, self.seed, should_stop=stop)
         X = np.vstack([start, goal, samples])
+        if samples.shape[0] < self.samples and stop():  # stopped while sampling
+            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + 2)
+            return _result(
+                np.zeros((0, d)), math.inf, PlanStatus.TIMEOUT, stats, PlannerTrees(X), t0
+            )
         n = X.shape[0]
         lower = np.asarray(problem.lower, dtype=float)
         upper = np.asarray(problem.upper, dtype=float)
-        mu_free = float(np.prod(upper - lower)) * samples.shape[0] / max(drawn, 1)
+        # mu(X_free) of eq. (20) from the valid fraction; one sample's share when
+        # none was valid, so that the graph of start and goal alone is still built
+        mu_free = float(np.prod(upper - lower)) * max(samples.shape[0], 1) / max(drawn, 1)
         graph = self._graph(X, lower, upper, mu_free)
         indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
         edge = np.zeros(indices.shape[0], dtype=np.int8)
         assumed = np.empty(indices.shape[0], dtype=np.int64)
         newbuf = np.empty(n, dtype=np.int64)
-        ntrees = 2 if self.bidirectional else 1
         checks = rounds = iterations = 0
         code = wf.PAUSED
         h, astar = self._cost_to_go(X, ntrees)
@@ -357,6 +309,12 @@ class BiFMTStar:
             "%s: n=%d, cost=%.6g, rounds=%d, checks=%d", self.name, n, cost_value, rounds, checks
         )
         return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, grown, t0)
+
+    def _neighbour_count(self, d: int) -> Callable[[int], int]:
+        """``n -> k``: neighbours per node for ``n`` nodes (an upper bound in ball mode)."""
+        if self.k_nearest:
+            return lambda n: min(nearest_count(n, d, self.eta), n - 1)
+        return lambda n: nearest_count(n, d, self.eta)
 
     def _cost_to_go(self, X: NDArray[np.float64], trees: int) -> tuple[NDArray[np.float64], bool]:
         """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).

@@ -12,6 +12,7 @@ per thousand points).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
@@ -21,6 +22,8 @@ from detumbler._checks import as_vector
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import PlanningProblem
 
+#: Most points drawn and checked between two polls of ``should_stop``.
+SAMPLE_BATCH = 65536
 #: Digits per base: enough for 2^53 indices in base 2.
 _DIGITS = 54
 
@@ -138,6 +141,7 @@ def sample_free(
     seed: int | np.random.Generator | None = None,
     *,
     max_draws: int | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> tuple[NDArray[np.float64], int]:
     """The first ``n`` valid points of a Halton sequence over the problem's box.
 
@@ -151,6 +155,8 @@ def sample_free(
         n: number of valid samples wanted.
         seed: seed or generator for the scrambling.
         max_draws: cap on the number of points drawn.
+        should_stop: polled between batches (of at most ``SAMPLE_BATCH``
+            points); when it returns True sampling ends early with what it has.
 
     Returns:
         ``(samples, drawn)``: an ``(m, d)`` array, ``m <= n``, in sequence
@@ -162,7 +168,9 @@ def sample_free(
     have = 0
     batch = n
     while have < n and sampler.drawn < cap:
-        P = sampler.draw(min(batch, cap - sampler.drawn))
+        if should_stop is not None and should_stop():
+            break
+        P = sampler.draw(min(batch, cap - sampler.drawn, SAMPLE_BATCH))
         P = P[np.asarray(problem.is_valid(P), dtype=bool)]
         kept.append(P)
         have += P.shape[0]

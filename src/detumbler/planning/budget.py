@@ -1,0 +1,91 @@
+"""Memory the FMT* family needs, checked against the machine before anything is allocated.
+
+The planners hold, per graph node, its coordinates, the trees' costs, parents,
+states and heap entries and the neighbour grid, and per neighbour slot (``n k``
+of them) an index, an edge cost, an edge state and a speculation slot
+(:mod:`detumbler.planning.bifmt`). :func:`planner_bytes` adds these up; the
+count is an upper bound, since neighbour rows are filled lazily.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+
+from detumbler.errors import InvalidInputError
+
+#: Bytes per neighbour slot: int64 index, float64 cost, int8 edge state, int64 speculation.
+SLOT_BYTES = 8 + 8 + 1 + 8
+#: Bytes per node besides its coordinates: per tree cost, parent, state, heap key and
+#: entry, cost-to-go (8 + 8 + 1 + 8 + 8 + 8); per node the grid, buffers and flags.
+TREE_NODE_BYTES = 41
+NODE_BYTES = 96
+
+
+def planner_bytes(n: int, d: int, k: int, trees: int) -> int:
+    """Upper bound on the planner's arrays [bytes].
+
+    Args:
+        n: graph nodes (samples, start and goal).
+        d: dimension of the space.
+        k: neighbours per node (k nearest, or the expected count in the ball).
+        trees: 2 for Bi-FMT*, 1 for FMT*.
+
+    Returns:
+        Bytes, including the sampling's first batch of ``n`` points.
+    """
+    per_node = NODE_BYTES + trees * TREE_NODE_BYTES + 3 * 8 * d
+    return n * (k * SLOT_BYTES + per_node)
+
+
+def available_bytes() -> int | None:
+    """Memory the planner may use [bytes]: Linux's ``MemAvailable``, else free pages.
+
+    Returns:
+        ``None`` when the platform says nothing.
+    """
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def check_memory(samples: int, d: int, k_of_n: Callable[[int], int], trees: int) -> None:
+    """Refuse a sample count whose arrays would not fit in the available memory.
+
+    Args:
+        samples: valid samples N asked for.
+        d: dimension.
+        k_of_n: ``n -> k``, neighbours per node for ``n`` nodes.
+        trees: 2 for Bi-FMT*, 1 for FMT*.
+
+    Raises:
+        InvalidInputError: the estimate exceeds the available memory; the
+            message gives both and the largest N that fits.
+    """
+    avail = available_bytes()
+    if avail is None:
+        return
+
+    def need(m: int) -> int:
+        return planner_bytes(m + 2, d, k_of_n(m + 2), trees)
+
+    if need(samples) <= avail:
+        return
+    lo, hi = 2, samples  # need(lo) fits unless the machine is out of memory altogether
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if need(mid) <= avail else (lo, mid)
+    gib = 2.0**30
+    raise InvalidInputError(
+        f"samples = {samples} needs about {need(samples) / gib:.1f} GiB for the planner's "
+        f"graph in {d}-D, but {avail / gib:.1f} GiB are available; the largest sample count "
+        f"that fits is about {lo} (fewer samples, or a machine with more memory)"
+    )

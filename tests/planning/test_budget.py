@@ -1,0 +1,95 @@
+"""Options validated, memory bounded before allocation, the time limit honoured while sampling."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from detumbler.cli.main import main
+from detumbler.errors import InvalidInputError
+from detumbler.planning import budget
+from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count
+from detumbler.planning.problem import DeploymentProblem
+from detumbler.protocol import PlanStatus
+
+
+@pytest.mark.parametrize(
+    ("setting", "value"),
+    [
+        ("samples", None),
+        ("samples", math.nan),
+        ("samples", math.inf),
+        ("samples", 10**30),
+        ("samples", 1.5),
+        ("samples", "1000"),
+        ("seed", math.nan),
+        ("seed", -1),
+        ("eta", None),
+        ("eta", "abc"),
+        ("eta", math.inf),
+        ("balanced", "no"),
+        ("k_nearest", 1),
+        ("heuristic", None),
+    ],
+)
+def test_every_bad_setting_is_an_invalid_input_error(setting: str, value: object) -> None:
+    with pytest.raises(InvalidInputError, match=setting):
+        BiFMTStar(**{setting: value})  # type: ignore[arg-type]
+    planner = BiFMTStar()
+    with pytest.raises(InvalidInputError, match=setting):
+        setattr(planner, setting, value)
+
+
+def test_only_start_and_goal_valid_is_a_failure() -> None:
+    # Validity that accepts just the two ends: no sample survives, the straight
+    # segment between them is blocked, so there is no path (and no division by zero).
+    base = DeploymentProblem.paper()
+    ends = np.vstack([base.start, base.goal])
+
+    def only_ends(Q: np.ndarray) -> np.ndarray:
+        return (np.abs(Q[:, None, :] - ends[None, :, :]).max(axis=2) < 1e-12).any(axis=1)
+
+    problem = DeploymentProblem(base.start, base.goal, validity=only_ends)
+    for cls in (BiFMTStar, FMTStar):
+        result = cls(samples=50).plan(problem)
+        assert result.status is PlanStatus.FAILURE
+        assert result.stats.samples == 0
+
+
+def test_memory_is_checked_before_allocating(monkeypatch: pytest.MonkeyPatch) -> None:
+    gib = 2**30
+    monkeypatch.setattr(budget, "available_bytes", lambda: gib)
+    with pytest.raises(InvalidInputError, match="largest sample count that fits is about") as err:
+        BiFMTStar(samples=10**7).plan(DeploymentProblem.paper())
+    largest = int(str(err.value).split("about ")[-1].split()[0])
+
+    def need(m: int) -> int:
+        n = m + 2
+        return budget.planner_bytes(n, 3, min(nearest_count(n, 3, 0.2), n - 1), 2)
+
+    assert need(largest) <= gib < need(largest + 1)
+    assert 10**5 < largest < 10**7
+
+
+def test_cli_refuses_a_sample_count_that_cannot_fit(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr(budget, "available_bytes", lambda: 2**30)
+    assert main(["plan", "--samples", "10000000"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "GiB" in err and "largest sample count" in err
+
+
+def test_the_stop_request_reaches_the_sampling() -> None:
+    calls = []
+
+    def stop() -> bool:
+        calls.append(None)
+        return len(calls) > 1  # let the first poll pass, then stop
+
+    result = BiFMTStar(samples=2_000_000).plan(DeploymentProblem.paper(), should_stop=stop)
+    assert result.status is PlanStatus.TIMEOUT
+    # stopped after the first sampling batch, long before 2e6 samples were drawn
+    assert result.stats.state_checks <= 65536 + 2
