@@ -6,8 +6,9 @@ cheap and never imports ompl or meshcat.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from detumbler._lazy import lazy_exports
 
 if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on first use
     from detumbler.dynamics.lagrangian import LagrangianArm
@@ -147,14 +148,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'detumbler' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(list(globals()) + __all__)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
