@@ -19,7 +19,7 @@ def test_writes_every_file_and_reports_the_deviation(
     assert main(["simulate", *SHORT, "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "largest deviation:" in text and "Pinocchio ABA, fixed base" in text
-    assert sorted(p.name for p in out.iterdir()) == sorted(FILES)
+    assert sorted(p.name for p in out.iterdir()) == sorted([*FILES, ".detumbler-output"])
     for name in FILES:
         if name.endswith(".png"):
             assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -69,6 +69,26 @@ def test_bad_arguments_exit_with_2(argv: list[str], capsys: pytest.CaptureFixtur
         main(["simulate", *argv])
     assert exc.value.code == 2
     assert "error:" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--duration", "abc"], "argument --duration: expected a finite number > 0, got 'abc'"),
+        (["--duration", "inf"], "argument --duration: expected a finite number > 0, got 'inf'"),
+        (["--rtol", "x"], "argument --rtol: expected a finite number > 0, got 'x'"),
+        (["--samples", "many"], "argument --samples: expected an integer >= 2, got 'many'"),
+        (["--samples", "1"], "argument --samples: expected an integer >= 2, got '1'"),
+    ],
+)
+def test_bad_numbers_are_named_by_their_flag(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["simulate", *argv])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "_positive_float" not in err and "invalid" not in err
 
 
 def test_non_finite_angle_is_a_clean_error(capsys: pytest.CaptureFixture[str]) -> None:

@@ -17,8 +17,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import os
-from pathlib import Path
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -27,8 +26,6 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from detumbler.dynamics.simulation import SimulationResult
-
-from detumbler.errors import InvalidInputError
 
 PAPER_Q0_DEG = (0.0, 0.0, 0.0, 90.0, 90.0, 0.0)
 PAPER_TAU = (0.1,) * 6
@@ -42,17 +39,33 @@ FILES = (
 )
 
 
-def _positive_float(text: str) -> float:
-    value = float(text)
-    if not np.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+def positive_number(text: str) -> float:
+    """Argument type: a finite number > 0 (argparse names the flag in its error).
+
+    Raises:
+        argparse.ArgumentTypeError: ``text`` is not such a number.
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
     return value
 
 
-def _samples(text: str) -> int:
-    value = int(text)
+def sample_count(text: str) -> int:
+    """Argument type: an integer >= 2 (argparse names the flag in its error).
+
+    Raises:
+        argparse.ArgumentTypeError: ``text`` is not such an integer.
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
     if value < 2:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 2, got {text}")
+        raise argparse.ArgumentTypeError(f"expected an integer >= 2, got {text!r}")
     return value
 
 
@@ -90,7 +103,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     p.add_argument(
         "--duration",
-        type=_positive_float,
+        type=positive_number,
         default=10.0,
         metavar="S",
         help="simulated time [s] (default: 10)",
@@ -103,34 +116,37 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     p.add_argument(
         "--samples",
-        type=_samples,
+        type=sample_count,
         default=1001,
         help="output samples from 0 to --duration (default: 1001)",
     )
     p.add_argument(
         "--rtol",
-        type=_positive_float,
+        type=positive_number,
         default=1e-10,
         help="integrator relative tolerance (default: 1e-10)",
     )
     p.add_argument(
         "--atol",
-        type=_positive_float,
+        type=positive_number,
         default=1e-12,
         help="integrator absolute tolerance (default: 1e-12)",
     )
     p.add_argument(
-        "--out", type=Path, metavar="DIR", help="write CSV, JSON and PNG figures into DIR"
+        "--out",
+        metavar="DIR",
+        help="write CSV, JSON and PNG figures into DIR (a rerun replaces its files as a set)",
     )
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run both models, print the largest deviation, write ``--out`` files."""
+    from detumbler._output import check_folder, write_folder
     from detumbler.dynamics.simulation import simulate
 
-    if args.out is not None:
-        _check_writable(args.out)
+    # Fail before simulating, so nothing is written half-way.
+    out = None if args.out is None else check_folder(args.out, "--out")
     q0, v0 = np.deg2rad(args.q0), np.deg2rad(args.v0)
     times = np.linspace(0.0, args.duration, args.samples)
     common = {"rtol": args.rtol, "atol": args.atol, "t_eval": times}
@@ -154,39 +170,11 @@ def run(args: argparse.Namespace) -> int:
         fixed = simulate(q0, v0, args.tau, args.duration, "pinocchio", "fixed", **common)
         reaction = float(np.rad2deg(np.abs(ref.q - fixed.q)).max())
         print(f"platform reaction: floating vs fixed base differ by up to {reaction:.3e} deg")
-    if args.out is not None:
+    if out is not None:
         files = _build_outputs(args, hand, ref, reaction)
-        _write_all(args.out, files)
+        write_folder(out, files, "--out")
         print(f"wrote {', '.join(sorted(files))} to {args.out}")
     return 0
-
-
-def _check_writable(out: Path) -> None:
-    """Fail before simulating when ``out`` cannot become a writable folder."""
-    probe = out
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        raise InvalidInputError(f"--out {out}: {probe} exists and is not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise InvalidInputError(f"--out {out}: folder {probe} is not writable")
-
-
-def _write_all(out: Path, files: dict[str, bytes]) -> None:
-    """Write every file, or none: temporary names first, then renamed into place."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        tmp = {name: out / f".{name}.tmp" for name in files}
-        try:
-            for name, data in files.items():
-                tmp[name].write_bytes(data)
-            for name in files:
-                os.replace(tmp[name], out / name)
-        finally:
-            for path in tmp.values():
-                path.unlink(missing_ok=True)
-    except OSError as exc:
-        raise InvalidInputError(f"--out {out}: cannot write: {exc.strerror or exc}") from exc
 
 
 def _csv(res: SimulationResult) -> bytes:
