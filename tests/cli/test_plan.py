@@ -34,6 +34,7 @@ def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert "exact_solution" in text and "deg/s" in text
     names = {p.name for p in out.iterdir()}
     assert names == {
+        ".detumbler-output",
         "plan.json",
         "path.csv",
         "path.png",
@@ -50,8 +51,8 @@ def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
 
 def test_errors_write_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "never"
-    assert main(["plan", "--samples", "100", "--T-plan", "50", "--out", str(out)]) == 2
-    assert "need T_plan >=" in capsys.readouterr().err
+    assert main(["plan", "--samples", "100", "--T-plan", "-50", "--out", str(out)]) == 2
+    assert "--T-plan [s] must be a finite number > 0, got -50" in capsys.readouterr().err
     assert not out.exists()
     assert main(["plan", "--planner", "Nope"]) == 2
     err = capsys.readouterr().err
@@ -101,3 +102,82 @@ def test_plan_html_errors_come_before_planning(
     assert main(["plan", "--samples", "150", "--html", str(page), "--html-speed", "0"]) == 2
     assert "--html-speed must be a finite number > 0" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "message"),
+    [
+        ("--T-plan", "0", "--T-plan [s] must be a finite number > 0, got 0.0"),
+        ("--T-plan", "nan", "--T-plan [s] must be a finite number > 0, got nan"),
+        ("--omega-max", "inf", "--omega-max [deg/s] must be a finite number > 0"),
+        ("--domega-max", "-1", "--domega-max [deg/s^2] must be a finite number > 0"),
+        ("--waypoints", "-1", "--waypoints must be an integer >= 0"),
+        ("--samples", "1", "--samples must be an integer >= 2"),
+        ("--seed", "-1", "--seed must be an integer >= 0"),
+        ("--eta", "0", "--eta must be a finite number > 0"),
+        ("--time-limit", "0", "--time-limit must be a number of seconds in (0, 1000000]"),
+        ("--time-limit", "1e10", "--time-limit must be a number of seconds in (0, 1000000]"),
+        ("--planner", "Nope", "--planner: unknown planner 'Nope'; valid: "),
+    ],
+)
+def test_options_are_checked_before_planning_and_named_by_flag(
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    flag: str,
+    value: str,
+    message: str,
+) -> None:
+    import detumbler.cli.plan
+
+    def no_planning(*args: object) -> None:
+        raise AssertionError("planned before checking the options")
+
+    monkeypatch.setattr(detumbler.cli.plan, "solve", no_planning)
+    assert main(["plan", flag, value]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "T_plan" not in err and "Traceback" not in err
+
+
+def test_an_infinite_time_limit_says_why_it_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    # OMPL's anytime planners would never return, and OMPL's clock overflows on
+    # huge limits (RRTConnect then stops at once, unsolved), so inf is refused.
+    assert main(["plan", "--time-limit", "inf"]) == 2
+    err = capsys.readouterr().err
+    assert "--time-limit must be finite, at most 1000000 s" in err
+    assert "plan until the limit, so inf would never return" in err
+
+
+@pytest.mark.parametrize("planner", ["BiFMTstar", "RRTConnect"])
+def test_a_path_that_needs_a_longer_T_plan_is_kept(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], planner: str
+) -> None:
+    out = tmp_path / "run"
+    argv = ["plan", "--planner", planner, "--samples", "100", "--T-plan", "50", "--out", str(out)]
+    assert main([*argv, "--json"]) == 1
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)
+    assert report["status"] == "exact_solution" and report["timed"] is False
+    assert len(report["path"]) >= 2 and report["min_T_plan"] > 50.0
+    need = report["min_T_plan"]
+    line = captured.err.strip()
+    assert line.startswith("detumbler plan: path found but not timed:")
+    assert f"--T-plan >= {need:.6g} s, got --T-plan 50" in line
+    assert f"rerun with --T-plan {math.ceil(need)} or more" in line and "T_plan" not in line
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".detumbler-output",
+        "path.csv",
+        "path.png",
+        "plan.json",
+    ]
+    assert json.loads((out / "plan.json").read_text())["min_T_plan"] == need
+    # the suggested --T-plan is enough
+    argv[-3] = str(math.ceil(need))
+    assert main([*argv, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["timed"] is True
+
+
+def test_the_summary_of_an_untimed_path(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "--samples", "100", "--T-plan", "50"]) == 1
+    captured = capsys.readouterr()
+    assert "exact_solution, not timed" in captured.out and "cost" in captured.out
+    assert "duration" not in captured.out and "--T-plan >=" in captured.err

@@ -113,3 +113,69 @@ def test_reads_what_plan_out_writes(tmp_path: Path) -> None:
     page = tmp_path / "path.html"
     assert main(["view", "--trajectory", str(out / "path.csv"), "--html", str(page)]) == 2
     assert not page.exists()
+
+
+@pytest.mark.parametrize(
+    ("q", "named"),
+    [
+        (["181", "0", "0", "0", "0", "0"], "q1 = 181"),
+        (["0", "0", "0", "0", "0", "-200"], "q6 = -200"),
+        (["0", "nan", "0", "0", "0", "0"], "q2 = nan"),
+    ],
+)
+def test_q_outside_the_joint_bounds(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], q: list[str], named: str
+) -> None:
+    out = tmp_path / "robot.html"
+    assert main(["view", "--q", *q, "--html", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"--q: {named} deg outside the joint bounds" in err
+    assert "[-180, 180] deg ([-pi, pi] rad)" in err
+    assert not out.exists()
+
+
+def test_q_on_the_joint_bounds_is_shown(tmp_path: Path) -> None:
+    out = tmp_path / "robot.html"
+    assert main(["view", "--q", "180", "-180", "0", "0", "0", "0", "--html", str(out)]) == 0
+    assert out.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--samples", "500"], "--samples needs --plan"),
+        (["--show-trees"], "--show-trees needs --plan"),
+        (
+            ["--show-trees", "--samples", "5", "--T-plan", "9"],
+            "--show-trees, --samples, --T-plan need",
+        ),
+        (["--samples", "1000"], "--samples needs --plan"),  # the default value, given
+    ],
+)
+def test_planning_options_need_plan(
+    trajectory: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    extra: list[str],
+    message: str,
+) -> None:
+    out = tmp_path / "view.html"
+    assert main(["view", "--trajectory", str(trajectory), "--html", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "add --plan, or leave them out" in err
+    assert not out.exists()
+
+
+def test_planning_options_with_plan_are_checked_before_planning(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import detumbler.cli.plan
+
+    def no_planning(*args: object) -> None:
+        raise AssertionError("planned before checking the options")
+
+    monkeypatch.setattr(detumbler.cli.plan, "solve", no_planning)
+    out = tmp_path / "planned.html"
+    assert main(["view", "--plan", "--T-plan", "-1", "--html", str(out)]) == 2
+    assert "--T-plan [s] must be a finite number > 0" in capsys.readouterr().err
+    assert not out.exists()

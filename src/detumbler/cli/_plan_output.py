@@ -1,22 +1,26 @@
-"""Files written by ``detumbler plan --out DIR``: CSV, JSON and PNG figures.
+"""Files written by ``detumbler plan --out DIR`` (CSV, JSON, PNG figures) and ``--html FILE``.
 
-Everything is built in memory first and then moved into ``DIR`` through a
-temporary sibling directory, so a failed run leaves no half-written output.
+Everything is built in memory (:func:`build_outputs`); ``detumbler plan`` then
+writes it as one set with :func:`detumbler._output.write_folder`: a temporary
+sibling folder replaces ``DIR`` as a whole, so ``DIR`` never mixes two runs
+and a failed run leaves no half-written output.
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import math
 import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from detumbler._output import MARKER, check_folder, check_writable, staged, write_folder
+from detumbler.errors import InvalidInputError
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -27,18 +31,118 @@ if TYPE_CHECKING:
     from detumbler.protocol import PlanResult
 
 
-def write_outputs(
-    out: Path,
+#: Every name :func:`build_outputs` may write; ``--html`` inside ``--out`` must avoid them.
+OUTPUT_NAMES = (
+    "plan.json",
+    "path.csv",
+    "path.png",
+    "trajectory.csv",
+    "trajectory.png",
+    "torques.csv",
+    "torques.png",
+)
+
+
+def check_paths(out: str | None, html: str | None) -> tuple[Path | None, str | None]:
+    """Check ``--out DIR`` and ``--html FILE`` before planning.
+
+    A page inside ``DIR`` becomes part of the set written there (so that
+    ``--out run --html run/deployment.html`` works in a fresh folder); any
+    other page must go into an existing, writable folder.
+
+    Args:
+        out: the ``--out`` argument, or ``None``.
+        html: the ``--html`` argument, or ``None``.
+
+    Returns:
+        ``(folder, page)``: ``DIR`` as an absolute path (``None`` without
+        ``--out``) and the page's name inside it (``None`` when the page lies
+        elsewhere or there is none).
+
+    Raises:
+        InvalidInputError: a path that cannot be written, ``DIR`` holding
+            files detumbler did not write, or a page that is ``DIR`` itself
+            or one of the set's files.
+    """
+    folder = None if out is None else check_folder(out, "--out")
+    if html is None:
+        return folder, None
+    page = Path(os.path.abspath(html)) if html and "\0" not in html else None
+    if folder is None or page is None or folder not in (page, *page.parents):
+        check_writable(html, "HTML page")
+        return folder, None
+    if page == folder:
+        raise InvalidInputError(
+            f"--html {html}: is the --out folder; give a file such as {out}/deployment.html"
+        )
+    name = page.relative_to(folder).as_posix()
+    if name in OUTPUT_NAMES or name == MARKER:
+        raise InvalidInputError(
+            f"--html {html}: would overwrite {name} of --out {out}; give another file name, "
+            f"such as {out}/deployment.html"
+        )
+    return folder, name
+
+
+def write_all(
+    out: Path | None,
+    html: str | None,
+    page_in_out: str | None,
+    problem: DeploymentProblem,
+    result: PlanResult,
+    traj: Trajectory | None,
+    report: dict[str, Any],
+    speed: float,
+) -> None:
+    """Build every output of ``detumbler plan`` in memory, then write them all or none.
+
+    Args:
+        out: the ``--out`` folder (from :func:`check_paths`), or ``None``.
+        html: the ``--html`` page, or ``None``.
+        page_in_out: the page's name inside ``out`` (from :func:`check_paths`).
+        problem: the planning problem.
+        result: the planner's result.
+        traj: the timed path, or ``None`` (no trajectory or torque files).
+        report: the summary written as plan.json.
+        speed: the page's animation speed-up over real time.
+
+    Raises:
+        InvalidInputError: a write failed; nothing was written then.
+    """
+    page = None
+    if html is not None:
+        from detumbler.viewer.plan_page import plan_page_html
+
+        page = plan_page_html(problem, result, traj, speed=speed).encode()
+    files: dict[str, bytes] = {}
+    if out is not None:
+        from detumbler.dynamics.loads import trajectory_loads
+
+        loads = None if traj is None else trajectory_loads(traj, lift=problem.to_full)
+        files = build_outputs(problem, result, traj, report, loads)
+        if page is not None and page_in_out is not None:
+            files[page_in_out] = page
+    with contextlib.ExitStack() as stack:
+        # A page outside --out waits beside its target until the set is in place.
+        if html is not None and page is not None and page_in_out is None:
+            stack.enter_context(staged(html, page, "HTML page"))
+        if out is not None:
+            write_folder(out, files, "--out")
+
+
+def build_outputs(
     problem: DeploymentProblem,
     result: PlanResult,
     traj: Trajectory | None,
     report: dict[str, Any],
     loads: Loads | None = None,
-) -> list[Path]:
-    """Write plan.json, path.csv/png (fig. 11), trajectory.csv/png (fig. 12), torques.csv/png.
+) -> dict[str, bytes]:
+    """Build plan.json, path.csv/png (fig. 11), trajectory.csv/png (fig. 12), torques.csv/png.
+
+    The trajectory files need ``traj``, the torque files ``loads``.
 
     Returns:
-        The paths written, inside ``out``.
+        File name to content, for :func:`detumbler._output.write_folder`.
     """
     files: dict[str, bytes] = {
         "plan.json": json.dumps(report, indent=1).encode(),
@@ -59,18 +163,7 @@ def write_outputs(
         table = np.column_stack([loads.t, loads.tau, loads.tau_floating, loads.platform_wrench])
         files["torques.csv"] = _csv(cols, table)
         files["torques.png"] = _figure_torques(loads)
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
-    try:
-        for name, data in files.items():
-            (tmp / name).write_bytes(data)
-        out.mkdir(exist_ok=True)
-        for name in files:
-            os.replace(tmp / name, out / name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return [out / name for name in files]
+    return files
 
 
 def _csv(header: list[str], rows: np.ndarray) -> bytes:

@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from pathlib import Path
+import sys
 from typing import TYPE_CHECKING, Any
 
-from detumbler.errors import InvalidInputError, PlanningError
+from detumbler.errors import InvalidInputError, PlanningError, TrajectoryError
 
 if TYPE_CHECKING:
     # Annotations only: the planning modules load numba and scipy, which the
@@ -25,6 +25,11 @@ if TYPE_CHECKING:
 #: Planners run by detumbler's own core (the names of their OMPL adapters); every
 #: other name of :func:`planner_names` is planned through OMPL (``detumbler_ompl.solver``).
 NATIVE = ("BiFMTstar", "FMTstar")
+
+#: The longest ``--time-limit`` [s] (11.6 days). OMPL's anytime planners
+#: (RRTstar, BITstar, ...) plan until the limit, so ``inf`` would never return,
+#: and OMPL's clock overflows near 9e9 s, where a planner stops at once.
+MAX_TIME_LIMIT = 1e6
 
 
 def planner_names() -> tuple[str, ...]:
@@ -47,11 +52,15 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         description=__doc__.splitlines()[0] if __doc__ else None,
     )
     add_planning_arguments(p)
-    p.add_argument("--out", type=Path, default=None, help="write CSV, JSON and PNG files here")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="write CSV, JSON and PNG files here (a rerun replaces the folder's files as a set)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--html",
-        type=Path,
         default=None,
         metavar="FILE",
         help="write the deployment as one self-contained meshcat page (detumbler view)",
@@ -65,27 +74,88 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.set_defaults(run=run)
 
 
-def add_planning_arguments(p: argparse._ActionsContainer) -> None:
+def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Action]:
     """Add the options that set up, run and time the planner (``plan`` and ``view``).
 
     Args:
         p: a parser, or an argument group of one (``view`` groups them).
+
+    Returns:
+        The options added, for a command that needs to know which were given.
     """
-    p.add_argument("--samples", type=int, default=1000, help="valid samples N (default 1000)")
-    p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)")
-    p.add_argument("--eta", type=float, default=None, help="radius coefficient of eq. (20)")
-    p.add_argument(
-        "--planner",
-        default="BiFMTstar",
-        help=f"one of {', '.join(planner_names())} (default BiFMTstar)",
-    )
-    p.add_argument("--validity", choices=("analytic", "collision"), default="analytic")
-    p.add_argument("--time-limit", type=float, default=10.0, help="planning time limit [s]")
-    p.add_argument("--timing", choices=("paper", "min-time"), default="paper")
-    p.add_argument("--T-plan", dest="T_plan", type=float, default=600.0, help="[s]")
-    p.add_argument("--omega-max", type=float, default=0.5, help="joint speed bound [deg/s]")
-    p.add_argument("--domega-max", type=float, default=5.0, help="acceleration bound [deg/s^2]")
-    p.add_argument("--waypoints", type=int, default=10, help="intermediate waypoints N, eq. (23)")
+    return [
+        p.add_argument("--samples", type=int, default=1000, help="valid samples N (default 1000)"),
+        p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)"),
+        p.add_argument("--eta", type=float, default=None, help="radius coefficient of eq. (20)"),
+        p.add_argument(
+            "--planner",
+            default="BiFMTstar",
+            help=f"one of {', '.join(planner_names())} (default BiFMTstar)",
+        ),
+        p.add_argument("--validity", choices=("analytic", "collision"), default="analytic"),
+        p.add_argument(
+            "--time-limit",
+            type=float,
+            default=10.0,
+            help=f"planning time limit [s] (0 < limit <= {MAX_TIME_LIMIT:.0f}; default 10)",
+        ),
+        p.add_argument("--timing", choices=("paper", "min-time"), default="paper"),
+        p.add_argument(
+            "--T-plan",
+            dest="T_plan",
+            type=float,
+            default=600.0,
+            help="time budget of the deployment [s] (default 600)",
+        ),
+        p.add_argument("--omega-max", type=float, default=0.5, help="joint speed bound [deg/s]"),
+        p.add_argument(
+            "--domega-max", type=float, default=5.0, help="acceleration bound [deg/s^2]"
+        ),
+        p.add_argument(
+            "--waypoints", type=int, default=10, help="intermediate waypoints N, eq. (23)"
+        ),
+    ]
+
+
+def check_planning_arguments(args: argparse.Namespace) -> None:
+    """Refuse bad planning options before any work, naming them by their flags.
+
+    Raises:
+        InvalidInputError: a number out of range or an unknown planner; the
+            message says what would be valid.
+    """
+    if args.samples < 2:
+        raise InvalidInputError(f"--samples must be an integer >= 2, got {args.samples}")
+    if args.seed < 0:
+        raise InvalidInputError(f"--seed must be an integer >= 0, got {args.seed}")
+    if args.eta is not None and not (math.isfinite(args.eta) and args.eta > 0):
+        raise InvalidInputError(f"--eta must be a finite number > 0, got {args.eta}")
+    if math.isinf(args.time_limit) and args.time_limit > 0:
+        raise InvalidInputError(
+            f"--time-limit must be finite, at most {MAX_TIME_LIMIT:.0f} s: OMPL's anytime "
+            "planners (RRTstar, BITstar, ...) plan until the limit, so inf would never "
+            "return; BiFMTstar, FMTstar and RRTConnect stop once their search ends, so "
+            f"--time-limit {MAX_TIME_LIMIT:.0f} is as good as no limit for them"
+        )
+    if not (0 < args.time_limit <= MAX_TIME_LIMIT):
+        raise InvalidInputError(
+            f"--time-limit must be a number of seconds in (0, {MAX_TIME_LIMIT:.0f}], "
+            f"got {args.time_limit}"
+        )
+    for flag, value in (
+        ("--T-plan [s]", args.T_plan),
+        ("--omega-max [deg/s]", args.omega_max),
+        ("--domega-max [deg/s^2]", args.domega_max),
+    ):
+        if not (math.isfinite(value) and value > 0):
+            raise InvalidInputError(f"{flag} must be a finite number > 0, got {value}")
+    if args.waypoints < 0:
+        raise InvalidInputError(f"--waypoints must be an integer >= 0, got {args.waypoints}")
+    known = planner_names()
+    if args.planner not in known:
+        raise InvalidInputError(
+            f"--planner: unknown planner {args.planner!r}; valid: {', '.join(known)}"
+        )
 
 
 def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
@@ -118,6 +188,47 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
     )
 
 
+def plan_path(args: argparse.Namespace) -> tuple[DeploymentProblem, PlanResult]:
+    """Check the options of :func:`add_planning_arguments`, then plan.
+
+    Returns:
+        ``(problem, result)``: the ``DeploymentProblem`` and the ``PlanResult``.
+
+    Raises:
+        InvalidInputError: a bad option (before any planning).
+    """
+    from detumbler.planning.problem import DeploymentProblem
+
+    check_planning_arguments(args)
+    problem = DeploymentProblem.paper(validity=args.validity)
+    return problem, solve(args, problem)
+
+
+def time_plan(
+    args: argparse.Namespace, problem: DeploymentProblem, result: PlanResult
+) -> Trajectory | None:
+    """Time a solved result's path with the timing options; ``None`` when unsolved.
+
+    Raises:
+        TrajectoryError: the path cannot be timed within ``--T-plan`` and the
+            speed limits (``min_T_plan`` says how long it needs), or the
+            timed spline leaves the valid set.
+    """
+    from detumbler.planning.trajectory import time_path
+
+    if not result.solved:
+        return None
+    return time_path(
+        result.path,
+        T_plan=args.T_plan,
+        omega_max=math.radians(args.omega_max),
+        domega_max=math.radians(args.domega_max),
+        waypoints=args.waypoints,
+        timing=args.timing,
+        problem=problem,
+    )
+
+
 def plan_and_time(
     args: argparse.Namespace,
 ) -> tuple[DeploymentProblem, PlanResult, Trajectory | None]:
@@ -126,49 +237,53 @@ def plan_and_time(
     Returns:
         ``(problem, result, trajectory)``: the ``DeploymentProblem``, the
         ``PlanResult`` and the ``Trajectory`` (``None`` when unsolved).
-    """
-    from detumbler.planning.problem import DeploymentProblem
-    from detumbler.planning.trajectory import time_path
 
-    if args.time_limit <= 0 or not math.isfinite(args.time_limit):
-        raise InvalidInputError(f"--time-limit must be > 0, got {args.time_limit}")
-    for flag, value in (
-        ("--omega-max [deg/s]", args.omega_max),
-        ("--domega-max [deg/s^2]", args.domega_max),
-    ):
-        if not (math.isfinite(value) and value > 0):
-            raise InvalidInputError(f"{flag} must be a finite number > 0, got {value}")
-    known = planner_names()
-    if args.planner not in known:
-        raise InvalidInputError(f"unknown planner {args.planner!r}; valid: {', '.join(known)}")
-    problem = DeploymentProblem.paper(validity=args.validity)
-    result = solve(args, problem)
-    traj = None
-    if result.solved:
-        traj = time_path(
-            result.path,
-            T_plan=args.T_plan,
-            omega_max=math.radians(args.omega_max),
-            domega_max=math.radians(args.domega_max),
-            waypoints=args.waypoints,
-            timing=args.timing,
-            problem=problem,
-        )
-    return problem, result, traj
+    Raises:
+        InvalidInputError: a bad option (before any planning).
+        TrajectoryError: the path cannot be timed (see :func:`time_plan`).
+    """
+    problem, result = plan_path(args)
+    return problem, result, time_plan(args, problem, result)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Plan, time, print a summary; returns the exit code (0 solved, 1 not)."""
-    if args.html is not None:
-        # Fail before planning, so nothing is written half-way.
-        from detumbler._checks import positive
-        from detumbler._output import check_writable
+    """Plan, time, write, print a summary; returns the exit code.
 
-        positive("--html-speed", args.html_speed)
-        # A page inside --out is checked once --out exists (it is made first).
-        if args.out is None or args.html.resolve().parent != args.out.resolve():
-            check_writable(args.html, "HTML page")
-    problem, result, traj = plan_and_time(args)
+    Every option and path is checked before planning. The exit code is 0 for
+    a timed path, 1 for none, or for a path that cannot be timed within
+    ``--T-plan`` (it is still reported and written, with the shortest
+    ``--T-plan`` that would do).
+    """
+    from detumbler._checks import positive
+    from detumbler.cli._plan_output import check_paths, write_all
+
+    # Fail before planning, so nothing is written half-way.
+    check_planning_arguments(args)
+    positive("--html-speed", args.html_speed)
+    out, page_in_out = check_paths(args.out, args.html)
+    problem, result = plan_path(args)
+    traj, not_timed = None, None
+    try:
+        traj = time_plan(args, problem, result)
+    except TrajectoryError as exc:
+        not_timed = exc
+    report = _report(args, result, traj, not_timed)
+    write_all(out, args.html, page_in_out, problem, result, traj, report, args.html_speed)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        _print_summary(report)
+    if not_timed is not None:
+        print(f"detumbler plan: {report['timing_error']}", file=sys.stderr)
+    return 0 if traj is not None else 1
+
+
+def _report(
+    args: argparse.Namespace,
+    result: PlanResult,
+    traj: Trajectory | None,
+    not_timed: TrajectoryError | None,
+) -> dict[str, Any]:
     report: dict[str, Any] = {
         "planner": args.planner,
         "status": result.status.value,
@@ -176,6 +291,7 @@ def run(args: argparse.Namespace) -> int:
         "planning_time": result.stats.seconds,
         "samples": result.stats.samples,
         "path": result.path.tolist(),
+        "timed": traj is not None,
     }
     if traj is not None:
         report.update(
@@ -185,21 +301,18 @@ def run(args: argparse.Namespace) -> int:
             max_acceleration=traj.max_acceleration,
             trajectory=_dense(traj),
         )
-    if args.out is not None:
-        from detumbler.cli._plan_output import write_outputs
-        from detumbler.dynamics.loads import trajectory_loads
-
-        loads = None if traj is None else trajectory_loads(traj, lift=problem.to_full)
-        write_outputs(args.out, problem, result, traj, report, loads)
-    if args.html is not None:
-        from detumbler.viewer.plan_page import write_plan_page
-
-        write_plan_page(args.html, problem, result, traj, speed=args.html_speed)
-    if args.json:
-        print(json.dumps(report))
-    else:
-        _print_summary(report)
-    return 0 if result.solved else 1
+    if not_timed is not None:
+        need = not_timed.min_T_plan
+        if need is not None:
+            message = (
+                f"path found but not timed: with --omega-max {args.omega_max:g} deg/s and "
+                f"--domega-max {args.domega_max:g} deg/s^2 it needs --T-plan >= {need:.6g} s, "
+                f"got --T-plan {args.T_plan:g}; rerun with --T-plan {math.ceil(need)} or more"
+            )
+        else:
+            message = f"path found but not timed: {not_timed}"
+        report.update(min_T_plan=need, timing_error=message)
+    return report
 
 
 def _dense(traj: Trajectory, per_step: int = 20) -> dict[str, list[Any]]:
@@ -210,11 +323,15 @@ def _dense(traj: Trajectory, per_step: int = 20) -> dict[str, list[Any]]:
 
 def _print_summary(r: dict[str, Any]) -> None:
     print(f"planner        {r['planner']}")
-    print(f"status         {r['status']}")
+    print(
+        f"status         {r['status']}" + ("" if r["timed"] or r["cost"] is None else ", not timed")
+    )
     print(f"planning time  {r['planning_time'] * 1e3:.2f} ms")
     if r["cost"] is None:
         return
     print(f"cost           {r['cost']:.4f} rad (path of {len(r['path'])} points)")
+    if not r["timed"]:
+        return
     print(f"waypoints      {r['waypoints']}")
     print(f"duration       {r['duration']:.1f} s")
     print(f"peak speed     {math.degrees(r['max_velocity']):.4f} deg/s")

@@ -17,6 +17,9 @@ import threading
 
 from detumbler.cli.plan import add_planning_arguments
 
+#: Each arm joint's bound [deg]: the URDF's limits are [-pi, pi] rad.
+JOINT_BOUND_DEG = 180.0
+
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``view`` and its options."""
@@ -67,8 +70,13 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="live mode: print the URL and stop at once (the server ends with the command; "
         "for scripts and tests) instead of waiting for Ctrl-C",
     )
-    add_planning_arguments(p.add_argument_group("planning (with --plan)"))
-    p.set_defaults(run=run)
+    planning = add_planning_arguments(p.add_argument_group("planning (with --plan)"))
+    # Left unset unless given, so that run() can tell a planning option given
+    # without --plan (an error) from one left at its default.
+    defaults = {a.dest: (a.option_strings[0], a.default) for a in planning}
+    for action in planning:
+        action.default = argparse.SUPPRESS
+    p.set_defaults(run=run, planning_options=defaults)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -81,7 +89,10 @@ def run(args: argparse.Namespace) -> int:
     # Check every input before the slow work, so nothing is written half-way.
     positive("--speed", args.speed)
     positive("--fps", args.fps)
-    if args.html:
+    _check_planning_options(args)
+    if args.q is not None:
+        _check_q(args.q)
+    if args.html is not None:
         check_writable(args.html, "HTML page")
     if args.plan and args.trajectory:
         raise InvalidInputError("give --trajectory FILE or --plan, not both")
@@ -128,3 +139,46 @@ def run(args: argparse.Namespace) -> int:
         return code
     finally:
         viewer.close()
+
+
+def _check_planning_options(args: argparse.Namespace) -> None:
+    """Refuse planning options without ``--plan``; with it, fill in the defaults and check them.
+
+    Raises:
+        InvalidInputError: a planning option without ``--plan``, or a bad one with it.
+    """
+    from detumbler.cli.plan import check_planning_arguments
+    from detumbler.errors import InvalidInputError
+
+    options: dict[str, tuple[str, object]] = getattr(args, "planning_options", {})
+    given = [flag for dest, (flag, _) in options.items() if hasattr(args, dest)]
+    if args.show_trees:
+        given.insert(0, "--show-trees")
+    if not args.plan:
+        if given:
+            raise InvalidInputError(
+                f"{', '.join(given)} {'needs' if len(given) == 1 else 'need'} --plan: "
+                "planning options only apply to a deployment planned on the spot; "
+                "add --plan, or leave them out"
+            )
+        return
+    for dest, (_, default) in options.items():
+        if not hasattr(args, dest):
+            setattr(args, dest, default)
+    check_planning_arguments(args)
+
+
+def _check_q(q: list[float]) -> None:
+    """Refuse ``--q`` angles outside the joints' bounds [-pi, pi] rad (+-180 deg)."""
+    from detumbler.errors import InvalidInputError
+
+    bad = [
+        f"q{j + 1} = {x:g}"
+        for j, x in enumerate(q)
+        if not (-JOINT_BOUND_DEG <= x <= JOINT_BOUND_DEG)
+    ]
+    if bad:
+        raise InvalidInputError(
+            f"--q: {', '.join(bad)} deg outside the joint bounds; every joint's bound is "
+            f"[-{JOINT_BOUND_DEG:g}, {JOINT_BOUND_DEG:g}] deg ([-pi, pi] rad)"
+        )

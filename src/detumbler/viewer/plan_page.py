@@ -2,8 +2,8 @@
 
 :func:`add_plan` reads a :class:`~detumbler.planning.problem.DeploymentProblem`
 and a :class:`~detumbler.protocol.PlanResult` and draws them through the
-viewer's layer methods; :func:`write_plan_page` builds the whole page
-(``detumbler plan --html``).
+viewer's layer methods; :func:`plan_page_html` builds the whole page and
+:func:`write_plan_page` writes it (``detumbler plan --html``).
 
 Importing this module imports meshcat (through :mod:`~detumbler.viewer.viewer`).
 """
@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from detumbler._checks import positive
-from detumbler._output import check_writable
+from detumbler._output import check_writable, write_text
 from detumbler.model.robot import Robot
 from detumbler.viewer.motion import TimedMotion, densify
 from detumbler.viewer.viewer import Viewer
@@ -69,19 +69,17 @@ def add_plan(
         viewer.add_tip_path(densify(to_full(waypoints)))
 
 
-def write_plan_page(
-    path: str | Path,
+def plan_page_html(
     problem: DeploymentProblem,
     result: PlanResult | None = None,
     trajectory: TimedMotion | None = None,
     speed: float = 20.0,
     robot: Robot | None = None,
     show_trees: bool = False,
-) -> Path:
-    """Write the self-contained page of a planned deployment (``detumbler plan --html``).
+) -> str:
+    """The self-contained page of a planned deployment, as text (see :func:`write_plan_page`).
 
     Args:
-        path: the HTML file to write.
         problem: the planning problem: ``start``, ``goal`` and ``to_full``
             (planning space to six arm angles); ``obstacles`` if it has any
             (a :class:`detumbler.planning.problem.DeploymentProblem`).
@@ -96,6 +94,42 @@ def write_plan_page(
         show_trees: whether the tree and sample layers start switched on.
 
     Returns:
+        The page's HTML.
+
+    Raises:
+        InvalidInputError: ``speed`` not > 0, or inputs of the wrong shape.
+    """
+    positive("speed", speed)
+    viewer = Viewer(robot)
+    add_plan(viewer, problem, result, show_trees=show_trees)
+    if trajectory is not None:
+        viewer.play(trajectory, speed=speed)
+    return viewer.html()
+
+
+def write_plan_page(
+    path: str | Path,
+    problem: DeploymentProblem,
+    result: PlanResult | None = None,
+    trajectory: TimedMotion | None = None,
+    speed: float = 20.0,
+    robot: Robot | None = None,
+    show_trees: bool = False,
+) -> Path:
+    """Write the self-contained page of a planned deployment (``detumbler plan --html``).
+
+    The page is written whole or not at all (a temporary file renamed over ``path``).
+
+    Args:
+        path: the HTML file to write.
+        problem: the planning problem (see :func:`plan_page_html`).
+        result: the planner's result (see :func:`plan_page_html`).
+        trajectory: the timed motion to animate.
+        speed: animation speed-up over real time (> 0).
+        robot: the robot (default: loaded).
+        show_trees: whether the tree and sample layers start switched on.
+
+    Returns:
         The path written.
 
     Raises:
@@ -104,8 +138,5 @@ def write_plan_page(
     """
     positive("speed", speed)
     check_writable(path, "HTML page")
-    viewer = Viewer(robot)
-    add_plan(viewer, problem, result, show_trees=show_trees)
-    if trajectory is not None:
-        viewer.play(trajectory, speed=speed)
-    return viewer.save_html(path)
+    html = plan_page_html(problem, result, trajectory, speed, robot, show_trees)
+    return write_text(path, html, what="HTML page")
