@@ -179,3 +179,13 @@ def test_planning_options_with_plan_are_checked_before_planning(
     assert main(["view", "--plan", "--T-plan", "-1", "--html", str(out)]) == 2
     assert "--T-plan [s] must be a finite number > 0" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_planned_path_that_needs_a_longer_T_plan_names_the_flag(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "planned.html"
+    assert main(["view", "--plan", "--samples", "100", "--T-plan", "50", "--html", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "needs --T-plan >= " in err and "got --T-plan 50; rerun with --T-plan" in err
+    assert "T_plan" not in err and not out.exists()

@@ -240,10 +240,14 @@ def plan_and_time(
 
     Raises:
         InvalidInputError: a bad option (before any planning).
-        TrajectoryError: the path cannot be timed (see :func:`time_plan`).
+        TrajectoryError: the path cannot be timed (see :func:`time_plan`); the
+            message names the flags (:func:`untimed`).
     """
     problem, result = plan_path(args)
-    return problem, result, time_plan(args, problem, result)
+    try:
+        return problem, result, time_plan(args, problem, result)
+    except TrajectoryError as exc:
+        raise TrajectoryError(untimed(args, exc), exc.min_T_plan) from exc
 
 
 def run(args: argparse.Namespace) -> int:
@@ -302,17 +306,25 @@ def _report(
             trajectory=_dense(traj),
         )
     if not_timed is not None:
-        need = not_timed.min_T_plan
-        if need is not None:
-            message = (
-                f"path found but not timed: with --omega-max {args.omega_max:g} deg/s and "
-                f"--domega-max {args.domega_max:g} deg/s^2 it needs --T-plan >= {need:.6g} s, "
-                f"got --T-plan {args.T_plan:g}; rerun with --T-plan {math.ceil(need)} or more"
-            )
-        else:
-            message = f"path found but not timed: {not_timed}"
-        report.update(min_T_plan=need, timing_error=message)
+        report.update(min_T_plan=not_timed.min_T_plan, timing_error=untimed(args, not_timed))
     return report
+
+
+def untimed(args: argparse.Namespace, exc: TrajectoryError) -> str:
+    """Say why a planned path was not timed, naming the flags to change.
+
+    Returns:
+        One line; when the path needs a longer ``--T-plan`` it gives the
+        shortest one (``exc.min_T_plan``).
+    """
+    need = exc.min_T_plan
+    if need is None:
+        return f"path found but not timed: {exc}"
+    return (
+        f"path found but not timed: with --omega-max {args.omega_max:g} deg/s and "
+        f"--domega-max {args.domega_max:g} deg/s^2 it needs --T-plan >= {need:.6g} s, "
+        f"got --T-plan {args.T_plan:g}; rerun with --T-plan {math.ceil(need)} or more"
+    )
 
 
 def _dense(traj: Trajectory, per_step: int = 20) -> dict[str, list[Any]]:
