@@ -149,8 +149,14 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
     ):
         if not (math.isfinite(value) and value > 0):
             raise InvalidInputError(f"{flag} must be a finite number > 0, got {value}")
-    if args.waypoints < 0:
-        raise InvalidInputError(f"--waypoints must be an integer >= 0, got {args.waypoints}")
+    from detumbler.planning.trajectory import MAX_T_PLAN, MAX_WAYPOINTS
+
+    if args.T_plan > MAX_T_PLAN:
+        raise InvalidInputError(f"--T-plan must be at most {MAX_T_PLAN:.0e} s, got {args.T_plan:g}")
+    if not 0 <= args.waypoints <= MAX_WAYPOINTS:
+        raise InvalidInputError(
+            f"--waypoints must be an integer in [0, {MAX_WAYPOINTS}], got {args.waypoints}"
+        )
     known = planner_names()
     if args.planner not in known:
         raise InvalidInputError(

@@ -134,6 +134,13 @@ def _spline(knots: NDArray[np.float64], T: float) -> CubicSpline:
     return CubicSpline(t, knots, bc_type="clamped")
 
 
+MAX_T_PLAN = 1e9
+"""Longest total time accepted [s] (about 32 years): beyond it the spline's
+coefficients lose all precision."""
+MAX_WAYPOINTS = 100_000
+"""Most intermediate waypoints N accepted, eq. (23)."""
+
+
 def time_path(
     path: ArrayLike,
     T_plan: float = 600.0,
@@ -163,7 +170,9 @@ def time_path(
         A :class:`Trajectory`.
 
     Raises:
-        InvalidInputError: bad path, NaN or non-positive limits, unknown timing.
+        InvalidInputError: bad path, NaN or non-positive limits, ``T_plan`` above
+            :data:`MAX_T_PLAN`, ``waypoints`` outside [0, :data:`MAX_WAYPOINTS`],
+            unknown timing.
         TrajectoryError: the bounds need more than ``T_plan`` (``min_T_plan``
             says how much), or the spline leaves the valid set.
     """
@@ -171,11 +180,20 @@ def time_path(
     if P.ndim != 2 or P.shape[0] < 2 or not np.all(np.isfinite(P)):
         raise InvalidInputError(f"path must be a finite (k >= 2, d) array, got shape {P.shape}")
     T_plan = positive("T_plan", T_plan)
+    if T_plan > MAX_T_PLAN:
+        raise InvalidInputError(f"T_plan must be at most {MAX_T_PLAN:.0e} s, got {T_plan:.6g}")
     omega_max = positive("omega_max", omega_max)
     domega_max = positive("domega_max", domega_max)
     choice("timing", timing, ("paper", "min-time"))
-    if isinstance(waypoints, bool) or int(waypoints) != waypoints or waypoints < 0:
-        raise InvalidInputError(f"waypoints must be an integer >= 0, got {waypoints!r}")
+    if (
+        isinstance(waypoints, bool)
+        or not isinstance(waypoints, int | np.integer | float)
+        or int(waypoints) != waypoints
+        or not 0 <= waypoints <= MAX_WAYPOINTS
+    ):
+        raise InvalidInputError(
+            f"waypoints must be an integer in [0, {MAX_WAYPOINTS}], got {waypoints!r}"
+        )
     n_way = int(waypoints)
     while True:
         traj = _time(P, n_way, T_plan, omega_max, domega_max, timing)

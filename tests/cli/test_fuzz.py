@@ -1,0 +1,83 @@
+"""Fuzzing the command line: any flag value gives exit status 0, 1 (not solved) or 2.
+
+Never a traceback (an exception other than ``SystemExit`` escaping ``main``
+fails the test), and a refused run (status 2) writes nothing. Bounded examples
+here; ``-m slow`` runs many more.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from detumbler.cli.main import main
+
+NUMBERS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.sampled_from(["nan", "inf", "-inf", "1e308", "-0", "0", "1e-320", "abc", "", " 1", "0x10"]),
+).map(str)
+
+PLAN_FLAGS = (
+    "--samples",
+    "--seed",
+    "--eta",
+    "--time-limit",
+    "--T-plan",
+    "--omega-max",
+    "--domega-max",
+    "--waypoints",
+    "--html-speed",
+)
+# A small, fast base run; the fuzzed flag comes last and overrides its value.
+BASE = ["plan", "--samples", "60", "--time-limit", "5", "--timing", "min-time", "--json"]
+
+
+def run(argv: list[str]) -> tuple[int, str]:
+    """``main(argv)``'s exit status (argparse's SystemExit included) and its stderr."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main(argv)
+        except SystemExit as exc:
+            code = int(exc.code) if isinstance(exc.code, int) else 2
+    return code, err.getvalue()
+
+
+def check_plan(tmp: Path, flag: str, value: str, html: bool = False) -> None:
+    out = tmp / "out"
+    page = tmp / "page.html"
+    extra = ["--html", str(page)] if html else []
+    code, err = run([*BASE, "--out", str(out), *extra, flag, value])
+    assert code in (0, 1, 2), (flag, value, code, err)
+    assert "Traceback" not in err
+    if code == 2:
+        assert err.strip().count("\n") == 0 or "usage:" in err, err  # one line, or argparse's
+        assert not out.exists() and not page.exists(), (flag, value)
+        assert not [p for p in tmp.iterdir() if p.name.startswith(".")], list(tmp.iterdir())
+
+
+@settings(
+    max_examples=25,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(flag=st.sampled_from(PLAN_FLAGS), value=NUMBERS)
+def test_plan_flags(tmp_path_factory: pytest.TempPathFactory, flag: str, value: str) -> None:
+    check_plan(tmp_path_factory.mktemp("fuzz"), flag, value)
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=400,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(flag=st.sampled_from(PLAN_FLAGS), value=NUMBERS)
+def test_plan_flags_many(tmp_path_factory: pytest.TempPathFactory, flag: str, value: str) -> None:
+    check_plan(tmp_path_factory.mktemp("fuzz"), flag, value, html=True)
