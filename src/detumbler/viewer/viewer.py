@@ -4,7 +4,9 @@
 brush) with meshcat and keeps the scene in-process
 (:class:`~detumbler.viewer.page.SceneRecorder`), so :meth:`Viewer.save_html`
 writes one self-contained page with no server. ``Viewer(live=True)`` also
-starts meshcat's local server (127.0.0.1) and mirrors every command to it.
+starts meshcat's server, listening on 127.0.0.1 only
+(:class:`~detumbler.viewer.live_server.LiveServer`), and mirrors every command
+to it.
 
 The scene's top-level paths are its layers, each a switch in meshcat's
 "Scene" controls: ``robot``, ``start_pose`` and ``goal_pose`` (translucent
@@ -36,6 +38,7 @@ from detumbler.errors import InvalidInputError
 from detumbler.model.collision import Obstacle, obstacle_placement
 from detumbler.model.robot import Robot, load_robot
 from detumbler.params import STOWED
+from detumbler.viewer.live_server import LiveServer
 from detumbler.viewer.motion import TimedMotion, sample_arm, time_span
 from detumbler.viewer.page import SceneRecorder
 from detumbler.viewer.scene import (
@@ -74,8 +77,9 @@ class Viewer:
 
     Args:
         robot: the robot to draw (default: :func:`~detumbler.model.robot.load_robot`).
-        live: also start meshcat's local server (127.0.0.1); its address is
-            :attr:`url`.
+        live: also start meshcat's server, on 127.0.0.1 only; its address is
+            :attr:`url`. :meth:`close` stops it (it also stops when this
+            process ends).
         eye: camera position in the platform frame [m].
         target: point the camera looks at and orbits [m].
 
@@ -87,6 +91,7 @@ class Viewer:
 
     Raises:
         InvalidInputError: the robot's visual model holds a shape that cannot be drawn.
+        DetumblerError: ``live`` and meshcat's server did not start.
     """
 
     def __init__(
@@ -102,22 +107,29 @@ class Viewer:
         self.robot = robot if robot is not None else load_robot()
         # Reused by every placement update (one per animation frame).
         self._geom_data = pin.GeometryData(self.robot.visual_model)
-        window = None
-        if live:
-            # meshcat prints the URL itself; the library leaves printing to the CLI.
-            with contextlib.redirect_stdout(io.StringIO()):
-                window = meshcat.visualizer.ViewerWindow(
-                    zmq_url=None, start_server=True, server_args=[]
-                )
-        self._live = window
-        self._recorder = SceneRecorder(forward=window)
+        self._server: LiveServer | None = None
+        self._live: meshcat.visualizer.ViewerWindow | None = None
+        self._recorder = SceneRecorder(forward=None)
         self.vis = meshcat.Visualizer(window=self._recorder)
         self.duration = 0.0
         self._layers: set[str] = set()
         self._scene_T = np.eye(4)
-        self._setup_scene(eye, target)
-        self._moving = self._load_robot("robot", None)
-        self.show(STOWED)
+        try:
+            if live:
+                self._server = LiveServer()
+                # meshcat prints the URL itself; the library leaves printing to the CLI.
+                with contextlib.redirect_stdout(io.StringIO()):
+                    self._live = meshcat.visualizer.ViewerWindow(
+                        zmq_url=self._server.zmq_url, start_server=False, server_args=[]
+                    )
+                self._recorder.forward = self._live
+            self._setup_scene(eye, target)
+            self._moving = self._load_robot("robot", None)
+            self.show(STOWED)
+        except BaseException:
+            # Nobody else holds this viewer yet, so nobody else could stop its server.
+            self.close()
+            raise
 
     # -- scene set-up -------------------------------------------------------
 
@@ -359,12 +371,18 @@ class Viewer:
         return write_text(path, self.html(), what="HTML page")
 
     def close(self) -> None:
-        """Stop the live server, if any."""
-        if self._live is not None and self._live.server_proc is not None:
-            self._live.server_proc.kill()
-            self._live.server_proc.wait()
-        self._live = None
+        """Stop the live server, if any, and wait until its process has exited.
+
+        The page (:meth:`html`) stays available; closing twice is harmless.
+        """
         self._recorder.forward = None
+        if self._live is not None:
+            # linger=0: a message the server never took must not block the exit.
+            self._live.zmq_socket.close(linger=0)
+            self._live = None
+        if self._server is not None:
+            self._server.close()
+            self._server = None
 
     def __enter__(self) -> Viewer:
         return self
