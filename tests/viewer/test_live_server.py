@@ -227,3 +227,38 @@ def test_viewer_close_ends_its_server() -> None:
     assert all(gone(pid) for pid in new)
     assert viewer.url is None
     assert "<html" in viewer.html().lower()  # the page outlives the server
+
+
+@pytest.mark.parametrize(
+    ("signum", "status", "message"),
+    [
+        (signal.SIGTERM, 143, "detumbler view: terminated by SIGTERM"),
+        (signal.SIGHUP, 129, "detumbler view: terminated by SIGHUP"),
+        (signal.SIGINT, 130, "detumbler view: interrupted"),
+    ],
+)
+def test_view_serves_on_loopback_and_stops_on_signal(
+    tmp_path: Path, signum: int, status: int, message: str
+) -> None:
+    view = start(["-m", "detumbler", "view"], tmp_path)
+    servers: list[int] = []
+    try:
+        out = wait_for_line(view, "press Ctrl-C to stop")
+        assert "meshcat: http://127.0.0.1:" in out
+        servers = children(view.pid)
+        assert len(servers) == 1, servers
+        sockets = listening_of(servers[0])
+        assert_loopback_only(sockets)
+        view.send_signal(signum)
+        _, err = view.communicate(timeout=TIMEOUT)
+        assert view.returncode == status
+        assert err.decode().splitlines() == [message]
+        # detumbler waited for its server before exiting: nothing left to poll for.
+        assert gone(servers[0])
+        assert not set(sockets) & set(listening())
+        assert list(tmp_path.iterdir()) == []
+    finally:
+        view.kill()
+        view.wait()
+        for pid in servers:
+            kill_server(pid)

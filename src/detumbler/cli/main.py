@@ -10,10 +10,12 @@ import argparse
 import importlib
 import logging
 import os
+import signal
 import sys
 from collections.abc import Sequence
 
 from detumbler import __version__
+from detumbler.cli._signals import Terminated, raise_on
 from detumbler.errors import DetumblerError
 
 SUBCOMMANDS = ("simulate", "plan", "view", "benchmark")
@@ -34,19 +36,42 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``detumbler`` console script; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=logging.INFO if args.verbose else logging.WARNING,
-        format="%(levelname)s %(name)s: %(message)s",
-    )
-    try:
-        code = int(args.run(args))
-    except DetumblerError as exc:
-        print(f"detumbler {args.command}: error: {exc}", file=sys.stderr)
-        code = 2
-    return _exit(code) if argv is None else code
+    """Entry point of the ``detumbler`` console script; returns the exit code.
+
+    Ctrl-C (SIGINT) ends any command with status 130 and one line on stderr,
+    ``detumbler COMMAND: interrupted``; SIGTERM and SIGHUP, where a command
+    handles them (a live ``view``), with 128 + the signal's number.
+    """
+    command = None
+    with raise_on([signal.SIGINT]):
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            command = args.command
+            logging.basicConfig(
+                level=logging.INFO if args.verbose else logging.WARNING,
+                format="%(levelname)s %(name)s: %(message)s",
+            )
+            try:
+                code = int(args.run(args))
+            except DetumblerError as exc:
+                print(f"detumbler {command}: error: {exc}", file=sys.stderr)
+                code = 2
+        except Terminated as exc:  # before KeyboardInterrupt, its base class
+            print(f"{_name(command)}: {exc}", file=sys.stderr)
+            code = exc.exit_code
+        except KeyboardInterrupt:
+            # Every output is written whole or not at all, so there is nothing
+            # to report but the interruption itself.
+            print(f"{_name(command)}: interrupted", file=sys.stderr)
+            code = 130
+        # Leave from inside: with OMPL loaded, _exit ends the process here, before
+        # Python's own SIGINT handler (a traceback) is back.
+        return _exit(code) if argv is None else code
+
+
+def _name(command: str | None) -> str:
+    return "detumbler" if command is None else f"detumbler {command}"
 
 
 def _exit(code: int) -> int:

@@ -5,16 +5,20 @@ The motion comes from ``--trajectory FILE`` (``trajectory.csv`` or
 ``--plan`` and the planning options of ``detumbler plan``; a plan also brings
 the Bi-FMT* trees and samples as layers (switch them on in the controls, or
 with ``--show-trees``). Without ``--html`` it starts meshcat's local server
-(127.0.0.1), prints the address and waits for Ctrl-C (``--no-wait`` returns at
-once). With ``--html FILE`` it writes one self-contained page instead.
+(listening on 127.0.0.1 only), prints the address and waits for Ctrl-C, SIGTERM
+or SIGHUP, each of which stops the server (``--no-wait`` returns at once). With
+``--html FILE`` it writes one self-contained page instead.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import signal
 import threading
 
+from detumbler.cli._signals import raise_on
 from detumbler.cli.plan import add_planning_arguments
 
 
@@ -96,8 +100,11 @@ def run(args: argparse.Namespace) -> int:
     from detumbler.viewer.plan_page import add_plan
     from detumbler.viewer.viewer import Viewer
 
-    viewer = Viewer(live=not args.html)
-    try:
+    live = not args.html
+    # SIGTERM and SIGHUP end a live view as Ctrl-C does: the viewer closes, which
+    # stops its server, and cli.main reports the signal.
+    signals = raise_on([signal.SIGTERM, signal.SIGHUP]) if live else contextlib.nullcontext()
+    with signals, Viewer(live=live) as viewer:
         start = [math.radians(x) for x in args.q] if args.q else list(STOWED)
         if plan is not None:
             problem, result, motion = plan
@@ -120,11 +127,6 @@ def run(args: argparse.Namespace) -> int:
             return code
         print(f"meshcat: {viewer.url}")
         if not args.no_wait:
-            print("press Ctrl-C to stop")
-            try:
-                threading.Event().wait()
-            except KeyboardInterrupt:
-                pass
+            print("press Ctrl-C to stop", flush=True)
+            threading.Event().wait()  # until Ctrl-C, SIGTERM or SIGHUP raises here
         return code
-    finally:
-        viewer.close()

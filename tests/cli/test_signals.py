@@ -1,0 +1,198 @@
+"""Ctrl-C, SIGTERM and SIGHUP: one line, the shell's exit status, nothing half-written.
+
+A live ``view`` on each signal is tested with its server's sockets in
+``tests/viewer/test_live_server.py``.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from types import FrameType
+
+import detumbler_ompl
+import pytest
+
+import detumbler
+import detumbler.cli.simulate
+from detumbler.cli._signals import Terminated, raise_on
+from detumbler.cli.main import main
+
+TIMEOUT = 120.0
+"""Longest wait for a command to get going or to end [s]; polls return as soon as it does."""
+
+
+@pytest.fixture()
+def guarded() -> Iterator[list[int]]:
+    """SIGTERM, SIGHUP and SIGINT recorded in a list: a missing handler cannot end pytest."""
+    got: list[int] = []
+
+    def record(signum: int, frame: FrameType | None) -> None:
+        got.append(signum)
+
+    signums = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
+    previous = {s: signal.signal(s, record) for s in signums}
+    try:
+        yield got
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def test_a_signal_raises_once_then_is_ignored(guarded: list[int]) -> None:
+    outer = signal.getsignal(signal.SIGTERM)
+    with raise_on([signal.SIGTERM, signal.SIGHUP]):
+        with pytest.raises(Terminated) as caught:
+            signal.raise_signal(signal.SIGTERM)
+        assert caught.value.signum == signal.SIGTERM
+        assert caught.value.exit_code == 143
+        assert str(caught.value) == "terminated by SIGTERM"
+        signal.raise_signal(signal.SIGTERM)  # a repeat cannot break the cleanup
+        with pytest.raises(Terminated, match="SIGHUP"):
+            signal.raise_signal(signal.SIGHUP)
+    assert signal.getsignal(signal.SIGTERM) is outer
+    assert guarded == []
+
+
+def test_sigint_raises_keyboard_interrupt(guarded: list[int]) -> None:
+    with raise_on([signal.SIGINT]), pytest.raises(KeyboardInterrupt) as caught:
+        signal.raise_signal(signal.SIGINT)
+    assert type(caught.value) is KeyboardInterrupt
+    assert guarded == []
+
+
+def test_an_ignored_signal_stays_ignored(guarded: list[int]) -> None:
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
+    with raise_on([signal.SIGHUP]):
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+        signal.raise_signal(signal.SIGHUP)
+    assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+
+
+def run_main(argv: list[str]) -> int:
+    """``main(argv)``, failing the test (not ending pytest) if ``KeyboardInterrupt`` escapes."""
+    try:
+        return main(argv)
+    except KeyboardInterrupt:
+        pytest.fail("KeyboardInterrupt escaped detumbler.cli.main.main")
+
+
+def test_keyboard_interrupt_in_a_command(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def interrupted(args: object) -> int:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(detumbler.cli.simulate, "run", interrupted)
+    assert run_main(["simulate"]) == 130
+    assert capsys.readouterr().err == "detumbler simulate: interrupted\n"
+
+
+# -- an interrupt while writing: os.replace into the test's folder raises ------------
+
+
+@pytest.fixture()
+def interrupt_writes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Make every rename into ``tmp_path`` raise ``KeyboardInterrupt``; returns ``tmp_path``."""
+    replace = os.replace
+
+    def interrupted(src: str | Path, dst: str | Path) -> None:
+        if Path(dst).resolve().is_relative_to(tmp_path.resolve()):
+            raise KeyboardInterrupt
+        replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", interrupted)
+    return tmp_path
+
+
+def leftovers(folder: Path) -> list[str]:
+    """Files, and temporary (dot) entries of any kind, under ``folder``."""
+    return sorted(
+        str(p.relative_to(folder))
+        for p in folder.rglob("*")
+        if p.is_file() or p.name.startswith(".")
+    )
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", "--out", "{tmp}/out"],
+        ["plan", "--html", "{tmp}/page.html"],
+        ["simulate", "--duration", "0.1", "--samples", "3", "--out", "{tmp}/out"],
+        ["view", "--html", "{tmp}/page.html"],
+    ],
+    ids=["plan-out", "plan-html", "simulate-out", "view-html"],
+)
+def test_an_interrupt_while_writing_leaves_no_file(
+    interrupt_writes: Path, argv: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    command = argv[0]
+    assert run_main([a.format(tmp=interrupt_writes) for a in argv]) == 130
+    assert capsys.readouterr().err == f"detumbler {command}: interrupted\n"
+    assert leftovers(interrupt_writes) == []
+
+
+# -- Ctrl-C while a command works ---------------------------------------------------
+
+
+def cpu_seconds(pid: int) -> float:
+    """CPU time process ``pid`` has used so far [s] (user + system)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def poll(condition: Callable[[], bool], what: str) -> None:
+    """Return once ``condition()`` holds; fail after :data:`TIMEOUT`."""
+    deadline = time.monotonic() + TIMEOUT
+    while not condition():
+        if time.monotonic() > deadline:
+            pytest.fail(f"after {TIMEOUT:g} s still not: {what}")
+        time.sleep(0.02)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads CPU time from /proc")
+@pytest.mark.parametrize(
+    ("argv", "busy"),
+    [
+        # Start-up (imports, loading the compiled planner) takes about 1.2 s of CPU
+        # and this plan about 2 more; 1.8 s lands in the planner.
+        (["plan", "--samples", "300000", "--out", "{tmp}/out", "--html", "{tmp}/p.html"], 1.8),
+        # Start-up about 0.6 s; the simulation about 20 s.
+        (["simulate", "--duration", "1000", "--out", "{tmp}/out"], 1.5),
+    ],
+    ids=["plan", "simulate"],
+)
+def test_ctrl_c_while_working(tmp_path: Path, argv: list[str], busy: float) -> None:
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    paths = [str(Path(m.__file__).resolve().parents[1]) for m in (detumbler, detumbler_ompl)]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "detumbler", *(a.format(tmp=tmp_path) for a in argv)],
+        cwd=cwd,
+        env=dict(os.environ, PYTHONPATH=os.pathsep.join(paths)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        # A test runner may ignore Ctrl-C; the command must see it as a terminal would.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    try:
+        poll(
+            lambda: proc.poll() is not None or cpu_seconds(proc.pid) >= busy,
+            f"{argv[0]} busy for {busy} s of CPU",
+        )
+        assert proc.poll() is None, "finished before it could be interrupted"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=TIMEOUT)
+        assert proc.returncode == 130
+        assert err.decode().splitlines() == [f"detumbler {argv[0]}: interrupted"]
+        assert [p.name for p in tmp_path.iterdir()] == ["cwd"]
+        assert list(cwd.iterdir()) == []
+    finally:
+        proc.kill()
+        proc.wait()
