@@ -149,13 +149,24 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
     ):
         if not (math.isfinite(value) and value > 0):
             raise InvalidInputError(f"{flag} must be a finite number > 0, got {value}")
-    from detumbler.planning.trajectory import MAX_T_PLAN, MAX_WAYPOINTS
+    from detumbler.planning import trajectory as tr
 
-    if args.T_plan > MAX_T_PLAN:
-        raise InvalidInputError(f"--T-plan must be at most {MAX_T_PLAN:.0e} s, got {args.T_plan:g}")
-    if not 0 <= args.waypoints <= MAX_WAYPOINTS:
+    ranges = (
+        ("--T-plan", args.T_plan, tr.MIN_T_PLAN, tr.MAX_T_PLAN, "s"),
+        ("--omega-max", args.omega_max, *map(math.degrees, (tr.MIN_RATE, tr.MAX_RATE)), "deg/s"),
+        (
+            "--domega-max",
+            args.domega_max,
+            *map(math.degrees, (tr.MIN_RATE, tr.MAX_RATE)),
+            "deg/s^2",
+        ),
+    )
+    for flag, value, lo, hi, unit in ranges:
+        if not lo <= value <= hi:
+            raise InvalidInputError(f"{flag} must be in [{lo:.3g}, {hi:.3g}] {unit}, got {value:g}")
+    if not 0 <= args.waypoints <= tr.MAX_WAYPOINTS:
         raise InvalidInputError(
-            f"--waypoints must be an integer in [0, {MAX_WAYPOINTS}], got {args.waypoints}"
+            f"--waypoints must be an integer in [0, {tr.MAX_WAYPOINTS}], got {args.waypoints}"
         )
     known = planner_names()
     if args.planner not in known:

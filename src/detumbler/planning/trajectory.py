@@ -134,9 +134,11 @@ def _spline(knots: NDArray[np.float64], T: float) -> CubicSpline:
     return CubicSpline(t, knots, bc_type="clamped")
 
 
-MAX_T_PLAN = 1e9
-"""Longest total time accepted [s] (about 32 years): beyond it the spline's
-coefficients lose all precision."""
+MIN_T_PLAN, MAX_T_PLAN = 1e-3, 1e9
+"""Shortest and longest total time accepted [s]: outside them the spline's
+coefficients under- or overflow."""
+MIN_RATE, MAX_RATE = 1e-9, 1e6
+"""Range accepted for ``omega_max`` [rad/s] and ``domega_max`` [rad/s^2]."""
 MAX_WAYPOINTS = 100_000
 """Most intermediate waypoints N accepted, eq. (23)."""
 
@@ -170,20 +172,21 @@ def time_path(
         A :class:`Trajectory`.
 
     Raises:
-        InvalidInputError: bad path, NaN or non-positive limits, ``T_plan`` above
-            :data:`MAX_T_PLAN`, ``waypoints`` outside [0, :data:`MAX_WAYPOINTS`],
-            unknown timing.
+        InvalidInputError: bad path, NaN or non-positive limits, ``T_plan``
+            outside [:data:`MIN_T_PLAN`, :data:`MAX_T_PLAN`], a rate outside
+            [:data:`MIN_RATE`, :data:`MAX_RATE`], ``waypoints`` outside [0,
+            :data:`MAX_WAYPOINTS`], unknown timing.
         TrajectoryError: the bounds need more than ``T_plan`` (``min_T_plan``
             says how much), or the spline leaves the valid set.
     """
     P = np.asarray(path, dtype=float)
     if P.ndim != 2 or P.shape[0] < 2 or not np.all(np.isfinite(P)):
         raise InvalidInputError(f"path must be a finite (k >= 2, d) array, got shape {P.shape}")
-    T_plan = positive("T_plan", T_plan)
-    if T_plan > MAX_T_PLAN:
-        raise InvalidInputError(f"T_plan must be at most {MAX_T_PLAN:.0e} s, got {T_plan:.6g}")
-    omega_max = positive("omega_max", omega_max)
-    domega_max = positive("domega_max", domega_max)
+    T_plan = _within("T_plan", positive("T_plan", T_plan), MIN_T_PLAN, MAX_T_PLAN, "s")
+    omega_max = _within("omega_max", positive("omega_max", omega_max), MIN_RATE, MAX_RATE, "rad/s")
+    domega_max = _within(
+        "domega_max", positive("domega_max", domega_max), MIN_RATE, MAX_RATE, "rad/s^2"
+    )
     choice("timing", timing, ("paper", "min-time"))
     if (
         isinstance(waypoints, bool)
@@ -209,6 +212,13 @@ def time_path(
             )
         logger.info("spline leaves the valid set with %d waypoints; doubling", n_way)
         n_way = 2 * max(n_way, 1)
+
+
+def _within(name: str, value: float, lo: float, hi: float, unit: str) -> float:
+    """``value`` if it lies in ``[lo, hi]``; else an error naming the range."""
+    if not lo <= value <= hi:
+        raise InvalidInputError(f"{name} must be in [{lo:g}, {hi:g}] {unit}, got {value:.6g}")
+    return value
 
 
 def _time(
