@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler.errors import InvalidStartError, PlanningError
+from detumbler._checks import as_states
+from detumbler.errors import InvalidInputError, InvalidStartError, PlanningError
 from detumbler_ompl._states import fill_state, start_states, to_array
 from detumbler_ompl.validity import BatchStateValidityChecker
 
@@ -85,11 +86,18 @@ class OMPLProblem:
         self._b = space.allocState()
 
     def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Validity of each row of an ``(n, d)`` array; returns ``(n,)`` bools.
+        """Validity of each state; a state outside the bounds is invalid, as for OMPL's samplers.
 
-        A state outside the bounds is invalid, as for OMPL's samplers.
+        Args:
+            Q: ``(n, d)`` array of states, or one ``(d,)`` state (then ``n = 1``).
+
+        Returns:
+            ``(n,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``Q`` has another shape (nothing is reshaped).
         """
-        Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        Q = as_states("Q", Q, self.dim, single=True)
         inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
         out = np.zeros(Q.shape[0], dtype=bool)
         idx = np.flatnonzero(inside)
@@ -109,9 +117,19 @@ class OMPLProblem:
         Checks what ``ob.DiscreteMotionValidator`` checks: the end state and the
         ``nd - 1`` interior states ``A + j/nd (B - A)``, with
         ``nd = factor * ceil(|B - A| / resolution)``; not the start state.
+
+        Args:
+            A: ``(m, d)`` segment starts.
+            B: ``(m, d)`` segment ends.
+
+        Returns:
+            ``(m,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
+                their shapes differ.
         """
-        A = np.asarray(A, dtype=float).reshape(-1, self.dim)
-        B = np.asarray(B, dtype=float).reshape(-1, self.dim)
+        A, B = self._segments(A, B)
         if self._batch is None:
             si, sa, sb = self.si, self._a, self._b
             pairs = zip(A, B, strict=True)
@@ -140,10 +158,33 @@ class OMPLProblem:
         return out
 
     def segment_counts(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.int64]:
-        """OMPL's ``validSegmentCount`` for each segment, at least 1; ``(m,)`` ints."""
-        dist = np.linalg.norm(np.asarray(B) - np.asarray(A), axis=1)
+        """OMPL's ``validSegmentCount`` for each segment, at least 1.
+
+        Args:
+            A: ``(m, d)`` segment starts.
+            B: ``(m, d)`` segment ends.
+
+        Returns:
+            ``(m,)`` int array.
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
+                their shapes differ.
+        """
+        A, B = self._segments(A, B)
+        dist = np.linalg.norm(B - A, axis=1)
         counts = self._segment_factor * np.ceil(dist / self.resolution).astype(np.int64)
         return np.maximum(counts, 1)
+
+    def _segments(
+        self, A: NDArray[np.float64], B: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        Am, Bm = as_states("A", A, self.dim), as_states("B", B, self.dim)
+        if Am.shape != Bm.shape:
+            raise InvalidInputError(
+                f"A and B must have equal shapes (m, {self.dim}), got {Am.shape} and {Bm.shape}"
+            )
+        return Am, Bm
 
 
 def _goal_array(si: Any, goal: Any, dim: int) -> NDArray[np.float64]:

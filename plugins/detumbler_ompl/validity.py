@@ -10,6 +10,7 @@ import numpy as np
 import ompl.base as ob
 from numpy.typing import NDArray
 
+from detumbler._checks import as_flags, as_states
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import BatchValidity
 
@@ -71,10 +72,21 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         row = self._row
         for i in range(self.dim):
             row[0, i] = state[i]
-        return bool(self._is_valid(row)[0])
+        return bool(as_flags("is_valid", self._is_valid(row), 1)[0])
 
     def is_valid_batch(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Validity of each row of an ``(n, d)`` array; returns ``(n,)`` bools."""
-        Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        """Validity of each row.
+
+        Args:
+            Q: ``(n, d)`` array of states.
+
+        Returns:
+            ``(n,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``Q`` is not an ``(n, d)`` array, or the batch
+                function does not return one bool per row.
+        """
+        Q = as_states("Q", Q, self.dim)
         self.state_checks += Q.shape[0]
-        return np.asarray(self._is_valid(Q), dtype=bool).reshape(Q.shape[0])
+        return as_flags("is_valid", self._is_valid(Q), Q.shape[0])

@@ -93,3 +93,41 @@ def test_bad_arguments() -> None:
         JacobianTrace(lambda q: np.eye(6), nodes=0)
     with pytest.raises(InvalidInputError, match="path"):
         PathLength().path_cost([1.0, 2.0])
+
+
+@pytest.mark.parametrize("objective", [PathLength(), JacobianTrace()])
+def test_segments_must_be_two_arrays_of_one_shape(objective: Objective) -> None:
+    A = np.zeros((2, 6))
+    with pytest.raises(InvalidInputError, match=r"A must be an \(n, d\) array, got shape \(6,\)"):
+        objective.edge_costs(np.zeros(6), np.zeros(6))
+    with pytest.raises(InvalidInputError, match=r"B must be an \(n, 6\) array, got shape \(2, 3\)"):
+        objective.edge_costs(A, np.zeros((2, 3)))
+    with pytest.raises(
+        InvalidInputError, match=r"equal shapes \(m, 6\), got \(2, 6\) and \(1, 6\)"
+    ):
+        objective.edge_costs(A, A[:1])
+    with pytest.raises(
+        InvalidInputError, match=r"path must be an \(n, d\) array, got shape \(2, 6, 1\)"
+    ):
+        objective.path_cost(np.zeros((2, 6, 1)))
+    assert objective.edge_costs(A[:0], A[:0]).shape == (0,)
+
+
+def test_jacobian_trace_checks_states_lift_and_jacobian() -> None:
+    """Before: (n, 3) states without a lift, a (6,) state or a (36,) Jacobian were reshaped."""
+    with pytest.raises(InvalidInputError, match=r"Q6 must be an \(n, 6\) array, got shape \(6,\)"):
+        paper_jacobians(np.zeros(6))
+    with pytest.raises(
+        InvalidInputError, match=r"Q must be an \(n, 6\) array .* got shape \(2, 3\)"
+    ):
+        JacobianTrace().trace(np.zeros((2, 3)))
+    with pytest.raises(
+        InvalidInputError, match=r"lift must map \(2, d\) to \(2, 6\), got shape \(4, 3\)"
+    ):
+        JacobianTrace(lift=lambda Q: Q.reshape(-1, 3)).trace(np.zeros((2, 6)))
+    flat = JacobianTrace(lambda q: np.eye(6).ravel())
+    with pytest.raises(
+        InvalidInputError, match=r"\(6, 6\) per state, \(2, 6, 6\) in all, got shape \(2, 36\)"
+    ):
+        flat.trace(np.zeros((2, 6)))
+    assert JacobianTrace(lambda q: np.eye(6)).trace(np.zeros((0, 6))).shape == (0,)

@@ -84,6 +84,77 @@ def test_segments_valid_catches_an_obstacle_between_valid_ends() -> None:
     assert segments_valid(free, np.zeros((0, 2)), np.zeros((0, 2)), 0.01).shape == (0,)
 
 
+# --- shapes: (n, dim) or one (dim,) state, never reshaped (issue 9, item 5) ----------------
+
+
+@pytest.mark.parametrize("shape", [(2, 6), (3, 2), (2, 3, 1), (2, 2), (6,), (), (1, 1, 3)])
+@pytest.mark.parametrize("method", ["is_valid", "in_bounds", "to_full"])
+def test_wrong_state_shapes_are_errors_naming_both_shapes(
+    method: str, shape: tuple[int, ...]
+) -> None:
+    """Before: (2, 6) gave 4 answers, (3, 2) gave 2, (2, 3, 1) passed, (2, 2) a raw ValueError."""
+    p = DeploymentProblem.paper()
+    with pytest.raises(InvalidInputError) as info:
+        getattr(p, method)(np.zeros(shape))
+    assert str(info.value) == f"Q must be an (n, 3) array or one (3,) state, got shape {shape}"
+
+
+def test_one_state_is_one_row() -> None:
+    p = DeploymentProblem.paper()
+    assert p.is_valid(GOAL).shape == (1,) and p.is_valid(GOAL)[0]
+    assert p.in_bounds(GOAL).shape == (1,)
+    np.testing.assert_array_equal(p.to_full(GOAL), p.to_full(GOAL[None, :]))
+    assert p.is_valid(np.zeros((0, 3))).shape == (0,)
+    assert p.to_full(np.zeros((0, 3))).shape == (0, 6)
+
+
+def test_wrong_segment_shapes_are_errors() -> None:
+    p = DeploymentProblem.paper()
+    A = np.zeros((2, 3))
+    with pytest.raises(InvalidInputError, match=r"A must be an \(n, 3\) array, got shape \(2, 6\)"):
+        p.motions_valid(np.zeros((2, 6)), A)
+    with pytest.raises(InvalidInputError, match=r"B must be an \(n, 3\) array, got shape \(3,\)"):
+        p.motions_valid(A[:1], GOAL)  # one segment is motion_valid's
+    with pytest.raises(
+        InvalidInputError, match=r"equal shapes \(m, 3\), got \(2, 3\) and \(1, 3\)"
+    ):
+        p.motions_valid(A, A[:1])
+    with pytest.raises(InvalidInputError, match=r"a must be one \(3,\) state, got shape \(1, 3\)"):
+        p.motion_valid(A[:1], GOAL)
+    with pytest.raises(InvalidInputError, match=r"b must be one \(3,\) state, got shape \(6,\)"):
+        p.motion_valid(GOAL, np.zeros(6))
+    assert p.motions_valid(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0,)
+
+
+def test_segments_valid_checks_its_arrays_and_the_answer() -> None:
+    free = lambda Q: np.ones(len(Q), dtype=bool)  # noqa: E731
+    A = np.zeros((2, 2))
+    with pytest.raises(InvalidInputError, match=r"A must be an \(n, d\) array, got shape \(2,\)"):
+        segments_valid(free, np.zeros(2), np.zeros(2), 0.1)
+    with pytest.raises(InvalidInputError, match=r"B must be an \(n, 2\) array, got shape \(2, 3\)"):
+        segments_valid(free, A, np.zeros((2, 3)), 0.1)
+    with pytest.raises(InvalidInputError, match="resolution"):
+        segments_valid(free, A, A, 0.0)
+    with pytest.raises(InvalidInputError, match=r"is_valid must return one bool per state"):
+        segments_valid(lambda Q: np.ones((len(Q), 1), bool), A, A + 1.0, 0.1)
+
+
+def test_a_validity_function_must_answer_once_per_state() -> None:
+    """Before: an (n, 1) answer was taken for n answers, or raised numpy's ValueError."""
+    columns = lambda Q: np.ones((len(Q), 1), bool)  # noqa: E731
+    with pytest.raises(
+        InvalidInputError, match=r"one bool per state, shape \(1,\), got shape \(1, 1\)"
+    ):
+        DeploymentProblem(PAPER_START, GOAL, validity=columns)  # checking the start
+
+    def late(Q: np.ndarray) -> np.ndarray:
+        return np.ones(len(Q) if len(Q) == 1 else (len(Q), 1), dtype=bool)
+
+    p = DeploymentProblem(PAPER_START, GOAL, validity=late)
+    with pytest.raises(InvalidInputError, match=r"shape \(2,\), got shape \(2, 1\)"):
+        p.is_valid(np.vstack([GOAL, GOAL]))
+
+
 @pytest.mark.parametrize(
     ("start", "message"),
     [

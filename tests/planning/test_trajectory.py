@@ -124,3 +124,28 @@ def test_bad_path() -> None:
         time_path(PATH[:1])
     with pytest.raises(InvalidInputError, match="path"):
         time_path([[0.0, np.nan], [1.0, 1.0]])
+
+
+def test_path_shape_must_fit_the_problem() -> None:
+    """Before: a (k, 6) path on the 3-D paper problem was checked as (2k, 3) states."""
+    with pytest.raises(
+        InvalidInputError, match=r"path must be a \(k, 3\) array for this 3-D problem"
+    ):
+        time_path(np.zeros((4, 6)), problem=DeploymentProblem.paper())
+    with pytest.raises(
+        InvalidInputError, match=r"path must be an \(n, d\) array, got shape \(3,\)"
+    ):
+        time_path(np.zeros(3))
+    with pytest.raises(InvalidInputError, match=r"got shape \(1, 2\)"):
+        resample([[0.0, 0.0]], 3)
+
+
+def test_sample_takes_one_time_or_a_vector_of_times() -> None:
+    tr = time_path(PATH)
+    assert tr.sample(1.0)[0].shape == (1, 3) and tr.sample([1.0, 2.0])[0].shape == (2, 3)
+    with pytest.raises(
+        InvalidInputError, match=r"one time or an \(m,\) array of times, got shape \(2, 1\)"
+    ):
+        tr.sample([[1.0], [2.0]])
+    with pytest.raises(InvalidInputError, match="real numbers"):
+        tr.sample(["1.0"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 
@@ -56,6 +57,17 @@ def test_analytic_explains_eq_28_with_the_sum() -> None:
         AnalyticValidity(-1.0)
 
 
+@pytest.mark.parametrize("shape", [(2, 6), (3, 2), (2, 3, 1), (2, 2), (3,)])
+def test_analytic_refuses_other_shapes(shape: tuple[int, ...]) -> None:
+    """Before: reshaped to (-1, 3), so (2, 6) gave 4 answers and (3,) one."""
+    with pytest.raises(
+        InvalidInputError, match=rf"\(n, 3\) array, got shape {re.escape(str(shape))}"
+    ):
+        AnalyticValidity().is_valid(np.zeros(shape))
+    with pytest.raises(InvalidInputError, match=r"q must be one \(3,\) state"):
+        AnalyticValidity().explain(np.zeros((1, 3)))
+
+
 # --- a user's function --------------------------------------------------------------------
 
 
@@ -78,6 +90,18 @@ def test_custom_wraps_a_batch_function() -> None:
     )
     with pytest.raises(InvalidInputError, match="callable"):
         CustomValidity("magic")  # type: ignore[arg-type]
+
+
+def test_custom_checks_the_array_and_the_answer() -> None:
+    v = CustomValidity(lambda Q: Q[:, 0] > 0)
+    with pytest.raises(InvalidInputError, match=r"Q must be an \(n, d\) array, got shape \(3,\)"):
+        v.is_valid(np.zeros(3))
+    with pytest.raises(InvalidInputError, match=r"q must be one \(d,\) state, got shape \(1, 3\)"):
+        v.explain(np.zeros((1, 3)))
+    for answer in (True, np.ones((2, 1)), np.ones(3)):
+        bad = CustomValidity(lambda Q, a=answer: a)
+        with pytest.raises(InvalidInputError, match=r"the validity function must return one bool"):
+            bad.is_valid(np.zeros((2, 3)))
 
 
 def test_problem_wraps_a_callable_and_skips_out_of_bounds_rows() -> None:
@@ -115,6 +139,13 @@ def test_collision_with_the_wrist_free_takes_six_joints(collision: CollisionVali
     assert free.dim == 6
     Q = lock_wrist(np.vstack([PAPER_START, DECK_CONTACT]))
     np.testing.assert_array_equal(free.is_valid(Q), [1, 0])
+
+
+def test_collision_refuses_other_shapes(collision: CollisionValidity) -> None:
+    with pytest.raises(InvalidInputError, match=r"\(n, 3\) array, got shape \(2, 6\)"):
+        collision.is_valid(lock_wrist(np.vstack([PAPER_START, PAPER_GOAL])))
+    with pytest.raises(InvalidInputError, match=r"\(n, 3\) array, got shape \(3,\)"):
+        collision.is_valid(np.array(PAPER_GOAL))
 
 
 def test_problem_adopts_a_collision_instance(collision: CollisionValidity) -> None:

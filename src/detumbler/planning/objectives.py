@@ -15,6 +15,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from detumbler._checks import as_states
 from detumbler.errors import InvalidInputError
 
 Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -31,10 +32,24 @@ def paper_jacobians(Q6: NDArray[np.float64]) -> NDArray[np.float64]:
 
     Returns:
         ``(n, 6, 6)`` array.
+
+    Raises:
+        InvalidInputError: ``Q6`` is not an ``(n, 6)`` array.
     """
     from detumbler.model.dh import DHChain
 
-    return DHChain.paper().jacobians(np.asarray(Q6, dtype=float).reshape(-1, 6))
+    return DHChain.paper().jacobians(as_states("Q6", Q6, 6))
+
+
+def _segments(A: ArrayLike, B: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Segment starts and ends as two float ``(m, d)`` arrays of one shape."""
+    Am = as_states("A", A)
+    Bm = as_states("B", B, Am.shape[1])
+    if Am.shape != Bm.shape:
+        raise InvalidInputError(
+            f"A and B must have equal shapes (m, {Am.shape[1]}), got {Am.shape} and {Bm.shape}"
+        )
+    return Am, Bm
 
 
 @runtime_checkable
@@ -58,10 +73,18 @@ class AdditiveObjective(abc.ABC):
         """Costs of the segments ``A[i] -> B[i]``, an ``(m,)`` array."""
 
     def path_cost(self, path: ArrayLike) -> float:
-        """Cost of a ``(k, d)`` polyline: the sum of its segment costs."""
-        P = np.asarray(path, dtype=float)
-        if P.ndim != 2:
-            raise InvalidInputError(f"path must be a (k, d) array, got shape {P.shape}")
+        """Cost of a polyline: the sum of its segment costs.
+
+        Args:
+            path: ``(k, d)`` waypoints [rad]; fewer than two cost 0.
+
+        Returns:
+            The cost.
+
+        Raises:
+            InvalidInputError: ``path`` is not a ``(k, d)`` array.
+        """
+        P = as_states("path", path)
         if P.shape[0] < 2:
             return 0.0
         return float(np.sum(self.edge_costs(P[:-1], P[1:])))
@@ -78,8 +101,21 @@ class PathLength(AdditiveObjective):
     cost_per_length: float = 1.0
 
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Segment lengths ``|B[i] - A[i]|`` [rad], an ``(m,)`` array."""
-        return np.linalg.norm(np.asarray(B, dtype=float) - np.asarray(A, dtype=float), axis=1)
+        """Segment lengths ``|B[i] - A[i]|`` [rad].
+
+        Args:
+            A: ``(m, d)`` segment starts [rad].
+            B: ``(m, d)`` segment ends [rad].
+
+        Returns:
+            ``(m,)`` array.
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
+                their shapes differ.
+        """
+        Am, Bm = _segments(A, B)
+        return np.linalg.norm(Bm - Am, axis=1)
 
     def __repr__(self) -> str:
         return "PathLength()"
@@ -142,24 +178,59 @@ class JacobianTrace(AdditiveObjective):
         return cls(lift=lift, **kwargs)  # type: ignore[arg-type]
 
     def trace(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
-        """tr(J J^T) at each row of an ``(n, d)`` array; ``(n,)`` array."""
-        Q6 = np.asarray(Q, dtype=float)
+        """tr(J J^T) at each state.
+
+        Args:
+            Q: ``(n, d)`` planning states [rad]; ``d = 6`` unless a ``lift``
+                maps them to ``(n, 6)``.
+
+        Returns:
+            ``(n,)`` array.
+
+        Raises:
+            InvalidInputError: ``Q`` is not an ``(n, d)`` array, the lift does
+                not give ``(n, 6)`` or the Jacobian not ``(6, 6)`` per state.
+        """
+        Q6 = as_states("Q", Q)
+        n = Q6.shape[0]
         if self._lift is not None:
-            Q6 = self._lift(Q6)
+            Q6 = np.asarray(self._lift(Q6), dtype=float)
+            if Q6.shape != (n, 6):
+                raise InvalidInputError(f"lift must map ({n}, d) to ({n}, 6), got shape {Q6.shape}")
+        elif Q6.shape[1] != 6:
+            raise InvalidInputError(
+                f"Q must be an (n, 6) array of joint angles (or give a lift), got shape {Q6.shape}"
+            )
         if self._batch is not None:
             J = np.asarray(self._batch(Q6), dtype=float)
         else:
             assert self._jacobian is not None
             f = self._jacobian
-            J = np.array([np.asarray(f(q), dtype=float) for q in Q6]).reshape(-1, 6, 6)
+            J = np.array([np.asarray(f(q), dtype=float) for q in Q6]) if n else np.zeros((0, 6, 6))
+        if J.shape != (n, 6, 6):
+            raise InvalidInputError(
+                f"the Jacobian must be (6, 6) per state, ({n}, 6, 6) in all, got shape {J.shape}"
+            )
         return np.einsum("nij,nij->n", J, J)
 
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Integral of tr(J J^T) over each segment [rad]; an ``(m,)`` array."""
-        A = np.asarray(A, dtype=float)
-        D = np.asarray(B, dtype=float) - A
+        """Integral of tr(J J^T) over each segment [rad].
+
+        Args:
+            A: ``(m, d)`` segment starts [rad].
+            B: ``(m, d)`` segment ends [rad].
+
+        Returns:
+            ``(m,)`` array.
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
+                their shapes differ (see also :meth:`trace`).
+        """
+        A, B = _segments(A, B)
+        D = B - A
         m, k = A.shape[0], self.nodes
-        P = (A[:, None, :] + self._s[None, :, None] * D[:, None, :]).reshape(m * k, -1)
+        P = (A[:, None, :] + self._s[None, :, None] * D[:, None, :]).reshape(m * k, A.shape[1])
         tr = self.trace(P).reshape(m, k)
         return np.linalg.norm(D, axis=1) * (tr @ self._w)
 

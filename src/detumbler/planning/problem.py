@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_vector, choice, positive
+from detumbler._checks import as_flags, as_state, as_states, as_vector, choice, positive
 from detumbler.errors import InvalidInputError, InvalidStateError
 from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
 from detumbler.planning.validity import (
@@ -55,8 +55,8 @@ _NAMES = ("q1", "q2", "q3", "q4", "q5", "q6")
 
 def segments_valid(
     is_valid: BatchValidity,
-    A: NDArray[np.float64],
-    B: NDArray[np.float64],
+    A: ArrayLike,
+    B: ArrayLike,
     resolution: float,
 ) -> NDArray[np.bool_]:
     """Check straight segments ``A[i] -> B[i]`` by interpolation, in one batch.
@@ -68,22 +68,42 @@ def segments_valid(
     Args:
         is_valid: batch state validity, ``(n, d) -> (n,)`` bools.
         A: segment starts, ``(m, d)`` array [rad].
-        B: segment ends, ``(m, d)`` array [rad].
-        resolution: largest step between checked states [rad].
+        B: segment ends, ``(m, d)`` array [rad], the shape of ``A``.
+        resolution: largest step between checked states [rad], > 0.
 
     Returns:
         ``(m,)`` bool array, True where every checked state is valid.
+
+    Raises:
+        InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, their
+            shapes differ, ``resolution`` is not > 0, or ``is_valid`` does not
+            return one bool per state.
     """
+    A, B = _segments(A, B, None)
+    resolution = positive("resolution", resolution)
     if A.shape[0] == 0:
         return np.zeros(0, dtype=bool)
-    A = np.ascontiguousarray(A, dtype=float)
-    B = np.ascontiguousarray(B, dtype=float)
+    A = np.ascontiguousarray(A)
+    B = np.ascontiguousarray(B)
     steps = np.maximum(np.ceil(np.linalg.norm(B - A, axis=1) / resolution), 1.0).astype(np.int64)
     offsets = np.zeros(steps.shape[0] + 1, dtype=np.int64)
     np.cumsum(steps + 1, out=offsets[1:])
     P = _interpolate(A, B, steps, offsets)
-    ok = np.asarray(is_valid(P), dtype=bool)
+    ok = as_flags("is_valid", is_valid(P), P.shape[0])
     return np.logical_and.reduceat(ok, offsets[:-1])
+
+
+def _segments(
+    A: ArrayLike, B: ArrayLike, dim: int | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Segment starts and ends as two ``(m, dim)`` float arrays of one shape."""
+    Am = as_states("A", A, dim)
+    Bm = as_states("B", B, Am.shape[1])
+    if Am.shape != Bm.shape:
+        raise InvalidInputError(
+            f"A and B must have equal shapes (m, {Am.shape[1]}), got {Am.shape} and {Bm.shape}"
+        )
+    return Am, Bm
 
 
 @njit(cache=True)
@@ -213,8 +233,21 @@ class DeploymentProblem:
         return self._validity
 
     def in_bounds(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Box-bound check (with ``tolerance``) of an ``(n, dim)`` array; ``(n,)`` bools."""
-        Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        """Box-bound check (with ``tolerance``) of each state.
+
+        Args:
+            Q: ``(n, dim)`` array of configurations [rad], or one ``(dim,)``
+                configuration (then ``n = 1``). NaN rows are out of bounds.
+
+        Returns:
+            ``(n,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``Q`` has another shape.
+        """
+        return self._in_bounds(as_states("Q", Q, self.dim, single=True))
+
+    def _in_bounds(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         tol = self.tolerance
         ok = (Q[:, 0] >= self.lower[0] - tol) & (Q[:, 0] <= self.upper[0] + tol)
         for i in range(1, self.dim):
@@ -225,47 +258,77 @@ class DeploymentProblem:
         """Validity of each row: in bounds and valid under :attr:`validity_checker`.
 
         Args:
-            Q: ``(n, dim)`` array of configurations [rad] (NaN rows are invalid).
+            Q: ``(n, dim)`` array of configurations [rad], or one ``(dim,)``
+                configuration (then ``n = 1``). NaN rows are invalid.
 
         Returns:
             ``(n,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``Q`` has another shape (nothing is reshaped:
+                ``(n, 2 dim)`` or ``(dim, n)`` is an error), or the strategy
+                does not return one bool per state.
         """
-        Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
-        ok = self.in_bounds(Q)
+        Q = as_states("Q", Q, self.dim, single=True)
+        ok = self._in_bounds(Q)
         checker = self._validity
         if checker.cheap:  # no need to skip out-of-bounds rows
-            return ok & checker.is_valid(Q)
+            return ok & as_flags(checker.name + " validity", checker.is_valid(Q), Q.shape[0])
         if np.any(ok):
             idx = np.flatnonzero(ok)
-            ok[idx] = np.asarray(checker.is_valid(Q[idx]), dtype=bool)
+            ok[idx] = as_flags(checker.name + " validity", checker.is_valid(Q[idx]), idx.size)
         return ok
 
     def motions_valid(self, A: ArrayLike, B: ArrayLike) -> NDArray[np.bool_]:
         """Validity of straight segments ``A[i] -> B[i]`` at ``resolution``.
 
         Args:
-            A: ``(m, dim)`` segment starts [rad].
+            A: ``(m, dim)`` segment starts [rad] (for one segment, see
+                :meth:`motion_valid`).
             B: ``(m, dim)`` segment ends [rad].
 
         Returns:
             ``(m,)`` bool array (see :func:`segments_valid`).
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, dim)`` array, or
+                their shapes differ.
         """
-        A = np.asarray(A, dtype=float).reshape(-1, self.dim)
-        B = np.asarray(B, dtype=float).reshape(-1, self.dim)
-        if A.shape != B.shape:
-            raise InvalidInputError(f"A and B must have equal shapes, got {A.shape}, {B.shape}")
-        return segments_valid(self.is_valid, A, B, self.resolution)
+        Am, Bm = _segments(A, B, self.dim)
+        return segments_valid(self.is_valid, Am, Bm, self.resolution)
 
     def motion_valid(self, a: ArrayLike, b: ArrayLike) -> bool:
-        """Validity of one straight segment ``a -> b`` at ``resolution``."""
-        return bool(self.motions_valid(a, b)[0])
+        """Validity of one straight segment ``a -> b`` at ``resolution``.
+
+        Args:
+            a: segment start, ``(dim,)`` [rad].
+            b: segment end, ``(dim,)`` [rad].
+
+        Returns:
+            True when every checked state is valid.
+
+        Raises:
+            InvalidInputError: ``a`` or ``b`` is not a ``(dim,)`` state.
+        """
+        av, bv = as_state("a", a, self.dim), as_state("b", b, self.dim)
+        return bool(self.motions_valid(av[None, :], bv[None, :])[0])
 
     def to_full(self, Q: ArrayLike) -> NDArray[np.float64]:
         """Full 6-joint configurations: ``(n, dim) -> (n, 6)`` [rad].
 
         With the wrist locked, (q4, q5, q6) = (0, pi/2, 0) is appended, eq. (26).
+
+        Args:
+            Q: ``(n, dim)`` array [rad], or one ``(dim,)`` configuration
+                (then ``n = 1``).
+
+        Returns:
+            ``(n, 6)`` array [rad], a new array.
+
+        Raises:
+            InvalidInputError: ``Q`` has another shape.
         """
-        Q = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        Q = as_states("Q", Q, self.dim, single=True)
         if self.dim == 6:
             return Q.copy()
         return lock_wrist(Q)

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 
-from detumbler._checks import choice, positive
+from detumbler._checks import as_flags, as_numbers, as_states, choice, positive
 from detumbler.errors import InvalidInputError, TrajectoryError
 from detumbler.protocol import PlanningProblem
 
@@ -80,12 +80,21 @@ class Trajectory:
         """Position, velocity and acceleration at times ``t``.
 
         Args:
-            t: times ``(m,)`` [s], clipped to ``[0, duration]``.
+            t: times ``(m,)`` [s], or one time (then ``m = 1``), clipped to
+                ``[0, duration]``.
 
         Returns:
             ``(q, v, a)``, each ``(m, d)`` [rad, rad/s, rad/s^2].
+
+        Raises:
+            InvalidInputError: ``t`` is not a time or an ``(m,)`` array of times.
         """
-        tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
+        tt = np.atleast_1d(as_numbers("t", t))
+        if tt.ndim != 1:
+            raise InvalidInputError(
+                f"t must be one time or an (m,) array of times, got shape {tt.shape}"
+            )
+        tt = np.clip(tt, 0.0, self.duration)
         s = self.spline
         return s(tt), s(tt, 1), s(tt, 2)
 
@@ -103,8 +112,13 @@ def resample(path: ArrayLike, count: int) -> NDArray[np.float64]:
 
     Returns:
         ``(count, d)`` array.
+
+    Raises:
+        InvalidInputError: ``path`` is not a ``(k >= 2, d)`` array.
     """
-    P = np.asarray(path, dtype=float)
+    P = as_states("path", path)
+    if P.shape[0] < 2:
+        raise InvalidInputError(f"path must be a (k >= 2, d) array, got shape {P.shape}")
     seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
     s = np.r_[0.0, np.cumsum(seg)]
     target = np.linspace(0.0, s[-1], count)
@@ -163,13 +177,21 @@ def time_path(
         A :class:`Trajectory`.
 
     Raises:
-        InvalidInputError: bad path, NaN or non-positive limits, unknown timing.
+        InvalidInputError: a path that is not a finite ``(k >= 2, d)`` array
+            (``d`` the problem's dimension when a problem is given), NaN or
+            non-positive limits, unknown timing.
         TrajectoryError: the bounds need more than ``T_plan`` (``min_T_plan``
             says how much), or the spline leaves the valid set.
     """
-    P = np.asarray(path, dtype=float)
-    if P.ndim != 2 or P.shape[0] < 2 or not np.all(np.isfinite(P)):
+    P = as_states("path", path)
+    if P.shape[0] < 2 or not np.all(np.isfinite(P)):
         raise InvalidInputError(f"path must be a finite (k >= 2, d) array, got shape {P.shape}")
+    if problem is not None:
+        d = np.shape(problem.lower)[0]
+        if P.shape[1] != d:
+            raise InvalidInputError(
+                f"path must be a (k, {d}) array for this {d}-D problem, got shape {P.shape}"
+            )
     T_plan = positive("T_plan", T_plan)
     omega_max = positive("omega_max", omega_max)
     domega_max = positive("domega_max", domega_max)
@@ -238,7 +260,7 @@ def _first_invalid(
         return None
     t = traj.grid(per_step)
     q = traj.spline(t)
-    ok = np.asarray(problem.is_valid(q), dtype=bool)
+    ok = as_flags("problem.is_valid", problem.is_valid(q), q.shape[0])
     if ok.all():
         return None
     i = int(np.flatnonzero(~ok)[0])

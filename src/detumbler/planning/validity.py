@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import choice
+from detumbler._checks import as_flags, as_state, as_states, choice
 from detumbler.errors import InvalidInputError
 from detumbler.params import lock_wrist
 from detumbler.protocol import BatchValidity
@@ -94,10 +94,14 @@ class Validity(abc.ABC):
         """Validity of each row.
 
         Args:
-            Q: ``(n, d)`` array of configurations [rad].
+            Q: ``(n, d)`` array of configurations [rad]; a single state is
+                ``(1, d)`` here (the problem's ``is_valid`` also takes ``(d,)``).
 
         Returns:
             ``(n,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``Q`` is not an ``(n, d)`` array.
         """
 
     def explain(self, q: ArrayLike) -> Violation | None:
@@ -109,8 +113,11 @@ class Validity(abc.ABC):
         Returns:
             A :class:`Violation` naming :attr:`constraint` and listing ``q``,
             or ``None``.
+
+        Raises:
+            InvalidInputError: ``q`` is not one ``(d,)`` state.
         """
-        qv = np.array(q, dtype=float)
+        qv = as_state("q", q)
         if self.is_valid(qv[None, :])[0]:
             return None
         return Violation(self.constraint, f"q = {np.round(qv, 6).tolist()} is invalid")
@@ -141,19 +148,30 @@ class AnalyticValidity(Validity):
         self.tolerance = as_tolerance(tolerance)
 
     def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Eq. (28) with the tolerance for each row of an ``(n, 3)`` array; ``(n,)`` bools.
+        """Eq. (28) with the tolerance for each row.
 
-        NaN rows are invalid.
+        Args:
+            Q: ``(n, 3)`` array of (q1, q2, q3) [rad]; NaN rows are invalid.
+
+        Returns:
+            ``(n,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``Q`` is not an ``(n, 3)`` array.
         """
-        Qm = np.asarray(Q, dtype=float).reshape(-1, 3)
+        Qm = as_states("Q", Q, 3)
         s = Qm[:, 1] + Qm[:, 2]
         tol = self.tolerance
         ok: NDArray[np.bool_] = (s >= -tol) & (s <= math.pi + tol)
         return ok
 
     def explain(self, q: ArrayLike) -> Violation | None:
-        """Why ``q`` ``(3,)`` [rad] violates eq. (28), giving ``q2 + q3``; ``None`` if valid."""
-        qv = np.asarray(q, dtype=float)
+        """Why ``q`` ``(3,)`` [rad] violates eq. (28), giving ``q2 + q3``; ``None`` if valid.
+
+        Raises:
+            InvalidInputError: ``q`` is not one ``(3,)`` state.
+        """
+        qv = as_state("q", q, 3)
         s = qv[1] + qv[2]
         if -self.tolerance <= s <= math.pi + self.tolerance:
             return None
@@ -214,8 +232,18 @@ class CollisionValidity(Validity):
         return self.checker.robot
 
     def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Collision-free flags of an ``(n, dim)`` array of states [rad]; ``(n,)`` bools."""
-        Qm = np.asarray(Q, dtype=float).reshape(-1, self.dim)
+        """Collision-free flags of each row.
+
+        Args:
+            Q: ``(n, dim)`` array of states [rad].
+
+        Returns:
+            ``(n,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``Q`` is not an ``(n, dim)`` array.
+        """
+        Qm = as_states("Q", Q, self.dim)
         full = lock_wrist(Qm) if self.dim == 3 else Qm
         return np.asarray(self.checker.is_valid(full), dtype=bool)
 
@@ -245,8 +273,20 @@ class CustomValidity(Validity):
         self.fn = fn
 
     def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """``fn(Q)`` as an ``(n,)`` bool array."""
-        return np.asarray(self.fn(np.asarray(Q, dtype=float)), dtype=bool)
+        """``fn(Q)`` as an ``(n,)`` bool array.
+
+        Args:
+            Q: ``(n, d)`` array of states [rad], passed to ``fn`` as floats.
+
+        Returns:
+            ``(n,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``Q`` is not an ``(n, d)`` array, or ``fn``
+                does not return one bool per row.
+        """
+        Qm = as_states("Q", Q)
+        return as_flags("the validity function", self.fn(Qm), Qm.shape[0])
 
     def __repr__(self) -> str:
         return f"CustomValidity({self.fn!r})"

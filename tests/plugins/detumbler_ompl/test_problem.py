@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from detumbler_ompl import OMPLProblem
 
-from detumbler.errors import PlanningError
+from detumbler.errors import InvalidInputError, PlanningError
 from detumbler.protocol import PlanningProblem
 
 
@@ -84,3 +86,33 @@ def test_missing_start_is_reported(disc_problem, simple_setup) -> None:
     pdef.clearStartStates()
     with pytest.raises(PlanningError, match="no start state"):
         OMPLProblem(ss.getSpaceInformation(), pdef)
+
+
+@pytest.mark.parametrize("batch", [True, False])
+def test_wrong_shapes_are_errors(problems, batch: bool) -> None:
+    """Before: reshaped to (-1, 2): (2, 4) gave 4 answers, (3, 3) raised numpy's ValueError."""
+    problem = problems()[0 if batch else 1]
+    for shape in [(2, 4), (3, 3), (2, 2, 1), (3,)]:
+        with pytest.raises(InvalidInputError, match=rf"got shape {re.escape(str(shape))}"):
+            problem.is_valid(np.zeros(shape))
+    A = np.zeros((2, 2))
+    with pytest.raises(InvalidInputError, match=r"A must be an \(n, 2\) array, got shape \(2,\)"):
+        problem.motions_valid(np.zeros(2), np.ones(2))
+    with pytest.raises(
+        InvalidInputError, match=r"B must be an \(n, 2\) array, got shape \(2, 1, 2\)"
+    ):
+        problem.motions_valid(A, A[:, None, :])
+    with pytest.raises(
+        InvalidInputError, match=r"equal shapes \(m, 2\), got \(2, 2\) and \(1, 2\)"
+    ):
+        problem.motions_valid(A, A[:1])
+    with pytest.raises(InvalidInputError, match="equal shapes"):
+        problem.segment_counts(A, A[:1])
+
+
+def test_one_state_is_one_row(problems) -> None:
+    fast, slow = problems()
+    for problem in (fast, slow):
+        np.testing.assert_array_equal(problem.is_valid(problem.start), [True])
+        np.testing.assert_array_equal(problem.is_valid(np.zeros(2)), [False])  # in the disc
+        assert problem.motions_valid(np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
