@@ -105,6 +105,13 @@ def test_floating_result_carries_the_base() -> None:
         ({"t_eval": [0.0, 2.0]}, r"t_eval must lie within \[0, duration\]"),
         ({"t_eval": [0.5, 0.2]}, "strictly increasing"),
         ({"t_eval": []}, "non-empty"),
+        ({"max_nfev": 0}, "max_nfev must be an integer >= 1"),
+        ({"max_nfev": 1.5}, "max_nfev must be an integer >= 1"),
+        ({"max_nfev": True}, "max_nfev must be an integer >= 1"),
+        ({"time_limit": 0.0}, r"time_limit must be a number > 0 \[s\] or None"),
+        ({"time_limit": np.nan}, "time_limit must be a number > 0"),
+        ({"time_limit": "abc"}, "time_limit must be a number > 0"),
+        ({"progress": "bar"}, r"progress must be a callable progress\(t, nfev\) or None"),
     ],
 )
 def test_bad_input_names_what_is_valid(kwargs: dict[str, object], message: str) -> None:
@@ -131,3 +138,79 @@ def test_integrator_failure_is_a_simulation_error(monkeypatch: pytest.MonkeyPatc
     monkeypatch.setattr(scipy.integrate, "solve_ivp", lambda *args, **kwargs: Failed())
     with pytest.raises(SimulationError, match=r"at t = 0.5 s: Required step size"):
         simulate(Q0, V0, TAU, 1.0, "pinocchio")
+
+
+# --- bounded runs (issue 9, item 4) --------------------------------------------------------
+
+
+def test_the_papers_run_stays_well_inside_the_budget() -> None:
+    from detumbler.dynamics.simulation import DEFAULT_MAX_NFEV
+
+    res = simulate(Q0, V0, TAU, 10.0, "pinocchio", t_eval=np.linspace(0.0, 10.0, 1001))
+    assert res.nfev < DEFAULT_MAX_NFEV / 100  # 335 measured; 8 732 for 100 s
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"v0": np.full(6, 1e12)}, {"tau": np.full(6, 1e12)}, {"duration": 1e12}],
+    ids=["v0", "tau", "duration"],
+)
+def test_a_huge_input_spends_the_budget_and_says_what_to_change(kwargs: dict[str, object]) -> None:
+    """Before: each ran for minutes (hours for the hand model) without a word."""
+    from detumbler.errors import SimulationError
+
+    args: dict[str, object] = {"q0": Q0, "v0": V0, "tau": TAU, "duration": 10.0}
+    args.update(kwargs)
+    with pytest.raises(SimulationError) as info:
+        simulate(**args, model="pinocchio", max_nfev=5000)  # type: ignore[arg-type]
+    message = str(info.value)
+    assert message.startswith(
+        "simulation stopped after max_nfev = 5000 right-hand-side evaluations"
+    )
+    assert "of duration = " in message and "raise max_nfev" in message
+    assert "give smaller v0, tau or duration, looser rtol/atol" in message
+
+
+def test_the_default_budget_ends_a_runaway_run() -> None:
+    from detumbler.dynamics.simulation import DEFAULT_MAX_NFEV
+    from detumbler.errors import SimulationError
+
+    with pytest.raises(SimulationError, match=f"max_nfev = {DEFAULT_MAX_NFEV} right-hand-side"):
+        simulate(Q0, np.full(6, 1e12), TAU, 10.0, "pinocchio")
+
+
+@pytest.mark.parametrize("method", ["DOP853", "RK45", "Radau", "LSODA"])
+def test_the_wall_time_limit(method: str) -> None:
+    from detumbler.errors import SimulationError
+
+    with pytest.raises(SimulationError, match=r"after time_limit = 0.2 s of wall time \(\d+ right"):
+        simulate(Q0, np.full(6, 1e12), TAU, 10.0, "pinocchio", method=method, time_limit=0.2)
+    assert simulate(Q0, V0, TAU, 1.0, "pinocchio", method=method, time_limit=60.0).nfev > 0
+
+
+def test_progress_is_reported_by_callback_and_log(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    import detumbler.dynamics.simulation as simulation
+
+    monkeypatch.setattr(simulation, "LOG_EVERY", 0.0)
+    calls: list[tuple[float, int]] = []
+    with caplog.at_level("INFO", logger="detumbler.dynamics.simulation"):
+        res = simulate(Q0, V0, TAU, 100.0, "pinocchio", progress=lambda t, n: calls.append((t, n)))
+    assert [n for _, n in calls] == list(range(1000, res.nfev + 1, 1000))
+    times = [t for t, _ in calls]
+    assert times == sorted(times) and 0.0 < times[0] and times[-1] <= 100.0
+    lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("simulating:")]
+    assert len(lines) == len(calls) and lines[0].startswith("simulating: t = ")
+    assert "of 100 s after 1000 evaluations" in lines[0]
+
+
+def test_a_progress_callback_may_stop_the_run() -> None:
+    class Stop(Exception):
+        pass
+
+    def stop(t: float, nfev: int) -> None:
+        raise Stop
+
+    with pytest.raises(Stop):
+        simulate(Q0, V0, TAU, 100.0, "pinocchio", progress=stop)

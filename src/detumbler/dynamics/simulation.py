@@ -14,12 +14,22 @@ with the explicit 8th-order Runge-Kutta method DOP853 at ``rtol = 1e-10``,
 base also the platform position [m] and quaternion [1], and with Pinocchio
 the platform twist [m/s], [rad/s], which the hand-derived model computes from
 zero momentum instead of integrating). No gravity (orbit).
+
+A run is bounded: it stops with :class:`~detumbler.errors.SimulationError`
+after ``max_nfev`` right-hand-side evaluations (default
+:data:`DEFAULT_MAX_NFEV`; the paper's 10 s run takes about 335) or, if given,
+``time_limit`` seconds of wall time. Huge speeds, torques or durations make
+the integrator take ever smaller steps, so they hit that budget instead of
+running for hours. Long runs report progress through a callback and, every
+few seconds, an INFO log line.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
+import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -44,6 +54,18 @@ MODELS = ("hand", "pinocchio")
 METHODS = ("DOP853", "RK45", "Radau", "LSODA")
 NQ = 6
 DEFAULT_SAMPLES = 201
+#: Default budget of right-hand-side evaluations of one run. The paper's 10 s
+#: run takes about 335 with either model and base; 100 s of it about 8 700.
+#: An evaluation costs 30 us to 1.3 ms (Pinocchio fixed base to hand-derived
+#: floating base), so the budget is spent within 3 s to about 2 minutes.
+DEFAULT_MAX_NFEV = 100_000
+#: Right-hand-side evaluations between two calls of the progress callback.
+PROGRESS_EVERY = 1000
+#: Wall time between two progress log lines [s].
+LOG_EVERY = 5.0
+
+ProgressCallback = Callable[[float, int], None]
+"""``progress(t, nfev)``: the furthest simulated time reached [s] and the evaluations so far."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +115,9 @@ def simulate(
     t_eval: ArrayLike | None = None,
     method: str = "DOP853",
     platform_scale: float = 1.0,
+    max_nfev: int = DEFAULT_MAX_NFEV,
+    time_limit: float | None = None,
+    progress: ProgressCallback | None = None,
 ) -> SimulationResult:
     """Integrate the arm's motion from ``(q0, v0)`` under joint torques.
 
@@ -114,6 +139,13 @@ def simulate(
         platform_scale: floating base only: multiply the platform's mass and
             inertia by this factor (> 0); as it grows the motion tends to the
             fixed-base one. Panels are scaled with the platform.
+        max_nfev: budget of right-hand-side evaluations, an integer >= 1
+            (default :data:`DEFAULT_MAX_NFEV`).
+        time_limit: wall-time limit [s], > 0; ``None`` for none.
+        progress: called as ``progress(t, nfev)`` every
+            :data:`PROGRESS_EVERY` evaluations, with the furthest simulated
+            time reached [s]; for a progress bar. Whatever it raises ends the
+            run and propagates.
 
     Returns:
         A :class:`SimulationResult`.
@@ -121,9 +153,11 @@ def simulate(
     Raises:
         InvalidInputError: wrong length or non-finite ``q0``/``v0``/``tau``,
             non-positive ``duration`` or tolerances, bad ``t_eval``, unknown
-            ``model``/``base``/``method``, or ``platform_scale != 1`` with
-            ``base="fixed"``.
-        SimulationError: the integrator failed.
+            ``model``/``base``/``method``, ``platform_scale != 1`` with
+            ``base="fixed"``, or a bad ``max_nfev``/``time_limit``/``progress``.
+        SimulationError: the integrator failed, or the run used up
+            ``max_nfev`` or ``time_limit`` (the message says how far it got
+            and what to change).
     """
     from scipy.integrate import solve_ivp
 
@@ -138,6 +172,11 @@ def simulate(
         raise InvalidInputError("platform_scale applies to base='floating' only; use 1.0")
     torque = _torque_function(tau)
     times = _sample_times(t_eval, T)
+    if progress is not None and not callable(progress):
+        raise InvalidInputError(
+            f"progress must be a callable progress(t, nfev) or None, got {progress!r}"
+        )
+    budget = _Budget(T, _max_nfev(max_nfev), _time_limit(time_limit), progress)
 
     unpack: Callable[[Array], Unpacked]
     if base == "fixed":
@@ -147,8 +186,13 @@ def simulate(
     else:
         rhs, x0, unpack = _floating_rhs(q0v, v0v, torque, scale)
     log.info("simulate %s/%s for %g s with %s, rtol=%g atol=%g", model, base, T, method, rtol, atol)
+    budget.start()
     try:
-        sol = solve_ivp(rhs, (0.0, T), x0, method=method, t_eval=times, rtol=rtol, atol=atol)
+        sol = solve_ivp(
+            budget.wrap(rhs), (0.0, T), x0, method=method, t_eval=times, rtol=rtol, atol=atol
+        )
+    except _OutOfBudget as stop:
+        raise SimulationError(budget.message(stop.reason, rtol, atol)) from None
     except (np.linalg.LinAlgError, FloatingPointError) as exc:
         raise SimulationError(f"integration failed: {exc}") from exc
     if not sol.success:
@@ -167,6 +211,100 @@ def simulate(
         atol=atol,
         nfev=int(sol.nfev),
     )
+
+
+class _OutOfBudget(Exception):
+    """Raised inside the right-hand side to stop ``solve_ivp``; never leaves :func:`simulate`."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class _Budget:
+    """Counts right-hand-side evaluations, enforces the limits, reports progress."""
+
+    def __init__(
+        self,
+        duration: float,
+        max_nfev: int,
+        time_limit: float | None,
+        progress: ProgressCallback | None,
+    ) -> None:
+        self.duration = duration
+        self.max_nfev = max_nfev
+        self.time_limit = time_limit
+        self.progress = progress
+        self.nfev = 0
+        self.t = 0.0
+        self.t0 = self.last_log = 0.0
+
+    def start(self) -> None:
+        self.t0 = self.last_log = time.monotonic()
+
+    def wrap(self, rhs: Callable[[float, Array], Array]) -> Callable[[float, Array], Array]:
+        def counted(t: float, x: Array) -> Array:
+            self.nfev += 1
+            self.t = max(self.t, float(t))
+            if self.nfev > self.max_nfev:
+                raise _OutOfBudget("max_nfev")
+            if self.time_limit is not None and time.monotonic() - self.t0 > self.time_limit:
+                raise _OutOfBudget("time_limit")
+            if self.nfev % PROGRESS_EVERY == 0:
+                self.report()
+            return rhs(t, x)
+
+        return counted
+
+    def report(self) -> None:
+        if self.progress is not None:
+            self.progress(self.t, self.nfev)
+        now = time.monotonic()
+        if now - self.last_log >= LOG_EVERY:
+            self.last_log = now
+            log.info(
+                "simulating: t = %.6g of %g s after %d evaluations and %.0f s",
+                self.t,
+                self.duration,
+                self.nfev,
+                now - self.t0,
+            )
+
+    def message(self, reason: str, rtol: float, atol: float) -> str:
+        where = f"at t = {self.t:.6g} s of duration = {self.duration:g} s"
+        if reason == "max_nfev":
+            spent = f"after max_nfev = {self.max_nfev} right-hand-side evaluations"
+            raise_it = "raise max_nfev"
+        else:
+            spent = (
+                f"after time_limit = {self.time_limit:g} s of wall time "
+                f"({self.nfev - 1} right-hand-side evaluations)"
+            )
+            raise_it = "raise time_limit"
+        return (
+            f"simulation stopped {spent}, {where}: the run needs more steps than that "
+            f"at rtol = {rtol:g}, atol = {atol:g} (large v0 or tau make the motion fast, "
+            f"a long duration makes it long); give smaller v0, tau or duration, looser "
+            f"rtol/atol, or {raise_it}"
+        )
+
+
+def _max_nfev(value: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidInputError(f"max_nfev must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def _time_limit(value: float | None) -> float | None:
+    if value is None:
+        return None
+    try:
+        limit = float(value)
+    except (TypeError, ValueError):
+        limit = math.nan
+    if not limit > 0.0 or math.isnan(limit):
+        raise InvalidInputError(f"time_limit must be a number > 0 [s] or None, got {value!r}")
+    return limit
 
 
 def _torque_function(tau: ArrayLike | TorqueFunction) -> Callable[[float, Array, Array], Array]:
