@@ -190,3 +190,125 @@ def test_time_span_and_sample_arm_of_a_trajectory_object() -> None:
     assert time_span(straight()) == (0.0, 600.0)
     with pytest.raises(InvalidInputError, match="duration"):
         time_span(type("Bad", (), {"duration": -1.0, "sample": None})())
+
+
+# --- hardening (issue 9, items 4 and 9) ----------------------------------------------------
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".json"])
+def test_a_utf8_byte_order_mark_is_skipped(tmp_path: Path, suffix: str) -> None:
+    """Before: the CSV header's first name kept the BOM (no time column); JSON refused it."""
+    path = tmp_path / f"bom{suffix}"
+    m = straight(n=3)
+    save_motion(path, m)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    np.testing.assert_array_equal(load_motion(path).q, m.q)
+
+
+def test_a_file_over_max_bytes_is_refused_before_reading(tmp_path: Path) -> None:
+    from detumbler.viewer.motion import DEFAULT_MAX_BYTES
+
+    path = save_motion(tmp_path / "t.csv", straight())
+    size = path.stat().st_size
+    assert load_motion(path, max_bytes=size).t.shape == (11,)
+    with pytest.raises(InvalidInputError) as info:
+        load_motion(path, max_bytes=size - 1)
+    assert str(info.value) == (
+        f"trajectory file {path} is {size} bytes, over the limit max_bytes = {size - 1} bytes; "
+        "give a shorter trajectory, or a larger max_bytes"
+    )
+    huge = tmp_path / "huge.csv"
+    with open(huge, "wb") as f:
+        f.truncate(DEFAULT_MAX_BYTES + 1)  # sparse: nothing is written, nothing must be read
+    with pytest.raises(InvalidInputError, match=r"about 10 million knots"):
+        load_motion(huge)
+    for bad in (0, -1, 1.5, True, "1000"):
+        with pytest.raises(InvalidInputError, match="max_bytes must be an integer >= 1"):
+            load_motion(path, max_bytes=bad)  # type: ignore[arg-type]
+
+
+def test_a_stream_is_read_no_further_than_the_limit() -> None:
+    """Before: /dev/zero was read until memory ran out."""
+    with pytest.raises(InvalidInputError, match="is more than 1000 bytes, over the limit"):
+        load_motion("/dev/zero", max_bytes=1000)
+
+
+@pytest.mark.parametrize(
+    "text", ["[" * 100_000, '{"t": [0], "q": ' + "[" * 100_000 + "]" * 100_000 + "}"]
+)
+def test_deep_json_is_a_clear_error(tmp_path: Path, text: str) -> None:
+    """Before: RecursionError."""
+    path = tmp_path / "deep.json"
+    path.write_text(text)
+    with pytest.raises(InvalidInputError, match="JSON nested too deeply to read"):
+        load_motion(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "expect"),
+    [
+        ("# c\nt,q1,q2,q3\n0,0,1,0\n\n1,0,nan,0\n", "line 5: q2 = nan is not finite"),
+        ("t,q1,q2,q3\r\n0,0,1,0\r\n1,0,1e999,0\r\n", "line 3: q2 = inf is not finite"),
+        ("t,q1,q2,q3\n-inf,0,1,0\n", "line 2: t = -inf is not finite"),
+        ("t,q1,q2,q3,v1\n0,0,1,0,nan\n", None),  # an ignored column may hold anything
+        ("t,q1,q2,q3\n0,0,1,0\n2,0,1,0\n1,0,1,0\n", "line 4: motion times must be strictly"),
+        ("t,q1,q2,q3\n0,0,1,0\n1,0,1\n", "line 3: expected 4 values"),
+        ("t,q1,q2,q3\n0,0,1,0\n1,0,one,0\n", "line 3: every value must be a number, got 'one'"),
+        ("t,q1,q2,q3\n" + "1" * 200_000 + ",0,1,0\n", "line 2: not CSV: field larger"),
+    ],
+)
+def test_bad_values_name_the_file_and_the_line(
+    tmp_path: Path, text: str, expect: str | None
+) -> None:
+    """Before: 'motion times and angles must be finite' with no row; csv.Error leaked."""
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    if expect is None:
+        assert load_motion(path).t.shape == (1,)
+        return
+    with pytest.raises(InvalidInputError) as info:
+        load_motion(path)
+    assert str(info.value).startswith(f"trajectory file {path}: {expect}")
+
+
+@pytest.mark.parametrize(
+    ("text", "expect"),
+    [
+        (
+            '{"t": [0, 1, 2], "q": [[0, 1, 0], [0, 1, 0], [Infinity, 1, 0]]}',
+            "row 3 of 't' and 'q': q1 = inf",
+        ),
+        ('{"t": [0, NaN], "q": [[0, 1, 0], [0, 1, 0]]}', "row 2 of 't' and 'q': t = nan"),
+        ('{"t": [' + "1" * 5000 + '], "q": [[0, 1, 0]]}', "not valid JSON: Exceeds the limit"),
+        ('{"t": [' + "1" * 400 + '], "q": [[0, 1, 0]]}', "'t' and 'q' must hold numbers"),
+    ],
+)
+def test_bad_json_values_name_the_row(tmp_path: Path, text: str, expect: str) -> None:
+    """Before: no row named; an integer of 5000 (400) digits leaked ValueError (OverflowError)."""
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    with pytest.raises(InvalidInputError) as info:
+        load_motion(path)
+    assert str(info.value).startswith(f"trajectory file {path}: {expect}")
+
+
+def test_odd_paths_are_invalid_input(tmp_path: Path) -> None:
+    with pytest.raises(InvalidInputError, match="cannot read trajectory file"):
+        load_motion(tmp_path / "a\0b.csv")
+    with pytest.raises(InvalidInputError, match="cannot read trajectory file"):
+        load_motion(tmp_path)
+    with pytest.raises(InvalidInputError, match="NUL character"):
+        save_motion(tmp_path / "a\0b.csv", straight())
+    with pytest.raises(InvalidInputError, match="cannot write trajectory file .*too long"):
+        save_motion(tmp_path / ("m" * 300 + ".csv"), straight())
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_motion_arrays_must_hold_numbers_of_the_documented_shape() -> None:
+    with pytest.raises(InvalidInputError, match="motion times must be an array of real numbers"):
+        JointMotion(np.array(["0", "1"]), np.zeros((2, 6)))
+    with pytest.raises(InvalidInputError, match="joint angles must be an array of numbers"):
+        JointMotion.from_arrays([0.0, 1.0], [[0.0] * 3, [0.0] * 2])
+    with pytest.raises(InvalidInputError, match=r"one time or an \(m,\) array of times"):
+        straight().sample([[0.0], [1.0]])
+    assert straight().sample(1.0).shape == (1, 6)

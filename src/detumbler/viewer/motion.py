@@ -20,16 +20,23 @@ Trajectory files (what :func:`load_motion` reads, :func:`save_motion` writes):
 ``detumbler plan --out DIR`` writes ``DIR/trajectory.csv``
 (``t,q1,q2,q3,v1,...,a3``) and ``DIR/plan.json``; both read here.
 
-Times must be finite and strictly increasing; the motion starts at ``t[0]``.
+Files are UTF-8 (a byte-order mark is skipped) and at most ``max_bytes`` long
+(:data:`DEFAULT_MAX_BYTES`, about 10 million knots), which is checked before
+anything is read. Times must be finite and strictly increasing; the motion
+starts at ``t[0]``. Angles must be finite; they are not held to joint bounds
+here (the viewer shows any angle, and a motion may turn a joint past pi). An
+error about a value names the file and where it is: the line (1-based) of a
+CSV file, the row (1-based) of a JSON one.
 """
 
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
+import os
 import re
+import stat
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +45,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from detumbler._checks import as_numbers
 from detumbler._output import write_text
 from detumbler.errors import InvalidInputError
 from detumbler.model.robot import ARM_JOINTS
@@ -46,6 +54,14 @@ from detumbler.params import lock_wrist
 _JOINT_LIKE = re.compile(r"^(q|joint_?)\d+$")
 """Column names that name a joint (of this robot or another): all must fit the arm."""
 _SHORT_NAMES = tuple(f"q{j}" for j in range(1, 7))
+#: Default size limit of a trajectory file [bytes]: 10 million knots of
+#: ``trajectory.csv`` (t, q1..q3, v1..v3, a1..a3, about 200 bytes a row), far
+#: beyond any real trajectory (tens to hundreds of knots).
+DEFAULT_MAX_BYTES = 2_000_000_000
+_GIVE = (
+    "give a CSV or JSON file written by 'detumbler plan --out' or in the format of "
+    "detumbler.viewer.motion"
+)
 _VALID_NAMES = (
     "q1..q6 or joint_1..joint_6: all six in order, or the first three "
     "(the wrist is then locked at (0, pi/2, 0), eq. 26)"
@@ -88,8 +104,8 @@ class JointMotion:
     joint_names: tuple[str, ...] = field(default=ARM_JOINTS)
 
     def __post_init__(self) -> None:
-        t = np.array(self.t, dtype=float)
-        q = np.array(self.q, dtype=float)
+        t = np.array(as_numbers("motion times", self.t))
+        q = np.array(as_numbers("motion joint angles", self.q))
         if t.ndim != 1 or t.shape[0] < 1:
             raise InvalidInputError(f"motion times must have shape (n,) with n >= 1, got {t.shape}")
         if q.ndim != 2 or q.shape != (t.shape[0], 6):
@@ -99,8 +115,9 @@ class JointMotion:
             )
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
             raise InvalidInputError("motion times and angles must be finite (no NaN or inf)")
-        if np.any(np.diff(t) <= 0.0):
-            k = int(np.argmax(np.diff(t) <= 0.0))
+        late = t[1:] <= t[:-1]  # not np.diff: t[k+1] - t[k] may overflow
+        if np.any(late):
+            k = int(np.argmax(late))
             raise InvalidInputError(
                 f"motion times must be strictly increasing; t[{k}] = {t[k]:.6g} "
                 f"is followed by t[{k + 1}] = {t[k + 1]:.6g}"
@@ -125,7 +142,7 @@ class JointMotion:
         Raises:
             InvalidInputError: wrong shapes, non-finite values, times not increasing.
         """
-        Q = np.asarray(q, dtype=float)
+        Q = as_numbers("joint angles", q)
         if Q.ndim == 2 and Q.shape[1] == 3:
             Q = lock_wrist(Q)
         elif Q.ndim != 2 or Q.shape[1] != 6:
@@ -133,7 +150,7 @@ class JointMotion:
                 f"joint angles must have shape (n, 6) or (n, 3) (q1, q2, q3 with the "
                 f"wrist locked), got {Q.shape}"
             )
-        return cls(np.asarray(t, dtype=float), Q)
+        return cls(as_numbers("motion times", t), Q)
 
     @property
     def duration(self) -> float:
@@ -144,12 +161,20 @@ class JointMotion:
         """Joint angles at ``times`` [s] (clamped to the knots), linear between knots.
 
         Args:
-            times: ``(m,)`` array of times [s] on the motion's clock.
+            times: ``(m,)`` array of times [s] on the motion's clock, or one
+                time (then ``m = 1``).
 
         Returns:
             ``(m, 6)`` array [rad].
+
+        Raises:
+            InvalidInputError: ``times`` is not a time or an ``(m,)`` array of times.
         """
-        ts = np.atleast_1d(np.asarray(times, dtype=float))
+        ts = np.atleast_1d(as_numbers("times", times))
+        if ts.ndim != 1:
+            raise InvalidInputError(
+                f"times must be one time or an (m,) array of times, got shape {ts.shape}"
+            )
         return np.stack([np.interp(ts, self.t, self.q[:, j]) for j in range(6)], axis=1)
 
 
@@ -178,10 +203,15 @@ class TimedMotion(Protocol):
 
 
 def _read_csv(text: str, source: str) -> JointMotion:
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
+    # (line number, text) of the lines that hold data: errors name the line
+    numbered = [
+        (i, ln)
+        for i, ln in enumerate(text.splitlines(), 1)
+        if ln.strip() and not ln.lstrip().startswith("#")
+    ]
+    if not numbered:
         raise InvalidInputError(f"{source}: empty file; expected a header line t,q1,...,q6")
-    rows = list(csv.reader(io.StringIO("\n".join(lines))))
+    rows, lines = _csv_rows(numbered, source)
     header = [h.strip() for h in rows[0]]
     time_cols = [i for i, h in enumerate(header) if h in ("t", "time")]
     if len(time_cols) != 1:
@@ -191,23 +221,94 @@ def _read_csv(text: str, source: str) -> JointMotion:
         )
     joint_cols = [i for i, h in enumerate(header) if _JOINT_LIKE.match(h)]
     _check_joint_names([header[i] for i in joint_cols], source)
-    try:
-        data = np.array([[float(x) for x in row] for row in rows[1:]], dtype=float)
-    except ValueError as exc:
-        raise InvalidInputError(f"{source}: every value must be a number: {exc}") from exc
-    if data.ndim != 2 or data.shape[0] == 0 or data.shape[1] != len(header):
-        widths = sorted({len(r) for r in rows[1:]}) or [0]
+    body, body_lines = rows[1:], lines[1:]
+    if not body:
         raise InvalidInputError(
             f"{source}: expected at least one row of {len(header)} values (one per header "
-            f"column), got rows of {widths} values"
+            "column) after the header, got none"
         )
+    for row, line in zip(body, body_lines, strict=True):
+        if len(row) != len(header):
+            raise InvalidInputError(
+                f"{source}: line {line}: expected {len(header)} values (one per header "
+                f"column {','.join(header)}), got {len(row)}"
+            )
+    data = _csv_numbers(body, body_lines, header, source)
+    cols = [time_cols[0], *joint_cols]
+    _check_rows(data[:, cols], [header[i] for i in cols], [f"line {n}" for n in body_lines], source)
     return _motion(data[:, time_cols[0]], data[:, joint_cols], source)
+
+
+def _csv_rows(numbered: list[tuple[int, str]], source: str) -> tuple[list[list[str]], list[int]]:
+    """CSV rows of the data lines, and the (last) line number of each."""
+    reader = csv.reader(ln for _, ln in numbered)
+    rows: list[list[str]] = []
+    lines: list[int] = []
+    try:
+        for row in reader:
+            rows.append(row)
+            lines.append(numbered[reader.line_num - 1][0])
+    except csv.Error as exc:
+        line = numbered[max(reader.line_num, 1) - 1][0]
+        raise InvalidInputError(f"{source}: line {line}: not CSV: {exc}") from exc
+    return rows, lines
+
+
+def _csv_numbers(
+    body: list[list[str]], lines: list[int], header: list[str], source: str
+) -> NDArray[np.float64]:
+    values: list[list[float]] = []
+    for row, line in zip(body, lines, strict=True):
+        try:
+            values.append([float(x) for x in row])
+        except ValueError:
+            name, x = next((h, x) for h, x in zip(header, row, strict=True) if not _is_float(x))
+            shown = x if len(x) <= 40 else x[:40] + "..."
+            raise InvalidInputError(
+                f"{source}: line {line}: every value must be a number, got {shown!r} in "
+                f"column {name!r}"
+            ) from None
+    return np.array(values, dtype=float)
+
+
+def _is_float(x: str) -> bool:
+    try:
+        float(x)
+    except ValueError:
+        return False
+    return True
+
+
+def _check_rows(
+    values: NDArray[np.float64], names: Sequence[str], rows: Sequence[str], source: str
+) -> None:
+    """Finite values and increasing times (column 0), naming the row of the first bad one."""
+    finite = np.isfinite(values)
+    if not finite.all():
+        k, j = np.argwhere(~finite)[0]
+        raise InvalidInputError(
+            f"{source}: {rows[k]}: {names[j]} = {float(values[k, j])!r} is not finite; times and "
+            "joint angles must be finite numbers"
+        )
+    t = values[:, 0]
+    late = t[1:] <= t[:-1]
+    if np.any(late):
+        k = int(np.argmax(late)) + 1
+        raise InvalidInputError(
+            f"{source}: {rows[k]}: motion times must be strictly increasing; "
+            f"{names[0]} = {t[k]:.6g} follows {names[0]} = {t[k - 1]:.6g}"
+        )
 
 
 def _read_json(text: str, source: str) -> JointMotion:
     try:
         doc: Any = json.loads(text)
-    except json.JSONDecodeError as exc:
+    except RecursionError:
+        raise InvalidInputError(
+            f"{source}: JSON nested too deeply to read; a trajectory needs 3 levels: an "
+            "object holding 't' and the rows of 'q'"
+        ) from None
+    except ValueError as exc:  # JSONDecodeError, or an integer of over 4300 digits
         raise InvalidInputError(f"{source}: not valid JSON: {exc}") from exc
     if isinstance(doc, dict) and "q" not in doc and isinstance(doc.get("trajectory"), dict):
         doc = doc["trajectory"]  # plan.json of 'detumbler plan --out'
@@ -219,7 +320,7 @@ def _read_json(text: str, source: str) -> JointMotion:
     try:
         t = np.asarray(doc["t"], dtype=float)
         q = np.asarray(doc["q"], dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InvalidInputError(f"{source}: 't' and 'q' must hold numbers: {exc}") from exc
     if q.ndim != 2 or q.shape[1] not in (3, 6):
         raise InvalidInputError(
@@ -234,6 +335,9 @@ def _read_json(text: str, source: str) -> JointMotion:
                 f"({q.shape[1]}), got {names!r}"
             )
         _check_joint_names([str(n) for n in names], source)
+    if t.ndim == 1 and t.shape[0] == q.shape[0]:
+        rows = [f"row {k} of 't' and 'q'" for k in range(1, t.shape[0] + 1)]
+        _check_rows(np.column_stack([t, q]), ["t", *_SHORT_NAMES[: q.shape[1]]], rows, source)
     return _motion(t, q, source)
 
 
@@ -244,32 +348,68 @@ def _motion(t: NDArray[np.float64], q: NDArray[np.float64], source: str) -> Join
         raise InvalidInputError(f"{source}: {exc}") from exc
 
 
-def load_motion(path: str | Path) -> JointMotion:
+def load_motion(path: str | Path, *, max_bytes: int = DEFAULT_MAX_BYTES) -> JointMotion:
     """Read a trajectory file (CSV or JSON, see the module docstring).
 
     Args:
-        path: a ``.csv`` or ``.json`` file; other suffixes are read as CSV
-            unless the text starts with ``{``.
+        path: a ``.csv`` or ``.json`` file, UTF-8 (a byte-order mark is
+            skipped); other suffixes are read as CSV unless the text starts
+            with ``{``.
+        max_bytes: the largest file read [bytes], an integer >= 1; a larger
+            one is refused before it is read (default
+            :data:`DEFAULT_MAX_BYTES`, about 10 million knots).
 
     Returns:
         The :class:`JointMotion`.
 
     Raises:
-        InvalidInputError: the file is missing or unreadable, or its columns,
-            shape or values do not describe this robot's six-joint arm.
+        InvalidInputError: the file is missing, unreadable, not UTF-8, larger
+            than ``max_bytes``, or its columns, shape or values do not
+            describe this robot's six-joint arm (a value that is not finite,
+            or a time not after the one before, is named with its line, 1-based,
+            in a CSV file and its row in a JSON one).
     """
     p = Path(path)
+    limit = _max_bytes(max_bytes)
+    data = _read_bytes(p, limit)
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(
-            f"cannot read trajectory file {p}: {exc}; give a CSV or JSON file written "
-            "by 'detumbler plan --out' or in the format of detumbler.viewer.motion"
-        ) from exc
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError(f"cannot read trajectory file {p}: {exc}; {_GIVE}") from exc
     source = f"trajectory file {p}"
     if p.suffix.lower() == ".json" or text.lstrip().startswith("{"):
         return _read_json(text, source)
     return _read_csv(text, source)
+
+
+def _max_bytes(value: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidInputError(f"max_bytes must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def _read_bytes(p: Path, limit: int) -> bytes:
+    """The file's bytes: refused by size before reading; never more than ``limit + 1`` read."""
+    try:
+        with open(p, "rb") as f:
+            st = os.fstat(f.fileno())
+            too_big = stat.S_ISREG(st.st_mode) and st.st_size > limit
+            # a pipe or a device has no size to check first: read one byte past the limit
+            data = b"" if too_big else f.read(limit + 1)
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
+        raise InvalidInputError(f"cannot read trajectory file {p}: {exc}; {_GIVE}") from exc
+    if too_big or len(data) > limit:
+        size = f"{st.st_size} bytes" if too_big else f"more than {limit} bytes"
+        scale = (
+            " (about 10 million knots, far more than a trajectory needs)"
+            if limit == DEFAULT_MAX_BYTES
+            else ""
+        )
+        raise InvalidInputError(
+            f"trajectory file {p} is {size}, over the limit max_bytes = {limit} bytes{scale}; "
+            "give a shorter trajectory, or a larger max_bytes"
+        )
+    return data
 
 
 def save_motion(path: str | Path, motion: JointMotion) -> Path:
@@ -277,13 +417,22 @@ def save_motion(path: str | Path, motion: JointMotion) -> Path:
 
     The file is written whole or not at all.
 
+    Args:
+        path: the file to write; ``.json`` (any case) gives JSON, anything
+            else CSV. :func:`load_motion` reads it back exactly.
+        motion: the motion.
+
     Returns:
         The path written.
 
     Raises:
-        InvalidInputError: the path cannot be written.
+        InvalidInputError: the path cannot be written (nothing is left behind).
     """
     p = Path(path)
+    if "\0" in str(p):  # the OS would refuse it with a ValueError, not an OSError
+        raise InvalidInputError(
+            f"cannot write trajectory file {str(p)!r}: a path cannot hold a NUL character"
+        )
     if p.suffix.lower() == ".json":
         text = json.dumps(
             {"joint_names": list(_SHORT_NAMES), "t": motion.t.tolist(), "q": motion.q.tolist()}
@@ -295,7 +444,13 @@ def save_motion(path: str | Path, motion: JointMotion) -> Path:
             for ti, qi in zip(motion.t, motion.q, strict=True)
         ]
         text = "\n".join(lines) + "\n"
-    return write_text(p, text, what="trajectory file")
+    try:
+        return write_text(p, text, what="trajectory file")
+    except OSError as exc:  # from checking the path first (a name too long), before writing
+        raise InvalidInputError(
+            f"cannot write trajectory file {p}: {exc.strerror or exc}; give a file path in "
+            "an existing, writable folder"
+        ) from exc
 
 
 def time_span(trajectory: TimedMotion) -> tuple[float, float]:
