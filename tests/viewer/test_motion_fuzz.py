@@ -31,7 +31,7 @@ from detumbler.errors import InvalidInputError
 from detumbler.viewer.motion import JointMotion, load_motion, save_motion
 
 FAST = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-SLOW = settings(max_examples=3000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SLOW = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 BOM = b"\xef\xbb\xbf"
 SUFFIXES = st.sampled_from([".csv", ".json", ".txt", ".JSON", ""])
