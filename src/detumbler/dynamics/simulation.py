@@ -176,7 +176,7 @@ def simulate(
         raise InvalidInputError(
             f"progress must be a callable progress(t, nfev) or None, got {progress!r}"
         )
-    budget = _Budget(T, _max_nfev(max_nfev), _time_limit(time_limit), progress)
+    budget = _Budget(T, _max_nfev(max_nfev), _time_limit(time_limit), progress, (rtol, atol))
 
     unpack: Callable[[Array], Unpacked]
     if base == "fixed":
@@ -191,8 +191,6 @@ def simulate(
         sol = solve_ivp(
             budget.wrap(rhs), (0.0, T), x0, method=method, t_eval=times, rtol=rtol, atol=atol
         )
-    except _OutOfBudget as stop:
-        raise SimulationError(budget.message(stop.reason, rtol, atol)) from None
     except (np.linalg.LinAlgError, FloatingPointError) as exc:
         raise SimulationError(f"integration failed: {exc}") from exc
     if not sol.success:
@@ -213,16 +211,12 @@ def simulate(
     )
 
 
-class _OutOfBudget(Exception):
-    """Raised inside the right-hand side to stop ``solve_ivp``; never leaves :func:`simulate`."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
-
-
 class _Budget:
-    """Counts right-hand-side evaluations, enforces the limits, reports progress."""
+    """Counts right-hand-side evaluations, enforces the limits, reports progress.
+
+    Over a limit, the right-hand side raises :class:`SimulationError`, which
+    ends ``solve_ivp`` (with every method) and leaves :func:`simulate` as is.
+    """
 
     def __init__(
         self,
@@ -230,8 +224,10 @@ class _Budget:
         max_nfev: int,
         time_limit: float | None,
         progress: ProgressCallback | None,
+        tolerances: tuple[float, float],
     ) -> None:
         self.duration = duration
+        self.tolerances = tolerances
         self.max_nfev = max_nfev
         self.time_limit = time_limit
         self.progress = progress
@@ -247,9 +243,9 @@ class _Budget:
             self.nfev += 1
             self.t = max(self.t, float(t))
             if self.nfev > self.max_nfev:
-                raise _OutOfBudget("max_nfev")
+                raise SimulationError(self.message("max_nfev"))
             if self.time_limit is not None and time.monotonic() - self.t0 > self.time_limit:
-                raise _OutOfBudget("time_limit")
+                raise SimulationError(self.message("time_limit"))
             if self.nfev % PROGRESS_EVERY == 0:
                 self.report()
             return rhs(t, x)
@@ -270,7 +266,8 @@ class _Budget:
                 now - self.t0,
             )
 
-    def message(self, reason: str, rtol: float, atol: float) -> str:
+    def message(self, reason: str) -> str:
+        rtol, atol = self.tolerances
         where = f"at t = {self.t:.6g} s of duration = {self.duration:g} s"
         if reason == "max_nfev":
             spent = f"after max_nfev = {self.max_nfev} right-hand-side evaluations"
