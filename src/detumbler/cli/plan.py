@@ -124,12 +124,18 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
         InvalidInputError: a number out of range or an unknown planner; the
             message says what would be valid.
     """
-    if args.samples < 2:
-        raise InvalidInputError(f"--samples must be an integer >= 2, got {args.samples}")
-    if args.seed < 0:
-        raise InvalidInputError(f"--seed must be an integer >= 0, got {args.seed}")
-    if args.eta is not None and not (math.isfinite(args.eta) and args.eta > 0):
-        raise InvalidInputError(f"--eta must be a finite number > 0, got {args.eta}")
+    from detumbler.planning.options import MAX_ETA, MAX_SAMPLES
+
+    if not 2 <= args.samples <= MAX_SAMPLES:
+        raise InvalidInputError(
+            f"--samples must be an integer in [2, {MAX_SAMPLES}], got {args.samples}"
+        )
+    if not 0 <= args.seed < 2**63:
+        raise InvalidInputError(f"--seed must be an integer in [0, 2^63), got {args.seed}")
+    if args.eta is not None and not (math.isfinite(args.eta) and 0 < args.eta <= MAX_ETA):
+        raise InvalidInputError(
+            f"--eta must be a finite number > 0 and <= {MAX_ETA:g}, got {args.eta}"
+        )
     if math.isinf(args.time_limit) and args.time_limit > 0:
         raise InvalidInputError(
             f"--time-limit must be finite, at most {MAX_TIME_LIMIT:.0f} s: OMPL's anytime "

@@ -13,6 +13,9 @@ from detumbler.planning.objectives import Objective, PathLength
 MAX_SAMPLES = 10**9
 """Largest sample count accepted; the memory check (:mod:`detumbler.planning.budget`)
 refuses counts that do not fit the machine long before it."""
+MAX_ETA = 100.0
+"""Largest ``eta`` accepted: the neighbour count grows as (2 + eta)^d, and at 100 every
+node of any graph that fits in memory neighbours every other in 3-D already."""
 
 
 @dataclass(frozen=True)
@@ -38,7 +41,7 @@ class BiFMTOptions:
 
     Raises:
         InvalidInputError: ``samples`` not an integer in [2, ``MAX_SAMPLES``],
-            ``eta`` not a finite number > 0, a seed that is not an integer >= 0
+            ``eta`` not a number in (0, ``MAX_ETA``], a seed that is not an integer >= 0
             (or None), an objective without ``edge_costs``/``path_cost``, or a
             switch (``k_nearest``, ``balanced``, ``heuristic``) that is not a bool.
     """
@@ -54,7 +57,7 @@ class BiFMTOptions:
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen to its users, not to its own validation
         set_(self, "samples", _integer("samples", self.samples, 2, MAX_SAMPLES))
-        set_(self, "eta", _positive_float("eta", self.eta))
+        set_(self, "eta", _positive_float("eta", self.eta, MAX_ETA))
         if self.seed is not None:
             set_(self, "seed", _integer("seed", self.seed, 0, 2**63 - 1))
         if not isinstance(self.objective, Objective):
@@ -78,12 +81,12 @@ def _integer(name: str, value: object, lo: int, hi: int) -> int:
     return int(value)
 
 
-def _positive_float(name: str, value: object) -> float:
-    """``value`` as a finite float > 0; None, text, NaN and inf are refused."""
-    valid = f"{name} must be a finite number > 0, got {value!r}"
+def _positive_float(name: str, value: object, hi: float) -> float:
+    """``value`` as a float in (0, ``hi``]; None, text, NaN and inf are refused."""
+    valid = f"{name} must be a number in (0, {hi:g}], got {value!r}"
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InvalidInputError(valid)
     v = float(value)
-    if not math.isfinite(v) or v <= 0.0:
+    if not math.isfinite(v) or not 0.0 < v <= hi:
         raise InvalidInputError(valid)
     return v
