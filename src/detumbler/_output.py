@@ -16,13 +16,15 @@ any work, so a command fails before it plans or simulates anything.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import os
 import re
 import secrets
 import shutil
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
+from typing import ParamSpec, TypeVar
 
 from detumbler.errors import InvalidInputError
 
@@ -32,7 +34,29 @@ MARKER = ".detumbler-output"
 
 _FILE_HINT = "give a file path in an existing, writable folder"
 
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
 
+
+def _os_errors_refused(check: Callable[_P, _R]) -> Callable[_P, _R]:
+    """Turn the OS's refusals of a path (name too long, a loop of links) into input errors."""
+
+    @functools.wraps(check)
+    def checked(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        try:
+            return check(*args, **kwargs)
+        except OSError as exc:
+            path = args[0] if args else kwargs.get("path", "")
+            reason = exc.strerror or str(exc)
+            raise InvalidInputError(
+                f"cannot use the path {str(path)[:80]!r}{'...' if len(str(path)) > 80 else ''}: "
+                f"{reason}; give a shorter path in an existing, writable folder"
+            ) from exc
+
+    return checked
+
+
+@_os_errors_refused
 def check_writable(path: str | Path, what: str = "output file") -> Path:
     """Fail early when ``path`` cannot be written as a file.
 
@@ -127,6 +151,7 @@ def write_text(path: str | Path, text: str, what: str = "output file") -> Path:
     return Path(path)
 
 
+@_os_errors_refused
 def check_folder_path(path: str | Path, flag: str = "--out") -> Path:
     """Fail early when ``path`` cannot be created as a folder, or written into.
 
@@ -149,6 +174,7 @@ def check_folder_path(path: str | Path, flag: str = "--out") -> Path:
     return out
 
 
+@_os_errors_refused
 def check_folder(path: str | Path, flag: str = "--out") -> Path:
     """Fail early when :func:`write_folder` could not write the set at ``path``.
 

@@ -222,3 +222,28 @@ def test_a_simulate_rerun_replaces_the_set(
         p.name for p in out.iterdir() if p.name != MARKER
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sim"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", "--samples", "60", "--out", "{long}"],
+        ["plan", "--samples", "60", "--html", "{long}.html"],
+        ["simulate", "--out", "{long}"],
+        ["view", "--html", "{long}.html"],
+        ["view", "--trajectory", "{long}.csv", "--html", "page.html"],
+        ["benchmark", "paper", "--quick", "--out", "{long}"],
+    ],
+)
+def test_a_name_too_long_is_one_line_not_a_traceback(
+    argv: list[str],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    long = "a" * 300  # over the 255-byte name limit of Linux file systems
+    assert main([a.replace("{long}", long) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "too long" in err.lower()
+    assert list(tmp_path.iterdir()) == []
