@@ -77,8 +77,8 @@ def test_bad_arguments_exit_with_2(argv: list[str], capsys: pytest.CaptureFixtur
         (["--duration", "abc"], "argument --duration: expected a finite number > 0, got 'abc'"),
         (["--duration", "inf"], "argument --duration: expected a finite number > 0, got 'inf'"),
         (["--rtol", "x"], "argument --rtol: expected a finite number > 0, got 'x'"),
-        (["--samples", "many"], "argument --samples: expected an integer >= 2, got 'many'"),
-        (["--samples", "1"], "argument --samples: expected an integer >= 2, got '1'"),
+        (["--samples", "many"], "argument --samples: expected an integer in [2, 10000000], got 'many'"),
+        (["--samples", "1"], "argument --samples: expected an integer in [2, 10000000], got '1'"),
     ],
 )
 def test_bad_numbers_are_named_by_their_flag(
@@ -123,3 +123,23 @@ def test_a_failed_write_leaves_no_partial_output(
     assert main(["simulate", *SHORT, "--out", str(tmp_path)]) == 2
     assert "No space left on device" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_runaway_run_stops_at_the_step_budget(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # v0 = 1e12 deg/s: the integrator would creep for hours; the budget ends it.
+    argv = ["simulate", "--v0", "1e12", "0", "0", "0", "0", "0", "--max-steps", "2000"]
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "max_nfev = 2000" in err
+    assert "\r" not in err  # no progress frames when stderr is not a terminal
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sample_and_step_counts_are_bounded(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv in (["--samples", str(10**12)], ["--max-steps", "0"], ["--time-limit", "-1"]):
+        with pytest.raises(SystemExit) as exc:
+            main(["simulate", *argv])
+        assert exc.value.code == 2
+        assert f"argument {argv[0]}: expected" in capsys.readouterr().err

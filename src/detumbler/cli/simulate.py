@@ -18,6 +18,8 @@ import argparse
 import io
 import json
 import math
+import sys
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -54,8 +56,12 @@ def positive_number(text: str) -> float:
     return value
 
 
+MAX_SAMPLES = 10_000_000
+"""Most output samples ``--samples`` accepts (each is 12 floats per model)."""
+
+
 def sample_count(text: str) -> int:
-    """Argument type: an integer >= 2 (argparse names the flag in its error).
+    """Argument type: an integer in [2, :data:`MAX_SAMPLES`] (argparse names the flag).
 
     Raises:
         argparse.ArgumentTypeError: ``text`` is not such an integer.
@@ -64,8 +70,23 @@ def sample_count(text: str) -> int:
         value = int(text)
     except ValueError:
         value = 0
-    if value < 2:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 2, got {text!r}")
+    if not 2 <= value <= MAX_SAMPLES:
+        raise argparse.ArgumentTypeError(f"expected an integer in [2, {MAX_SAMPLES}], got {text!r}")
+    return value
+
+
+def step_count(text: str) -> int:
+    """Argument type: an integer >= 1 (argparse names the flag in its error).
+
+    Raises:
+        argparse.ArgumentTypeError: ``text`` is not such an integer.
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
     return value
 
 
@@ -133,6 +154,19 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="integrator absolute tolerance (default: 1e-12)",
     )
     p.add_argument(
+        "--max-steps",
+        type=step_count,
+        default=None,
+        help="right-hand-side evaluations per model before giving up "
+        "(default: 100000; the paper's 10 s run takes about 335)",
+    )
+    p.add_argument(
+        "--time-limit",
+        type=positive_number,
+        default=None,
+        help="wall time per model before giving up [s] (default: none)",
+    )
+    p.add_argument(
         "--out",
         metavar="DIR",
         help="write CSV, JSON and PNG figures into DIR (a rerun replaces its files as a set)",
@@ -149,7 +183,13 @@ def run(args: argparse.Namespace) -> int:
     out = None if args.out is None else check_folder(args.out, "--out")
     q0, v0 = np.deg2rad(args.q0), np.deg2rad(args.v0)
     times = np.linspace(0.0, args.duration, args.samples)
-    common = {"rtol": args.rtol, "atol": args.atol, "t_eval": times}
+    common: dict[str, Any] = {"rtol": args.rtol, "atol": args.atol, "t_eval": times}
+    if args.max_steps is not None:
+        common["max_nfev"] = args.max_steps
+    if args.time_limit is not None:
+        common["time_limit"] = args.time_limit
+    if sys.stderr.isatty():  # a progress line on long runs, never into captured logs
+        common["progress"] = _progress_line(args.duration)
     hand = simulate(q0, v0, args.tau, args.duration, "hand", args.base, **common)
     ref = simulate(q0, v0, args.tau, args.duration, "pinocchio", args.base, **common)
     dq, dv = np.rad2deg(np.abs(hand.q - ref.q)), np.rad2deg(np.abs(hand.v - ref.v))
@@ -175,6 +215,15 @@ def run(args: argparse.Namespace) -> int:
         write_folder(out, files, "--out")
         print(f"wrote {', '.join(sorted(files))} to {args.out}")
     return 0
+
+
+def _progress_line(duration: float) -> Callable[[float, int], None]:
+    """A callback that redraws ``t / duration`` on stderr's line (a terminal only)."""
+
+    def show(t: float, nfev: int) -> None:
+        print(f"\r  t = {t:.4g} / {duration:g} s, {nfev} evaluations", end="", file=sys.stderr)
+
+    return show
 
 
 def _csv(res: SimulationResult) -> bytes:
