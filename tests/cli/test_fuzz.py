@@ -81,3 +81,55 @@ def test_plan_flags(tmp_path_factory: pytest.TempPathFactory, flag: str, value: 
 @given(flag=st.sampled_from(PLAN_FLAGS), value=NUMBERS)
 def test_plan_flags_many(tmp_path_factory: pytest.TempPathFactory, flag: str, value: str) -> None:
     check_plan(tmp_path_factory.mktemp("fuzz"), flag, value, html=True)
+
+
+SIMULATE_FLAGS = ("--duration", "--samples", "--rtol", "--atol", "--max-steps", "--time-limit")
+SIMULATE_VECTORS = ("--q0", "--v0", "--tau")
+# Few samples and a step budget keep each valid run short (both models run).
+SIMULATE_BASE = ["simulate", "--samples", "11", "--max-steps", "3000", "--duration", "1"]
+
+
+def check_command(tmp: Path, argv: list[str], written: list[Path]) -> None:
+    """Exit 0 or 2, no traceback, one error line, and nothing in ``written`` when refused."""
+    code, err = run(argv)
+    assert code in (0, 2), (argv, code, err)
+    assert "Traceback" not in err
+    if code == 2:
+        assert not any(p.exists() for p in written), argv
+        assert not [p for p in tmp.iterdir() if p.name.startswith(".")], list(tmp.iterdir())
+
+
+@settings(
+    max_examples=25,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    flag=st.sampled_from(SIMULATE_FLAGS + SIMULATE_VECTORS),
+    values=st.lists(NUMBERS, min_size=1, max_size=7),
+)
+def test_simulate_flags(
+    tmp_path_factory: pytest.TempPathFactory, flag: str, values: list[str]
+) -> None:
+    tmp = tmp_path_factory.mktemp("fuzz")
+    out = tmp / "out"
+    if flag not in SIMULATE_VECTORS:
+        values = values[:1]
+    check_command(tmp, [*SIMULATE_BASE, "--out", str(out), flag, *values], [out])
+
+
+@settings(
+    max_examples=25,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    flag=st.sampled_from(("--speed", "--fps", "--q")),
+    values=st.lists(NUMBERS, min_size=1, max_size=7),
+)
+def test_view_flags(tmp_path_factory: pytest.TempPathFactory, flag: str, values: list[str]) -> None:
+    tmp = tmp_path_factory.mktemp("fuzz")
+    page = tmp / "page.html"
+    if flag != "--q":
+        values = values[:1]
+    check_command(tmp, ["view", "--html", str(page), flag, *values], [page])

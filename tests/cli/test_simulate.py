@@ -77,7 +77,10 @@ def test_bad_arguments_exit_with_2(argv: list[str], capsys: pytest.CaptureFixtur
         (["--duration", "abc"], "argument --duration: expected a finite number > 0, got 'abc'"),
         (["--duration", "inf"], "argument --duration: expected a finite number > 0, got 'inf'"),
         (["--rtol", "x"], "argument --rtol: expected a finite number > 0, got 'x'"),
-        (["--samples", "many"], "argument --samples: expected an integer in [2, 10000000], got 'many'"),
+        (
+            ["--samples", "many"],
+            "argument --samples: expected an integer in [2, 10000000], got 'many'",
+        ),
         (["--samples", "1"], "argument --samples: expected an integer in [2, 10000000], got '1'"),
     ],
 )
