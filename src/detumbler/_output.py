@@ -38,25 +38,34 @@ _P = ParamSpec("_P")
 _R = TypeVar("_R")
 
 
-def _os_errors_refused(check: Callable[_P, _R]) -> Callable[_P, _R]:
-    """Turn the OS's refusals of a path (name too long, a loop of links) into input errors."""
+def _os_errors_refused(default: str) -> Callable[[Callable[_P, _R]], Callable[_P, _R]]:
+    """Turn the OS's refusals of a path (name too long, a loop of links) into input errors.
 
-    @functools.wraps(check)
-    def checked(*args: _P.args, **kwargs: _P.kwargs) -> _R:
-        try:
-            return check(*args, **kwargs)
-        except OSError as exc:
-            path = args[0] if args else kwargs.get("path", "")
-            reason = exc.strerror or str(exc)
-            raise InvalidInputError(
-                f"cannot use the path {str(path)[:80]!r}{'...' if len(str(path)) > 80 else ''}: "
-                f"{reason}; give a shorter path in an existing, writable folder"
-            ) from exc
+    Args:
+        default: what the path is when the call does not say (its second
+            argument, ``what`` or ``flag``).
+    """
 
-    return checked
+    def wrap(check: Callable[_P, _R]) -> Callable[_P, _R]:
+        @functools.wraps(check)
+        def checked(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+            try:
+                return check(*args, **kwargs)
+            except OSError as exc:
+                path = str(args[0] if args else kwargs.get("path", ""))
+                label = args[1] if len(args) > 1 else kwargs.get("what", kwargs.get("flag"))
+                shown = repr(path[:80]) + ("..." if len(path) > 80 else "")
+                raise InvalidInputError(
+                    f"cannot write {label or default} {shown}: {exc.strerror or exc}; "
+                    "give a shorter path in an existing, writable folder"
+                ) from exc
+
+        return checked
+
+    return wrap
 
 
-@_os_errors_refused
+@_os_errors_refused("output file")
 def check_writable(path: str | Path, what: str = "output file") -> Path:
     """Fail early when ``path`` cannot be written as a file.
 
@@ -151,7 +160,7 @@ def write_text(path: str | Path, text: str, what: str = "output file") -> Path:
     return Path(path)
 
 
-@_os_errors_refused
+@_os_errors_refused("--out")
 def check_folder_path(path: str | Path, flag: str = "--out") -> Path:
     """Fail early when ``path`` cannot be created as a folder, or written into.
 
@@ -174,7 +183,7 @@ def check_folder_path(path: str | Path, flag: str = "--out") -> Path:
     return out
 
 
-@_os_errors_refused
+@_os_errors_refused("--out")
 def check_folder(path: str | Path, flag: str = "--out") -> Path:
     """Fail early when :func:`write_folder` could not write the set at ``path``.
 

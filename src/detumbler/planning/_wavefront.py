@@ -34,12 +34,10 @@ and open the new nodes, recording meeting points (:func:`_close_and_open`,
 steps 5-8); stop when no later meeting point can be cheaper
 (:func:`_terminated`).
 
-The loop and its steps are compiled without numba's reference counting
-(``_nrt=False``, as numba does for some of its own hot helpers): they only
-index arrays they are given and never allocate, and counting references to
-every array argument of every step cost about 5-30 % of the loop's time
-(measured). The steps are inlined into :func:`expand` (``inline="always"``),
-so it compiles to the one loop the steps describe.
+The steps are inlined into :func:`expand` (``inline="always"``), so it
+compiles to the one loop the steps describe. (numba's private ``_nrt=False``
+option, which skips reference counting, cannot be used: the neighbour search
+:func:`~detumbler.planning._neighbours.knn_row` allocates.)
 """
 
 from __future__ import annotations
@@ -58,10 +56,9 @@ EDGE_UNKNOWN, EDGE_VALID, EDGE_INVALID, EDGE_ASSUMED = 0, 1, -1, 2
 #: Slots of the integer run state ``run``.
 NEXT_TREE, ITERATIONS, MEETING, ASSUMED = 0, 1, 2, 3
 
-# Decorators of the loop and of its steps (module docstring); numba's type
-# stubs lack its ``_nrt`` option.
-_loop = njit(cache=True, _nrt=False)  # type: ignore[call-overload]
-_step = njit(cache=True, inline="always", _nrt=False)  # type: ignore[call-overload]
+# Decorators of the loop and of its steps (module docstring).
+_loop = njit(cache=True)
+_step = njit(cache=True, inline="always")
 
 
 @njit(cache=True)
