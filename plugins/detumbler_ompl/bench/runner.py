@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import shutil
 import sqlite3
 import subprocess
@@ -96,12 +97,29 @@ def _run_worker(spec: dict[str, Any], timeout: float) -> int:
     path.write_text(json.dumps(spec))
     cmd = [sys.executable, "-m", "detumbler_ompl.bench.worker", str(path)]
     try:
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+        done = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=timeout, check=False, env=_worker_env()
+        )
     except subprocess.TimeoutExpired:
         return -9
     if done.returncode != 0:
         log.warning("job %s failed (%d): %s", path.name, done.returncode, done.stderr[-2000:])
     return done.returncode
+
+
+def _worker_env() -> dict[str, str]:
+    """The environment for a worker: it imports the packages this process imported.
+
+    A relative ``PYTHONPATH`` or another installed copy would otherwise give
+    the worker other code than the runner's (its cwd may differ).
+    """
+    import detumbler
+    import detumbler_ompl
+
+    roots = [str(Path(m.__file__ or "").resolve().parents[1]) for m in (detumbler_ompl, detumbler)]
+    inherited = os.environ.get("PYTHONPATH", "")
+    paths = [p for p in dict.fromkeys([*roots, *inherited.split(os.pathsep)]) if p]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
 
 
 def run_experiment(
