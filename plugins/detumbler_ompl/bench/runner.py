@@ -253,7 +253,7 @@ def _merge(
         if not parsed:
             raise PlanningError(f"{exp.name} query {q}: every planner crashed")
         path = root / f"{exp.name}-q{q:02d}.log"
-        path.write_text(logs.merge(parsed, counts, labels).text())
+        path.write_text(logs.merge(parsed, counts, labels, seed=exp.seed).text())
         out.append(path)
     return out
 
@@ -291,8 +291,10 @@ def _side_file(spec: dict[str, Any]) -> dict[str, Any]:
     """The worker's JSON beside its OMPL log.
 
     Returns:
-        ``{"runs": [[seconds, cost], ...], "reports_progress": bool}``: per-run
-        solution time and cost, and whether the planner reported them.
+        ``{"runs": [record, ...], "reports_progress": bool, "settings": {...}}``:
+        per-run records of :func:`worker.run_record` (the core's solution
+        time, cost and graph counts), whether the planner reported them, and
+        its settings as logged.
     """
     path = Path(spec["log"] + ".json")
     return json.loads(path.read_text()) if path.exists() else {"runs": []}
@@ -302,7 +304,9 @@ def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[s
     """Add best-cost-over-time rows for our planners; returns the rows added.
 
     FMT-family planners are not anytime: the best cost is unknown (NULL) at
-    time 0 and the solution's cost from the solution time on.
+    time 0 and the solution's cost from the solution time on. The solution
+    time is the run's ``time`` as OMPL measured it (the run's clock, which
+    includes the adapter's work around the core), not the core's seconds.
     """
     con = sqlite3.connect(database)
     try:
@@ -322,16 +326,16 @@ def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[s
                 records = []
                 for s in specs:
                     records += _side_file(s)["runs"]
-                run_ids = [
-                    r[0]
-                    for r in con.execute(
-                        "SELECT runs.id FROM runs JOIN experiments e ON runs.experimentid = e.id"
-                        " JOIN plannerConfigs p ON runs.plannerid = p.id"
-                        " WHERE e.name = ? AND p.name = ? ORDER BY runs.id",
-                        (f"{exp.name}-q{q:02d}", f"geometric_{label}"),
-                    )
-                ]
-                for run_id, (seconds, cost) in zip(run_ids, records, strict=False):
+                runs = con.execute(
+                    "SELECT runs.id, runs.time FROM runs"
+                    " JOIN experiments e ON runs.experimentid = e.id"
+                    " JOIN plannerConfigs p ON runs.plannerid = p.id"
+                    " WHERE e.name = ? AND p.name = ? ORDER BY runs.id",
+                    (f"{exp.name}-q{q:02d}", f"geometric_{label}"),
+                ).fetchall()
+                # Crashed runs come last in the merged log and have no record.
+                for (run_id, seconds), record in zip(runs, records, strict=False):
+                    cost = record["cost"]
                     con.execute(
                         "INSERT OR REPLACE INTO progress (runid, time, best_cost) VALUES (?,?,?)",
                         (run_id, 0.0, None),

@@ -120,3 +120,56 @@ def test_quick_cli_writes_only_into_out(tmp_path: Path, monkeypatch: pytest.Monk
     assert list(work.iterdir()) == []  # no .console or other stray files in the cwd
     root = tmp_path / "out" / "paper"
     assert (root / "paper.db").exists() and (root / "results.md").exists()
+
+
+def _settings(con: sqlite3.Connection, planner: str) -> dict[str, str]:
+    """A plannerConfigs row's settings (OMPL's ``name = value`` lines ended by ``;``) as a dict."""
+    (text,) = con.execute(
+        "SELECT settings FROM plannerConfigs WHERE name = ?", (f"geometric_{planner}",)
+    ).fetchone()
+    lines = [line.strip() for line in text.split(";") if " = " in line]
+    return dict(line.split(" = ", 1) for line in lines)
+
+
+def test_database_describes_our_planner_as_ompls(tmp_path: Path) -> None:
+    outcome = run_experiment("paper", quick=True, out=tmp_path, planners=["BiFMTstar", "FMT"])
+    con = sqlite3.connect(outcome.database)
+    try:
+        ours, fmt = _settings(con, "BiFMTstar"), _settings(con, "FMT")
+        assert fmt["num_samples"] == "200"  # what OMPL writes for its planner
+        assert ours["samples"] == "200"  # quick mode's N
+        assert ours["eta"] == "0.2" and ours["heuristic"] == "1" and ours["balanced"] == "0"
+        assert ours["k_nearest"] == "1" and int(ours["neighbours"]) > 1
+        assert ours["seed"].startswith("per run")
+        assert "longest_valid_segment_fraction" in ours  # the space's, as in FMT's row
+        graphs = con.execute(
+            "SELECT p.name, runs.graph_states, runs.graph_motions, runs.solved FROM runs"
+            " JOIN plannerConfigs p ON runs.plannerid = p.id"
+        ).fetchall()
+        for name, states, motions, solved in graphs:
+            assert states == 202, name  # samples + start + goal, as FMT counts its nodes
+            if solved:
+                # tree edges: every node of the solution path but the roots has a parent
+                assert 0 < motions < 2 * states, name
+        rows = con.execute(
+            "SELECT progress.time, runs.time FROM progress JOIN runs ON progress.runid = runs.id"
+            " JOIN plannerConfigs p ON runs.plannerid = p.id"
+            " WHERE p.name = 'geometric_BiFMTstar' AND progress.best_cost IS NOT NULL"
+        ).fetchall()
+        assert len(rows) == 2  # both quick runs solve the paper query
+        assert all(t_progress == t_run for t_progress, t_run in rows)
+        total, seed, runcount, setup = con.execute(
+            "SELECT totaltime, seed, runcount, setup FROM experiments"
+        ).fetchone()
+    finally:
+        con.close()
+    jobs = [logs.parse(p) for p in sorted((outcome.database.parent / "jobs").glob("*.log"))]
+    spent = [
+        float(line.split()[0])
+        for job in jobs
+        for line in job.header
+        if line.endswith(" seconds spent to collect the data")
+    ]
+    assert len(spent) == 2 and total == pytest.approx(sum(spent), rel=1e-3)
+    assert seed == "0" and runcount == 2  # the paper experiment's seed and quick runs
+    assert "Planner BiFMTstar specs:" in setup and "Planner FMT specs:" in setup
