@@ -129,6 +129,8 @@ def run_record(result: Any) -> dict[str, Any]:
 
 def _value(value: Any) -> str:
     """A setting as OMPL logs it: bools as 0/1, numbers in ``%g``, objects by type."""
+    if hasattr(value, "item") and getattr(value, "shape", None) == ():
+        value = value.item()  # a numpy scalar
     if isinstance(value, bool):
         return str(int(value))
     if isinstance(value, int | str):
