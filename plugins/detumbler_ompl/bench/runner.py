@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import shutil
 import sqlite3
 import subprocess
@@ -96,12 +97,29 @@ def _run_worker(spec: dict[str, Any], timeout: float) -> int:
     path.write_text(json.dumps(spec))
     cmd = [sys.executable, "-m", "detumbler_ompl.bench.worker", str(path)]
     try:
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+        done = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=timeout, check=False, env=_worker_env()
+        )
     except subprocess.TimeoutExpired:
         return -9
     if done.returncode != 0:
         log.warning("job %s failed (%d): %s", path.name, done.returncode, done.stderr[-2000:])
     return done.returncode
+
+
+def _worker_env() -> dict[str, str]:
+    """The environment for a worker: it imports the packages this process imported.
+
+    A relative ``PYTHONPATH`` or another installed copy would otherwise give
+    the worker other code than the runner's (its cwd may differ).
+    """
+    import detumbler
+    import detumbler_ompl
+
+    roots = [str(Path(m.__file__ or "").resolve().parents[1]) for m in (detumbler_ompl, detumbler)]
+    inherited = os.environ.get("PYTHONPATH", "")
+    paths = [p for p in dict.fromkeys([*roots, *inherited.split(os.pathsep)]) if p]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
 
 
 def run_experiment(
@@ -235,7 +253,7 @@ def _merge(
         if not parsed:
             raise PlanningError(f"{exp.name} query {q}: every planner crashed")
         path = root / f"{exp.name}-q{q:02d}.log"
-        path.write_text(logs.merge(parsed, counts, labels).text())
+        path.write_text(logs.merge(parsed, counts, labels, seed=exp.seed).text())
         out.append(path)
     return out
 
@@ -273,8 +291,10 @@ def _side_file(spec: dict[str, Any]) -> dict[str, Any]:
     """The worker's JSON beside its OMPL log.
 
     Returns:
-        ``{"runs": [[seconds, cost], ...], "reports_progress": bool}``: per-run
-        solution time and cost, and whether the planner reported them.
+        ``{"runs": [record, ...], "reports_progress": bool, "settings": {...}}``:
+        per-run records of :func:`worker.run_record` (the core's solution
+        time, cost and graph counts), whether the planner reported them, and
+        its settings as logged.
     """
     path = Path(spec["log"] + ".json")
     return json.loads(path.read_text()) if path.exists() else {"runs": []}
@@ -284,7 +304,9 @@ def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[s
     """Add best-cost-over-time rows for our planners; returns the rows added.
 
     FMT-family planners are not anytime: the best cost is unknown (NULL) at
-    time 0 and the solution's cost from the solution time on.
+    time 0 and the solution's cost from the solution time on. The solution
+    time is the run's ``time`` as OMPL measured it (the run's clock, which
+    includes the adapter's work around the core), not the core's seconds.
     """
     con = sqlite3.connect(database)
     try:
@@ -304,16 +326,16 @@ def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[s
                 records = []
                 for s in specs:
                     records += _side_file(s)["runs"]
-                run_ids = [
-                    r[0]
-                    for r in con.execute(
-                        "SELECT runs.id FROM runs JOIN experiments e ON runs.experimentid = e.id"
-                        " JOIN plannerConfigs p ON runs.plannerid = p.id"
-                        " WHERE e.name = ? AND p.name = ? ORDER BY runs.id",
-                        (f"{exp.name}-q{q:02d}", f"geometric_{label}"),
-                    )
-                ]
-                for run_id, (seconds, cost) in zip(run_ids, records, strict=False):
+                runs = con.execute(
+                    "SELECT runs.id, runs.time FROM runs"
+                    " JOIN experiments e ON runs.experimentid = e.id"
+                    " JOIN plannerConfigs p ON runs.plannerid = p.id"
+                    " WHERE e.name = ? AND p.name = ? ORDER BY runs.id",
+                    (f"{exp.name}-q{q:02d}", f"geometric_{label}"),
+                ).fetchall()
+                # Crashed runs come last in the merged log and have no record.
+                for (run_id, seconds), record in zip(runs, records, strict=False):
+                    cost = record["cost"]
                     con.execute(
                         "INSERT OR REPLACE INTO progress (runid, time, best_cost) VALUES (?,?,?)",
                         (run_id, 0.0, None),
