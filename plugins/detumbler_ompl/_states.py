@@ -64,3 +64,35 @@ def start_states(pdef: Any, dim: int) -> list[NDArray[np.float64]]:
         if state is None:
             return out
         out.append(to_array(state, dim))
+
+
+#: Most goal samples read from a goal region with unbounded ``maxSampleCount``.
+GOAL_SAMPLES = 100
+#: Largest ``maxSampleCount`` read in full (an ``ob.GoalStates`` of that many).
+_ALL_GOALS = 100_000
+
+
+def goal_states(pdef: Any, dim: int) -> list[NDArray[np.float64]]:
+    """The valid goal states of the problem definition's sampleable goal, as ``(dim,)`` arrays.
+
+    Read through an ``ob.PlannerInputStates``, as OMPL's FMT does: one
+    sampling attempt per call of ``nextGoal()``, which skips (and logs)
+    states out of bounds or invalid, and hands out a state it reuses, so each
+    is copied at once. Every state of an ``ob.GoalStates`` (up to
+    ``_ALL_GOALS``); :data:`GOAL_SAMPLES` attempts on a region with unbounded
+    samples (``ob.GoalSpace``).
+    """
+    goal = pdef.getGoal()
+    attempts = int(goal.maxSampleCount())
+    if attempts > _ALL_GOALS:
+        attempts = GOAL_SAMPLES
+    pis = ob.PlannerInputStates()
+    pis.use(pdef)
+    out: list[NDArray[np.float64]] = []
+    for _ in range(attempts):
+        if not pis.haveMoreGoalStates():
+            break
+        state = pis.nextGoal()
+        if state is not None:
+            out.append(to_array(state, dim))
+    return out

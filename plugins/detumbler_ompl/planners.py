@@ -17,26 +17,78 @@ with the current settings on every :meth:`solve`.
 
 from __future__ import annotations
 
+import logging
+import math
+import numbers
 import time
-from dataclasses import MISSING, fields
+from collections.abc import Callable
+from dataclasses import MISSING, fields, replace
 from typing import Any, ClassVar
 
+import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 
-from detumbler.errors import PlanningError
+from detumbler.errors import (
+    InvalidGoalError,
+    InvalidInputError,
+    InvalidStartError,
+    PlanningError,
+    PlanningInterrupted,
+    UnrecognizedGoalError,
+    UnsupportedSettingError,
+)
 from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
-from detumbler.protocol import PlanResult
+from detumbler.protocol import PlanResult, PlanStats, PlanStatus
 from detumbler_ompl._states import fill_state
 from detumbler_ompl._status import to_ompl
 from detumbler_ompl.objectives import core_for_pdef
-from detumbler_ompl.problem import InvalidStartError, OMPLProblem
+from detumbler_ompl.problem import OMPLProblem
+
+logger = logging.getLogger(__name__)
 
 # The core's defaults, by option name.
 _CORE_DEFAULTS = {f.name: f.default for f in fields(BiFMTOptions) if f.default is not MISSING}
 # Core options the OMPL planners take as keywords and attributes of the same
 # names; the objective comes from the problem definition.
-_SETTINGS = ("samples", "eta", "seed", "k_nearest", "heuristic")
+_SETTINGS = ("samples", "eta", "seed", "k_nearest", "heuristic", "balanced")
+
+
+_NO_FREE_VOLUME = (
+    "setFreeSpaceVolume/getFreeSpaceVolume are not supported: the core estimates the free"
+    " volume of eq. (20) from the valid fraction of its samples; scale the neighbourhood with"
+    " setRadiusMultiplier (or the eta attribute) instead"
+)
+
+
+def _validated(name: str, value: Any) -> Any:
+    """``value`` as the core's option ``name`` stores it; InvalidInputError if out of range."""
+    return getattr(replace(BiFMTOptions(), **{name: value}), name)
+
+
+def termination_condition(ptc: Any) -> Callable[[], bool]:
+    """What ``solve`` accepts, as one ``() -> bool`` callable.
+
+    Args:
+        ptc: an ``ob.PlannerTerminationCondition``, a plain callable returning
+            a bool, or a number of seconds (``ob.timedPlannerTerminationCondition``,
+            which starts no watcher thread).
+
+    Raises:
+        TypeError: anything else (a bool or NaN included).
+    """
+    if isinstance(ptc, ob.PlannerTerminationCondition):
+        return ptc
+    if isinstance(ptc, numbers.Real) and not isinstance(ptc, bool):
+        if math.isnan(float(ptc)):
+            raise TypeError("solve() takes a number of seconds, not NaN")
+        return ob.timedPlannerTerminationCondition(float(ptc))
+    if callable(ptc):
+        return ptc
+    raise TypeError(
+        "solve() takes an ob.PlannerTerminationCondition, a callable returning a bool,"
+        f" or a number of seconds; got {ptc!r}"
+    )
 
 
 class _CorePlanner(ob.Planner):
@@ -52,13 +104,18 @@ class _CorePlanner(ob.Planner):
         k_nearest: the core's k-nearest option; ``None`` takes its default.
         heuristic: the core's A*-ordered open sets (OMPL FMT/BFMT's
             ``heuristics``); ``None`` takes its default.
+        balanced: expand the tree with the cheaper open set instead of
+            alternating (BFMT's ``setExploration``); ``None`` takes the core's
+            default (alternating).
         batch: use the batch validity fast path when ``si`` carries a
             :class:`~detumbler_ompl.validity.BatchStateValidityChecker`.
         **options: further keywords of the core's constructor.
 
     Attributes:
-        samples, eta, seed, k_nearest, heuristic, batch, options: as above,
-            settable.
+        samples, eta, seed, k_nearest, heuristic, balanced, batch, options: as
+            above, settable; OMPL's FMT/BFMT getters and setters
+            (``setNumSamples``, ``setRadiusMultiplier``, ...) read and write
+            the same attributes.
         core: the planner core class (class attribute),
             :class:`~detumbler.planning.bifmt.BiFMTStar` or ``FMTStar``.
         last_result: the core's :class:`~detumbler.protocol.PlanResult` of the
@@ -77,6 +134,7 @@ class _CorePlanner(ob.Planner):
         seed: int | None = None,
         k_nearest: Any = None,
         heuristic: Any = None,
+        balanced: Any = None,
         batch: bool = True,
         **options: Any,
     ) -> None:
@@ -86,10 +144,13 @@ class _CorePlanner(ob.Planner):
         self.seed = seed
         self.k_nearest = _CORE_DEFAULTS["k_nearest"] if k_nearest is None else k_nearest
         self.heuristic = _CORE_DEFAULTS["heuristic"] if heuristic is None else heuristic
+        self.balanced = _CORE_DEFAULTS["balanced"] if balanced is None else balanced
         self.batch = batch
         self.options = dict(options)
         self.last_result: PlanResult | None = None
         self.solve_seconds = float("nan")
+        # (start, goals, result) of the last solved query, for solve() before clear()
+        self._solved: tuple[Any, Any, PlanResult] | None = None
 
     @classmethod
     def core_class(cls) -> type[BiFMTStar]:
@@ -108,47 +169,191 @@ class _CorePlanner(ob.Planner):
     def solve(self, ptc: Any) -> Any:
         """Plan from the problem definition's start to its goal.
 
+        Called again before :meth:`clear` on the same start and goal states,
+        it adds the previous solution path again and returns EXACT_SOLUTION
+        without planning, as OMPL's FMT does; after a run without a solution,
+        or for other start or goal states, it plans afresh.
+
         Args:
-            ptc: the ``ob.PlannerTerminationCondition``; the core polls it.
+            ptc: an ``ob.PlannerTerminationCondition``, a plain callable
+                returning a bool, or a number of seconds. It is polled between
+                the core's chunks of expansions and rounds, during sampling,
+                and between the states and edges of a batch of checks (at most
+                every :data:`~detumbler_ompl.problem.POLL_INTERVAL`).
 
         Returns:
             ``ob.PlannerStatus``: EXACT_SOLUTION (the path is added to the
             problem definition under this planner's name), INVALID_START,
             INVALID_GOAL, UNRECOGNIZED_GOAL_TYPE, or TIMEOUT (terminated, or no
             path through the sample set, as OMPL's FMT reports it).
+
+        Raises:
+            TypeError: ``ptc`` is none of the above.
         """
         t0 = time.perf_counter()
+        stop = termination_condition(ptc)
         si = self.getSpaceInformation()
         pdef = self.getProblemDefinition()
         if pdef.getStartStateCount() < 1:
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
         try:
-            problem = OMPLProblem(si, pdef, batch=self.batch)
+            problem = OMPLProblem(si, pdef, batch=self.batch, should_stop=lambda: bool(stop()))
         except InvalidStartError:
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
-        except PlanningError:
-            return ob.PlannerStatus(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
-        if not problem.is_valid(problem.start)[0]:
-            return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
-        if not problem.is_valid(problem.goal)[0]:
+        except InvalidGoalError as exc:
+            logger.error("%s: %s", self.getName(), exc)
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_GOAL)
-        core = self.make_core(core_for_pdef(si, pdef))
-        result = core.plan(problem, should_stop=lambda: bool(ptc()))
+        except (UnrecognizedGoalError, PlanningError) as exc:
+            logger.error("%s: %s", self.getName(), exc)
+            return ob.PlannerStatus(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
+        if self._solved is not None:
+            start, goals, result = self._solved
+            if np.array_equal(start, problem.start) and np.array_equal(goals, problem.goals):
+                logger.info(
+                    "%s: solve() called before clear(); returning the previous solution",
+                    self.getName(),
+                )
+                self._add_path(si, pdef, result)
+                return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
+            self._solved = None
+        try:
+            if not problem.is_valid(problem.start)[0]:
+                return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
+            if not problem.is_valid(problem.goal)[0]:
+                return ob.PlannerStatus(ob.PlannerStatus.INVALID_GOAL)
+            core = self.make_core(core_for_pdef(si, pdef))
+            result = core.plan(problem, should_stop=lambda: bool(stop()))
+        except PlanningInterrupted:
+            stats = PlanStats(seconds=time.perf_counter() - t0)
+            result = PlanResult(np.zeros((0, problem.dim)), math.inf, PlanStatus.TIMEOUT, stats)
         self.last_result = result
         self.solve_seconds = time.perf_counter() - t0
         if not result.solved:
             return to_ompl(result.status)
+        self._solved = (problem.start, problem.goals, result)
+        self._add_path(si, pdef, result)
+        return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
+
+    def _add_path(self, si: Any, pdef: Any, result: PlanResult) -> None:
+        """Add ``result``'s path to ``pdef`` as an exact solution under this planner's name."""
         path = og.PathGeometric(si)
         state = si.allocState()
         for q in result.path:
             path.append(fill_state(state, q))
         pdef.addSolutionPath(path, False, 0.0, self.getName())
-        return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
 
     def clear(self) -> None:
-        """Forget the last result (OMPL calls this between benchmark runs)."""
+        """Forget the last result and solution (OMPL calls this between benchmark runs)."""
         super().clear()
         self.last_result = None
+        self._solved = None
+
+    # OMPL FMT/BFMT's getters and setters, on the attributes above.
+
+    def setNumSamples(self, num_samples: int) -> None:  # noqa: N802 - OMPL's name
+        """Set the number of samples N (``samples``), as FMT's ``setNumSamples``."""
+        self.samples = _validated("samples", num_samples)
+
+    def getNumSamples(self) -> int:  # noqa: N802 - OMPL's name
+        """The number of samples N (``samples``)."""
+        return int(self.samples)
+
+    def setNearestK(self, nearest_k: bool) -> None:  # noqa: N802 - OMPL's name
+        """k-nearest neighbours (True) or the eq. (20) ball (False): ``k_nearest``."""
+        self.k_nearest = _validated("k_nearest", nearest_k)
+
+    def getNearestK(self) -> bool:  # noqa: N802 - OMPL's name
+        """Whether neighbours are the k nearest (``k_nearest``)."""
+        return bool(self.k_nearest)
+
+    def setRadiusMultiplier(self, radius_multiplier: float) -> None:  # noqa: N802 - OMPL's name
+        """Set OMPL's radius multiplier rm, stored as ``eta = 2 (rm - 1)``.
+
+        The neighbour count ``ceil((2 rm)^d e / d ln n)`` and the eq. (20)
+        radius then equal OMPL FMT's at the same rm (FMT's default 1.1 is our
+        default eta 0.2).
+
+        Raises:
+            InvalidInputError: rm not in (1, 51], i.e. eta not in (0, 100].
+                BFMT's default rm = 1.0 (eta = 0) is outside the range the
+                core's eq. (20) allows (eta > 0).
+        """
+        if isinstance(radius_multiplier, bool) or not isinstance(radius_multiplier, numbers.Real):
+            raise InvalidInputError(
+                f"radius multiplier must be a number in (1, 51], got {radius_multiplier!r}"
+            )
+        rm = float(radius_multiplier)
+        if not rm > 1.0:
+            raise InvalidInputError(
+                f"radius multiplier must be > 1 (eta = 2 (rm - 1) must be > 0), got {rm!r}"
+            )
+        self.eta = _validated("eta", 2.0 * (rm - 1.0))
+
+    def getRadiusMultiplier(self) -> float:  # noqa: N802 - OMPL's name
+        """OMPL's radius multiplier ``rm = 1 + eta / 2``."""
+        return 1.0 + float(self.eta) / 2.0
+
+    def setHeuristics(self, heuristics: bool) -> None:  # noqa: N802 - OMPL's name
+        """A*-ordered open sets (``heuristic``), as FMT's ``setHeuristics``."""
+        self.heuristic = _validated("heuristic", heuristics)
+
+    def getHeuristics(self) -> bool:  # noqa: N802 - OMPL's name
+        """Whether the open sets are A*-ordered (``heuristic``)."""
+        return bool(self.heuristic)
+
+    def setFreeSpaceVolume(self, free_space_volume: float) -> None:  # noqa: N802 - OMPL's name
+        """Not supported: the core estimates mu(X_free) itself.
+
+        Raises:
+            UnsupportedSettingError: always; the core estimates the free
+                volume of eq. (20) from the valid fraction of its samples.
+                Scale the radius or neighbour count with
+                ``setRadiusMultiplier`` (or ``eta``) instead.
+        """
+        raise UnsupportedSettingError(_NO_FREE_VOLUME)
+
+    def getFreeSpaceVolume(self) -> float:  # noqa: N802 - OMPL's name
+        """Not supported, see :meth:`setFreeSpaceVolume`.
+
+        Raises:
+            UnsupportedSettingError: always.
+        """
+        raise UnsupportedSettingError(_NO_FREE_VOLUME)
+
+    def setCacheCC(self, cache_cc: bool) -> None:  # noqa: N802 - OMPL's name
+        """Collision checks are always cached by the core: True is accepted, False refused.
+
+        Raises:
+            UnsupportedSettingError: ``cache_cc`` is False.
+        """
+        if not cache_cc:
+            raise UnsupportedSettingError(
+                "setCacheCC(False) is not supported: the core always caches edge checks"
+                " (it never checks an edge twice); only True is valid"
+            )
+
+    def getCacheCC(self) -> bool:  # noqa: N802 - OMPL's name
+        """Always True: the core caches every edge check."""
+        return True
+
+    def setExtendedFMT(self, extended_fmt: bool) -> None:  # noqa: N802 - OMPL's name
+        """The core plans on one fixed sample set: False is accepted, True refused.
+
+        Raises:
+            UnsupportedSettingError: ``extended_fmt`` is True (OMPL's
+                extended FMT adds samples when the tree is exhausted; ours
+                reports TIMEOUT then: raise ``samples`` instead).
+        """
+        if extended_fmt:
+            raise UnsupportedSettingError(
+                "setExtendedFMT(True) is not supported: the core plans on one fixed sample set"
+                " and reports TIMEOUT when it is exhausted; raise setNumSamples instead."
+                " Only False is valid"
+            )
+
+    def getExtendedFMT(self) -> bool:  # noqa: N802 - OMPL's name
+        """Always False: no samples are added after the first sample set."""
+        return False
 
     def settings(self) -> dict[str, Any]:
         """The current settings, for logs and benchmark tables."""
@@ -166,6 +371,36 @@ class BiFMTstar(_CorePlanner):
 
     ompl_name = "BiFMTstar"
     core = BiFMTStar
+
+    def setExploration(self, balanced: bool) -> None:  # noqa: N802 - OMPL's name
+        """BFMT's exploration: True expands the cheaper tree (``balanced``), False alternates."""
+        self.balanced = _validated("balanced", balanced)
+
+    def getExploration(self) -> bool:  # noqa: N802 - OMPL's name
+        """Whether the cheaper tree expands (``balanced``, BFMT's BALANCED)."""
+        return bool(self.balanced)
+
+    def setTermination(self, optimality: bool) -> None:  # noqa: N802 - OMPL's name
+        """BFMT's termination: True (OPTIMALITY) is accepted, False (FEASIBILITY) refused.
+
+        The core stops by the bidirectional-A* rule (stop when no later
+        meeting point can be cheaper; see :mod:`detumbler.planning.bifmt`),
+        an optimality rule.
+
+        Raises:
+            UnsupportedSettingError: ``optimality`` is False: BFMT's
+                FEASIBILITY (first meeting point) rule is not implemented.
+        """
+        if not optimality:
+            raise UnsupportedSettingError(
+                "setTermination(False) (BFMT's FEASIBILITY, stop at the first meeting point)"
+                " is not implemented; only True (optimality: the bidirectional-A* stopping rule)"
+                " is valid"
+            )
+
+    def getTermination(self) -> bool:  # noqa: N802 - OMPL's name
+        """Always True: the core's stopping rule is an optimality rule."""
+        return True
 
 
 class FMTstar(_CorePlanner):

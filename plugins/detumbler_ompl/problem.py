@@ -11,18 +11,30 @@ Python call per batch instead of one C++ -> Python callback per state.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import ompl.base as ob
 from numpy.typing import NDArray
 
 from detumbler._checks import as_states
-from detumbler.errors import InvalidInputError, InvalidStartError, PlanningError
-from detumbler_ompl._states import fill_state, start_states, to_array
+from detumbler.errors import (
+    InvalidGoalError,
+    InvalidInputError,
+    InvalidStartError,
+    PlanningError,
+    PlanningInterrupted,
+    UnrecognizedGoalError,
+)
+from detumbler_ompl._states import fill_state, goal_states, start_states
 from detumbler_ompl.validity import BatchStateValidityChecker
 
 # States per batch call of the fast path, to bound memory on long edges.
 _CHUNK = 65536
+#: Wall time between two polls of ``should_stop`` inside a batch of checks [s].
+POLL_INTERVAL = 0.001
 
 
 class OMPLProblem:
@@ -30,28 +42,45 @@ class OMPLProblem:
 
     Args:
         si: a set-up ``ob.SpaceInformation`` on an ``ob.RealVectorStateSpace``.
-        pdef: the ``ob.ProblemDefinition``: its first valid start state and its goal,
-            an ``ob.GoalState`` (or any goal that can sample a state, whose
-            first sample is used).
+        pdef: the ``ob.ProblemDefinition``: its first valid start state and its
+            goal, an ``ob.GoalSampleableRegion`` (``ob.GoalState``,
+            ``ob.GoalStates``, ``ob.GoalSpace`` or a user's subclass). Its
+            valid goal states are read up front, as OMPL's FMT does: all of a
+            ``GoalStates``, up to :data:`~detumbler_ompl._states.GOAL_SAMPLES`
+            samples of an unbounded region.
         batch: use the batch fast path when the validity checker offers it;
             ``False`` forces per-state OMPL calls (for comparisons).
+        should_stop: polled (at most every :data:`POLL_INTERVAL`) between the
+            states and edges of a batch of checks; when it returns True the
+            batch raises :class:`~detumbler.errors.PlanningInterrupted`. ``None``: never stop.
 
     Attributes:
         start: ``(d,)`` start [rad].
-        goal: ``(d,)`` goal [rad].
+        goals: ``(g, d)`` the goal's valid states [rad], in sampling order.
+        goal: ``(d,)`` the goal state the planner core plans to [rad]: the row
+            of ``goals`` nearest ``start`` (the core has one goal node).
         lower: ``(d,)`` lower bounds [rad].
         upper: ``(d,)`` upper bounds [rad].
         resolution: longest segment OMPL's motion validator leaves unchecked
             [rad] (``getLongestValidSegmentLength``).
         fast: True when validity runs through the batch fast path.
+        should_stop: as above, settable.
 
     Raises:
-        PlanningError: the space is not a real vector space, there is no start
-            state, or the goal gives no state.
+        PlanningError: the space is not a real vector space, or there is no
+            start state.
         InvalidStartError: no start state is valid and within the bounds.
+        UnrecognizedGoalError: no goal, or one that cannot be sampled.
+        InvalidGoalError: the goal gave no valid state within the bounds.
     """
 
-    def __init__(self, si: Any, pdef: Any, batch: bool = True) -> None:
+    def __init__(
+        self,
+        si: Any,
+        pdef: Any,
+        batch: bool = True,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
         space = si.getStateSpace()
         if not hasattr(space, "getBounds"):
             raise PlanningError(
@@ -74,7 +103,10 @@ class OMPLProblem:
                 "no start state of the problem definition is valid and within the bounds"
             )
         self.start = starts[0]
-        self.goal = _goal_array(si, pdef.getGoal(), self.dim)
+        self.goals = _goal_arrays(pdef, self.dim)
+        self.goal = self.goals[np.argmin(np.linalg.norm(self.goals - self.start, axis=1))]
+        self.should_stop = should_stop
+        self._next_poll = 0.0
         self.resolution = float(space.getLongestValidSegmentLength())
         self._segment_factor = int(space.getValidSegmentCountFactor())
         checker = si.getStateValidityChecker()
@@ -96,6 +128,7 @@ class OMPLProblem:
 
         Raises:
             InvalidInputError: ``Q`` has another shape (nothing is reshaped).
+            PlanningInterrupted: ``should_stop`` fired before all states were checked.
         """
         Q = as_states("Q", Q, self.dim, single=True)
         inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
@@ -108,6 +141,7 @@ class OMPLProblem:
             return out
         state, si = self._a, self.si
         for i in idx:
+            self._poll()
             out[i] = si.isValid(fill_state(state, Q[i]))
         return out
 
@@ -128,14 +162,16 @@ class OMPLProblem:
         Raises:
             InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
                 their shapes differ.
+            PlanningInterrupted: ``should_stop`` fired before all segments were checked.
         """
         A, B = self._segments(A, B)
         if self._batch is None:
             si, sa, sb = self.si, self._a, self._b
-            pairs = zip(A, B, strict=True)
-            return np.array(
-                [si.checkMotion(fill_state(sa, a), fill_state(sb, b)) for a, b in pairs], dtype=bool
-            )
+            valid = np.zeros(A.shape[0], dtype=bool)
+            for i in range(A.shape[0]):
+                self._poll()
+                valid[i] = si.checkMotion(fill_state(sa, A[i]), fill_state(sb, B[i]))
+            return valid
         m = A.shape[0]
         if m == 0:
             return np.zeros(0, dtype=bool)
@@ -147,6 +183,8 @@ class OMPLProblem:
         frac = j / np.repeat(counts, counts).astype(float)
         out = np.ones(m, dtype=bool)
         for lo in range(0, edge.size, _CHUNK):
+            if lo > 0:
+                self._poll()
             e = edge[lo : lo + _CHUNK]
             f = frac[lo : lo + _CHUNK, None]
             pts = A[e] + f * (B[e] - A[e])
@@ -176,6 +214,17 @@ class OMPLProblem:
         counts = self._segment_factor * np.ceil(dist / self.resolution).astype(np.int64)
         return np.maximum(counts, 1)
 
+    def _poll(self) -> None:
+        """Raise PlanningInterrupted when ``should_stop`` fires (polled every POLL_INTERVAL)."""
+        if self.should_stop is None:
+            return
+        now = time.perf_counter()
+        if now < self._next_poll:
+            return
+        self._next_poll = now + POLL_INTERVAL
+        if self.should_stop():
+            raise PlanningInterrupted("the termination condition fired during a batch of checks")
+
     def _segments(
         self, A: NDArray[np.float64], B: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -187,16 +236,26 @@ class OMPLProblem:
         return Am, Bm
 
 
-def _goal_array(si: Any, goal: Any, dim: int) -> NDArray[np.float64]:
+def _goal_arrays(pdef: Any, dim: int) -> NDArray[np.float64]:
+    """The goal's valid states as a ``(g, dim)`` array, g >= 1."""
+    goal = pdef.getGoal()
     if goal is None:
-        raise PlanningError("the problem definition has no goal; valid: an ob.GoalState")
-    if hasattr(goal, "getState"):
-        return to_array(goal.getState(), dim)
-    if hasattr(goal, "sampleGoal") and goal.maxSampleCount() > 0:
-        state = si.allocState()
-        goal.sampleGoal(state)
-        return to_array(state, dim)
-    raise PlanningError(
-        f"goal of type {type(goal).__name__} gives no state; valid: ob.GoalState, ob.GoalStates"
-        " or another sampleable goal region"
-    )
+        raise UnrecognizedGoalError("the problem definition has no goal; valid: " + _GOALS)
+    if not isinstance(goal, ob.GoalSampleableRegion):
+        raise UnrecognizedGoalError(
+            f"goal of type {type(goal).__name__} cannot be sampled; valid: " + _GOALS
+        )
+    if not goal.couldSample():
+        raise InvalidGoalError(f"goal of type {type(goal).__name__} has no states to sample")
+    states = goal_states(pdef, dim)
+    if not states:
+        raise InvalidGoalError(
+            f"no state sampled from the goal ({type(goal).__name__}) is valid and within the bounds"
+        )
+    return np.array(states, dtype=float)
+
+
+_GOALS = (
+    "an ob.GoalState, ob.GoalStates, ob.GoalSpace or another ob.GoalSampleableRegion"
+    " (OMPL's FMT and BFMT take the same)"
+)

@@ -46,6 +46,26 @@ class InvalidStartError(PlanningError):
     """No start state of an OMPL problem definition is valid (OMPL's INVALID_START)."""
 
 
+class InvalidGoalError(PlanningError):
+    """An OMPL goal gave no valid state within the bounds (OMPL's INVALID_GOAL)."""
+
+
+class UnrecognizedGoalError(PlanningError):
+    """An OMPL goal the planners cannot sample states from (OMPL's UNRECOGNIZED_GOAL_TYPE)."""
+
+
+class PlanningInterrupted(PlanningError):
+    """A termination condition fired inside a batch of validity checks.
+
+    Raised instead of returning an answer with unchecked states in it; the
+    OMPL planners end the run with TIMEOUT.
+    """
+
+
+class UnsupportedSettingError(PlanningError, NotImplementedError):
+    """A planner setting (an OMPL FMT/BFMT setter's value) that detumbler does not implement."""
+
+
 class SimulationError(DetumblerError):
     """The integrator failed; the message carries scipy's reason."""
 
