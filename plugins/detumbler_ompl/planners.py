@@ -10,9 +10,13 @@ planner core :class:`detumbler.planning.bifmt.BiFMTStar` (``FMTstar``:
     ss.solve(1.0)
 
 Settings are constructor keywords and plain attributes with the core's names
-(``samples``, ``eta``, ``seed``, ``k_nearest``, ``heuristic``): OMPL 2.0.1's Python bindings
-cannot declare planner parameters (DESIGN.md). The core gets a fresh instance
-with the current settings on every :meth:`solve`.
+(``samples``, ``eta``, ``seed``, ``k_nearest``, ``heuristic``, ``balanced``):
+OMPL 2.0.1's Python bindings cannot declare planner parameters (DESIGN.md).
+``og.FMT`` / ``og.BFMT``'s getters and setters (``setNumSamples``,
+``setRadiusMultiplier``, ...) read and write those attributes; values the core
+does not implement raise :class:`~detumbler.errors.UnsupportedSettingError`.
+The core gets a fresh instance with the current settings on every
+:meth:`solve`, which accepts seconds, a callable or a termination condition.
 """
 
 from __future__ import annotations
