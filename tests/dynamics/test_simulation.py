@@ -121,9 +121,7 @@ def test_bad_input_names_what_is_valid(kwargs: dict[str, object], message: str) 
         simulate(**args)  # type: ignore[arg-type]
 
 
-def test_integrator_failure_is_a_simulation_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    import scipy.integrate
-
+def test_integrator_failure_is_a_simulation_error() -> None:
     from detumbler.dynamics.simulation import SimulationError
 
     def singular(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -132,12 +130,13 @@ def test_integrator_failure_is_a_simulation_error(monkeypatch: pytest.MonkeyPatc
     with pytest.raises(SimulationError, match="integration failed: Singular matrix"):
         simulate(Q0, V0, singular, 1.0, "pinocchio")
 
-    class Failed:
-        success, message, t = False, "Required step size is less than spacing", np.array([0.5])
-
-    monkeypatch.setattr(scipy.integrate, "solve_ivp", lambda *args, **kwargs: Failed())
-    with pytest.raises(SimulationError, match=r"at t = 0.5 s: Required step size"):
-        simulate(Q0, V0, TAU, 1.0, "pinocchio")
+    # A tolerance below double precision: the integrator gives up before the
+    # first output time, so its solution holds no times at all.
+    with (
+        np.errstate(all="ignore"),
+        pytest.raises(SimulationError, match=r"integration failed at t = \S+ s of 1 s: Required"),
+    ):
+        simulate(Q0, V0, TAU, 1.0, "pinocchio", atol=2.4e-259)
 
 
 # --- bounded runs (issue 9, item 4) --------------------------------------------------------

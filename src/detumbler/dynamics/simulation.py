@@ -194,7 +194,13 @@ def simulate(
     except (np.linalg.LinAlgError, FloatingPointError) as exc:
         raise SimulationError(f"integration failed: {exc}") from exc
     if not sol.success:
-        raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+        # With t_eval, sol.t holds only the output times reached, possibly none:
+        # the integrator's own progress is the budget's clock.
+        raise SimulationError(
+            f"integration failed at t = {budget.t:.6g} s of {T:g} s: {sol.message} "
+            f"(rtol = {rtol:g}, atol = {atol:g}; tolerances far below 1e-14 cannot be met "
+            "in double precision)"
+        )
     q, v, base_q, base_v = unpack(np.asarray(sol.y.T))
     return SimulationResult(
         t=np.asarray(sol.t),
