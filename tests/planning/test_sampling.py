@@ -53,3 +53,37 @@ def test_bad_bounds() -> None:
         HaltonSampler([0.0, 1.0], [1.0, 1.0])
     with pytest.raises(InvalidInputError):
         HaltonSampler([0.0, np.nan], [1.0, 1.0])
+
+
+def _reference_radical_inverse(
+    first: int, n: int, bases: np.ndarray, perms: np.ndarray
+) -> np.ndarray:
+    """The scrambled radical inverse by its definition: divide each index by b repeatedly."""
+    digits = perms.shape[1]
+    out = np.empty((n, bases.shape[0]))
+    for c, b in enumerate(int(v) for v in bases):
+        scale = 1.0
+        for _ in range(digits):
+            scale /= b
+        tail = [0.0] * (digits + 1)
+        for j in range(digits - 1, -1, -1):
+            tail[j] = tail[j + 1] + float(perms[c, j, 0]) * scale
+            scale *= b
+        for r in range(n):
+            i, x, scale, j = first + r, 0.0, 1.0 / b, 0
+            while i > 0 and j < digits:
+                x += float(perms[c, j, i % b]) * scale
+                i //= b
+                scale /= b
+                j += 1
+            out[r, c] = x + tail[j]
+    return out
+
+
+@pytest.mark.parametrize("first", [0, 1, 7, 2**20 - 3, 3**25 - 2, 2**45 + 11])
+def test_odometer_kernel_is_bit_for_bit_the_definition(first: int) -> None:
+    s = HaltonSampler(np.zeros(5), np.ones(5), seed=3)
+    s.drawn = first
+    got = s.draw(400)
+    want = _reference_radical_inverse(first, 400, s._bases, s._perms)
+    np.testing.assert_array_equal(got, want)

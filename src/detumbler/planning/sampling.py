@@ -5,8 +5,8 @@ The sequence is scrambled by random digit permutations (the scrambling of
 index goes through the same random permutation ``pi_{b,j}`` of ``0..b-1``,
 drawn from a seeded :class:`numpy.random.Generator`. So a seed gives the
 same samples on every run, and different seeds give different, equally
-well-spread point sets. The radical inverse runs compiled (a few microseconds
-per thousand points).
+well-spread point sets. The radical inverse runs compiled, about 10-15 ns a
+point per dimension (``benchmarks/bench_sampling.py``).
 """
 
 from __future__ import annotations
@@ -41,29 +41,53 @@ def primes(d: int) -> NDArray[np.int64]:
 
 @njit(cache=True)
 def _radical_inverse(first, n, bases, perms, out):  # type: ignore[no-untyped-def]
-    """Scrambled radical inverse of indices ``first .. first+n-1`` in each base."""
+    """Scrambled radical inverse of indices ``first .. first+n-1`` in each base.
+
+    Consecutive indices differ in few digits, so the digits are kept as an
+    odometer (one increment with carries per point, no integer division) and
+    each point is summed from its digits, low digit first, with the same
+    scales and the same order of additions as the digit-by-digit definition:
+    the points are bit-for-bit those of dividing each index by ``b``
+    repeatedly (``tests/planning/test_sampling.py`` checks it).
+    """
     d = bases.shape[0]
+    digits = np.zeros(_DIGITS + 1, dtype=np.int64)
+    scales = np.empty(_DIGITS)
+    tail = np.zeros(_DIGITS + 1)
     for c in range(d):
         b = bases[c]
         # digits above the index's top digit are 0 and map to perms[c, j, 0]
-        tail = np.zeros(_DIGITS + 1)
+        tail[:] = 0.0
         scale = 1.0
         for _ in range(_DIGITS):
             scale /= b
         for j in range(_DIGITS - 1, -1, -1):
             tail[j] = tail[j + 1] + perms[c, j, 0] * scale
             scale *= b
+        scale = 1.0 / b
+        for j in range(_DIGITS):
+            scales[j] = scale
+            scale /= b
+        digits[:] = 0
+        i = first
+        top = 0  # number of digits of the current index
+        while i > 0 and top < _DIGITS:
+            digits[top] = i % b
+            i //= b
+            top += 1
         for r in range(n):
-            i = first + r
             x = 0.0
-            scale = 1.0 / b
+            for j in range(top):
+                x += perms[c, j, digits[j]] * scales[j]
+            out[r, c] = x + tail[top]
             j = 0
-            while i > 0 and j < _DIGITS:
-                x += perms[c, j, i % b] * scale
-                i //= b
-                scale /= b
+            digits[0] += 1
+            while digits[j] == b and j < _DIGITS - 1:
+                digits[j] = 0
                 j += 1
-            out[r, c] = x + tail[j]
+                digits[j] += 1
+            if j >= top:
+                top = j + 1
 
 
 class HaltonSampler:
