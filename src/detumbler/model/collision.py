@@ -6,6 +6,13 @@ the panels, arm bodies against each other except the pairs the SRDF disables
 assistant would), and every arm body against the problem's extra obstacles.
 Overlaps up to :data:`~detumbler.model.urdfgen.PENETRATION_TOLERANCE` count as
 contact, not collision.
+
+Backends (``backend=``): ``"coal"`` asks coal about every state;
+``"kernel"`` asks the numba :class:`~detumbler.model.kernel.CollisionKernel`
+first and coal only about the states it cannot decide (within about
+:data:`~detumbler.model.kernel.DEFAULT_MARGIN` of the tolerance), so both give
+coal's answer; ``"auto"`` (the default) is ``"kernel"`` wherever every checked
+object is a primitive and every joint revolute, else ``"coal"``.
 """
 
 from __future__ import annotations
@@ -17,8 +24,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_matrix, as_vector, positive
+from detumbler._checks import as_matrix, as_vector, choice, positive
 from detumbler.errors import InvalidInputError
+from detumbler.model.kernel import (
+    DEFAULT_MARGIN,
+    FREE,
+    UNCERTAIN,
+    CollisionKernel,
+    kernel_support,
+)
+from detumbler.model.primitives import CONTACT_GAP
 from detumbler.model.robot import Robot, load_robot
 from detumbler.model.urdfgen import PENETRATION_TOLERANCE
 
@@ -105,6 +120,9 @@ class Cylinder:
 
 Obstacle = Box | Sphere | Cylinder
 
+BACKENDS = ("auto", "coal", "kernel")
+"""Collision backends :class:`CollisionChecker` takes."""
+
 
 def obstacle_placement(obstacle: Obstacle) -> Any:
     """``pin.SE3`` pose of an obstacle in the platform frame."""
@@ -114,16 +132,39 @@ def obstacle_placement(obstacle: Obstacle) -> Any:
     return pin.SE3(R, np.asarray(obstacle.position, dtype=float))
 
 
+#: How far the kernel's collision proofs erode each shape [m].
+_KERNEL_EROSION = 0.5 * (PENETRATION_TOLERANCE + DEFAULT_MARGIN + CONTACT_GAP)
+
+
 class CollisionChecker:
     """Batch collision checker for the arm's six joint angles.
 
     Args:
         robot: a fixed-base :class:`~detumbler.model.robot.Robot` (default: loaded).
         obstacles: extra obstacles placed in the platform frame.
+        backend: ``"auto"``, ``"coal"`` or ``"kernel"`` (module docstring).
+
+    Attributes:
+        backend: the backend in use, ``"coal"`` or ``"kernel"``.
+        kernel: the :class:`~detumbler.model.kernel.CollisionKernel`, or ``None``.
+        checks: states checked so far.
+        coal_checks: states of those that coal decided.
+
+    Raises:
+        InvalidInputError: a floating-base robot, an unknown backend, or
+            ``backend="kernel"`` for geometry the kernel cannot represent
+            (the message says which object or joint).
     """
 
-    def __init__(self, robot: Robot | None = None, obstacles: Sequence[Obstacle] = ()) -> None:
+    def __init__(
+        self,
+        robot: Robot | None = None,
+        obstacles: Sequence[Obstacle] = (),
+        backend: str = "auto",
+    ) -> None:
         import pinocchio as pin
+
+        choice("backend", backend, BACKENDS)
 
         self.robot = robot if robot is not None else load_robot("fixed")
         if self.robot.base != "fixed":
@@ -148,6 +189,24 @@ class CollisionChecker:
         for request in self._gdata.collisionRequests:
             request.security_margin = -PENETRATION_TOLERANCE
         self.checks = 0
+        self.coal_checks = 0
+        self.kernel: CollisionKernel | None = None
+        self.backend = "coal"
+        if backend != "coal":
+            active = np.asarray(self._gdata.activeCollisionPairs, dtype=bool)
+            pairs = [
+                (int(p.first), int(p.second))
+                for p, on in zip(gmodel.collisionPairs, active, strict=True)
+                if on
+            ]
+            reason = kernel_support(model, gmodel, pairs, _KERNEL_EROSION)
+            if reason is None:
+                self.kernel = CollisionKernel(model, gmodel, pairs, PENETRATION_TOLERANCE)
+                self.backend = "kernel"
+            elif backend == "kernel":
+                raise InvalidInputError(
+                    f"backend='kernel' cannot check this model: {reason}; use 'coal' or 'auto'"
+                )
 
     @property
     def geometry_model(self) -> Any:
@@ -156,12 +215,26 @@ class CollisionChecker:
 
     def in_collision(self, q: ArrayLike) -> bool:
         """True when configuration ``q`` ``(6,)`` [rad] collides."""
+        qv = as_vector("q", q, 6)
+        return not self.state_free(qv)
+
+    def state_free(self, q: Sequence[float] | NDArray[np.float64]) -> bool:
+        """True when one configuration is collision-free, without argument checks.
+
+        The scalar entry for per-state callers (OMPL's planners): ``q`` must
+        hold six finite angles [rad]; :meth:`in_collision` checks them.
+        """
         import pinocchio as pin
 
         self.checks += 1
-        qv = as_vector("q", q, 6)
-        return bool(
-            pin.computeCollisions(self._model, self._data, self._gmodel, self._gdata, qv, True)
+        if self.kernel is not None:
+            code = self.kernel.classify_one(q)
+            if code != UNCERTAIN:
+                return code == FREE
+        self.coal_checks += 1
+        qv = np.asarray(q, dtype=float)
+        return not pin.computeCollisions(
+            self._model, self._data, self._gmodel, self._gdata, qv, True
         )
 
     def colliding_pairs(self, q: ArrayLike) -> list[tuple[str, str]]:
@@ -186,12 +259,34 @@ class CollisionChecker:
         Returns:
             ``(n,)`` bool array, True where collision-free.
         """
+        Qm = as_matrix("Q", Q, 6)
+        self.checks += len(Qm)
+        if self.kernel is None:
+            return self._coal_free(Qm)
+        codes = self.kernel.classify(Qm)
+        out = codes == FREE
+        unsure = np.flatnonzero(codes == UNCERTAIN)
+        if unsure.size:
+            out[unsure] = self._coal_free(Qm[unsure])
+        return out
+
+    def coal_is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Collision-free flags from coal alone, whatever the backend (the reference).
+
+        Args:
+            Q: ``(n, 6)`` joint angles [rad] (a single ``(6,)`` row is accepted).
+
+        Returns:
+            ``(n,)`` bool array, True where collision-free.
+        """
+        return self._coal_free(as_matrix("Q", Q, 6))
+
+    def _coal_free(self, Qm: NDArray[np.float64]) -> NDArray[np.bool_]:
         import pinocchio as pin
 
-        Qm = as_matrix("Q", Q, 6)
         out = np.empty(len(Qm), dtype=bool)
         model, data, gmodel, gdata = self._model, self._data, self._gmodel, self._gdata
         for i, q in enumerate(Qm):
             out[i] = not pin.computeCollisions(model, data, gmodel, gdata, q, True)
-        self.checks += len(Qm)
+        self.coal_checks += len(Qm)
         return out
