@@ -65,6 +65,8 @@ class Query:
         self.lower = np.asarray(base.lower, dtype=float)
         self.upper = np.asarray(base.upper, dtype=float)
         self.optimum = optimum
+        #: ``"kernel"`` or ``"coal"`` for collision validity, else ``None``.
+        self.collision_backend: str | None = getattr(base, "collision_backend", None)
         if hasattr(base, "resolution"):
             self.resolution = float(base.resolution)
         if state_valid is None and getattr(base, "validity", None) == "analytic":
@@ -109,10 +111,11 @@ def _analytic_state_check(base: Any) -> Callable[[list[float]], bool]:
 def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]], bool]:
     """Scalar twin of ``DeploymentProblem.is_valid`` with collision validity.
 
-    A :class:`detumbler.model.collision.CollisionChecker` on the same robot and
-    obstacles, called on one configuration: the batch function costs about
-    three times the coal query itself per one-row call, which would slow
-    OMPL's per-state checks and not ours.
+    A :class:`detumbler.model.collision.CollisionChecker` on the same robot,
+    obstacles and backend (the kernel's scalar entry, or coal), called on one
+    configuration: the batch function costs about three times the coal query
+    itself per one-row call, which would slow OMPL's per-state checks and not
+    ours.
 
     Args:
         base: a ``DeploymentProblem`` with ``validity="collision"``.
@@ -120,7 +123,8 @@ def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]
     """
     from detumbler.model.collision import CollisionChecker
 
-    checker = CollisionChecker(robot, obstacles=base.obstacles)
+    backend = getattr(base, "collision_backend", None) or "auto"
+    checker = CollisionChecker(robot, obstacles=base.obstacles, backend=backend)
     lo = [float(x) - base.tolerance for x in base.lower]
     hi = [float(x) + base.tolerance for x in base.upper]
     wrist = [] if base.dim == 6 else list(LOCKED_WRIST)  # eq. (26)
@@ -130,7 +134,7 @@ def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]
         for x, (a, b) in zip(q, bounds, strict=True):
             if not a <= x <= b:
                 return False
-        return not checker.in_collision(list(q) + wrist)
+        return checker.state_free(list(q) + wrist)
 
     return valid
 
@@ -246,14 +250,22 @@ def _paper_random(n: int, seed: int) -> list[Query]:
     return random_queries(_deployment(validity="analytic"), n, seed)
 
 
-def _deck(n: int, seed: int) -> list[Query]:
-    p = _deployment(validity="collision", obstacles=deck_obstacles())
+def _deck(n: int, seed: int, backend: str = "auto") -> list[Query]:
+    p = _deployment(validity="collision", obstacles=deck_obstacles(), collision_backend=backend)
     return [Query(p, p.start, p.goal, state_valid=collision_state_check(p))]
 
 
-def _deck_random(n: int, seed: int) -> list[Query]:
-    p = _deployment(validity="collision", obstacles=deck_obstacles())
+def _deck_random(n: int, seed: int, backend: str = "auto") -> list[Query]:
+    p = _deployment(validity="collision", obstacles=deck_obstacles(), collision_backend=backend)
     return random_queries(p, n, seed, blocked=True, state_valid=collision_state_check(p))
+
+
+def _deck_coal(n: int, seed: int) -> list[Query]:
+    return _deck(n, seed, "coal")
+
+
+def _deck_random_coal(n: int, seed: int) -> list[Query]:
+    return _deck_random(n, seed, "coal")
 
 
 def _arm6(n: int, seed: int) -> list[Query]:
@@ -283,9 +295,23 @@ EXPERIMENTS: dict[str, Experiment] = {
             0.25,
             quick={"queries": 3},
         ),
-        Experiment("deck-obstacle", "paper query, coal + deck mast", _deck, 1, 2, 20, 2.0),
         Experiment(
-            "deck-random", "20 blocked queries, coal + deck mast", _deck_random, 20, 3, 5, 1.0
+            "deck-obstacle", "paper query, collision kernel + deck mast", _deck, 1, 2, 20, 2.0
+        ),
+        Experiment(
+            "deck-random",
+            "20 blocked queries, collision kernel + deck mast",
+            _deck_random,
+            20,
+            3,
+            5,
+            1.0,
+        ),
+        Experiment(
+            "deck-obstacle-coal", "deck-obstacle with coal alone", _deck_coal, 1, 2, 20, 2.0
+        ),
+        Experiment(
+            "deck-random-coal", "deck-random with coal alone", _deck_random_coal, 20, 3, 5, 1.0
         ),
         Experiment("arm6", "6-DoF arm, wrist free, coal", _arm6, 5, 4, 2, 10.0),
         Experiment("ur5", "example-robot-data UR5, SRDF pairs + pillar", _ur5, 5, 5, 2, 10.0),

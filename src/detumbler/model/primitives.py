@@ -172,6 +172,38 @@ def _segment_points(K, R, C, D, a, b):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, inline="always")
+def _support_point(K, R, C, D, i, erode, n0, n1, n2):  # type: ignore[no-untyped-def]
+    """Farthest point along ``n`` of primitive ``i`` eroded by ``erode`` [m]."""
+    k = K[i]
+    nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
+    y0, y1, y2 = C[i, 0], C[i, 1], C[i, 2]
+    r = D[i, 0] - erode
+    if k == BOX:
+        for j in range(3):
+            e = D[i, j] - erode
+            sgn = 1.0 if R[i, 0, j] * n0 + R[i, 1, j] * n1 + R[i, 2, j] * n2 >= 0.0 else -1.0
+            y0 += sgn * e * R[i, 0, j]
+            y1 += sgn * e * R[i, 1, j]
+            y2 += sgn * e * R[i, 2, j]
+        return y0, y1, y2
+    if k == SPHERE:
+        return y0 + r * n0, y1 + r * n1, y2 + r * n2
+    a0, a1, a2 = R[i, 0, 2], R[i, 1, 2], R[i, 2, 2]
+    na = a0 * n0 + a1 * n1 + a2 * n2
+    h = D[i, 1] if k == CAPSULE else D[i, 1] - erode
+    sgn = 1.0 if na >= 0.0 else -1.0
+    y0, y1, y2 = y0 + sgn * h * a0, y1 + sgn * h * a1, y2 + sgn * h * a2
+    if k == CAPSULE:
+        return y0 + r * n0, y1 + r * n1, y2 + r * n2
+    t0, t1, t2 = n0 - na * a0, n1 - na * a1, n2 - na * a2
+    tt = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    if tt < 1e-12:
+        return y0, y1, y2
+    return y0 + r * t0 / tt, y1 + r * t1 / tt, y2 + r * t2 / tt
+
+
+@njit(cache=True, inline="always")
 def _inner_radius(K, D, i):  # type: ignore[no-untyped-def]
     """Radius of a ball about the core held by primitive ``i`` [m]."""
     if K[i] == BOX:
@@ -255,6 +287,18 @@ def classify_pair(K, R, C, D, a, b, tol, margin):  # type: ignore[no-untyped-def
                 return 0
             if g > best:
                 best, m0, m1, m2 = g, n0, n1, n2
+    # The deepest point of each eroded shape towards the other along the
+    # best direction: inside the other one in shallow face contacts.
+    if m0 * d0 + m1 * d1 + m2 * d2 < 0.0:
+        m0, m1, m2 = -m0, -m1, -m2
+    y0, y1, y2 = _support_point(K, R, C, D, b, erode, -m0, -m1, -m2)
+    z0, z1, z2 = _project(K, R, C, D, a, erode, y0, y1, y2)
+    if (z0 - y0) ** 2 + (z1 - y1) ** 2 + (z2 - y2) ** 2 < gap2:
+        return 1
+    y0, y1, y2 = _support_point(K, R, C, D, a, erode, m0, m1, m2)
+    z0, z1, z2 = _project(K, R, C, D, b, erode, y0, y1, y2)
+    if (z0 - y0) ** 2 + (z1 - y1) ** 2 + (z2 - y2) ** 2 < gap2:
+        return 1
     # Alternating projections between the eroded shapes, over-relaxed so
     # that overlapping shapes reach a common point in finitely many steps.
     x0, x1, x2 = q0, q1, q2

@@ -8,8 +8,9 @@ It checks its box bounds and leaves the rest of validity to a strategy from
   paper's simplification of collision avoidance on the subspace (q1, q2, q3)
   with the wrist locked, eqs. (26)-(29);
 * ``"collision"``: :class:`~detumbler.planning.validity.CollisionValidity`,
-  coal collision checking of the arm against the platform, the panels, itself
-  and any extra obstacles (coal and Pinocchio are imported on first use);
+  collision checking of the arm against the platform, the panels, itself and
+  any extra obstacles (coal and Pinocchio are imported on first use), by the
+  numba kernel or coal (``collision_backend``);
 * any callable mapping an ``(n, dim)`` array to ``(n,)`` bools, wrapped in a
   :class:`~detumbler.planning.validity.CustomValidity`;
 * a :class:`~detumbler.planning.validity.Validity` instance.
@@ -148,6 +149,7 @@ class DeploymentProblem:
         tolerance: float = DEFAULT_TOLERANCE,
         resolution: float = DEFAULT_RESOLUTION,
         robot: Robot | None = None,
+        collision_backend: str = "auto",
     ) -> None:
         """Build and check a problem.
 
@@ -169,6 +171,10 @@ class DeploymentProblem:
             resolution: motion-check step [rad], > 0.
             robot: robot model for ``validity="collision"``; default
                 ``detumbler.load_robot()``.
+            collision_backend: for ``validity="collision"``: ``"auto"`` (the
+                numba kernel where every checked object is a primitive, else
+                coal), ``"kernel"`` or ``"coal"``; both agree with coal
+                (:mod:`detumbler.model.collision`).
 
         Raises:
             InvalidInputError: unknown names, NaN, wrong shapes, analytic
@@ -191,7 +197,12 @@ class DeploymentProblem:
             self.lower = np.full(6, -pi)
             self.upper = np.full(6, pi)
         self._validity = make_validity(
-            validity, wrist=self.wrist, obstacles=self.obstacles, tolerance=tol, robot=robot
+            validity,
+            wrist=self.wrist,
+            obstacles=self.obstacles,
+            tolerance=tol,
+            robot=robot,
+            collision_backend=collision_backend,
         )
         if isinstance(self._validity, CollisionValidity):
             self.obstacles = self._validity.obstacles
@@ -226,6 +237,13 @@ class DeploymentProblem:
     def validity(self) -> str:
         """Name of the validity strategy: ``"analytic"``, ``"collision"`` or ``"custom"``."""
         return self._validity.name
+
+    @property
+    def collision_backend(self) -> str | None:
+        """``"kernel"`` or ``"coal"`` for collision validity, else ``None``."""
+        if isinstance(self._validity, CollisionValidity):
+            return self._validity.collision_backend
+        return None
 
     @property
     def validity_checker(self) -> Validity:

@@ -5,10 +5,12 @@ itself and asks one :class:`Validity` strategy about the rest:
 
 * :class:`AnalyticValidity`: the paper's simplification of collision avoidance
   on the subspace (q1, q2, q3) with the wrist locked, eqs. (26)-(29);
-* :class:`CollisionValidity`: coal collision checking of the arm against the
+* :class:`CollisionValidity`: collision checking of the arm against the
   platform, the panels, itself and any extra obstacles
   (:class:`~detumbler.model.collision.CollisionChecker`, imported on first use
-  so that analytic problems never load coal or Pinocchio);
+  so that analytic problems never load coal or Pinocchio), by the numba
+  kernel where the geometry is primitive and coal otherwise
+  (``collision_backend``);
 * :class:`CustomValidity`: a user's batch function ``(n, d) -> (n,)`` bools.
 
 Each strategy checks a batch (:meth:`Validity.is_valid`) and explains why one
@@ -182,7 +184,7 @@ class AnalyticValidity(Validity):
 
 
 class CollisionValidity(Validity):
-    """Coal collision checking of the arm, through Pinocchio.
+    """Collision checking of the arm, through Pinocchio: numba kernel or coal.
 
     Checks the arm against the platform, the panels, itself and ``obstacles``
     (:class:`~detumbler.model.collision.CollisionChecker`). With the wrist
@@ -194,6 +196,9 @@ class CollisionValidity(Validity):
         obstacles: extra ``Box``/``Sphere``/``Cylinder`` obstacles in the
             platform frame.
         wrist: ``"locked"`` (states ``(3,)``) or ``"free"`` (states ``(6,)``).
+        collision_backend: ``"auto"`` (the kernel where every checked object
+            is a primitive, else coal), ``"kernel"`` or ``"coal"``. The kernel
+            hands the states it cannot decide to coal, so both agree with coal.
 
     Attributes:
         obstacles: the extra obstacles, a tuple.
@@ -203,7 +208,8 @@ class CollisionValidity(Validity):
             :class:`~detumbler.model.collision.CollisionChecker`.
 
     Raises:
-        InvalidInputError: unknown ``wrist``, or a robot that is not fixed-base.
+        InvalidInputError: unknown ``wrist`` or ``collision_backend``, a robot
+            that is not fixed-base, or ``"kernel"`` for non-primitive geometry.
     """
 
     name = "collision"
@@ -214,6 +220,7 @@ class CollisionValidity(Validity):
         robot: Robot | None = None,
         obstacles: Sequence[Obstacle] = (),
         wrist: str = "locked",
+        collision_backend: str = "auto",
     ) -> None:
         self.wrist = choice("wrist", wrist, ("locked", "free"))
         self.dim = 3 if self.wrist == "locked" else 6
@@ -224,12 +231,19 @@ class CollisionValidity(Validity):
             from detumbler.model.robot import load_robot
 
             robot = load_robot()
-        self.checker: CollisionChecker = CollisionChecker(robot, obstacles=self.obstacles)
+        self.checker: CollisionChecker = CollisionChecker(
+            robot, obstacles=self.obstacles, backend=collision_backend
+        )
 
     @property
     def robot(self) -> Robot:
         """The robot model checked."""
         return self.checker.robot
+
+    @property
+    def collision_backend(self) -> str:
+        """The backend in use: ``"kernel"`` or ``"coal"``."""
+        return self.checker.backend
 
     def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
         """Collision-free flags of each row.
@@ -248,7 +262,10 @@ class CollisionValidity(Validity):
         return np.asarray(self.checker.is_valid(full), dtype=bool)
 
     def __repr__(self) -> str:
-        return f"CollisionValidity(obstacles={list(self.obstacles)!r}, wrist={self.wrist!r})"
+        return (
+            f"CollisionValidity(obstacles={list(self.obstacles)!r}, wrist={self.wrist!r}, "
+            f"collision_backend={self.collision_backend!r})"
+        )
 
 
 class CustomValidity(Validity):
@@ -299,6 +316,7 @@ def make_validity(
     obstacles: Sequence[Obstacle] = (),
     tolerance: float = DEFAULT_TOLERANCE,
     robot: Robot | None = None,
+    collision_backend: str = "auto",
 ) -> Validity:
     """The validity strategy of a deployment problem, by name, function or instance.
 
@@ -311,16 +329,28 @@ def make_validity(
         obstacles: extra obstacles for ``"collision"`` (ignored by functions).
         tolerance: the problem's tolerance [rad].
         robot: robot model for ``"collision"``; default ``detumbler.load_robot()``.
+        collision_backend: ``"auto"``, ``"kernel"`` or ``"coal"`` for
+            ``"collision"`` (:class:`CollisionValidity`); anything but
+            ``"auto"`` needs ``validity="collision"``.
 
     Returns:
         A :class:`Validity`.
 
     Raises:
-        InvalidInputError: an unknown name; analytic validity with a free
-            wrist, with obstacles or with another tolerance; a
+        InvalidInputError: an unknown name or backend; analytic validity with
+            a free wrist, with obstacles or with another tolerance; a backend
+            other than ``"auto"`` without ``validity="collision"``; a
             :class:`CollisionValidity` with another wrist, or given together
-            with ``obstacles`` or ``robot``.
+            with ``obstacles``, ``robot`` or a backend.
     """
+    choice("collision_backend", collision_backend, ("auto", "coal", "kernel"))
+    if collision_backend != "auto" and not (
+        validity == "collision" or isinstance(validity, CollisionValidity)
+    ):
+        raise InvalidInputError(
+            f"collision_backend={collision_backend!r} needs validity='collision', "
+            f"got validity={validity!r}"
+        )
     if isinstance(validity, Validity):
         checker = validity
     elif callable(validity):
@@ -328,7 +358,7 @@ def make_validity(
     elif choice("validity", validity, ("analytic", "collision")) == "analytic":
         checker = AnalyticValidity(tolerance)
     else:
-        return CollisionValidity(robot, obstacles, wrist=wrist)
+        return CollisionValidity(robot, obstacles, wrist=wrist, collision_backend=collision_backend)
     if isinstance(checker, AnalyticValidity):
         if wrist != "locked":
             raise InvalidInputError(
@@ -348,8 +378,9 @@ def make_validity(
                 f"CollisionValidity has wrist={checker.wrist!r}, "
                 f"the problem wrist={wrist!r}; give equal ones"
             )
-        if obstacles or robot is not None:
+        if obstacles or robot is not None or collision_backend != "auto":
             raise InvalidInputError(
-                "give obstacles and robot to CollisionValidity, not to DeploymentProblem"
+                "give obstacles, robot and collision_backend to CollisionValidity, "
+                "not to DeploymentProblem"
             )
     return checker
