@@ -160,6 +160,29 @@ def test_problem_adopts_a_collision_instance(collision: CollisionValidity) -> No
         DeploymentProblem.paper(validity=collision, robot=collision.robot)
 
 
+def test_collision_backends_agree_and_are_reported() -> None:
+    kernel = DeploymentProblem.paper(validity="collision", wrist="free")
+    coal = DeploymentProblem.paper(validity="collision", wrist="free", collision_backend="coal")
+    assert kernel.collision_backend == "kernel" and coal.collision_backend == "coal"
+    assert DeploymentProblem.paper().collision_backend is None
+    assert "collision_backend='coal'" in repr(coal.validity_checker)
+    rng = np.random.default_rng(11)
+    Q = rng.uniform(-PI, PI, (2000, 6))
+    np.testing.assert_array_equal(kernel.is_valid(Q), coal.is_valid(Q))
+    # Motion checks: every interpolated state of all edges in one kernel call.
+    A, B = rng.uniform(-PI, PI, (2, 300, 6)) * 0.3 + np.array(kernel.start)
+    np.testing.assert_array_equal(kernel.motions_valid(A, B), coal.motions_valid(A, B))
+
+
+def test_collision_backend_needs_collision_validity(collision: CollisionValidity) -> None:
+    with pytest.raises(InvalidInputError, match="unknown collision_backend 'gpu'"):
+        DeploymentProblem.paper(validity="collision", collision_backend="gpu")
+    with pytest.raises(InvalidInputError, match="needs validity='collision'"):
+        DeploymentProblem.paper(collision_backend="kernel")
+    with pytest.raises(InvalidInputError, match="not to DeploymentProblem"):
+        DeploymentProblem.paper(validity=collision, collision_backend="coal")
+
+
 # --- choosing a strategy ------------------------------------------------------------------
 
 

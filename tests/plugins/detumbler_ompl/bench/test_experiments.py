@@ -63,6 +63,15 @@ def test_deck_mast_blocks_the_paper_segment_and_keeps_its_ends_valid() -> None:
     assert free.motions_valid(q.start[None], q.goal[None]).tolist() == [True]
 
 
+def test_deck_experiments_name_their_collision_backend() -> None:
+    (kernel,) = experiments.get("deck-obstacle").build(1, 2)
+    (coal,) = experiments.get("deck-obstacle-coal").build(1, 2)
+    assert (kernel.collision_backend, coal.collision_backend) == ("kernel", "coal")
+    assert "kernel" in experiments.get("deck-obstacle").description
+    assert "coal" in experiments.get("deck-random-coal").description
+    np.testing.assert_array_equal(kernel.start, coal.start)
+
+
 def test_deck_random_queries_are_valid_and_blocked() -> None:
     exp = experiments.get("deck-random")
     queries = exp.build(exp.queries, exp.seed)
@@ -84,7 +93,7 @@ def test_arm6_has_a_usable_valid_set_and_valid_queries() -> None:
         assert q.is_valid(np.vstack([q.start, q.goal])).all()
 
 
-@pytest.mark.parametrize("name", ["deck-obstacle", "arm6", "ur5"])
+@pytest.mark.parametrize("name", ["deck-obstacle", "deck-obstacle-coal", "arm6", "ur5"])
 def test_collision_state_twin_agrees_with_the_batch_validity(name: str) -> None:
     exp = experiments.get(name)
     q = exp.build(exp.queries, exp.seed)[0]
