@@ -185,8 +185,9 @@ class CollisionKernel:
         Q = rng.uniform(-np.pi, np.pi, (samples, self.nq))
         hits = np.zeros(self.pairs.shape[0])
         for k in range(self.pairs.shape[0]):
-            one = self.pairs[k : k + 1]
-            ints, floats = pack(*self._args()[:11], one, self.tolerance, self.margin)
+            args = list(self._args())
+            args[11] = self.pairs[k : k + 1]
+            ints, floats = pack(*args)
             codes = np.empty(samples, dtype=np.int8)
             classify_batch(Q, ints, floats, self._work, codes)
             hits[k] = np.count_nonzero(codes == COLLIDING)
