@@ -402,10 +402,16 @@ def forward(q, parent, idx_q, jR, jp, axis, oR, op):  # type: ignore[no-untyped-
 
 
 @njit(cache=True)
-def geometry(gjoint, gR, gp, oR, op, R, p):  # type: ignore[no-untyped-def]
-    """Object placements ``oMg = oMi[parentJoint] * placement`` into ``R``, ``p``."""
+def geometry(gjoint, gR, gp, oR, op, R, p, moving_only=False):  # type: ignore[no-untyped-def]
+    """Object placements ``oMg = oMi[parentJoint] * placement`` into ``R``, ``p``.
+
+    With ``moving_only``, objects on the universe (joint 0) keep the
+    placement already in ``R``, ``p``.
+    """
     for g in range(gjoint.shape[0]):
         j = gjoint[g]
+        if moving_only and j == 0:
+            continue
         for i in range(3):
             for k in range(3):
                 R[g, i, k] = (
@@ -482,7 +488,7 @@ def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
     hint = ints[hint_at]
     for s in range(n):
         forward(Q[s], parent, idx_q, jR, jp, axis, oR, op)
-        geometry(gjoint, gR, gp, oR, op, R, p)
+        geometry(gjoint, gR, gp, oR, op, R, p, s > 0)
         code = 0
         # The pair that collided last goes first: neighbouring states of a
         # motion check mostly collide on the same pair.
