@@ -8,7 +8,7 @@ Usage::
    of ``--states`` seeded random states through ``CollisionChecker.is_valid``,
    and one state at a time through ``CollisionChecker.state_free`` (the
    scalar entry OMPL's per-state calls use), for ``backend="kernel"`` and
-   ``backend="coal"``, interleaved, three repeats, medians. The kernel's
+   ``backend="coal"``, interleaved, five repeats, medians. The kernel's
    share of states left to coal is printed too.
 2. Planning: the ``deck-obstacle`` query (``--seeds`` seeds) and the first
    ``--queries`` ``deck-random`` queries (one seed each) with the same
@@ -60,7 +60,7 @@ def per_state(n: int) -> None:
     single: dict[str, list[float]] = {b: [] for b in BACKENDS}
     for c in checkers.values():  # warm up
         c.is_valid(Q[:10])
-    for _ in range(3):
+    for _ in range(5):
         for b, c in checkers.items():
             t = time.perf_counter()
             c.is_valid(Q)
@@ -73,7 +73,7 @@ def per_state(n: int) -> None:
     assert kernel is not None
     unsure = float(np.mean(kernel.classify(Q) == 2))
     same = bool(np.array_equal(checkers["kernel"].is_valid(Q), checkers["coal"].is_valid(Q)))
-    print(f"## Per-state cost, deck mast, 6-D, {n} random states (3 repeats, medians)\n")
+    print(f"## Per-state cost, deck mast, 6-D, {n} random states (5 repeats, medians)\n")
     print("| backend | batch [us/state] | one at a time [us/state] |")
     print("|---|---|---|")
     for b in BACKENDS:
@@ -111,7 +111,7 @@ def planning(seeds: int, queries: int, samples: int, time_limit: float) -> None:
             solve(q, planner="BiFMTstar", samples=200, seed=0)  # warm up compiled code
         times: dict[tuple[str, str], list[float]] = {}
         costs: dict[tuple[str, str], list[float]] = {}
-        bad = {b: 0 for b in BACKENDS}
+        bad: dict[tuple[str, str], int] = {}
         solved = {b: 0 for b in BACKENDS}
         runs = 0
         for run, qi in enumerate(picks):
@@ -131,14 +131,17 @@ def planning(seeds: int, queries: int, samples: int, time_limit: float) -> None:
                         solved[b] += 1
                         costs.setdefault((label, b), []).append(r.cost)
                         if not _coal_path_ok(coal, q, np.asarray(r.path)):
-                            bad[b] += 1
+                            bad[(label, b)] = bad.get((label, b), 0) + 1
             runs += 1
         print(
             f"## {name}: {runs} runs per planner and backend, N = {samples}, "
             f"time limit {time_limit} s, resolution {built['kernel'][0].resolution} rad\n"
         )
-        print("| planner | kernel time [ms] | coal time [ms] | ratio | kernel cost | coal cost |")
-        print("|---|---|---|---|---|---|")
+        print(
+            "| planner | kernel time [ms] | coal time [ms] | ratio | kernel cost | coal cost "
+            f"| paths colliding at {FINE} rad: kernel, coal |"
+        )
+        print("|---|---|---|---|---|---|---|")
         for label, _, _, anytime in PLANNERS:
             tk = statistics.median(times[(label, "kernel")])
             tc = statistics.median(times[(label, "coal")])
@@ -147,7 +150,8 @@ def planning(seeds: int, queries: int, samples: int, time_limit: float) -> None:
             mark = " (anytime)" if anytime else ""
             print(
                 f"| {label}{mark} | {1e3 * tk:.1f} | {1e3 * tc:.1f} | {tk / tc:.3f} "
-                f"| {ck:.4f} | {cc:.4f} |"
+                f"| {ck:.4f} | {cc:.4f} | {bad.get((label, 'kernel'), 0)}, "
+                f"{bad.get((label, 'coal'), 0)} |"
             )
         for b in BACKENDS:
             by_time = sorted(
@@ -160,8 +164,7 @@ def planning(seeds: int, queries: int, samples: int, time_limit: float) -> None:
             )
             print(
                 f"\n{b}: by time {' < '.join(by_time)}; by cost {' < '.join(by_cost)}; "
-                f"solved {solved[b]}/{runs * len(PLANNERS)}; "
-                f"paths colliding under coal at {FINE} rad: {bad[b]}"
+                f"solved {solved[b]}/{runs * len(PLANNERS)}"
             )
         print()
 
