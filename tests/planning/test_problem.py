@@ -260,3 +260,24 @@ def test_free_wrist_and_obstacles() -> None:
         DeploymentProblem.paper(validity="collision", obstacles=[mast])
     with pytest.raises(InvalidInputError, match="obstacles need"):
         DeploymentProblem.paper(obstacles=[mast])
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        {"validity": "collision"},
+        {"validity": "collision", "wrist": "free"},
+        {"validity": "collision", "wrist": "free", "collision_backend": "coal"},
+        {"validity": lambda Q: Q[:, 2] > -1.0},
+    ],
+)
+def test_scalar_twin_agrees_with_the_batch(kwargs: dict[str, object]) -> None:
+    p = DeploymentProblem.paper(**kwargs)  # type: ignore[arg-type]
+    rng = np.random.default_rng(12)
+    Q = rng.uniform(p.lower - 0.2, p.upper + 0.2, (600, p.dim))
+    Q[:5, 0] = np.nan
+    Q[5:10, 1] = p.lower[1] - 0.5 * p.tolerance  # inside the bound's slack
+    want = p.is_valid(Q)
+    assert 0 < want.sum() < len(want)
+    np.testing.assert_array_equal([p.is_valid_state(list(q)) for q in Q], want)

@@ -297,6 +297,27 @@ class DeploymentProblem:
             ok[idx] = as_flags(checker.name + " validity", checker.is_valid(Q[idx]), idx.size)
         return ok
 
+    def is_valid_state(self, q: Sequence[float]) -> bool:
+        """Validity of one state, the scalar twin of :meth:`is_valid`.
+
+        For per-state callers such as OMPL's planners (through
+        ``detumbler_ompl``): the bounds in plain Python, then the strategy's
+        :meth:`~detumbler.planning.validity.Validity.state_valid` (collision
+        validity: the kernel's scalar entry), with none of the batch path's
+        array checks.
+
+        Args:
+            q: ``dim`` floats [rad]; NaN is invalid.
+
+        Returns:
+            True when ``is_valid(q)`` is.
+        """
+        tol = self.tolerance
+        for x, lo, hi in zip(q, self.lower, self.upper, strict=True):
+            if not lo - tol <= x <= hi + tol:
+                return False
+        return self._validity.state_valid(q)
+
     def motions_valid(self, A: ArrayLike, B: ArrayLike) -> NDArray[np.bool_]:
         """Validity of straight segments ``A[i] -> B[i]`` at ``resolution``.
 

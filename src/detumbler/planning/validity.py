@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_flags, as_state, as_states, choice
 from detumbler.errors import InvalidInputError
-from detumbler.params import lock_wrist
+from detumbler.params import LOCKED_WRIST, lock_wrist
 from detumbler.protocol import BatchValidity
 
 if TYPE_CHECKING:
@@ -106,6 +106,20 @@ class Validity(abc.ABC):
             InvalidInputError: ``Q`` is not an ``(n, d)`` array.
         """
 
+    def state_valid(self, q: Sequence[float]) -> bool:
+        """Validity of one state, for per-state callers (OMPL's planners).
+
+        The default asks :meth:`is_valid` about one row; strategies override
+        it where a scalar path is cheaper.
+
+        Args:
+            q: ``d`` finite floats [rad], unchecked.
+
+        Returns:
+            The row's flag.
+        """
+        return bool(self.is_valid(np.asarray(q, dtype=float)[None, :])[0])
+
     def explain(self, q: ArrayLike) -> Violation | None:
         """Why ``q`` is invalid, or ``None`` when it is valid.
 
@@ -166,6 +180,11 @@ class AnalyticValidity(Validity):
         tol = self.tolerance
         ok: NDArray[np.bool_] = (s >= -tol) & (s <= math.pi + tol)
         return ok
+
+    def state_valid(self, q: Sequence[float]) -> bool:
+        """Eq. (28) with the tolerance for one state ``(q1, q2, q3)`` [rad], in plain Python."""
+        s = q[1] + q[2]
+        return -self.tolerance <= s <= math.pi + self.tolerance
 
     def explain(self, q: ArrayLike) -> Violation | None:
         """Why ``q`` ``(3,)`` [rad] violates eq. (28), giving ``q2 + q3``; ``None`` if valid.
@@ -260,6 +279,17 @@ class CollisionValidity(Validity):
         Qm = as_states("Q", Q, self.dim)
         full = lock_wrist(Qm) if self.dim == 3 else Qm
         return np.asarray(self.checker.is_valid(full), dtype=bool)
+
+    def state_valid(self, q: Sequence[float]) -> bool:
+        """Collision-free flag of one state: the kernel's scalar entry (or coal).
+
+        Args:
+            q: ``dim`` finite floats [rad], unchecked; the locked wrist
+                (eq. 26) is appended when ``dim`` is 3.
+        """
+        if self.dim == 3:
+            return self.checker.state_free([q[0], q[1], q[2], *LOCKED_WRIST])
+        return self.checker.state_free(q)
 
     def __repr__(self) -> str:
         return (
