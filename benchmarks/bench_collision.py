@@ -71,8 +71,13 @@ def per_state(n: int) -> None:
             single[b].append((time.perf_counter() - t) / len(rows))
     kernel = checkers["kernel"].kernel
     assert kernel is not None
-    unsure = float(np.mean(kernel.classify(Q) == 2))
-    same = bool(np.array_equal(checkers["kernel"].is_valid(Q), checkers["coal"].is_valid(Q)))
+    codes = kernel.classify(Q)
+    unsure = float(np.mean(codes == 2))
+    ref = checkers["coal"].is_valid(Q)
+    same = bool(np.array_equal(checkers["kernel"].is_valid(Q), ref))
+    # Were undecided states called invalid instead of asking coal: the
+    # coal-free states that would be lost.
+    lost = int(np.count_nonzero((codes == 2) & ref))
     print(f"## Per-state cost, deck mast, 6-D, {n} random states (5 repeats, medians)\n")
     print("| backend | batch [us/state] | one at a time [us/state] |")
     print("|---|---|---|")
@@ -83,7 +88,8 @@ def per_state(n: int) -> None:
     rs = statistics.median(single["kernel"]) / statistics.median(single["coal"])
     print(
         f"\nkernel/coal: batch {rb:.3f}, one at a time {rs:.3f}; states left to coal: "
-        f"{100 * unsure:.2f} %; answers equal to coal's: {same}\n"
+        f"{100 * unsure:.2f} %; answers equal to coal's: {same}; coal-free states the "
+        f"kernel could not prove free: {lost} of {int(ref.sum())}\n"
     )
 
 
