@@ -13,16 +13,24 @@ half edge lengths for a box, as coal stores them.
   symmetric) exceeds ``-(tol - margin)``. Every direction's gap is a lower
   bound on the signed distance (the negative penetration depth when the two
   overlap), so the pair penetrates by less than ``tol - margin``;
-* **colliding**: a common point of the two shapes eroded by
-  ``(tol + margin) / 2``, found by alternating projections. Erosion by ``e``
-  lowers every support half-width by at least ``e``, so the pair penetrates
-  by at least ``tol + margin`` along every direction.
+* **colliding**: a point ``x`` of the first shape eroded by ``e = (tol +
+  margin + CONTACT_GAP) / 2`` within ``CONTACT_GAP`` of the second one
+  eroded by ``e``. Erosion by ``e`` lowers every support half-width by at
+  least ``e`` (for these four kinds, the sum of ``|n . axis|`` over the
+  eroded radii and half-lengths is at least 1), so the pair penetrates by at
+  least ``2 e - CONTACT_GAP = tol + margin`` along every direction. The
+  candidate points are the point dividing the closest points of the cores in
+  the ratio of the radii, each shape's deepest point towards the other along
+  the best direction found, and the iterates of alternating projections
+  between the eroded shapes.
 
-Candidate directions are the centre line, the closest points of the
-alternating projections, the closest points of the core segments (axes of
-capsules and cylinders, centres otherwise), every face normal and axis, their
-cross products (the 15 axes of the box-box separating-axis test among them)
-and a local search around the best. A pair proven neither way is left to coal.
+Candidate directions are the closest points of the core segments (axes of
+capsules and cylinders, centres otherwise), the centre line, every face
+normal and axis, their cross products (the 15 axes of the box-box
+separating-axis test among them), the alternating projections' differences
+and a local search around the best. A pair proven neither way is left to
+coal. Everything is written out in scalars over index arrays: numba array
+views and calls cost more than the arithmetic here.
 
 :func:`classify_batch` runs the forward kinematics and every pair for whole
 arrays of configurations. All jitted code lives in this one module because
