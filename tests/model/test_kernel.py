@@ -191,6 +191,14 @@ def test_scalar_entry_matches_the_batch(checker: CollisionChecker) -> None:
     np.testing.assert_array_equal([not checker.in_collision(q) for q in Q], want)
 
 
+def test_kernel_refuses_bad_configurations(checker: CollisionChecker) -> None:
+    assert checker.kernel is not None
+    with pytest.raises(InvalidInputError, match=r"\(n, 6\)"):
+        checker.kernel.classify(np.zeros((3, 5)))
+    with pytest.raises(InvalidInputError, match="finite"):
+        checker.kernel.classify(np.full((1, 6), np.nan))
+
+
 def test_backends_select_and_refuse() -> None:
     assert CollisionChecker().backend == "kernel"
     coal_only = CollisionChecker(backend="coal")

@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler.errors import ModelError
+from detumbler._checks import as_states
+from detumbler.errors import InvalidInputError, ModelError
 from detumbler.model.primitives import (
     BOX,
     CAPSULE,
@@ -216,18 +217,26 @@ class CollisionKernel:
         """Classify configurations.
 
         Args:
-            Q: ``(n, nq)`` C-contiguous float array of joint angles [rad].
+            Q: ``(n, nq)`` array of joint angles [rad].
 
         Returns:
             ``(n,)`` int8 array of :data:`FREE`, :data:`COLLIDING`, :data:`UNCERTAIN`.
+
+        Raises:
+            InvalidInputError: ``Q`` is not an ``(n, nq)`` array of finite numbers.
         """
-        Qc = np.ascontiguousarray(Q, dtype=float)
+        Qc = np.ascontiguousarray(as_states("Q", Q, self.nq), dtype=float)
+        if not np.all(np.isfinite(Qc)):
+            raise InvalidInputError("Q must be finite: the kernel has no answer for NaN or inf")
         out = np.empty(Qc.shape[0], dtype=np.int8)
         classify_batch(Qc, self._ints, self._floats, self._work, out)
         return out
 
     def classify_one(self, q: Any) -> int:
-        """Classify one configuration ``q`` (``nq`` floats [rad]): the scalar entry."""
+        """Classify one configuration ``q`` (``nq`` finite floats [rad], unchecked).
+
+        The scalar entry for per-state callers; :meth:`classify` checks its input.
+        """
         row = self._one
         row[0, :] = q
         out = self._one_out
