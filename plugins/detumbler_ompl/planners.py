@@ -10,7 +10,8 @@ planner core :class:`detumbler.planning.bifmt.BiFMTStar` (``FMTstar``:
     ss.solve(1.0)
 
 Settings are constructor keywords and plain attributes with the core's names
-(``samples``, ``eta``, ``seed``, ``k_nearest``, ``heuristic``, ``balanced``):
+(``samples``, ``eta``, ``seed``, ``k_nearest``, ``heuristic``, ``balanced``,
+``termination``; other core keywords, ``variant`` among them, pass through):
 OMPL 2.0.1's Python bindings cannot declare planner parameters (DESIGN.md).
 ``og.FMT`` / ``og.BFMT``'s getters and setters (``setNumSamples``,
 ``setRadiusMultiplier``, ...) read and write those attributes; values the core
@@ -26,7 +27,7 @@ import math
 import numbers
 import time
 from collections.abc import Callable
-from dataclasses import MISSING, fields, replace
+from dataclasses import MISSING, fields
 from typing import Any, ClassVar
 
 import numpy as np
@@ -53,9 +54,12 @@ logger = logging.getLogger(__name__)
 
 # The core's defaults, by option name.
 _CORE_DEFAULTS = {f.name: f.default for f in fields(BiFMTOptions) if f.default is not MISSING}
+_CORE_DEFAULTS.update(k_nearest=BiFMTOptions().k_nearest, heuristic=BiFMTOptions().heuristic)
 # Core options the OMPL planners take as keywords and attributes of the same
 # names; the objective comes from the problem definition.
-_SETTINGS = ("samples", "eta", "seed", "k_nearest", "heuristic", "balanced")
+_SETTINGS = ("samples", "eta", "seed", "k_nearest", "heuristic", "balanced", "termination")
+# Settings whose default follows the core's variant (options["variant"]).
+_VARIANT_SETTINGS = ("k_nearest", "heuristic", "balanced", "termination")
 
 
 _NO_FREE_VOLUME = (
@@ -67,7 +71,7 @@ _NO_FREE_VOLUME = (
 
 def _validated(name: str, value: Any) -> Any:
     """``value`` as the core's option ``name`` stores it; InvalidInputError if out of range."""
-    return getattr(replace(BiFMTOptions(), **{name: value}), name)
+    return getattr(BiFMTStar(**{name: value}), name)
 
 
 def termination_condition(ptc: Any) -> Callable[[], bool]:
@@ -113,7 +117,12 @@ class _CorePlanner(ob.Planner):
             default (alternating).
         batch: use the batch validity fast path when ``si`` carries a
             :class:`~detumbler_ompl.validity.BatchStateValidityChecker`.
-        **options: further keywords of the core's constructor.
+        termination: the core's stop, ``"optimal"`` or ``"first-meeting"``
+            (BFMT's ``setTermination``); ``None`` takes the variant's.
+        **options: further keywords of the core's constructor (``variant``,
+            ``neighbourhood``, ``ordering``, ``free_volume``, ...). With
+            ``variant``, the settings left at ``None`` take that variant's
+            values.
 
     Attributes:
         samples, eta, seed, k_nearest, heuristic, balanced, batch, options: as
@@ -140,15 +149,22 @@ class _CorePlanner(ob.Planner):
         heuristic: Any = None,
         balanced: Any = None,
         batch: bool = True,
+        termination: Any = None,
         **options: Any,
     ) -> None:
         super().__init__(si, self.ompl_name)
         self.samples = samples
         self.eta = _CORE_DEFAULTS["eta"] if eta is None else eta
         self.seed = seed
-        self.k_nearest = _CORE_DEFAULTS["k_nearest"] if k_nearest is None else k_nearest
-        self.heuristic = _CORE_DEFAULTS["heuristic"] if heuristic is None else heuristic
-        self.balanced = _CORE_DEFAULTS["balanced"] if balanced is None else balanced
+        # the variant's ingredients are the defaults (core's default variant: _CORE_DEFAULTS)
+        base = BiFMTOptions.variant_options(options.get("variant", "default"))
+        given = {
+            "k_nearest": k_nearest, "heuristic": heuristic,
+            "balanced": balanced, "termination": termination,
+        }  # fmt: skip
+        for name in _VARIANT_SETTINGS:
+            value = given[name]
+            setattr(self, name, getattr(base, name) if value is None else value)
         self.batch = batch
         self.options = dict(options)
         self.last_result: PlanResult | None = None
@@ -385,26 +401,24 @@ class BiFMTstar(_CorePlanner):
         return bool(self.balanced)
 
     def setTermination(self, optimality: bool) -> None:  # noqa: N802 - OMPL's name
-        """BFMT's termination: True (OPTIMALITY) is accepted, False (FEASIBILITY) refused.
+        """BFMT's termination, the core's ``termination``.
 
-        The core stops by the bidirectional-A* rule (stop when no later
-        meeting point can be cheaper; see :mod:`detumbler.planning.bifmt`),
-        an optimality rule.
+        True (OPTIMALITY): ``"optimal"``, stop when no later meeting point can
+        be cheaper (see :mod:`detumbler.planning.bifmt`). False (FEASIBILITY):
+        ``"first-meeting"``, table 3's stop at the first iteration where the
+        trees meet, with the meeting node of least cost.
 
         Raises:
-            UnsupportedSettingError: ``optimality`` is False: BFMT's
-                FEASIBILITY (first meeting point) rule is not implemented.
+            InvalidInputError: ``optimality`` is not a bool.
         """
-        if not optimality:
-            raise UnsupportedSettingError(
-                "setTermination(False) (BFMT's FEASIBILITY, stop at the first meeting point)"
-                " is not implemented; only True (optimality: the bidirectional-A* stopping rule)"
-                " is valid"
-            )
+        if isinstance(optimality, bool | np.bool_):
+            self.termination = "optimal" if optimality else "first-meeting"
+            return
+        raise InvalidInputError(f"setTermination takes True or False, got {optimality!r}")
 
     def getTermination(self) -> bool:  # noqa: N802 - OMPL's name
-        """Always True: the core's stopping rule is an optimality rule."""
-        return True
+        """True for the optimal stop (BFMT's OPTIMALITY), False for first meeting (FEASIBILITY)."""
+        return self.termination == "optimal"
 
 
 class FMTstar(_CorePlanner):

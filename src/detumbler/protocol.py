@@ -70,6 +70,8 @@ class PlanStats:
         state_checks: number of state validity checks.
         iterations: wavefront expansions performed.
         seconds: wall time of the run [s].
+        edge_evaluations: neighbour edges priced while choosing parents (the
+            search's edge work, checked or not); 0 where a planner does not count.
     """
 
     samples: int = 0
@@ -77,6 +79,7 @@ class PlanStats:
     state_checks: int = 0
     iterations: int = 0
     seconds: float = 0.0
+    edge_evaluations: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,6 +100,10 @@ class PlannerTrees:
             edge checking).
         neighbours: neighbours per node (k-nearest graph), or ``None``.
         radius: neighbourhood radius of the ball graph, eq. (20) [rad], or ``None``.
+        free_volume: mu(X_free) used in eq. (20) [rad^d], or ``None``.
+        free_volume_source: where it came from: ``"exact"`` (the problem's
+            ``free_volume()``), ``"estimate"`` (valid fraction of the samples)
+            or ``"given"``; ``None`` with no volume.
     """
 
     samples: NDArray[np.float64]
@@ -106,6 +113,8 @@ class PlannerTrees:
     rounds: int = 0
     neighbours: int | None = None
     radius: float | None = None
+    free_volume: float | None = None
+    free_volume_source: str | None = None
 
 
 @dataclass(frozen=True)

@@ -227,7 +227,8 @@ def test_settings_are_validated_properties() -> None:
         ({"eta": -1.0}, "eta"),
         ({"eta": float("nan")}, "eta"),
         ({"seed": -1}, "seed"),
-        ({"objective": "length"}, "objective"),
+        ({"objective": "lenght"}, "objective"),  # not a registered name
+        ({"objective": 3}, "objective"),
         ({"heuristic": 1}, "heuristic"),
         ({"heuristic": "yes"}, "heuristic"),
     ]:

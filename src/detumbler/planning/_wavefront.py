@@ -22,8 +22,9 @@ when one of them was invalid (see :mod:`detumbler.planning.bifmt`).
 A round's own state lives in two small arrays that persist across calls of
 :func:`expand`: ``run`` (int64) with the slots ``NEXT_TREE`` (the tree that
 expands next when alternating), ``ITERATIONS`` (expansions so far),
-``MEETING`` (the best meeting node, -1 before one exists) and ``ASSUMED``
-(how many edge slots ``assumed`` holds), and ``best_cost`` (one float: the
+``MEETING`` (the best meeting node, -1 before one exists), ``ASSUMED``
+(how many edge slots ``assumed`` holds) and ``EXAMINED`` (neighbour edges
+priced while choosing parents, the search's edge evaluations), and ``best_cost`` (one float: the
 best meeting point's total cost, inf before one exists).
 
 One expansion follows table 3 and OMPL's BFMT: choose the tree and its
@@ -54,7 +55,7 @@ PAUSED, SOLVED, EXHAUSTED = 0, 1, 2
 #: Edge states, ``edge[s]``.
 EDGE_UNKNOWN, EDGE_VALID, EDGE_INVALID, EDGE_ASSUMED = 0, 1, -1, 2
 #: Slots of the integer run state ``run``.
-NEXT_TREE, ITERATIONS, MEETING, ASSUMED = 0, 1, 2, 3
+NEXT_TREE, ITERATIONS, MEETING, ASSUMED, EXAMINED = 0, 1, 2, 3, 4
 
 # Decorators of the loop and of its steps (module docstring).
 _loop = njit(cache=True)
@@ -123,20 +124,22 @@ def expand(  # type: ignore[no-untyped-def]
     bidirectional,
     balanced,
     astar,
+    first_meeting,
     max_iter,
 ):
     """Run up to ``max_iter`` expansions (table 3, steps 5-11).
 
     ``run`` and ``best_cost`` are the round's state (module docstring);
     ``h`` ``(trees, n)`` is the heap keys' cost-to-go part; ``newbuf`` is
-    scratch of length n. Returns SOLVED when :func:`_terminated` holds,
+    scratch of length n; ``first_meeting`` selects table 3's stop (see
+    :func:`_terminated`). Returns SOLVED when :func:`_terminated` holds,
     EXHAUSTED when no tree can grow, PAUSED after ``max_iter`` expansions.
     """
     it = 0
     while it < max_iter:
         m0 = _smallest_key(hc, hsize, 0)
         m1 = _smallest_key(hc, hsize, 1) if bidirectional else 0.0
-        if _terminated(m0, m1, best_cost[0], astar):
+        if _terminated(m0, m1, best_cost[0], astar, first_meeting, run, hsize, bidirectional):
             return SOLVED
         if hsize[0] == 0 and (not bidirectional or hsize[1] == 0):
             return EXHAUSTED
@@ -160,17 +163,26 @@ def _smallest_key(hc, hsize, t):  # type: ignore[no-untyped-def]
 
 
 @_step
-def _terminated(m0, m1, best, astar):  # type: ignore[no-untyped-def]
-    """Termination rule: no meeting point found later can beat ``best``.
+def _terminated(m0, m1, best, astar, first_meeting, run, hsize, bidirectional):  # type: ignore[no-untyped-def]
+    """Termination rule: ``first_meeting`` (table 3) or no later meeting point can beat ``best``.
 
-    Needs a meeting point (``best`` finite). Dijkstra order (``astar``
-    False): the two trees' smallest open costs ``m0 + m1`` reach ``best``
-    (single tree: ``m1`` is 0 and ``best`` the goal's cost). A* order with a
-    consistent heuristic: each tree's smallest key bounds any path through
-    its open set from below, so the larger of ``m0``, ``m1`` reaching
-    ``best`` suffices.
+    Both need a meeting point (``best`` finite). ``first_meeting``: stop at
+    the first iteration that made one; an iteration of alternating trees is
+    one expansion of each (table 3, step 11 grows both), so the stop waits
+    for tree 1's turn to end (``run[NEXT_TREE]`` back at 0) unless a tree
+    can no longer grow; ``best`` is then the least total cost among that
+    iteration's meeting nodes (steps 7-8). With ``balanced`` an iteration is
+    one expansion. Otherwise, Dijkstra order (``astar`` False): the two
+    trees' smallest open costs ``m0 + m1`` reach ``best`` (single tree:
+    ``m1`` is 0 and ``best`` the goal's cost). A* order with a consistent
+    heuristic: each tree's smallest key bounds any path through its open set
+    from below, so the larger of ``m0``, ``m1`` reaching ``best`` suffices.
     """
-    return best < np.inf and (max(m0, m1) >= best if astar else m0 + m1 >= best)
+    if not best < np.inf:
+        return False
+    if first_meeting:
+        return run[NEXT_TREE] == 0 or not bidirectional or hsize[0] == 0 or hsize[1] == 0
+    return max(m0, m1) >= best if astar else m0 + m1 >= best
 
 
 @_step
@@ -215,7 +227,7 @@ def _expand_from_node(  # type: ignore[no-untyped-def]
         if state[t, x] != UNVISITED:
             continue
         _fill_row(x, filled, grid_k, X, lower, grid, indices, w)
-        bs, c = _best_open_neighbour(t, x, indptr, indices, w, cost, state)
+        bs, c = _best_open_neighbour(t, x, indptr, indices, w, cost, state, run)
         if bs < 0 or not _lazy_edge_valid(bs, edge, assumed, run):
             continue
         parent[t, x] = indices[bs]
@@ -234,13 +246,14 @@ def _fill_row(p, filled, grid_k, X, lower, grid, indices, w):  # type: ignore[no
 
 
 @_step
-def _best_open_neighbour(t, x, indptr, indices, w, cost, state):  # type: ignore[no-untyped-def]
+def _best_open_neighbour(t, x, indptr, indices, w, cost, state, run):  # type: ignore[no-untyped-def]
     """Edge slot from ``x``'s open neighbour of least cost-to-come in tree ``t``, and that cost.
 
     Returns ``(slot, cost[t, y] + w[slot])``; slot -1 when x has no open neighbour.
     """
     best = np.inf
     bs = -1
+    run[EXAMINED] += indptr[x + 1] - indptr[x]
     for s2 in range(indptr[x], indptr[x + 1]):
         y = indices[s2]
         if state[t, y] == OPEN:

@@ -54,7 +54,7 @@ from detumbler.errors import InvalidInputError
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
 from detumbler.planning.budget import check_memory
-from detumbler.planning.objectives import Objective, PathLength
+from detumbler.planning.objectives import Objective, PathLength, make_objective
 from detumbler.planning.options import BiFMTOptions
 from detumbler.planning.sampling import sample_free
 from detumbler.protocol import PlannerTrees, PlanningProblem, PlanResult, PlanStats, PlanStatus
@@ -99,16 +99,24 @@ def nearest_count(n: int, d: int, eta: float) -> int:
 
 
 _DEFAULT = BiFMTOptions()
-# BiFMTStar's arguments when only ``options`` is given
-_DEFAULT_ARGUMENTS = (
-    _DEFAULT.samples,
-    _DEFAULT.eta,
-    _DEFAULT.seed,
-    _DEFAULT.k_nearest,
-    None,
-    _DEFAULT.balanced,
-    _DEFAULT.heuristic,
-)
+#: ``samples, eta, seed, variant`` when only ``options`` is given.
+_DEFAULT_ARGUMENTS = (_DEFAULT.samples, _DEFAULT.eta, _DEFAULT.seed, "default")
+#: Marks a keyword left out (so that the variant's value applies).
+_UNSET: Any = object()
+#: Former switches, still accepted: name -> (field, value for True, value for False).
+_ALIASES = {
+    "k_nearest": ("neighbourhood", "knn", "ball"),
+    "heuristic": ("ordering", "cost-to-go", "cost"),
+}
+
+
+def _from_alias(name: str, value: object) -> str:
+    """The field value a former switch (``k_nearest``, ``heuristic``) stands for."""
+    if not isinstance(value, bool | np.bool_):
+        raise InvalidInputError(f"{name} must be True or False, got {value!r}")
+    _, on, off = _ALIASES[name]
+    return on if value else off
+
 
 T = TypeVar("T")
 
@@ -135,6 +143,8 @@ class _Setting(Generic[T]):
 
     def __set__(self, planner: BiFMTStar, value: T) -> None:
         change: dict[str, Any] = {self.name: value}
+        if self.name in _ALIASES:
+            change = {_ALIASES[self.name][0]: _from_alias(self.name, value)}
         planner.options = replace(planner.options, **change)
 
 
@@ -148,8 +158,11 @@ class BiFMTStar:
 
     Attributes:
         options: the :class:`BiFMTOptions`.
-        samples, eta, seed, k_nearest, objective, balanced, heuristic: the
-            fields of ``options``.
+        samples, eta, seed, neighbourhood, objective, balanced, ordering,
+            termination, free_volume: the fields of ``options``.
+        k_nearest, heuristic: the former switches, read and set through
+            ``neighbourhood`` and ``ordering``.
+        variant: ``"default"``, ``"paper"`` or ``"custom"``, from the options.
     """
 
     bidirectional: ClassVar[bool] = True
@@ -158,9 +171,13 @@ class BiFMTStar:
     samples = _Setting[int]()
     eta = _Setting[float]()
     seed = _Setting["int | None"]()
-    k_nearest = _Setting[bool]()
-    objective = _Setting[Objective]()
+    neighbourhood = _Setting[str]()
+    objective = _Setting["Objective | str"]()
     balanced = _Setting[bool]()
+    ordering = _Setting[str]()
+    termination = _Setting[str]()
+    free_volume = _Setting["float | str"]()
+    k_nearest = _Setting[bool]()
     heuristic = _Setting[bool]()
 
     def __init__(
@@ -169,38 +186,74 @@ class BiFMTStar:
         eta: float = _DEFAULT.eta,
         seed: int | None = _DEFAULT.seed,
         *,
-        k_nearest: bool = _DEFAULT.k_nearest,
-        objective: Objective | None = None,
-        balanced: bool = _DEFAULT.balanced,
-        heuristic: bool = _DEFAULT.heuristic,
+        variant: str = "default",
+        neighbourhood: str = _UNSET,
+        ordering: str = _UNSET,
+        termination: str = _UNSET,
+        free_volume: float | str = _UNSET,
+        objective: Objective | str | None = None,
+        balanced: bool = _UNSET,
+        k_nearest: bool = _UNSET,
+        heuristic: bool = _UNSET,
         options: BiFMTOptions | None = None,
     ) -> None:
-        """Set up a planner from the settings, or from ``options`` alone.
+        """Set up a planner from a variant and settings, or from ``options`` alone.
 
         Args:
             samples: number of valid samples N, >= 2 (:class:`BiFMTOptions`).
             eta: neighbourhood coefficient, > 0 (:class:`BiFMTOptions`).
             seed: sampling seed, >= 0, or ``None`` (:class:`BiFMTOptions`).
-            k_nearest: k-nearest neighbours or the eq. (20) ball.
+            variant: ``"default"`` (k nearest, cost-to-go order, optimal stop,
+                path length) or ``"paper"`` (table 3 as written:
+                :data:`~detumbler.planning.options.VARIANTS`). The paper
+                variant refuses an ingredient that departs from it.
+            neighbourhood: ``"knn"`` or ``"ball"`` (eq. 20).
+            ordering: ``"cost-to-go"`` (A*-like) or ``"cost"`` (Dijkstra).
+            termination: ``"optimal"`` or ``"first-meeting"`` (table 3, steps 5-9).
+            free_volume: mu(X_free) of eq. (20): ``"estimate"``, ``"exact"``
+                or a number [rad^d].
+            objective: the edge cost, an objective or a name in
+                :data:`~detumbler.planning.objectives.OBJECTIVES`; ``None``:
+                the variant's (path length; J for the paper).
             balanced: expand the cheaper tree instead of alternating.
-            heuristic: A*-ordered open sets.
-            objective: the edge cost; ``None``: path length.
+            k_nearest: former switch, ``neighbourhood="knn"`` (True) or ``"ball"``.
+            heuristic: former switch, ``ordering="cost-to-go"`` (True) or ``"cost"``.
             options: all settings at once; the other arguments must then be
-                left at their defaults.
+                left out. Settings left out take the variant's values.
 
         Raises:
             InvalidInputError: a setting out of range (see
-                :class:`BiFMTOptions`), or ``options`` together with settings.
+                :class:`BiFMTOptions`), an alias contradicting its field,
+                an ingredient contradicting ``variant``, or ``options``
+                together with settings.
         """
-        given = (samples, eta, seed, k_nearest, objective, balanced, heuristic)
+        given: dict[str, Any] = {
+            "neighbourhood": neighbourhood, "objective": objective, "balanced": balanced,
+            "ordering": ordering, "termination": termination, "free_volume": free_volume,
+        }  # fmt: skip
+        given = {k: v for k, v in given.items() if v is not _UNSET and v is not None}
+        for alias, value in (("k_nearest", k_nearest), ("heuristic", heuristic)):
+            if value is _UNSET:
+                continue
+            name, mapped = _ALIASES[alias][0], _from_alias(alias, value)
+            if given.setdefault(name, mapped) != mapped:
+                raise InvalidInputError(
+                    f"{alias}={value!r} contradicts {name}={given[name]!r}; give one of them"
+                )
         if options is None:
-            obj = PathLength() if objective is None else objective
-            options = BiFMTOptions(samples, eta, seed, k_nearest, obj, balanced, heuristic)
-        elif given != _DEFAULT_ARGUMENTS:
+            options = BiFMTOptions.variant_options(
+                variant, samples=samples, eta=eta, seed=seed, **given
+            )
+        elif given or (samples, eta, seed, variant) != _DEFAULT_ARGUMENTS:
             raise InvalidInputError("give the settings as keywords or as options=, not both")
         elif not isinstance(options, BiFMTOptions):
             raise InvalidInputError(f"options must be a BiFMTOptions, got {options!r}")
         self.options: BiFMTOptions = options
+
+    @property
+    def variant(self) -> str:
+        """``"paper"``, ``"default"`` or ``"custom"`` (:attr:`BiFMTOptions.variant`)."""
+        return self.options.variant
 
     def plan(
         self,
@@ -245,17 +298,17 @@ class BiFMTStar:
         n = X.shape[0]
         lower = np.asarray(problem.lower, dtype=float)
         upper = np.asarray(problem.upper, dtype=float)
-        # mu(X_free) of eq. (20) from the valid fraction; one sample's share when
-        # none was valid, so that the graph of start and goal alone is still built
-        mu_free = float(np.prod(upper - lower)) * max(samples.shape[0], 1) / max(drawn, 1)
-        graph = self._graph(X, lower, upper, mu_free)
+        objective = make_objective(self.objective, problem)
+        mu_free, volume_source = self._free_volume(problem, lower, upper, samples.shape[0], drawn)
+        graph = self._graph(X, lower, upper, mu_free, objective)
         indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
         edge = np.zeros(indices.shape[0], dtype=np.int8)
         assumed = np.empty(indices.shape[0], dtype=np.int64)
         newbuf = np.empty(n, dtype=np.int64)
-        checks = rounds = iterations = 0
+        checks = rounds = iterations = examined = 0
         code = wf.PAUSED
-        h, astar = self._cost_to_go(X, ntrees)
+        h, astar = self._cost_to_go(X, ntrees, objective)
+        first_meeting = self.termination == "first-meeting"
         front = _Wavefront.fresh(n, ntrees, h)
         timed_out = stop()
         while not timed_out:
@@ -268,10 +321,11 @@ class BiFMTStar:
                     indptr, indices, w, filled, graph.k, X, lower, graph.grid, edge,
                     front.cost, front.parent, front.state, front.hc, front.hn, front.hsize, h,
                     assumed, newbuf, front.run, front.best_cost,
-                    self.bidirectional, self.balanced, astar, CHUNK,
+                    self.bidirectional, self.balanced, astar, first_meeting, CHUNK,
                 )  # fmt: skip
                 timed_out = code == wf.PAUSED and stop()
             iterations += int(front.run[wf.ITERATIONS])
+            examined += int(front.run[wf.EXAMINED])
             # the round's speculation: check every edge it assumed valid, in one batch
             slots = assumed[: front.run[wf.ASSUMED]]
             checks += slots.shape[0]
@@ -288,6 +342,7 @@ class BiFMTStar:
             state_checks=drawn + 2,
             iterations=iterations,
             seconds=0.0,
+            edge_evaluations=examined,
         )
         solved = not timed_out and code == wf.SOLVED
         grown = PlannerTrees(
@@ -299,12 +354,14 @@ class BiFMTStar:
             rounds=rounds,
             neighbours=graph.k if self.k_nearest else None,
             radius=graph.radius,
+            free_volume=mu_free,
+            free_volume_source=volume_source,
         )
         if not solved:
             status = PlanStatus.TIMEOUT if timed_out else PlanStatus.FAILURE
             return _result(np.zeros((0, d)), math.inf, status, stats, grown, t0)
         path = _trace_path(X, front.parent, int(front.run[wf.MEETING]))
-        cost_value = float(self.objective.path_cost(path))
+        cost_value = float(objective.path_cost(path))
         logger.debug(
             "%s: n=%d, cost=%.6g, rounds=%d, checks=%d", self.name, n, cost_value, rounds, checks
         )
@@ -316,14 +373,40 @@ class BiFMTStar:
             return lambda n: min(nearest_count(n, d, self.eta), n - 1)
         return lambda n: nearest_count(n, d, self.eta)
 
-    def _cost_to_go(self, X: NDArray[np.float64], trees: int) -> tuple[NDArray[np.float64], bool]:
+    def _free_volume(
+        self,
+        problem: PlanningProblem,
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        valid: int,
+        drawn: int,
+    ) -> tuple[float, str]:
+        """mu(X_free) of eq. (20) [rad^d] and where it came from: given, exact or estimate.
+
+        The estimate is the box volume times the valid fraction of the drawn
+        samples (one sample's share when none was valid, so that the graph of
+        start and goal alone is still built). ``"exact"`` asks the problem's
+        ``free_volume()`` and falls back to the estimate when it gives ``None``.
+        """
+        if not isinstance(self.free_volume, str):
+            return float(self.free_volume), "given"
+        if self.free_volume == "exact":
+            exact = getattr(problem, "free_volume", None)
+            value = exact() if callable(exact) else None
+            if value is not None:
+                return float(value), "exact"
+        return float(np.prod(upper - lower)) * max(valid, 1) / max(drawn, 1), "estimate"
+
+    def _cost_to_go(
+        self, X: NDArray[np.float64], trees: int, objective: Objective
+    ) -> tuple[NDArray[np.float64], bool]:
         """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).
 
         Tree 0 heads for the goal (node 1), tree 1 for the start (node 0). The
         Euclidean distance times a lower bound on the objective's cost per
         unit length is consistent, so A* order and its stopping rule hold.
         """
-        rate = getattr(self.objective, "cost_per_length", None)
+        rate = getattr(objective, "cost_per_length", None)
         if not self.heuristic or rate is None or not float(rate) > 0.0:
             return np.zeros((trees, X.shape[0])), False
         targets = X[[1, 0][:trees]]
@@ -336,6 +419,7 @@ class BiFMTStar:
         lower: NDArray[np.float64],
         upper: NDArray[np.float64],
         mu_free: float,
+        objective: Objective,
     ) -> _Graph:
         """Neighbour lists (table 3, step 4): k nearest or the eq. (20) ball.
 
@@ -352,7 +436,7 @@ class BiFMTStar:
             indptr = np.arange(0, n * k + 1, k, dtype=np.int64)
             indices = np.empty(n * k, dtype=np.int64)
             w = np.empty(n * k)
-            if type(self.objective) is PathLength:
+            if type(objective) is PathLength:
                 return _Graph(indptr, indices, w, np.zeros(n, np.uint8), k, grid, None)
             nb.knn_all(k, X, lower, grid, indices, w)
             r = None
@@ -366,14 +450,15 @@ class BiFMTStar:
             indptr = np.zeros(n + 1, dtype=np.int64)
             np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
         src = np.repeat(np.arange(n), np.diff(indptr))
-        w = np.ascontiguousarray(self.objective.edge_costs(X[src], X[indices]), dtype=float)
+        w = np.ascontiguousarray(objective.edge_costs(X[src], X[indices]), dtype=float)
         return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, r)
 
     def __repr__(self) -> str:
         return (
             f"{type(self).__name__}(samples={self.samples}, eta={self.eta}, seed={self.seed}, "
-            f"k_nearest={self.k_nearest}, objective={self.objective!r}, "
-            f"balanced={self.balanced}, heuristic={self.heuristic})"
+            f"neighbourhood={self.neighbourhood!r}, objective={self.objective!r}, "
+            f"balanced={self.balanced}, ordering={self.ordering!r}, "
+            f"termination={self.termination!r}, free_volume={self.free_volume!r})"
         )
 
 
@@ -416,7 +501,7 @@ class _Wavefront:
         hsize: ``(trees,)`` heap sizes.
         run: the wavefront's integer state, slots
             :data:`~detumbler.planning._wavefront.NEXT_TREE`, ``ITERATIONS``,
-            ``MEETING`` and ``ASSUMED``.
+            ``MEETING``, ``ASSUMED`` and ``EXAMINED``.
         best_cost: ``(1,)`` total cost of the best meeting point; inf for none.
     """
 
@@ -446,7 +531,7 @@ class _Wavefront:
             state[t, t] = wf.OPEN
             hc[t, 0] = h[t, t]
             hn[t, 0] = t
-        run = np.zeros(4, dtype=np.int64)
+        run = np.zeros(5, dtype=np.int64)
         run[wf.MEETING] = -1
         best_cost = np.array([np.inf])
         return cls(cost, parent, state, hc, hn, hsize, run, best_cost)
@@ -458,7 +543,8 @@ def warm_up() -> None:
 
     problem = DeploymentProblem.paper()
     BiFMTStar(samples=20).plan(problem)
-    BiFMTStar(samples=20, k_nearest=False).plan(problem)
+    BiFMTStar(samples=20, neighbourhood="ball").plan(problem)
+    BiFMTStar(samples=20, termination="first-meeting").plan(problem)
 
 
 def _never() -> bool:

@@ -236,3 +236,36 @@ class JacobianTrace(AdditiveObjective):
 
     def __repr__(self) -> str:
         return f"JacobianTrace(nodes={self.nodes})"
+
+
+ObjectiveFactory = Callable[[object], Objective]
+"""Builds an objective for a planning problem: ``problem -> Objective``."""
+
+OBJECTIVES: dict[str, ObjectiveFactory] = {
+    "length": lambda problem: PathLength(),
+    "jacobian-trace": JacobianTrace.for_problem,
+}
+"""Objectives by name, each a factory ``problem -> Objective``.
+
+``"length"``: joint-space path length (:class:`PathLength`); ``"jacobian-trace"``:
+the paper's J = tr(J J^T) (:class:`JacobianTrace`, lifted by the problem's
+``to_full``). The CLI (``detumbler plan --objective``) and
+:class:`~detumbler.planning.options.BiFMTOptions` read their choices from this
+dict; add an entry to offer another objective.
+"""
+
+
+def make_objective(objective: Objective | str, problem: object) -> Objective:
+    """``objective`` itself, or the registered objective of that name built for ``problem``.
+
+    Raises:
+        InvalidInputError: a name not in :data:`OBJECTIVES`.
+    """
+    if not isinstance(objective, str):
+        return objective
+    factory = OBJECTIVES.get(objective)
+    if factory is None:
+        raise InvalidInputError(
+            f"objective must be one of {', '.join(sorted(OBJECTIVES))}; got {objective!r}"
+        )
+    return factory(problem)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from detumbler.errors import InvalidInputError
-from detumbler.planning.objectives import Objective, PathLength
+from detumbler.planning.objectives import OBJECTIVES, JacobianTrace, Objective, PathLength
 
 MAX_SAMPLES = 10**9
 """Largest sample count accepted; the memory check (:mod:`detumbler.planning.budget`)
@@ -18,41 +18,98 @@ MAX_ETA = 100.0
 node of any graph that fits in memory neighbours every other in 3-D already."""
 
 
+NEIGHBOURHOODS = ("knn", "ball")
+"""``neighbourhood`` values: the k nearest (:func:`~detumbler.planning.bifmt.nearest_count`)
+or the eq. (20) ball (:func:`~detumbler.planning.bifmt.radius`)."""
+ORDERINGS = ("cost-to-go", "cost")
+"""``ordering`` values: open sets keyed on cost + cost-to-go estimate (A*-like) or on
+cost alone (Dijkstra, the paper's FMT*)."""
+TERMINATIONS = ("optimal", "first-meeting")
+"""``termination`` values: stop when no later meeting point can be cheaper, or at the
+first iteration where the trees meet (table 3, steps 5-9)."""
+FREE_VOLUMES = ("estimate", "exact")
+"""``free_volume`` names (a number is also accepted): mu(X_free) of eq. (20) from the
+valid fraction of the samples, or the problem's exact volume where it knows one."""
+
+VARIANTS: dict[str, dict[str, object]] = {
+    "default": {
+        "neighbourhood": "knn",
+        "ordering": "cost-to-go",
+        "termination": "optimal",
+        "free_volume": "estimate",
+        "objective": "length",
+        "balanced": False,
+    },
+    "paper": {
+        "neighbourhood": "ball",
+        "ordering": "cost",
+        "termination": "first-meeting",
+        "free_volume": "exact",
+        "objective": "jacobian-trace",
+        "balanced": False,
+    },
+}
+"""The ingredients of each named variant (:meth:`BiFMTOptions.variant_options`).
+
+``"paper"`` is table 3 as written: the eq. (20) ball with the exact mu(X_free)
+where the problem knows it, cost-ordered (Dijkstra) open sets, the first-meeting
+stop with the meeting node of least J, J = tr(J J^T), strictly alternating
+trees (step 11 grows both in every iteration). Both variants sample by Halton
+(step 3). ``"default"`` is the best-performing combination measured
+(``benchmarks/bench_variants.py``, README "Where the paper is loose").
+"""
+
+
 @dataclass(frozen=True)
 class BiFMTOptions:
     """Settings of :class:`BiFMTStar` and :class:`FMTStar`, validated on construction.
 
     Change one with :func:`dataclasses.replace`, which validates again.
+    :meth:`variant_options` builds the settings of a named variant.
 
     Attributes:
         samples: number of valid samples, >= 2 (as OMPL FMT's ``num_samples``).
-        eta: radius coefficient of eq. (20), > 0.
+        eta: neighbourhood coefficient: the eq. (20) radius coefficient with the
+            ball; with k nearest it sets k (:func:`~detumbler.planning.bifmt.nearest_count`), > 0.
         seed: seed of the Halton scrambling, >= 0; same seed, same answer.
             ``None``: fresh entropy each run.
-        k_nearest: neighbours are the k nearest (:func:`nearest_count`) rather
-            than the eq. (20) ball (:func:`radius`).
-        objective: edge cost, default :class:`~detumbler.planning.objectives.PathLength`.
-        balanced: expand the tree with the smaller open cost (open key with
-            ``heuristic``) instead of strictly alternating (Bi-FMT* only).
-        heuristic: order the open sets on cost + cost-to-go estimate, the
-            Euclidean distance to the tree's target times the objective's
-            ``cost_per_length`` lower bound (1 for path length); an objective
-            without that attribute gets no heuristic (Dijkstra order).
+        neighbourhood: ``"knn"``: the k nearest; ``"ball"``: the eq. (20) ball.
+        objective: edge cost, an :class:`~detumbler.planning.objectives.Objective`
+            or a name in :data:`~detumbler.planning.objectives.OBJECTIVES`
+            (built for the problem when planning); default path length.
+        balanced: expand the tree with the smaller open key instead of
+            strictly alternating (Bi-FMT* only).
+        ordering: ``"cost-to-go"``: open sets ordered on cost + the Euclidean
+            distance to the tree's target times the objective's
+            ``cost_per_length`` lower bound (an objective without one gets
+            Dijkstra order); ``"cost"``: on cost alone (Dijkstra).
+        termination: ``"optimal"``: stop once no later meeting point can be
+            cheaper (bidirectional Dijkstra/A* bound); ``"first-meeting"``:
+            stop after the first iteration (both trees expanded once when
+            alternating) that makes a meeting point, taking the meeting node
+            of least total cost (table 3, steps 5-9).
+        free_volume: mu(X_free) of eq. (20) [rad^d]: ``"estimate"`` (box volume
+            times the valid fraction of the drawn samples), ``"exact"`` (the
+            problem's ``free_volume()`` where it gives one, the estimate
+            otherwise) or a positive number.
 
     Raises:
         InvalidInputError: ``samples`` not an integer in [2, ``MAX_SAMPLES``],
             ``eta`` not a number in (0, ``MAX_ETA``], a seed that is not an integer >= 0
-            (or None), an objective without ``edge_costs``/``path_cost``, or a
-            switch (``k_nearest``, ``balanced``, ``heuristic``) that is not a bool.
+            (or None), an objective without ``edge_costs``/``path_cost`` and not
+            a registered name, ``balanced`` not a bool, or a ``neighbourhood``,
+            ``ordering``, ``termination`` or ``free_volume`` not among its values.
     """
 
     samples: int = 1000
     eta: float = 0.2
     seed: int | None = 0
-    k_nearest: bool = True
-    objective: Objective = field(default_factory=PathLength)
+    neighbourhood: str = "knn"
+    objective: Objective | str = field(default_factory=PathLength)
     balanced: bool = False
-    heuristic: bool = True
+    ordering: str = "cost-to-go"
+    termination: str = "optimal"
+    free_volume: float | str = "estimate"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen to its users, not to its own validation
@@ -60,15 +117,106 @@ class BiFMTOptions:
         set_(self, "eta", _positive_float("eta", self.eta, MAX_ETA))
         if self.seed is not None:
             set_(self, "seed", _integer("seed", self.seed, 0, 2**63 - 1))
-        if not isinstance(self.objective, Objective):
+        if isinstance(self.objective, str):
+            if self.objective not in OBJECTIVES:
+                raise InvalidInputError(
+                    f"objective must be one of {sorted(OBJECTIVES)} or have"
+                    f" edge_costs(A, B) and path_cost(path), got {self.objective!r}"
+                )
+        elif not isinstance(self.objective, Objective):
             raise InvalidInputError(
-                f"objective must have edge_costs(A, B) and path_cost(path), got {self.objective!r}"
+                f"objective must have edge_costs(A, B) and path_cost(path) or be one of"
+                f" {sorted(OBJECTIVES)}, got {self.objective!r}"
             )
-        for name in ("k_nearest", "balanced", "heuristic"):
-            value = getattr(self, name)
-            if not isinstance(value, bool | np.bool_):
-                raise InvalidInputError(f"{name} must be True or False, got {value!r}")
-            set_(self, name, bool(value))
+        if not isinstance(self.balanced, bool | np.bool_):
+            raise InvalidInputError(f"balanced must be True or False, got {self.balanced!r}")
+        set_(self, "balanced", bool(self.balanced))
+        _choice("neighbourhood", self.neighbourhood, NEIGHBOURHOODS)
+        _choice("ordering", self.ordering, ORDERINGS)
+        _choice("termination", self.termination, TERMINATIONS)
+        fv = self.free_volume
+        if isinstance(fv, str):
+            _choice("free_volume", fv, FREE_VOLUMES)
+        else:
+            valid = f"free_volume must be one of {FREE_VOLUMES} or a number > 0 [rad^d], got {fv!r}"
+            if isinstance(fv, bool) or not isinstance(fv, int | float | np.integer | np.floating):
+                raise InvalidInputError(valid)
+            if not (math.isfinite(float(fv)) and float(fv) > 0.0):
+                raise InvalidInputError(valid)
+            set_(self, "free_volume", float(fv))
+
+    @property
+    def k_nearest(self) -> bool:
+        """``neighbourhood == "knn"`` (the former switch of that name)."""
+        return self.neighbourhood == "knn"
+
+    @property
+    def heuristic(self) -> bool:
+        """``ordering == "cost-to-go"`` (the former switch of that name)."""
+        return self.ordering == "cost-to-go"
+
+    @property
+    def variant(self) -> str:
+        """``"paper"`` or ``"default"`` when the ingredients are that variant's, else ``"custom"``.
+
+        ``samples``, ``eta`` and ``seed`` do not count; an objective counts by
+        name (``"jacobian-trace"`` or a :class:`JacobianTrace`, ``"length"`` or
+        a :class:`PathLength`).
+        """
+        mine = {name: getattr(self, name) for name in VARIANTS["default"]}
+        mine["objective"] = objective_name(self.objective)
+        for name, ingredients in VARIANTS.items():
+            if mine == ingredients:
+                return name
+        return "custom"
+
+    @classmethod
+    def variant_options(cls, variant: str, **settings: object) -> BiFMTOptions:
+        """The options of a named variant (:data:`VARIANTS`), with ``settings`` on top.
+
+        Args:
+            variant: ``"default"`` or ``"paper"``.
+            **settings: other fields. ``samples``, ``eta`` and ``seed`` are
+                free; an ingredient of the variant may only be given its
+                variant's value (a different one is a different variant).
+
+        Raises:
+            InvalidInputError: an unknown variant, an ingredient that departs
+                from the variant, or a setting out of range.
+        """
+        _choice("variant", variant, tuple(VARIANTS))
+        values = dict(VARIANTS[variant])
+        for name, value in settings.items():
+            if name in values and variant != "default":
+                wanted = values[name]
+                given = objective_name(value) if name == "objective" else value
+                if given != wanted:
+                    raise InvalidInputError(
+                        f"variant {variant!r} uses {name}={wanted!r}, got {name}={value!r};"
+                        f" leave {name} out, or use variant='default' with the settings"
+                        " you want"
+                    )
+            values[name] = value
+        if values["objective"] == "length":
+            values["objective"] = PathLength()
+        return cls(**values)  # type: ignore[arg-type]
+
+
+def objective_name(objective: object) -> object:
+    """Registry name of ``objective`` when it is a plain path length or J; otherwise itself."""
+    if isinstance(objective, str):
+        return objective
+    if type(objective) is PathLength and objective.cost_per_length == 1.0:
+        return "length"
+    if type(objective) is JacobianTrace:
+        return "jacobian-trace"
+    return objective
+
+
+def _choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
+    """Refuse ``value`` unless it is one of ``allowed``, naming them."""
+    if not isinstance(value, str) or value not in allowed:
+        raise InvalidInputError(f"{name} must be one of {', '.join(allowed)}; got {value!r}")
 
 
 def _integer(name: str, value: object, lo: int, hi: int) -> int:

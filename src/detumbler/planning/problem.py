@@ -33,6 +33,7 @@ from detumbler.errors import InvalidInputError, InvalidStateError
 from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
 from detumbler.planning.validity import (
     DEFAULT_TOLERANCE,
+    AnalyticValidity,
     CollisionValidity,
     Validity,
     as_tolerance,
@@ -313,6 +314,33 @@ class DeploymentProblem:
         av, bv = as_state("a", a, self.dim), as_state("b", b, self.dim)
         return bool(self.motions_valid(av[None, :], bv[None, :])[0])
 
+    def free_volume(self) -> float | None:
+        """Exact Lebesgue measure of the valid part of the box, mu(X_free) of eq. (20) [rad^3].
+
+        Known for analytic validity only: the box times eq. (28) with its
+        tolerance is the q1 range times a polygon in (q2, q3), the rectangle
+        ``[0, pi] x [-pi, pi]`` cut by ``-tol <= q2 + q3 <= pi + tol``
+        (``2 pi^3`` at zero tolerance, half the box). The box bounds' own
+        tolerance is left out: the planner samples inside the box.
+
+        Returns:
+            The volume, or ``None`` for collision or custom validity.
+        """
+        checker = self._validity
+        if not isinstance(checker, AnalyticValidity):
+            return None
+        tol = checker.tolerance
+        rectangle = [
+            (self.lower[1], self.lower[2]),
+            (self.upper[1], self.lower[2]),
+            (self.upper[1], self.upper[2]),
+            (self.lower[1], self.upper[2]),
+        ]
+        # half-planes a q2 + b q3 <= c of eq. (28)
+        polygon = _clip(rectangle, (-1.0, -1.0, tol))
+        polygon = _clip(polygon, (1.0, 1.0, math.pi + tol))
+        return float(self.upper[0] - self.lower[0]) * _area(polygon)
+
     def to_full(self, Q: ArrayLike) -> NDArray[np.float64]:
         """Full 6-joint configurations: ``(n, dim) -> (n, 6)`` [rad].
 
@@ -357,3 +385,30 @@ def _angle(x: float) -> str:
     if abs(k - round(k)) < 1e-12:
         return {0: "0", 1: "pi/2", -1: "-pi/2", 2: "pi", -2: "-pi"}.get(round(k), f"{x:.6g}")
     return f"{x:.6g}"
+
+
+def _clip(
+    polygon: list[tuple[float, float]], half_plane: tuple[float, float, float]
+) -> list[tuple[float, float]]:
+    """The convex ``polygon`` (vertices in order) cut to ``a x + b y <= c`` (Sutherland-Hodgman)."""
+    a, b, c = half_plane
+    out: list[tuple[float, float]] = []
+    for i, p in enumerate(polygon):
+        q = polygon[(i + 1) % len(polygon)]
+        fp, fq = a * p[0] + b * p[1] - c, a * q[0] + b * q[1] - c
+        if fp <= 0.0:
+            out.append(p)
+        if fp * fq < 0.0:
+            s = fp / (fp - fq)
+            out.append((p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])))
+    return out
+
+
+def _area(polygon: list[tuple[float, float]]) -> float:
+    """Area of a simple polygon from its vertices in order (shoelace formula)."""
+    n = len(polygon)
+    twice = sum(
+        polygon[i][0] * polygon[(i + 1) % n][1] - polygon[(i + 1) % n][0] * polygon[i][1]
+        for i in range(n)
+    )
+    return abs(twice) / 2.0

@@ -325,6 +325,11 @@ def test_bfmt_exploration_and_termination(disc_problem, simple_setup) -> None:
     assert BiFMTstar(planner.getSpaceInformation(), balanced=True).getExploration() is True
     planner.setTermination(True)
     assert planner.getTermination() is True
-    with pytest.raises(UnsupportedSettingError, match="FEASIBILITY"):
-        planner.setTermination(False)
+    assert planner.make_core().termination == "optimal"
+    planner.setTermination(False)  # BFMT's FEASIBILITY: table 3's first-meeting stop
+    assert planner.getTermination() is False
+    assert planner.make_core().termination == "first-meeting"
+    assert planner.settings()["termination"] == "first-meeting"
+    with pytest.raises(InvalidInputError, match="True or False"):
+        planner.setTermination("no")  # type: ignore[arg-type]
     assert planner.settings()["balanced"] is True
