@@ -84,13 +84,66 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
         The options added, for a command that needs to know which were given.
     """
     return [
-        p.add_argument("--samples", type=int, default=1000, help="valid samples N (default 1000)"),
+        p.add_argument(
+            "--samples",
+            type=int,
+            default=1000,
+            help="valid Halton samples N, the paper's sampling number (default 1000)",
+        ),
         p.add_argument("--seed", type=int, default=0, help="sampling seed (default 0)"),
-        p.add_argument("--eta", type=float, default=None, help="radius coefficient of eq. (20)"),
+        p.add_argument(
+            "--eta",
+            type=float,
+            default=None,
+            help="neighbourhood coefficient (> 0, default 0.2): with --neighbourhood ball the "
+            "radius coefficient of eq. (20); with knn it sets k = ceil(e (2 + eta)^d / d ln n), "
+            "e times the ball's expected count (eta = 2 (rm - 1) gives OMPL FMT's k)",
+        ),
         p.add_argument(
             "--planner",
             default="BiFMTstar",
             help=f"one of {', '.join(planner_names())} (default BiFMTstar)",
+        ),
+        p.add_argument(
+            "--variant",
+            choices=("default", "paper"),
+            default="default",
+            help="BiFMTstar/FMTstar settings: 'default' = k nearest, cost-to-go order, optimal "
+            "stop, path length; 'paper' = table 3 as written: eq. (20) ball with the exact "
+            "free volume, cost order, first-meeting stop, J = tr(J J^T) (the flags below "
+            "then may only repeat the paper's choices)",
+        ),
+        p.add_argument(
+            "--objective",
+            choices=_objective_names(),
+            default=None,
+            help="edge cost: 'length' = joint-space path length [rad], 'jacobian-trace' = the "
+            "paper's J = integral of tr(J J^T) along the path (default: the variant's; "
+            "OMPL's planners: length)",
+        ),
+        p.add_argument(
+            "--neighbourhood",
+            choices=("ball", "knn"),
+            default=None,
+            help="BiFMTstar/FMTstar neighbours: 'ball' = all within the eq. (20) radius, "
+            "'knn' = the k nearest (default: the variant's, knn; paper: ball)",
+        ),
+        p.add_argument(
+            "--ordering",
+            choices=("cost", "cost-to-go"),
+            default=None,
+            help="BiFMTstar/FMTstar open-set order: 'cost' = cost-to-come (Dijkstra, the "
+            "paper's FMT*), 'cost-to-go' = cost + straight-line distance to the tree's target "
+            "(A*-like; path length only) (default: cost-to-go for length, cost for J)",
+        ),
+        p.add_argument(
+            "--termination",
+            choices=("first-meeting", "optimal"),
+            default=None,
+            help="BiFMTstar stop: 'first-meeting' = the first iteration where the trees meet, "
+            "keeping the meeting node of least cost (table 3, steps 5-9); 'optimal' = once no "
+            "later meeting can be cheaper (default: the variant's, optimal; paper: "
+            "first-meeting; FMTstar: the two agree)",
         ),
         p.add_argument("--validity", choices=("analytic", "collision"), default="analytic"),
         p.add_argument(
@@ -112,9 +165,83 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
             "--domega-max", type=float, default=5.0, help="acceleration bound [deg/s^2]"
         ),
         p.add_argument(
-            "--waypoints", type=int, default=10, help="intermediate waypoints N, eq. (23)"
+            "--waypoints",
+            type=int,
+            default=10,
+            help="intermediate waypoints of the timed trajectory (default 10); eq. (23)'s step "
+            "is dt = T_plan / (waypoints + 1), where the paper's N is its sampling number "
+            "(README, 'Where the paper is loose')",
         ),
     ]
+
+
+def _objective_names() -> list[str]:
+    """The ``--objective`` choices, from :data:`detumbler.planning.objectives.OBJECTIVES`."""
+    from detumbler.planning.objectives import OBJECTIVES
+
+    return sorted(OBJECTIVES)
+
+
+#: The ``--flag`` of each core ingredient, by option name.
+_INGREDIENT_FLAGS = {
+    "neighbourhood": "--neighbourhood",
+    "ordering": "--ordering",
+    "termination": "--termination",
+}
+
+
+def core_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The BiFMTstar/FMTstar keywords the planning flags ask for (variant and ingredients).
+
+    Returns:
+        Keywords of :class:`~detumbler.planning.bifmt.BiFMTStar`: ``variant``,
+        and each of ``objective``, ``neighbourhood``, ``ordering``,
+        ``termination`` that was given; with ``--objective jacobian-trace``
+        and no ``--ordering``, ``ordering="cost"`` (J has no cost-to-go bound).
+    """
+    kwargs: dict[str, Any] = {"variant": getattr(args, "variant", "default")}
+    for name in ("objective", *_INGREDIENT_FLAGS):
+        value = getattr(args, name, None)
+        if value is not None:
+            kwargs[name] = value
+    if kwargs.get("objective") == "jacobian-trace" and kwargs["variant"] == "default":
+        kwargs.setdefault("ordering", "cost")
+    return kwargs
+
+
+def _check_variant_flags(args: argparse.Namespace) -> None:
+    """Refuse contradictory variant and ingredient flags, naming them."""
+    from detumbler.planning.options import VARIANTS
+
+    variant = getattr(args, "variant", "default")
+    given = {
+        name: getattr(args, name, None)
+        for name in ("objective", *_INGREDIENT_FLAGS)
+        if getattr(args, name, None) is not None
+    }
+    if args.planner not in NATIVE:
+        ours = [f"--{name}" for name in given if name != "objective"]
+        if variant != "default":
+            ours.insert(0, "--variant")
+        if ours:
+            raise InvalidInputError(
+                f"{', '.join(ours)} set{'s' if len(ours) == 1 else ''} detumbler's own planners "
+                f"({', '.join(NATIVE)}); --planner {args.planner} takes only --objective"
+            )
+        return
+    if variant != "default":
+        for name, value in given.items():
+            wanted = VARIANTS[variant][name]
+            if value != wanted:
+                raise InvalidInputError(
+                    f"--variant {variant} uses --{name} {wanted}, got --{name} {value}; drop "
+                    f"--{name}, or use --variant default with the flags you want"
+                )
+    if given.get("objective") == "jacobian-trace" and given.get("ordering") == "cost-to-go":
+        raise InvalidInputError(
+            "--ordering cost-to-go needs a lower bound on cost per unit length, which "
+            "--objective jacobian-trace does not provide; use --ordering cost"
+        )
 
 
 def check_planning_arguments(args: argparse.Namespace) -> None:
@@ -179,6 +306,7 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
         raise InvalidInputError(
             f"--planner: unknown planner {args.planner!r}; valid: {', '.join(known)}"
         )
+    _check_variant_flags(args)
 
 
 def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
@@ -191,6 +319,7 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
         warm_up()  # so that the planning time excludes loading compiled code
         cls = {c.name: c for c in (BiFMTStar, FMTStar)}[args.planner]
         kwargs: dict[str, Any] = {"samples": args.samples, "seed": args.seed}
+        kwargs.update(core_settings(args))
         if args.eta is not None:
             kwargs["eta"] = args.eta
         deadline = time.perf_counter() + args.time_limit
@@ -208,6 +337,7 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
         samples=args.samples,
         seed=args.seed,
         time_limit=args.time_limit,
+        objective=getattr(args, "objective", None) or "length",
     )
 
 
@@ -311,18 +441,35 @@ def _report(
     traj: Trajectory | None,
     not_timed: TrajectoryError | None,
 ) -> dict[str, Any]:
+    native = args.planner in NATIVE
+    trees = result.trees
     report: dict[str, Any] = {
         "planner": args.planner,
+        "variant": getattr(args, "variant", "default") if native else None,
+        "objective": _objective_of(args),
         "status": result.status.value,
         "cost": result.cost if result.solved else None,
         "planning_time": result.stats.seconds,
         "samples": result.stats.samples,
         "path": result.path.tolist(),
         "timed": traj is not None,
+        "T_plan": args.T_plan,
+        # eq. (23) with the paper's N, its sampling number (table 3, steps 1-2)
+        "dt_paper_N": args.T_plan / (args.samples + 1),
     }
+    if native and trees is not None:
+        report.update(
+            settings=core_settings(args),
+            neighbours=trees.neighbours,
+            radius=trees.radius,
+            free_volume=trees.free_volume,
+            free_volume_source=trees.free_volume_source,
+            expansions=result.stats.iterations,
+        )
     if traj is not None:
         report.update(
             waypoints=len(traj.t) - 2,
+            dt=traj.dt,
             duration=traj.duration,
             max_velocity=traj.max_velocity,
             max_acceleration=traj.max_acceleration,
@@ -356,18 +503,54 @@ def _dense(traj: Trajectory, per_step: int = 20) -> dict[str, list[Any]]:
     return {"t": t.tolist(), "q": q.tolist(), "v": v.tolist(), "a": a.tolist()}
 
 
+def _objective_of(args: argparse.Namespace) -> str:
+    """The objective's name the run optimises."""
+    given = getattr(args, "objective", None)
+    if given is not None:
+        return str(given)
+    if args.planner in NATIVE and getattr(args, "variant", "default") == "paper":
+        return "jacobian-trace"
+    return "length"
+
+
+#: How the summary names each objective's cost, with its unit.
+_COST_LABELS = {"length": "path length [rad]", "jacobian-trace": "J = integral of tr(J J^T) ds"}
+
+
 def _print_summary(r: dict[str, Any]) -> None:
-    print(f"planner        {r['planner']}")
+    planner = r["planner"] + (f" (variant {r['variant']})" if r.get("variant") else "")
+    print(f"planner        {planner}")
+    if r.get("settings") is not None:
+        graph = (
+            f"k = {r['neighbours']} nearest"
+            if r["neighbours"] is not None
+            else f"ball r = {r['radius']:.4g} rad"
+        )
+        print(
+            f"graph          N = {r['samples']} samples, {graph}, mu(X_free) = "
+            f"{r['free_volume']:.4g} rad^3 ({r['free_volume_source']}), "
+            f"{r['expansions']} expansions"
+        )
     print(
         f"status         {r['status']}" + ("" if r["timed"] or r["cost"] is None else ", not timed")
     )
     print(f"planning time  {r['planning_time'] * 1e3:.2f} ms")
     if r["cost"] is None:
         return
-    print(f"cost           {r['cost']:.4f} rad (path of {len(r['path'])} points)")
+    label = _COST_LABELS.get(r["objective"], r["objective"])
+    print(f"cost           {r['cost']:.4f}, {label} (path of {len(r['path'])} points)")
+    print("path [deg]     " + "; ".join(_degrees(q) for q in r["path"]))
     if not r["timed"]:
         return
-    print(f"waypoints      {r['waypoints']}")
+    print(f"T_plan         {r['T_plan']:g} s")
+    print(
+        f"dt, eq. (23)   {r['dt']:.4g} s with N = {r['waypoints']} waypoints "
+        f"(the paper's N = {r['samples']} samples would give {r['dt_paper_N']:.4g} s)"
+    )
     print(f"duration       {r['duration']:.1f} s")
     print(f"peak speed     {math.degrees(r['max_velocity']):.4f} deg/s")
     print(f"peak accel.    {math.degrees(r['max_acceleration']):.4f} deg/s^2")
+
+
+def _degrees(q: list[float]) -> str:
+    return "(" + ", ".join(f"{math.degrees(x):.1f}" for x in q) + ")"
