@@ -26,8 +26,17 @@ from detumbler.params import LOCKED_WRIST
 #: FMT runs with BFMT's default heuristics on, so the two differ only by the
 #: second tree; our planners run with their cost-to-go heuristic on to match
 #: (the core's default too) and otherwise the core's defaults (reported in logs).
+#: ``BiFMTstar-paper`` is table 3's ingredients on the experiment's objective (path
+#: length, as every planner here): the eq. (20) ball, cost order and the first-meeting
+#: stop; its ``free_volume="exact"`` falls back to the estimate, as the OMPL problem
+#: adapter knows no exact volume.
 PLANNERS: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("BiFMTstar", "BiFMTstar", {"heuristic": True}),
+    (
+        "BiFMTstar-paper",
+        "BiFMTstar",
+        {"k_nearest": False, "heuristic": False, "termination": "first-meeting"},
+    ),
     ("FMTstar", "FMTstar", {"heuristic": True}),
     ("FMT", "FMT", {"heuristics": True}),
     ("BFMT", "BFMT", {}),
