@@ -1,7 +1,8 @@
 """``detumbler simulate``: the paper's model check of section 4.1 (figures 6-9).
 
 The paper drove its arm from q0 = (0, 0, 0, 90, 90, 0) deg at rest with 0.1 N m
-on every joint for 10 s and compared ADAMS with its MATLAB model. Here the two
+on every joint (table 4) and compared ADAMS with its MATLAB model; its text gives
+no duration, so the default 10 s (``--duration``) is this project's choice. Here the two
 are the hand-derived Lagrangian model (eqs. 11-19) and Pinocchio's ABA on the
 URDF, both integrated by scipy's DOP853 at the stated tolerances.
 
@@ -158,7 +159,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         type=step_count,
         default=None,
         help="right-hand-side evaluations per model before giving up "
-        "(default: 100000; the paper's 10 s run takes about 335)",
+        "(default: 100000; the default 10 s run takes about 335)",
     )
     p.add_argument(
         "--time-limit",
