@@ -46,6 +46,34 @@ def test_settings_are_attributes_and_reach_the_core(disc_problem, simple_setup) 
     assert planner.settings()["heuristic"] is False
 
 
+def test_a_core_variant_passes_through_with_its_ingredients(disc_problem, simple_setup) -> None:
+    from detumbler.errors import InvalidInputError
+    from detumbler.planning.objectives import JacobianTrace, PathLength
+
+    ss = simple_setup(disc_problem())
+    planner = BiFMTstar(ss.getSpaceInformation(), samples=300, variant="paper")
+    # the settings left out take the paper variant's values, as the core's would
+    assert (planner.k_nearest, planner.heuristic, planner.termination) == (
+        False, False, "first-meeting",
+    )  # fmt: skip
+    assert planner.getTermination() is False and planner.getNearestK() is False
+    core = planner.make_core(objective=JacobianTrace())
+    assert core.variant == "paper" and core.free_volume == "exact"
+    # the paper variant's cost is J: a path-length problem definition contradicts it
+    with pytest.raises(InvalidInputError, match="variant 'paper' uses objective"):
+        planner.make_core(objective=PathLength())
+    # table 3's ingredients on path length: the benchmark's BiFMTstar-paper
+    mixed = BiFMTstar(ss.getSpaceInformation(), samples=300, k_nearest=False, heuristic=False,
+                      termination="first-meeting")  # fmt: skip
+    core = mixed.make_core()
+    assert (core.neighbourhood, core.ordering, core.termination) == (
+        "ball", "cost", "first-meeting",
+    )  # fmt: skip
+    ss.setPlanner(mixed)
+    assert ss.solve(5.0) == ob.PlannerStatus.EXACT_SOLUTION
+    assert ss.getSolutionPath().check()
+
+
 def test_same_answer_through_fast_path_and_per_state_path(disc_problem, simple_setup) -> None:
     results = []
     for batch in (True, False):
