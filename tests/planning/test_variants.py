@@ -12,9 +12,31 @@ from detumbler.planning import _neighbours as nb
 from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, radius
 from detumbler.planning.objectives import OBJECTIVES, JacobianTrace, PathLength, make_objective
 from detumbler.planning.options import VARIANTS, BiFMTOptions
-from detumbler.planning.problem import DeploymentProblem
+from detumbler.planning.problem import DeploymentProblem, segments_valid
 from detumbler.planning.sampling import sample_free
-from tests.planning.test_bifmt import BoxProblem, edges_valid
+from detumbler.protocol import PlanningProblem
+
+FINE = 0.005  # [rad] step for judging paths, 10x finer than the planner's checks
+
+
+class BoxProblem:
+    """A protocol problem on [0, 1]^d (as in test_bifmt.py)."""
+
+    def __init__(self, start: np.ndarray, goal: np.ndarray) -> None:
+        self.start, self.goal = np.asarray(start, float), np.asarray(goal, float)
+        d = self.start.shape[0]
+        self.lower, self.upper = np.zeros(d), np.ones(d)
+
+    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+        Q = np.asarray(Q, float)
+        return np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
+
+    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        return segments_valid(self.is_valid, A, B, 0.01)
+
+
+def edges_valid(problem: PlanningProblem, path: np.ndarray) -> bool:
+    return bool(segments_valid(problem.is_valid, path[:-1], path[1:], FINE).all())
 
 
 def _tree_cost(X: np.ndarray, parent: np.ndarray, node: int, root: int) -> float:
