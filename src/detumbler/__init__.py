@@ -13,7 +13,7 @@ from detumbler._lazy import lazy_exports
 if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on first use
     from detumbler.dynamics.lagrangian import LagrangianArm
     from detumbler.dynamics.lagrangian_floating import FloatingLagrangianArm
-    from detumbler.dynamics.loads import trajectory_loads
+    from detumbler.dynamics.loads import joint_torques, trajectory_loads
     from detumbler.dynamics.simulation import SimulationResult, simulate
     from detumbler.errors import (
         BenchmarkError,
@@ -38,6 +38,7 @@ if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on firs
     from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
     from detumbler.planning.objectives import JacobianTrace, PathLength
     from detumbler.planning.problem import DeploymentProblem
+    from detumbler.planning.robot_problem import Mesh, RobotProblem
     from detumbler.planning.trajectory import Trajectory, time_path
     from detumbler.planning.validity import (
         AnalyticValidity,
@@ -80,6 +81,8 @@ _EXPORTS = {
     "simulate": "detumbler.dynamics.simulation",
     "SimulationResult": "detumbler.dynamics.simulation",
     "DeploymentProblem": "detumbler.planning.problem",
+    "RobotProblem": "detumbler.planning.robot_problem",
+    "Mesh": "detumbler.planning.robot_problem",
     "PAPER_GOAL": "detumbler.params",
     "PAPER_START": "detumbler.params",
     "lock_wrist": "detumbler.params",
@@ -97,6 +100,7 @@ _EXPORTS = {
     "Trajectory": "detumbler.planning.trajectory",
     "time_path": "detumbler.planning.trajectory",
     "trajectory_loads": "detumbler.dynamics.loads",
+    "joint_torques": "detumbler.dynamics.loads",
     "PathLength": "detumbler.planning.objectives",
     "JacobianTrace": "detumbler.planning.objectives",
     "Viewer": "detumbler.viewer.viewer",
@@ -129,6 +133,7 @@ __all__ = [
     "JacobianTrace",
     "JointMotion",
     "LagrangianArm",
+    "Mesh",
     "ModelError",
     "PAPER_GOAL",
     "PAPER_START",
@@ -141,6 +146,7 @@ __all__ = [
     "PlanningInterrupted",
     "PlanningProblem",
     "Robot",
+    "RobotProblem",
     "SimulationError",
     "SimulationResult",
     "Sphere",
@@ -150,6 +156,7 @@ __all__ = [
     "UnsupportedSettingError",
     "Validity",
     "Viewer",
+    "joint_torques",
     "load_motion",
     "load_robot",
     "lock_wrist",

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -136,3 +136,80 @@ def trajectory_loads(
         tau_ff[i] = (M @ af + b)[6:]
         vb[i] = vf[:6]
     return Loads(t, tau, wrench, tau_ff, vb)
+
+
+@dataclass(frozen=True)
+class TorqueCheck:
+    """Joint torques along a trajectory against the URDF's ``effort`` limits.
+
+    Attributes:
+        t: sample times ``(m,)`` [s].
+        joints: names of the active joints.
+        tau: RNEA torques (forces for prismatic joints) of the active joints,
+            ``(m, d)`` [N m or N], with the model's gravity.
+        effort_limits: ``(d,)`` the URDF's ``effort`` limits.
+        peak: ``(d,)`` largest ``|tau|`` per joint.
+        ratio: ``(d,)`` ``peak / effort_limits`` (``inf`` for a zero limit
+            with a nonzero torque).
+        within: True when every sample is within the limits.
+    """
+
+    t: NDArray[np.float64]
+    joints: tuple[str, ...]
+    tau: NDArray[np.float64]
+    effort_limits: NDArray[np.float64]
+    peak: NDArray[np.float64]
+    ratio: NDArray[np.float64]
+    within: bool
+
+    def report(self) -> str:
+        """One line per joint: peak torque, limit and their ratio."""
+        rows = [
+            f"{name}: peak {p:.4g} of {lim:.4g} ({100 * r:.1f} %)"
+            for name, p, lim, r in zip(
+                self.joints, self.peak, self.effort_limits, self.ratio, strict=True
+            )
+        ]
+        verdict = "within the effort limits" if self.within else "EXCEEDS the effort limits"
+        return "\n".join([f"joint torques {verdict}:", *rows])
+
+
+def joint_torques(traj: Trajectory, problem: Any, *, times: ArrayLike | None = None) -> TorqueCheck:
+    """RNEA torques of a :class:`~detumbler.planning.robot_problem.RobotProblem`'s trajectory.
+
+    The held joints stay at rest; their torques (what holds them) are not
+    reported. Gravity is the problem's model's (``RobotProblem(gravity=...)``).
+
+    Args:
+        traj: the timed path (the problem's active joints).
+        problem: a ``RobotProblem`` (``model``, ``joints``, ``to_full``,
+            ``to_velocity``, ``effort_limits``).
+        times: sample times [s]; default 20 per step.
+
+    Returns:
+        :class:`TorqueCheck`.
+
+    Raises:
+        InvalidInputError: the trajectory's dimension is not the problem's.
+    """
+    import pinocchio as pin
+
+    t = traj.grid(20) if times is None else np.asarray(times, dtype=float)
+    q, v, a = traj.sample(t)
+    if q.shape[1] != problem.dim:
+        raise InvalidInputError(
+            f"the trajectory has {q.shape[1]} joints, the problem {problem.dim}"
+        )
+    model = problem.model
+    data = model.createData()
+    Q, V, A = problem.to_full(q), problem.to_velocity(v), problem.to_velocity(a)
+    cols = problem.v_indices
+    tau = np.empty((t.shape[0], problem.dim))
+    for i in range(t.shape[0]):
+        tau[i] = pin.rnea(model, data, Q[i], V[i], A[i])[cols]
+    limits = np.asarray(problem.effort_limits, dtype=float)
+    peak = np.abs(tau).max(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(limits > 0, peak / np.where(limits > 0, limits, 1.0), np.inf)
+    ratio = np.where(peak == 0, 0.0, ratio)
+    return TorqueCheck(t, tuple(problem.joints), tau, limits, peak, ratio, bool(np.all(ratio <= 1)))

@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from detumbler._checks import as_flags, as_state, as_states, as_vector, choice, positive
 from detumbler.errors import InvalidInputError, InvalidStateError
 from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
+from detumbler.planning.trajectory import PAPER_DOMEGA_MAX, PAPER_OMEGA_MAX
 from detumbler.planning.validity import (
     DEFAULT_TOLERANCE,
     CollisionValidity,
@@ -135,6 +136,11 @@ class DeploymentProblem:
         tolerance: slack on bounds and on eqs. (27)-(29) [rad]; a state is
             valid when it violates none by more than this.
         resolution: largest step between states checked along a motion [rad].
+        velocity_limits: ``(dim,)`` joint speed bounds [rad/s], the paper's
+            0.5 deg/s, eq. (25); :func:`~detumbler.planning.trajectory.time_path`
+            uses them by default.
+        acceleration_limits: ``(dim,)`` joint acceleration bounds [rad/s^2],
+            the paper's 5 deg/s^2.
     """
 
     def __init__(
@@ -195,6 +201,8 @@ class DeploymentProblem:
         )
         if isinstance(self._validity, CollisionValidity):
             self.obstacles = self._validity.obstacles
+        self.velocity_limits = np.full(self.dim, PAPER_OMEGA_MAX)
+        self.acceleration_limits = np.full(self.dim, PAPER_DOMEGA_MAX)
         self.start = as_vector("start", start, self.dim)
         self.goal = as_vector("goal", goal, self.dim)
         self._check_state("start", self.start)

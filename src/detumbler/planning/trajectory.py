@@ -12,8 +12,13 @@ then a few path points are kept and timed. Here:
 3. Interpolation, eq. (24): a cubic spline through the knots, C2 (position,
    velocity and acceleration continuous at every knot), clamped at rest
    (zero velocity) at both ends.
-4. Bounds, eq. (25): ``|v_j(t)| <= omega_max`` and ``|a_j(t)| <= domega_max``
-   per joint. On each cubic piece velocity is quadratic and acceleration
+4. Bounds, eq. (25): ``|v_j(t)| <= omega_max_j`` and ``|a_j(t)| <= domega_max_j``
+   per joint. The bounds come from the problem by default (its
+   ``velocity_limits`` and ``acceleration_limits``: the paper's 0.5 deg/s and
+   5 deg/s^2 for :class:`~detumbler.planning.problem.DeploymentProblem`, the
+   URDF's ``velocity`` limits for a
+   :class:`~detumbler.planning.robot_problem.RobotProblem`); without a problem,
+   the paper's values. On each cubic piece velocity is quadratic and acceleration
    linear, so their maxima are found exactly (piece ends and the velocity
    vertex) rather than on a grid. Uniform time scaling by ``s`` scales
    velocity by ``1/s`` and acceleration by ``1/s^2``, which gives the
@@ -41,6 +46,11 @@ from detumbler.protocol import PlanningProblem
 
 logger = logging.getLogger(__name__)
 
+#: The paper's joint speed bound [rad/s], eq. (25): 0.5 deg/s.
+PAPER_OMEGA_MAX = math.radians(0.5)
+#: The paper's joint acceleration bound [rad/s^2], eq. (25): 5 deg/s^2.
+PAPER_DOMEGA_MAX = math.radians(5.0)
+
 #: Relative slack on the bounds (25), for round-off at the tight min-time solution.
 BOUND_RTOL = 1e-9
 
@@ -58,8 +68,11 @@ class Trajectory:
         max_acceleration: peak joint acceleration [rad/s^2].
         timing: ``"paper"`` or ``"min-time"``.
         T_plan: the time budget [s].
-        omega_max: speed bound [rad/s], eq. (25).
-        domega_max: acceleration bound [rad/s^2], eq. (25).
+        omega_max: the largest per-joint speed bound [rad/s], eq. (25) (all
+            joints share one in the paper's problem).
+        domega_max: the largest per-joint acceleration bound [rad/s^2].
+        velocity_limits: ``(d,)`` per-joint speed bounds [rad/s].
+        acceleration_limits: ``(d,)`` per-joint acceleration bounds [rad/s^2].
     """
 
     t: NDArray[np.float64]
@@ -73,6 +86,12 @@ class Trajectory:
     omega_max: float
     domega_max: float
     spline: CubicSpline = field(repr=False, compare=False)
+    velocity_limits: NDArray[np.float64] = field(
+        default_factory=lambda: np.zeros(0), repr=False, compare=False
+    )
+    acceleration_limits: NDArray[np.float64] = field(
+        default_factory=lambda: np.zeros(0), repr=False, compare=False
+    )
 
     def sample(
         self, t: ArrayLike
@@ -127,6 +146,12 @@ def resample(path: ArrayLike, count: int) -> NDArray[np.float64]:
 
 def _peaks(spline: CubicSpline) -> tuple[float, float]:
     """Exact peak |v| and |a| of a cubic spline over its knot range."""
+    v, a = _joint_peaks(spline)
+    return float(v.max()), float(a.max())
+
+
+def _joint_peaks(spline: CubicSpline) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact peak |v_j| and |a_j| per joint, ``(d,)`` each."""
     c = spline.c  # (4, pieces, d): c0 (t-ti)^3 + c1 (t-ti)^2 + c2 (t-ti) + c3
     h = np.diff(spline.x)[:, None]
     v0 = c[2]
@@ -140,7 +165,7 @@ def _peaks(spline: CubicSpline) -> tuple[float, float]:
     vv = np.where(inside, np.abs(c[2] - c[1] ** 2 / np.where(c[0] != 0, 3 * c[0], 1.0)), 0.0)
     vmax = np.maximum(vmax, vv)
     amax = np.maximum(np.abs(a0), np.abs(a1))
-    return float(vmax.max()), float(amax.max())
+    return vmax.max(axis=0), amax.max(axis=0)
 
 
 def _spline(knots: NDArray[np.float64], T: float) -> CubicSpline:
@@ -160,8 +185,8 @@ MAX_WAYPOINTS = 100_000
 def time_path(
     path: ArrayLike,
     T_plan: float = 600.0,
-    omega_max: float = math.radians(0.5),
-    domega_max: float = math.radians(5.0),
+    omega_max: float | ArrayLike | None = None,
+    domega_max: float | ArrayLike | None = None,
     *,
     waypoints: int = 10,
     timing: str = "paper",
@@ -174,8 +199,11 @@ def time_path(
     Args:
         path: ``(k, d)`` path from start to goal [rad], ``k >= 2``.
         T_plan: time budget [s], eq. (22).
-        omega_max: joint speed bound [rad/s], eq. (25).
-        domega_max: joint acceleration bound [rad/s^2], eq. (25).
+        omega_max: joint speed bound [rad/s], eq. (25): one for all joints
+            or ``(d,)`` per joint; default ``problem.velocity_limits`` when the
+            problem has them, else the paper's 0.5 deg/s.
+        domega_max: joint acceleration bound [rad/s^2], eq. (25), likewise;
+            default ``problem.acceleration_limits``, else 5 deg/s^2.
         waypoints: intermediate waypoints ``N`` of eqs. (21)-(23), >= 0.
         timing: ``"paper"`` (total time ``T_plan``, eq. 23) or ``"min-time"``.
         problem: if given, the dense trajectory must be valid in it.
@@ -204,10 +232,13 @@ def time_path(
                 f"path must be a (k, {d}) array for this {d}-D problem, got shape {P.shape}"
             )
     T_plan = _within("T_plan", positive("T_plan", T_plan), MIN_T_PLAN, MAX_T_PLAN, "s")
-    omega_max = _within("omega_max", positive("omega_max", omega_max), MIN_RATE, MAX_RATE, "rad/s")
-    domega_max = _within(
-        "domega_max", positive("domega_max", domega_max), MIN_RATE, MAX_RATE, "rad/s^2"
-    )
+    d = P.shape[1]
+    if omega_max is None:
+        omega_max = getattr(problem, "velocity_limits", PAPER_OMEGA_MAX)
+    if domega_max is None:
+        domega_max = getattr(problem, "acceleration_limits", PAPER_DOMEGA_MAX)
+    omegas = _rates("omega_max", omega_max, d, "rad/s")
+    domegas = _rates("domega_max", domega_max, d, "rad/s^2")
     choice("timing", timing, ("paper", "min-time"))
     if (
         isinstance(waypoints, bool)
@@ -220,7 +251,7 @@ def time_path(
         )
     n_way = int(waypoints)
     while True:
-        traj = _time(P, n_way, T_plan, omega_max, domega_max, timing)
+        traj = _time(P, n_way, T_plan, omegas, domegas, timing)
         bad = _first_invalid(traj, problem, check_per_step)
         if bad is None:
             return traj
@@ -235,6 +266,20 @@ def time_path(
         n_way = 2 * max(n_way, 1)
 
 
+def _rates(name: str, value: float | ArrayLike, d: int, unit: str) -> NDArray[np.float64]:
+    """Per-joint bounds ``(d,)`` from one bound or ``d`` of them, each checked."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(d, float(arr))
+    if arr.shape != (d,):
+        raise InvalidInputError(
+            f"{name} must be one bound or {d} (one per joint) [{unit}], got shape {arr.shape}"
+        )
+    for x in arr:
+        _within(name, positive(name, float(x)), MIN_RATE, MAX_RATE, unit)
+    return arr
+
+
 def _within(name: str, value: float, lo: float, hi: float, unit: str) -> float:
     """``value`` if it lies in ``[lo, hi]``; else an error naming the range."""
     if not lo <= value <= hi:
@@ -246,19 +291,19 @@ def _time(
     P: NDArray[np.float64],
     n_way: int,
     T_plan: float,
-    omega_max: float,
-    domega_max: float,
+    omegas: NDArray[np.float64],
+    domegas: NDArray[np.float64],
     timing: str,
 ) -> Trajectory:
     knots = resample(P, n_way + 2)
     ref = _spline(knots, T_plan)
-    v_ref, a_ref = _peaks(ref)
+    v_ref, a_ref = _joint_peaks(ref)
     # uniform time scaling: T = s T_plan gives v / s and a / s^2
-    T_min = T_plan * max(v_ref / omega_max, math.sqrt(a_ref / domega_max))
+    T_min = T_plan * max(float(np.max(v_ref / omegas)), math.sqrt(float(np.max(a_ref / domegas))))
     if T_min > T_plan * (1.0 + BOUND_RTOL):
         raise TrajectoryError(
-            f"the bounds omega_max = {math.degrees(omega_max):.6g} deg/s and domega_max = "
-            f"{math.degrees(domega_max):.6g} deg/s^2 need T_plan >= {T_min:.6g} s "
+            f"the bounds omega_max = {_degrees(omegas)} deg/s and domega_max = "
+            f"{_degrees(domegas)} deg/s^2 need T_plan >= {T_min:.6g} s "
             f"with {n_way} waypoints; got T_plan = {T_plan:.6g} s",
             min_T_plan=T_min,
         )
@@ -274,10 +319,20 @@ def _time(
         max_acceleration=a,
         timing=timing,
         T_plan=T_plan,
-        omega_max=omega_max,
-        domega_max=domega_max,
+        omega_max=float(omegas.max()),
+        domega_max=float(domegas.max()),
         spline=spline,
+        velocity_limits=omegas.copy(),
+        acceleration_limits=domegas.copy(),
     )
+
+
+def _degrees(rates: NDArray[np.float64]) -> str:
+    """Bounds in degrees: one number when all joints share it, else a list."""
+    deg = np.degrees(rates)
+    if np.all(deg == deg[0]):
+        return f"{deg[0]:.6g}"
+    return str([float(f"{x:.6g}") for x in deg])
 
 
 def _first_invalid(

@@ -1,0 +1,258 @@
+"""RobotProblem: any URDF arm as a planning problem (bounds, coal validity, limits, errors)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import detumbler
+from detumbler import Box, Sphere
+from detumbler.errors import InvalidInputError, InvalidStateError, ModelError
+from detumbler.model.urdf_model import robot_data_files
+from detumbler.planning.robot_problem import DEFAULT_ACCELERATION, Mesh, RobotProblem
+from detumbler.protocol import PlanningProblem
+
+# Two links in a horizontal plane: a revolute shoulder (z axis, limits +-2.5 rad,
+# velocity 1.5 rad/s, effort 20 N m) carrying a 1 m bar, and a continuous
+# elbow carrying a 0.5 m bar; an extra fixed "tool" link at the bar's end.
+ARM = """<?xml version="1.0"?>
+<robot name="planar">
+  <link name="base"><collision><geometry><box size="0.2 0.2 0.2"/></geometry></collision></link>
+  <link name="upper">
+    <inertial><origin xyz="0.5 0 0"/><mass value="2"/>
+      <inertia ixx="0.01" iyy="0.2" izz="0.2" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0.6 0 0"/><geometry><box size="0.8 0.05 0.05"/></geometry></collision>
+  </link>
+  <link name="fore">
+    <inertial><origin xyz="0.25 0 0"/><mass value="1"/>
+      <inertia ixx="0.01" iyy="0.05" izz="0.05" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0.3 0 0"/><geometry><box size="0.4 0.05 0.05"/></geometry></collision>
+  </link>
+  <link name="tool"/>
+  <joint name="shoulder" type="revolute">
+    <parent link="base"/><child link="upper"/><axis xyz="0 0 1"/>
+    <limit lower="-2.5" upper="2.5" velocity="1.5" effort="20"/>
+  </joint>
+  <joint name="elbow" type="continuous">
+    <parent link="upper"/><child link="fore"/><origin xyz="1 0 0"/><axis xyz="0 0 1"/>
+    <limit velocity="3" effort="5"/>
+  </joint>
+  <joint name="tool_joint" type="fixed">
+    <parent link="fore"/><child link="tool"/><origin xyz="0.5 0 0"/>
+  </joint>
+</robot>
+"""
+
+
+@pytest.fixture
+def arm(tmp_path: Path) -> Path:
+    path = tmp_path / "planar.urdf"
+    path.write_text(ARM)
+    return path
+
+
+@pytest.fixture(scope="module")
+def ur5() -> RobotProblem:
+    return RobotProblem.from_robot_data("ur5_limited")
+
+
+def test_bounds_and_limits_come_from_the_urdf(arm: Path) -> None:
+    p = RobotProblem.from_urdf(arm, start=[0.0, 0.5], goal=[1.0, -0.5])
+    assert isinstance(p, PlanningProblem)
+    assert p.joints == ("shoulder", "elbow")
+    # the continuous elbow is bounded to one turn (no wrap-around metric yet)
+    np.testing.assert_array_equal(p.lower, [-2.5, -math.pi])
+    np.testing.assert_array_equal(p.upper, [2.5, math.pi])
+    np.testing.assert_array_equal(p.velocity_limits, [1.5, 3.0])
+    np.testing.assert_array_equal(p.effort_limits, [20.0, 5.0])
+    np.testing.assert_array_equal(p.acceleration_limits, [DEFAULT_ACCELERATION] * 2)
+    # Pinocchio stores the continuous joint as (cos, sin)
+    q = p.to_full([0.3, 2.0])[0]
+    np.testing.assert_allclose(q, [0.3, math.cos(2.0), math.sin(2.0)])
+
+
+def test_obstacle_collisions_match_the_geometry(arm: Path) -> None:
+    # A sphere of radius 0.1 at (0, 1.2, 0): the upper bar (x in [0.2, 1.0]
+    # along its own axis, half-width 0.025) hits it when rotated to ~90 deg.
+    p = RobotProblem.from_urdf(arm, obstacles=[Sphere(0.1, (0.0, 0.6, 0.0))], start=[0.0, 0.0])
+    angles = np.linspace(-2.5, 2.5, 501)
+    Q = np.column_stack([angles, np.zeros_like(angles)])
+    got = p.is_valid(Q)
+    # independent: distance from the sphere centre to the bar's axis segment
+    # [0.2, 1.0] x (cos, sin); with the elbow straight the fore bar lies beyond 1.1 m
+    c = np.array([0.0, 0.6])
+    u = np.column_stack([np.cos(angles), np.sin(angles)])
+    s = np.clip(u @ c, 0.2, 1.0)
+    dist = np.linalg.norm(s[:, None] * u - c, axis=1)
+    expected = dist > 0.1 + 0.025
+    near = np.abs(dist - 0.125) < 0.03  # the box's corners: skip a thin band
+    assert np.array_equal(got[~near], expected[~near])
+    assert not expected.all() and expected.any()
+    assert all(p.is_valid_state(list(q)) == g for q, g in zip(Q[::25], got[::25], strict=True))
+
+
+def test_obstacle_in_a_moving_frame_moves_with_it(arm: Path) -> None:
+    # a ball fixed 0.3 m beyond the tool frame (0.8 m from the elbow): with the
+    # elbow folded back (pi) it lands at 0.2 m on the upper bar
+    ball = Sphere(0.05, (0.3, 0.0, 0.0))
+    p = RobotProblem.from_urdf(arm, base_frame="tool", obstacles=[ball], start=[0.0, 0.0])
+    assert p.is_valid([[0.0, 0.0], [1.0, 1.0]]).all()
+    ball_joint = p.collision_model.geometryObjects[-1].parentJoint
+    assert ball_joint == p.model.getJointId("elbow")
+    assert ("upper_0", "obstacle_0") in p.colliding_pairs([0.0, math.pi])
+    assert ("upper_0", "obstacle_0") not in p.colliding_pairs([0.0, 2.0])
+
+
+def test_srdf_disables_link_pairs_geometry_by_geometry() -> None:
+    p = RobotProblem.from_robot_data("panda")
+    names = [g.name for g in p.collision_model.geometryObjects]
+    link = [p.model.frames[g.parentFrame].name for g in p.collision_model.geometryObjects]
+    joint = [g.parentJoint for g in p.collision_model.geometryObjects]
+    _, srdf, _ = robot_data_files("panda")
+    off = {
+        frozenset((el.split('link1="')[1].split('"')[0], el.split('link2="')[1].split('"')[0]))
+        for el in srdf.read_text().split("<disable_collisions")[1:]
+    }
+    pairs = {(p_.first, p_.second) for p_ in p.collision_model.collisionPairs}
+    expected = {
+        (i, j)
+        for i in range(len(names))
+        for j in range(i + 1, len(names))
+        if joint[i] != joint[j] and frozenset((link[i], link[j])) not in off
+    }
+    assert pairs == expected
+    assert ("panda_link0_0", "panda_link7_0") in {(names[i], names[j]) for i, j in pairs}
+
+
+def test_held_joints_take_the_srdf_pose() -> None:
+    p = RobotProblem.from_robot_data("panda")
+    assert p.dim == 7
+    finger = p.model.joints[p.model.getJointId("panda_finger_joint1")].idx_q
+    assert p.q_hold[finger] == pytest.approx(0.001)
+    np.testing.assert_allclose(p.start[3], -2.35619)
+
+
+def test_planners_time_path_and_torques_take_it(ur5: RobotProblem) -> None:
+    p = ur5.with_query([0.0, -1.6, 1.2, 0.0, 0.0, 0.0], [1.4, -1.2, 1.0, 0.3, 0.0, 0.0])
+    result = detumbler.BiFMTStar(samples=300, seed=0).plan(p)
+    assert result.solved
+    assert p.motions_valid(result.path[:-1], result.path[1:]).all()
+    traj = detumbler.time_path(result.path, timing="min-time", problem=p)
+    # the URDF's velocity limits and the acceleration table bound it, and one is tight
+    _, v, a = traj.sample(traj.grid())
+    vr = np.abs(v).max(axis=0) / p.velocity_limits
+    ar = np.abs(a).max(axis=0) / p.acceleration_limits
+    assert max(vr.max(), ar.max()) == pytest.approx(1.0, rel=1e-3)
+    np.testing.assert_array_equal(traj.velocity_limits, p.velocity_limits)
+    check = detumbler.joint_torques(traj, p)
+    # cross-check RNEA against M(q) a + h(q, v) from CRBA and nonLinearEffects
+    data = p.model.createData()
+    q, v, a = traj.sample(check.t[::40])
+    for k, i in enumerate(range(0, check.t.size, 40)):
+        qf, vf, af = p.to_full(q[k])[0], p.to_velocity(v[k])[0], p.to_velocity(a[k])[0]
+        M = pin.crba(p.model, data, qf)
+        M = np.triu(M) + np.triu(M, 1).T
+        tau = M @ af + pin.nonLinearEffects(p.model, data, qf, vf)
+        np.testing.assert_allclose(check.tau[i], tau[p.v_indices], atol=1e-9)
+    assert check.within == bool(np.all(np.abs(check.tau) <= p.effort_limits))
+    assert "shoulder_pan_joint" in check.report()
+
+
+def test_paper_limits_stay_the_deployment_problems_defaults() -> None:
+    problem = detumbler.DeploymentProblem.paper()
+    path = np.array([problem.start, problem.goal])
+    a = detumbler.time_path(path, timing="min-time", problem=problem)
+    b = detumbler.time_path(path, 600.0, math.radians(0.5), math.radians(5.0), timing="min-time")
+    assert a.duration == pytest.approx(b.duration, rel=1e-12)
+    assert a.omega_max == pytest.approx(math.radians(0.5))
+
+
+def test_ompl_planner_takes_it(ur5: RobotProblem) -> None:
+    solver = pytest.importorskip("detumbler_ompl.solver")
+    p = ur5.with_query([0.0, -1.6, 1.2, 0.0, 0.0, 0.0], [1.4, -1.2, 1.0, 0.3, 0.0, 0.0])
+    result = solver.solve(p, "RRTConnect", seed=1, time_limit=5.0)
+    assert result.solved
+    assert p.motions_valid(result.path[:-1], result.path[1:]).all()
+
+
+# errors ----------------------------------------------------------------
+
+
+def test_malformed_urdf(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'></robot>")
+    with pytest.raises(ModelError, match="not well-formed XML"):
+        RobotProblem.from_urdf(bad)
+    bad.write_text(ARM.replace('<parent link="upper"/>', '<parent link="uper"/>'))
+    with pytest.raises(ModelError, match="'uper'.*links"):
+        RobotProblem.from_urdf(bad)
+    with pytest.raises(ModelError, match="URDF not found"):
+        RobotProblem.from_urdf(tmp_path / "missing.urdf")
+
+
+def test_mesh_not_found_names_uri_and_dirs(tmp_path: Path) -> None:
+    urdf = tmp_path / "m.urdf"
+    uri = "package://nowhere/meshes/link.stl"
+    urdf.write_text(ARM.replace('<box size="0.2 0.2 0.2"/>', f'<mesh filename="{uri}"/>'))
+    with pytest.raises(ModelError) as info:
+        RobotProblem.from_urdf(urdf, package_dirs=[tmp_path / "pkgs"])
+    assert uri in str(info.value) and str(tmp_path / "pkgs") in str(info.value)
+
+
+def test_mesh_found_in_package_dir_and_mesh_obstacle(tmp_path: Path) -> None:
+    urdf_src, _, share = robot_data_files("ur5")
+    stl = share / "example-robot-data/robots/ur_description/meshes/ur5/collision/base.stl"
+    (tmp_path / "pkg" / "meshes").mkdir(parents=True)
+    (tmp_path / "pkg" / "meshes" / "base.stl").write_bytes(stl.read_bytes())
+    urdf = tmp_path / "m.urdf"
+    mesh = '<mesh filename="package://pkg/meshes/base.stl"/>'
+    urdf.write_text(ARM.replace('<box size="0.2 0.2 0.2"/>', mesh))
+    obstacle = Mesh(stl, (0.0, 0.7, 0.0))
+    p = RobotProblem.from_urdf(urdf, package_dirs=[tmp_path], obstacles=[obstacle])
+    assert p.is_valid([[0.0, 0.0]])[0]
+    assert not p.is_valid([[math.pi / 2, 0.0]])[0]  # the upper bar through the mesh
+    with pytest.raises(InvalidInputError, match="not found"):
+        Mesh(tmp_path / "none.stl", (0.0, 0.0, 0.0))
+
+
+def test_unknown_joint_lists_the_joints(arm: Path) -> None:
+    with pytest.raises(InvalidInputError, match=r"unknown joint 'knee'.*shoulder.*elbow"):
+        RobotProblem.from_urdf(arm, joints=["shoulder", "knee"])
+    with pytest.raises(InvalidInputError, match="hold: unknown joint 'hip'"):
+        RobotProblem.from_urdf(arm, joints=["shoulder"], hold={"hip": 0.0})
+    with pytest.raises(InvalidInputError, match="unknown example-robot-data arm.*panda"):
+        RobotProblem.from_robot_data("pandas")
+    with pytest.raises(InvalidInputError, match="unknown base_frame 'flange'"):
+        RobotProblem.from_urdf(arm, base_frame="flange", obstacles=[Sphere(0.1, (3.0, 0, 0))])
+
+
+def test_start_goal_out_of_limits_or_in_collision(arm: Path) -> None:
+    with pytest.raises(InvalidStateError, match=r"start violates the limits .*shoulder = 3"):
+        RobotProblem.from_urdf(arm, start=[3.0, 0.0])
+    wall = Box((0.1, 2.0, 0.5), (0.0, 0.6, 0.0))
+    with pytest.raises(
+        InvalidStateError, match="goal violates collision-free.*upper_0 - obstacle_0"
+    ):
+        RobotProblem.from_urdf(arm, obstacles=[wall], start=[-1.0, 0.0], goal=[1.5, 0.0])
+
+
+def test_srdf_naming_unknown_links(arm: Path, tmp_path: Path) -> None:
+    srdf = tmp_path / "planar.srdf"
+    srdf.write_text(
+        '<robot name="planar"><disable_collisions link1="base" link2="forearm" '
+        'reason="Adjacent"/></robot>'
+    )
+    with pytest.raises(ModelError, match=r"unknown link\(s\) \['forearm'\].*'fore'"):
+        RobotProblem.from_urdf(arm, srdf)
+    srdf.write_text(
+        '<robot name="planar">'
+        '<disable_collisions link1="base" link2="fore" reason="Never"/></robot>'
+    )
+    p = RobotProblem.from_urdf(arm, srdf)
+    objs = p.collision_model.geometryObjects
+    names = {(objs[c.first].name, objs[c.second].name) for c in p.collision_model.collisionPairs}
+    assert names == {("base_0", "upper_0"), ("upper_0", "fore_0")}
