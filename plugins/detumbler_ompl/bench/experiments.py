@@ -3,8 +3,10 @@
 Each experiment builds a list of single-query problems from its seed, so the
 same name gives the same queries in every process (the runner rebuilds them
 in each worker). Problems on our robot come from
-:class:`detumbler.planning.problem.DeploymentProblem`; ``ur5`` is a robot we did not
-design (:mod:`detumbler_ompl.bench.ur5`).
+:class:`detumbler.planning.problem.DeploymentProblem`; ``ur5`` and ``panda`` are
+example-robot-data arms through the general
+:class:`detumbler.planning.robot_problem.RobotProblem`, with a pillar in the
+workspace and queries whose straight segment is blocked.
 """
 
 from __future__ import annotations
@@ -261,10 +263,36 @@ def _arm6(n: int, seed: int) -> list[Query]:
     return random_queries(base, n, seed, state_valid=collision_state_check(base))
 
 
-def _ur5(n: int, seed: int) -> list[Query]:
-    from detumbler_ompl.bench.ur5 import UR5Problem
+#: Pillars [m] (size, centre) in each arm's base frame, in front of the arm.
+PILLARS = {
+    "ur5": ((0.1, 0.1, 0.8), (0.45, 0.0, 0.4)),
+    "panda": ((0.1, 0.1, 1.0), (0.45, 0.0, 0.5)),
+}
 
-    return random_queries(UR5Problem(), n, seed, min_dist=2.0)
+
+def arm_problem(name: str) -> Any:
+    """The ``ur5`` (joint-limited UR5, [-pi, pi]^6) or ``panda`` base problem with its pillar.
+
+    Self-collision through the robot's SRDF, the pillar as a box; motion
+    checks at the core's default resolution, 0.05 rad.
+    """
+    from detumbler.model.collision import Box
+    from detumbler.planning.robot_problem import RobotProblem
+
+    size, centre = PILLARS[name]
+    pillar = Box(size=size, position=centre)
+    if name == "ur5":
+        start = [-0.8, -1.2, 1.2, 0.0, 0.0, 0.0]  # clear of the pillar
+        return RobotProblem.from_robot_data("ur5_limited", obstacles=[pillar], start=start)
+    return RobotProblem.from_robot_data("panda", obstacles=[pillar])
+
+
+def _ur5(n: int, seed: int) -> list[Query]:
+    return random_queries(arm_problem("ur5"), n, seed, blocked=True, min_dist=2.0)
+
+
+def _panda(n: int, seed: int) -> list[Query]:
+    return random_queries(arm_problem("panda"), n, seed, blocked=True, min_dist=2.0)
 
 
 _QUICK = {"queries": 1, "runs": 2, "time_limit": 0.05, "samples": 200}
@@ -288,7 +316,18 @@ EXPERIMENTS: dict[str, Experiment] = {
             "deck-random", "20 blocked queries, coal + deck mast", _deck_random, 20, 3, 5, 1.0
         ),
         Experiment("arm6", "6-DoF arm, wrist free, coal", _arm6, 5, 4, 2, 10.0),
-        Experiment("ur5", "example-robot-data UR5, SRDF pairs + pillar", _ur5, 5, 5, 2, 10.0),
+        Experiment(
+            "ur5", "example-robot-data UR5, SRDF pairs + pillar, blocked", _ur5, 5, 5, 2, 10.0
+        ),
+        Experiment(
+            "panda",
+            "example-robot-data Panda (7-DoF), SRDF pairs + pillar, blocked",
+            _panda,
+            5,
+            7,
+            2,
+            10.0,
+        ),
     )
 }
 

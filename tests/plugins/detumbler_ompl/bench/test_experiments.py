@@ -84,7 +84,18 @@ def test_arm6_has_a_usable_valid_set_and_valid_queries() -> None:
         assert q.is_valid(np.vstack([q.start, q.goal])).all()
 
 
-@pytest.mark.parametrize("name", ["deck-obstacle", "arm6", "ur5"])
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_arm_queries_are_valid_and_blocked(name: str) -> None:
+    exp = experiments.get(name)
+    queries = exp.build(exp.queries, exp.seed)
+    assert len(queries) == exp.queries
+    for q in queries:
+        assert q.is_valid(np.vstack([q.start, q.goal])).all()
+        assert _blocked(q)
+        assert q.base.motions_valid(q.start[None], q.goal[None]).tolist() == [False]
+
+
+@pytest.mark.parametrize("name", ["deck-obstacle", "arm6", "ur5", "panda"])
 def test_collision_state_twin_agrees_with_the_batch_validity(name: str) -> None:
     exp = experiments.get(name)
     q = exp.build(exp.queries, exp.seed)[0]
