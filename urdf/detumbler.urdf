@@ -145,6 +145,8 @@
         <cylinder radius="0.15" length="0.3" />
       </geometry>
     </collision>
+  </link>
+  <link name="tube_2">
     <visual name="tube_2">
       <origin xyz="0.5 0.0 0.0" rpy="0.0 1.5707963267948966 0.0" />
       <geometry>
@@ -159,6 +161,11 @@
       </geometry>
     </collision>
   </link>
+  <joint name="link_2_to_tube_2" type="fixed">
+    <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
+    <parent link="link_2" />
+    <child link="tube_2" />
+  </joint>
   <joint name="joint_2" type="revolute">
     <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
     <parent link="frame_1" />
@@ -191,6 +198,8 @@
         <cylinder radius="0.15" length="0.3" />
       </geometry>
     </collision>
+  </link>
+  <link name="tube_3">
     <visual name="tube_3">
       <origin xyz="0.5 0.0 0.0" rpy="0.0 1.5707963267948966 0.0" />
       <geometry>
@@ -205,6 +214,11 @@
       </geometry>
     </collision>
   </link>
+  <joint name="link_3_to_tube_3" type="fixed">
+    <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
+    <parent link="link_3" />
+    <child link="tube_3" />
+  </joint>
   <joint name="joint_3" type="revolute">
     <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0" />
     <parent link="frame_2" />

@@ -100,7 +100,8 @@ def test_page_holds_the_animation(page: str) -> None:
     (anim,) = [c for c in read_page_commands(page) if c["type"] == "set_animation"]
     clips = {a["path"]: a["clip"] for a in anim["animations"]}
     assert len(clips) == 9  # every moving part of the arm
-    assert all(p.startswith("/robot/link_") or p == "/robot/brush_0" for p in clips)
+    moving = ("/robot/link_", "/robot/tube_", "/robot/brush_0")
+    assert all(p.startswith(moving) for p in clips)
     clip = next(iter(clips.values()))
     times = [k["time"] for k in clip["tracks"][0]["keys"]]
     # 600 s at speed 60 -> 10 s of page time at 30 fps.

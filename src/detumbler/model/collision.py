@@ -1,9 +1,10 @@
 """Collision checking on the URDF's collision model with coal, through Pinocchio.
 
 Checked pairs: every arm body (links, housings, brush) against the platform and
-the panels, arm bodies against each other except the pairs the SRDF disables
-(adjacent, always touching, or touching in the stowed pose, as MoveIt's setup
-assistant would), and every arm body against the problem's extra obstacles.
+the panels, arm bodies against each other except the geometry pairs the SRDF
+disables (adjacent, structural, or touching in the stowed pose, with MoveIt's
+reasons: :func:`detumbler.model.urdfgen.build_srdf`), and every arm body
+against the problem's extra obstacles.
 Overlaps up to :data:`~detumbler.model.urdfgen.PENETRATION_TOLERANCE` count as
 contact, not collision.
 """

@@ -50,6 +50,7 @@ def _v(*xs: float) -> str:
 
 
 Vec3 = tuple[float, float, float]
+ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
 
 def _origin(parent: ET.Element, xyz: Vec3, rpy: Vec3) -> None:
@@ -178,15 +179,19 @@ def build_urdf(params: RobotParameters = PAPER, rows: tuple[DHRow, ...] = PAPER_
             name=f"joint_{j}_housing",
         )
         if row.a > 0.0:
-            # Link tube from this joint to the next frame's origin, along x.
+            # Link tube from this joint to the next frame's origin, along x, in a
+            # massless link of its own rigidly attached to link_j: SRDF pairs are
+            # per link, and one geometry per link makes them per geometry.
+            tube = ET.SubElement(robot, "link", name=f"tube_{j}")
             _shape(
-                link,
+                tube,
                 "link",
                 _cylinder(params.link_radius, row.a),
                 (row.a / 2, 0.0, 0.0),
                 (0.0, math.pi / 2, 0.0),
                 name=f"tube_{j}",
             )
+            _fixed(robot, f"link_{j}_to_tube_{j}", f"link_{j}", f"tube_{j}", ZERO3, ZERO3)
         joint = ET.SubElement(robot, "joint", name=ARM_JOINTS[j - 1], type="revolute")
         _origin(joint, (0.0, 0.0, 0.0), (0.0, 0.0, -row.theta))
         ET.SubElement(joint, "parent", link=parent)
@@ -234,20 +239,57 @@ on the deck (d0 - 0.8 m = 0.15 m) at q2 = 0, so exact contact must be valid.
 WRIST_ASSEMBLY = frozenset({"link_4", "link_5", "link_6", "brush"})
 """Links of the spherical wrist and the brush mounted in it."""
 
+BASE_LINKS = frozenset({"platform", "panel_left", "panel_right"})
+"""Links fixed to the platform: their pairs are only dropped when adjacent."""
+
+
+def geometry_parents(urdf_text: str) -> dict[str, str]:
+    """Each link with collision geometry mapped to its nearest ancestor with geometry.
+
+    MoveIt's ``Adjacent``: a link and its parent in the link tree, skipping
+    links without collision geometry (here the DH ``frame_i`` links).
+    """
+    root = ET.fromstring(urdf_text)
+    parent: dict[str | None, str | None] = {}
+    for joint in root.iter("joint"):
+        child_el, parent_el = joint.find("child"), joint.find("parent")
+        if child_el is not None and parent_el is not None:
+            parent[child_el.get("link")] = parent_el.get("link")
+    solid = {link.get("name") for link in root.iter("link") if link.find("collision") is not None}
+    out: dict[str, str] = {}
+    for link in solid:
+        up = parent.get(link)
+        while up is not None and up not in solid:
+            up = parent.get(up)
+        if link is not None and up is not None:
+            out[str(link)] = str(up)
+    return out
+
 
 def build_srdf(urdf_text: str, samples: int = 2000, seed: int = 0) -> str:
     """Return an SRDF that disables collision pairs the way MoveIt's setup assistant does.
 
-    A pair of links is disabled when they are ``Adjacent`` (parent and child
-    across a joint, or rigidly attached), ``Always`` in collision over
-    ``samples`` random configurations, or in collision in the ``Default``
-    pose, which is the paper's stowed start: with no lateral DH offsets the
-    folded L2 lies on L1 and the wrist housings on the shoulder's. Pairs with
-    the platform, the panels or obstacles are only dropped when adjacent.
-    Pairs inside the spherical wrist (:data:`WRIST_ASSEMBLY`) are disabled as
-    ``User``: the three housings share one centre and the brush leaves from
-    it, so they overlap whenever q5 is away from pi/2 without that meaning
-    anything.
+    Every link carries at most one collision geometry (the tubes have links of
+    their own), so the SRDF's link pairs are geometry pairs. A pair is disabled
+    with MoveIt's reason names, as MoveIt means them:
+
+    * ``Adjacent``: parent and child in the link tree (links without geometry
+      skipped, :func:`geometry_parents`), e.g. a housing and its tube;
+    * ``Always``: in collision in every one of ``samples`` random
+      configurations; here structural contacts: a tube ends at the centre of
+      the next housing (L1 at the elbow, L2 at the wrist centre), and the
+      three wrist housings share one centre;
+    * ``Default``: in contact in the default pose, which is the paper's stowed
+      start: with no lateral DH offsets the folded L2 lies on L1 and the wrist
+      housings and the brush's root sit in the shoulder's. Pairs with the
+      platform or the panels are not dropped for this;
+    * ``User``: structural pairs inside the spherical wrist
+      (:data:`WRIST_ASSEMBLY`) not caught above: the brush leaves from the
+      wrist centre, inside the first wrist housing (link_4), so they overlap
+      whenever q5 is away from pi/2 without that meaning anything.
+
+    Every other pair is checked ("Never" pairs are not dropped: the random
+    test cannot prove a pair never collides).
 
     Args:
         urdf_text: the URDF from :func:`build_urdf`.
@@ -263,7 +305,11 @@ def build_srdf(urdf_text: str, samples: int = 2000, seed: int = 0) -> str:
 
     model, collision_model, _ = _models_from_text(urdf_text, None)
     data = model.createData()
-    collision_model.addAllCollisionPairs()
+    objects = list(collision_model.geometryObjects)
+    collision_model.removeAllCollisionPairs()
+    for i in range(len(objects)):
+        for j in range(i + 1, len(objects)):
+            collision_model.addCollisionPair(pin.CollisionPair(i, j))
     cdata = pin.GeometryData(collision_model)
     rng = np.random.default_rng(seed)
 
@@ -277,27 +323,27 @@ def build_srdf(urdf_text: str, samples: int = 2000, seed: int = 0) -> str:
     for _ in range(samples):
         always &= colliding(rng.uniform(-np.pi, np.pi, model.nq))
     default = colliding(np.array(STOWED))
+    adjacent = geometry_parents(urdf_text)
 
     def link_of(geom_index: int) -> str:
-        return str(model.frames[collision_model.geometryObjects[geom_index].parentFrame].name)
+        return str(model.frames[objects[geom_index].parentFrame].name)
 
     reasons: dict[tuple[str, str], str] = {}
-    base_links = {"platform", "panel_left", "panel_right"}
     for k, pair in enumerate(collision_model.collisionPairs):
         a, b = sorted((link_of(pair.first), link_of(pair.second)))
-        ja = collision_model.geometryObjects[pair.first].parentJoint
-        jb = collision_model.geometryObjects[pair.second].parentJoint
-        if abs(ja - jb) <= 1:
+        if adjacent.get(a) == b or adjacent.get(b) == a:
+            reason = "Adjacent"
+        elif {a, b} <= BASE_LINKS:  # rigidly attached to each other, never moved
             reason = "Adjacent"
         elif always[k]:
             reason = "Always"
-        elif default[k] and not ({a, b} & base_links):
+        elif default[k] and not ({a, b} & BASE_LINKS):
             reason = "Default"
         elif {a, b} <= WRIST_ASSEMBLY:
             reason = "User"
         else:
             continue
-        reasons.setdefault((a, b), reason)
+        reasons[(a, b)] = reason
 
     root = ET.Element("robot", name=ROBOT_NAME)
     group = ET.SubElement(root, "group", name="arm")
