@@ -52,6 +52,9 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         description=__doc__.splitlines()[0] if __doc__ else None,
     )
     add_planning_arguments(p)
+    from detumbler.cli._robot import add_robot_arguments
+
+    add_robot_arguments(p)
     p.add_argument(
         "--out",
         metavar="DIR",
@@ -107,9 +110,18 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
             default=600.0,
             help="time budget of the deployment [s] (default 600)",
         ),
-        p.add_argument("--omega-max", type=float, default=0.5, help="joint speed bound [deg/s]"),
         p.add_argument(
-            "--domega-max", type=float, default=5.0, help="acceleration bound [deg/s^2]"
+            "--omega-max",
+            type=float,
+            default=None,
+            help="joint speed bound [deg/s] (default the problem's: 0.5 for the paper's, "
+            "the URDF's velocity limits for --urdf/--robot)",
+        ),
+        p.add_argument(
+            "--domega-max",
+            type=float,
+            default=None,
+            help="acceleration bound [deg/s^2] (default the problem's: 5 for the paper's)",
         ),
         p.add_argument(
             "--waypoints", type=int, default=10, help="intermediate waypoints N, eq. (23)"
@@ -153,6 +165,8 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
         ("--omega-max [deg/s]", args.omega_max),
         ("--domega-max [deg/s^2]", args.domega_max),
     ):
+        if value is None:
+            continue
         if not (math.isfinite(value) and value > 0):
             raise InvalidInputError(f"{flag} must be a finite number > 0, got {value}")
     from detumbler.planning import trajectory as tr
@@ -168,7 +182,7 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
         ),
     )
     for flag, value, lo, hi, unit in ranges:
-        if not lo <= value <= hi:
+        if value is not None and not lo <= value <= hi:
             raise InvalidInputError(f"{flag} must be in [{lo:.3g}, {hi:.3g}] {unit}, got {value:g}")
     if not 0 <= args.waypoints <= tr.MAX_WAYPOINTS:
         raise InvalidInputError(
@@ -220,10 +234,14 @@ def plan_path(args: argparse.Namespace) -> tuple[DeploymentProblem, PlanResult]:
     Raises:
         InvalidInputError: a bad option (before any planning).
     """
+    from detumbler.cli._robot import robot_problem, wants_robot
     from detumbler.planning.problem import DeploymentProblem
 
     check_planning_arguments(args)
-    problem = DeploymentProblem.paper(validity=args.validity)
+    if wants_robot(args):
+        problem: Any = robot_problem(args)
+    else:
+        problem = DeploymentProblem.paper(validity=args.validity)
     return problem, solve(args, problem)
 
 
@@ -244,8 +262,8 @@ def time_plan(
     return time_path(
         result.path,
         T_plan=args.T_plan,
-        omega_max=math.radians(args.omega_max),
-        domega_max=math.radians(args.domega_max),
+        omega_max=None if args.omega_max is None else math.radians(args.omega_max),
+        domega_max=None if args.domega_max is None else math.radians(args.domega_max),
         waypoints=args.waypoints,
         timing=args.timing,
         problem=problem,
@@ -288,6 +306,12 @@ def run(args: argparse.Namespace) -> int:
     check_planning_arguments(args)
     positive("--html-speed", args.html_speed)
     out, page_in_out = check_paths(args.out, args.html)
+    from detumbler.cli._robot import wants_robot
+
+    if wants_robot(args) and (args.out is not None or args.html is not None):
+        raise InvalidInputError(
+            "--out and --html draw and load the paper's arm; with --urdf/--robot use --json"
+        )
     problem, result = plan_path(args)
     traj, not_timed = None, None
     try:
@@ -295,6 +319,16 @@ def run(args: argparse.Namespace) -> int:
     except TrajectoryError as exc:
         not_timed = exc
     report = _report(args, result, traj, not_timed)
+    if traj is not None and wants_robot(args):
+        from detumbler.dynamics.loads import joint_torques
+
+        check = joint_torques(traj, problem)
+        report["effort"] = {
+            "joints": list(check.joints),
+            "peak": check.peak.tolist(),
+            "limit": check.effort_limits.tolist(),
+            "within": check.within,
+        }
     write_all(out, args.html, page_in_out, problem, result, traj, report, args.html_speed)
     if args.json:
         print(json.dumps(report))
@@ -343,9 +377,11 @@ def untimed(args: argparse.Namespace, exc: TrajectoryError) -> str:
     need = exc.min_T_plan
     if need is None:
         return f"path found but not timed: {exc}"
+    omega = "the problem's" if args.omega_max is None else f"{args.omega_max:g} deg/s"
+    domega = "the problem's" if args.domega_max is None else f"{args.domega_max:g} deg/s^2"
     return (
-        f"path found but not timed: with --omega-max {args.omega_max:g} deg/s and "
-        f"--domega-max {args.domega_max:g} deg/s^2 it needs --T-plan >= {need:.6g} s, "
+        f"path found but not timed: with --omega-max {omega} and "
+        f"--domega-max {domega} it needs --T-plan >= {need:.6g} s, "
         f"got --T-plan {args.T_plan:g}; rerun with --T-plan {math.ceil(need)} or more"
     )
 
@@ -371,3 +407,9 @@ def _print_summary(r: dict[str, Any]) -> None:
     print(f"duration       {r['duration']:.1f} s")
     print(f"peak speed     {math.degrees(r['max_velocity']):.4f} deg/s")
     print(f"peak accel.    {math.degrees(r['max_acceleration']):.4f} deg/s^2")
+    effort = r.get("effort")
+    if effort is not None:
+        pairs = zip(effort["peak"], effort["limit"], strict=True)
+        worst = max(p / lim if lim > 0 else float("inf") for p, lim in pairs)
+        verdict = "within" if effort["within"] else "EXCEEDS"
+        print(f"torques        {verdict} the URDF effort limits (peak {100 * worst:.1f} % of one)")

@@ -1,0 +1,61 @@
+"""``detumbler plan --robot NAME`` / ``--urdf FILE``: another robot from the command line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from detumbler import Box
+from detumbler.cli.main import main
+from detumbler.planning.robot_problem import RobotProblem
+
+UR5 = ["--robot", "ur5_limited", "--start", "-0.8", "-1.2", "1.2", "0", "0", "0"]
+GOAL = ["--goal", "0.8", "-1.2", "1.2", "0", "0", "0"]
+PILLAR = ["--obstacle", "box", "0.1", "0.1", "0.8", "0.45", "0", "0.4"]
+
+
+def test_robot_plan_json_reports_urdf_limits_and_torques(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    argv = ["plan", *UR5, *GOAL, *PILLAR, "--samples", "300", "--timing", "min-time", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "exact_solution"
+    problem = RobotProblem.from_robot_data(
+        "ur5_limited", start=out["path"][0], goal=out["path"][-1]
+    )
+    q = np.array(out["trajectory"]["q"])
+    # the pillar blocks the straight line; the planned trajectory goes round it
+    blocked = problem.with_query(out["path"][0], out["path"][-1])
+    walled = RobotProblem.from_robot_data(
+        "ur5_limited",
+        obstacles=[Box((0.1, 0.1, 0.8), (0.45, 0.0, 0.4))],
+        start=out["path"][0],
+        goal=out["path"][-1],
+    )
+    assert blocked.motion_valid(blocked.start, blocked.goal)
+    assert not walled.motion_valid(walled.start, walled.goal)
+    assert walled.is_valid(q).all()
+    v = np.abs(np.array(out["trajectory"]["v"])).max(axis=0)
+    assert np.all(v <= problem.velocity_limits * (1 + 1e-6))
+    assert out["effort"]["limit"] == problem.effort_limits.tolist()
+    assert out["effort"]["within"] is True
+
+
+def test_urdf_errors_are_clean(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    urdf = Path(__file__).resolve().parents[1] / "data" / "planar.urdf"
+    base = ["plan", "--urdf", str(urdf), "--goal", "1", "0"]
+    assert main([*base, "--joints", "shoulder", "knee"]) == 2
+    assert "unknown joint 'knee'" in capsys.readouterr().err
+    assert main([*base, "--obstacle", "cone", "1", "2"]) == 2
+    assert "unknown kind 'cone'; valid: box, sphere, cylinder" in capsys.readouterr().err
+    assert main([*base, "--obstacle", "sphere", "1", "2"]) == 2
+    assert "sphere takes 4 numbers (radius x y z), got 2" in capsys.readouterr().err
+    assert main(["plan", "--urdf", str(urdf)]) == 2
+    assert "need --goal" in capsys.readouterr().err
+    assert main([*base, "--out", str(tmp_path / "o")]) == 2
+    assert "use --json" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
