@@ -11,6 +11,7 @@ import pytest
 from detumbler import Box
 from detumbler.cli.main import main
 from detumbler.planning.robot_problem import RobotProblem
+from detumbler.viewer.page import read_page_commands
 
 UR5 = ["--robot", "ur5_limited", "--start", "-0.8", "-1.2", "1.2", "0", "0", "0"]
 GOAL = ["--goal", "0.8", "-1.2", "1.2", "0", "0", "0"]
@@ -57,5 +58,23 @@ def test_urdf_errors_are_clean(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert main(["plan", "--urdf", str(urdf)]) == 2
     assert "need --goal" in capsys.readouterr().err
     assert main([*base, "--out", str(tmp_path / "o")]) == 2
-    assert "use --json" in capsys.readouterr().err
+    assert "use --json and --html" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_robot_html_page_draws_the_meshes(tmp_path: Path) -> None:
+    page = tmp_path / "ur5.html"
+    argv = ["plan", *UR5, *GOAL, *PILLAR, "--samples", "200", "--timing", "min-time"]
+    assert main([*argv, "--html", str(page), "--html-speed", "5"]) == 0
+    commands = read_page_commands(page.read_text())
+    objects = {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
+    problem = RobotProblem.from_robot_data("ur5_limited")
+    names = [g.name for g in problem.visual_model.geometryObjects]
+    for layer in ("robot", "start_pose", "goal_pose"):
+        assert {f"/{layer}/{n}" for n in names} <= set(objects)
+    assert "/obstacles/0_box" in objects
+    # the visual meshes are embedded (DAE files of example-robot-data), not primitives
+    geometry = objects["/robot/" + names[1]]["geometries"][0]
+    assert geometry["type"] == "_meshfile" and geometry["format"] == "dae"
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    assert {a["path"] for a in anim["animations"]} == {f"/robot/{n}" for n in names}

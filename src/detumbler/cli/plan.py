@@ -308,9 +308,10 @@ def run(args: argparse.Namespace) -> int:
     out, page_in_out = check_paths(args.out, args.html)
     from detumbler.cli._robot import wants_robot
 
-    if wants_robot(args) and (args.out is not None or args.html is not None):
+    if wants_robot(args) and args.out is not None:
         raise InvalidInputError(
-            "--out and --html draw and load the paper's arm; with --urdf/--robot use --json"
+            "--out writes the paper's arm's loads and plots; with --urdf/--robot use "
+            "--json and --html"
         )
     problem, result = plan_path(args)
     traj, not_timed = None, None
@@ -329,7 +330,13 @@ def run(args: argparse.Namespace) -> int:
             "limit": check.effort_limits.tolist(),
             "within": check.within,
         }
-    write_all(out, args.html, page_in_out, problem, result, traj, report, args.html_speed)
+    if wants_robot(args):
+        if args.html is not None:
+            from detumbler.viewer.robot_page import write_robot_page
+
+            write_robot_page(args.html, problem, traj, speed=args.html_speed)
+    else:
+        write_all(out, args.html, page_in_out, problem, result, traj, report, args.html_speed)
     if args.json:
         print(json.dumps(report))
     else:
