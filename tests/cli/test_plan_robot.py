@@ -78,3 +78,17 @@ def test_robot_html_page_draws_the_meshes(tmp_path: Path) -> None:
     assert geometry["type"] == "_meshfile" and geometry["format"] == "dae"
     (anim,) = [c for c in commands if c["type"] == "set_animation"]
     assert {a["path"] for a in anim["animations"]} == {f"/robot/{n}" for n in names}
+
+
+def test_view_draws_a_urdf_robot_at_its_start(tmp_path: Path) -> None:
+    urdf = Path(__file__).resolve().parents[1] / "data" / "planar.urdf"
+    page = tmp_path / "arm.html"
+    argv = ["view", "--urdf", str(urdf), "--start", "0.5", "1.0", "--html", str(page)]
+    assert main(argv) == 0
+    commands = read_page_commands(page.read_text())
+    transforms = {c["path"]: c["matrix"] for c in commands if c["type"] == "set_transform"}
+    # the fore bar's centre: elbow at (cos 0.5, sin 0.5), then 0.3 m at 1.5 rad
+    T = np.array(transforms["/robot/fore_0"], dtype=float).reshape(4, 4).T
+    want = [np.cos(0.5) + 0.3 * np.cos(1.5), np.sin(0.5) + 0.3 * np.sin(1.5), 0.0]
+    np.testing.assert_allclose(T[:3, 3], want, atol=1e-9)
+    assert main(["view", "--urdf", str(urdf)]) == 2

@@ -93,8 +93,13 @@ def parse_obstacle(words: list[str]) -> RobotObstacle:
     return Cylinder(radius=x[0], length=x[1], position=(x[2], x[3], x[4]))
 
 
-def robot_problem(args: argparse.Namespace) -> RobotProblem:
+def robot_problem(args: argparse.Namespace, need_goal: bool = True) -> RobotProblem:
     """The problem the robot options describe.
+
+    Args:
+        args: the parsed options.
+        need_goal: refuse a missing ``--goal`` (planning); else the goal
+            defaults to the start (``detumbler view`` of a pose).
 
     Raises:
         InvalidInputError: ``--goal`` missing, ``--srdf`` with ``--robot``, a bad
@@ -104,7 +109,7 @@ def robot_problem(args: argparse.Namespace) -> RobotProblem:
     from detumbler.planning.problem import DEFAULT_RESOLUTION
     from detumbler.planning.robot_problem import RobotProblem
 
-    if args.goal is None:
+    if args.goal is None and need_goal:
         raise InvalidInputError("--urdf/--robot need --goal (and --start, default the hold pose)")
     kwargs: dict[str, Any] = {
         "obstacles": [parse_obstacle(o) for o in args.obstacle],

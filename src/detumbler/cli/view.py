@@ -17,6 +17,7 @@ import contextlib
 import math
 import signal
 import threading
+from typing import Any
 
 from detumbler.cli._signals import raise_on
 from detumbler.cli.plan import add_planning_arguments
@@ -74,6 +75,9 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="live mode: print the URL and stop at once (the server ends with the command; "
         "for scripts and tests) instead of waiting for Ctrl-C",
     )
+    from detumbler.cli._robot import add_robot_arguments
+
+    add_robot_arguments(p)
     planning = add_planning_arguments(p.add_argument_group("planning (with --plan)"))
     # Left unset unless given, so that run() can tell a planning option given
     # without --plan (an error) from one left at its default.
@@ -100,6 +104,10 @@ def run(args: argparse.Namespace) -> int:
         check_writable(args.html, "HTML page")
     if args.plan and args.trajectory:
         raise InvalidInputError("give --trajectory FILE or --plan, not both")
+    from detumbler.cli._robot import wants_robot
+
+    if wants_robot(args):
+        return _view_robot(args)
     motion: TimedMotion | None = load_motion(args.trajectory) if args.trajectory else None
     plan = None
     if args.plan:
@@ -184,3 +192,29 @@ def _check_q(q: list[float]) -> None:
             f"--q: {', '.join(bad)} deg outside the joint bounds; every joint's bound is "
             f"[-{JOINT_BOUND_DEG:g}, {JOINT_BOUND_DEG:g}] deg ([-pi, pi] rad)"
         )
+
+
+def _view_robot(args: argparse.Namespace) -> int:
+    """``view --urdf/--robot``: the robot at ``--start`` (or its planned motion) as a page."""
+    from detumbler.cli._robot import robot_problem
+    from detumbler.errors import InvalidInputError
+    from detumbler.viewer.robot_page import write_robot_page
+
+    if args.html is None:
+        raise InvalidInputError("--urdf/--robot are drawn as a page: give --html FILE")
+    if args.trajectory or args.q is not None:
+        raise InvalidInputError("with --urdf/--robot give --start (and --goal, --plan), not --q")
+    traj = None
+    code = 0
+    problem: Any
+    if args.plan:
+        from detumbler.cli.plan import plan_and_time
+
+        problem, result, traj = plan_and_time(args)
+        print(f"plan: {result.status.value}, {len(result.path)} waypoints")
+        code = 0 if result.solved else 1
+    else:
+        problem = robot_problem(args, need_goal=False)
+    path = write_robot_page(args.html, problem, traj, speed=args.speed, fps=args.fps)
+    print(f"wrote {path}")
+    return code

@@ -121,7 +121,8 @@ class RobotProblem:
         obstacles: the obstacles, placed in :attr:`obstacle_frame`.
         obstacle_frame: name of the frame the obstacles are placed in.
         model: the ``pin.Model``; ``collision_model`` / ``visual_model`` its
-            ``pin.GeometryModel`` s (robot and obstacles, pairs set).
+            ``pin.GeometryModel`` s (robot and obstacles, pairs set; visual:
+            the robot's); ``robot_collision_model`` the robot's alone.
         q_hold: the full configuration ``(nq,)`` the held joints take.
         validity: ``"collision"``.
     """
@@ -185,6 +186,7 @@ class RobotProblem:
         self.obstacle_frame = obstacle_frame or model.frames[0].name
         self.collision_model = self._with_obstacles(models.collision_model)
         self.visual_model = models.visual_model
+        self.robot_collision_model = models.collision_model
         self._data = model.createData()
         self._gdata = pin.GeometryData(self.collision_model)
         for request in self._gdata.collisionRequests:

@@ -88,7 +88,9 @@ class _Scene:
         )
         self.root = np.eye(4)
         self.root[:3, 3] = -np.asarray(target, dtype=float)
-        self.gmodel = problem.visual_model
+        # A URDF without <visual> elements is drawn with its collision geometry.
+        visual = problem.visual_model
+        self.gmodel = visual if len(visual.geometryObjects) else problem.robot_collision_model
         self.gdata = pin.GeometryData(self.gmodel)
         self.data = problem.model.createData()
         self.objects = list(self.gmodel.geometryObjects)
@@ -152,6 +154,9 @@ def robot_page_html(
     target: tuple[float, float, float] = (0.0, 0.0, 0.4),
 ) -> str:
     """The page of a robot problem: the robot at its start, start and goal ghosts, obstacles.
+
+    The robot is drawn with its visual geometry, or with its collision
+    geometry when the URDF has no ``<visual>`` elements.
 
     Args:
         problem: a :class:`~detumbler.planning.robot_problem.RobotProblem`.
