@@ -136,6 +136,27 @@ def test_planners_time_path_and_torques_take_it(ur5: RobotProblem) -> None:
     assert "shoulder_pan_joint" in check.report()
 
 
+def test_trajectory_loads_take_a_robot_problem(ur5: RobotProblem) -> None:
+    p = ur5.with_query([0.0, -1.6, 1.2, 0.0, 0.0, 0.0], [1.0, -1.2, 1.0, 0.3, 0.5, 0.0])
+    traj = detumbler.time_path(np.array([p.start, p.goal]), timing="min-time", problem=p)
+    loads = detumbler.trajectory_loads(traj, problem=p, times=np.linspace(0, traj.duration, 7))
+    assert loads.tau.shape == loads.tau_floating.shape == (7, 6)
+    np.testing.assert_allclose(loads.tau, detumbler.joint_torques(traj, p, times=loads.t).tau)
+    gm = p.floating_model()
+    gd = gm.createData()
+    q, v, a = traj.sample(loads.t)
+    Q, V, A = p.to_full(q), p.to_velocity(v), p.to_velocity(a)
+    mass = sum(inertia.mass for inertia in gm.inertias)
+    for i in range(loads.t.size):
+        qf = np.r_[np.zeros(6), 1.0, Q[i]]
+        # holding the base still: its force is the total mass times the COM acceleration
+        pin.centerOfMass(gm, gd, qf, np.r_[np.zeros(6), V[i]], np.r_[np.zeros(6), A[i]])
+        np.testing.assert_allclose(loads.platform_wrench[i, :3], mass * gd.acom[0], atol=1e-9)
+        # free-floating: the base twist keeps the momentum at zero
+        pin.computeCentroidalMomentum(gm, gd, qf, np.r_[loads.base_velocity[i], V[i]])
+        np.testing.assert_allclose(gd.hg.vector, np.zeros(6), atol=1e-9)
+
+
 def test_paper_limits_stay_the_deployment_problems_defaults() -> None:
     problem = detumbler.DeploymentProblem.paper()
     path = np.array([problem.start, problem.goal])

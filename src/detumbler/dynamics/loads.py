@@ -43,7 +43,8 @@ class Loads:
 
     Attributes:
         t: sample times ``(m,)`` [s].
-        tau: arm joint torques, platform fixed, ``(m, 6)`` [N m].
+        tau: arm joint torques, platform fixed, ``(m, 6)`` [N m] (``(m, d)``
+            for a ``RobotProblem``'s ``d`` active joints).
         platform_wrench: wrench holding the platform still, ``(m, 6)``
             ``[f; tau]`` [N, N m] in the platform frame.
         tau_floating: arm joint torques with a free-floating platform,
@@ -80,8 +81,17 @@ def trajectory_loads(
     times: ArrayLike | None = None,
     fixed_robot: Robot | None = None,
     floating_robot: Robot | None = None,
+    problem: Any = None,
 ) -> Loads:
     """Torques and platform loads along ``traj``.
+
+    With ``problem`` a :class:`~detumbler.planning.robot_problem.RobotProblem`
+    the same three views are computed for that robot (its base link in place
+    of the platform, the held joints at rest): ``tau`` with the model's
+    gravity, the base wrench and the free-floating base without gravity
+    (orbit: in uniform gravity a free-floating robot falls as a whole and its
+    joint torques are those without it). Its arrays then have one column per
+    active joint.
 
     Args:
         traj: the timed path (planning coordinates).
@@ -92,6 +102,8 @@ def trajectory_loads(
         fixed_robot: the fixed-base :class:`~detumbler.model.robot.Robot`
             (``load_robot("fixed")`` when omitted).
         floating_robot: the free-flyer one (``load_robot("floating")`` when omitted).
+        problem: a ``RobotProblem``: another robot's loads (then ``lift`` and
+            the robots are not used).
 
     Returns:
         :class:`Loads`.
@@ -103,6 +115,8 @@ def trajectory_loads(
 
     from detumbler.model.robot import load_robot
 
+    if problem is not None:
+        return _robot_loads(traj, problem, times)
     fixed = fixed_robot if fixed_robot is not None else load_robot("fixed")
     floating = floating_robot if floating_robot is not None else load_robot("floating")
     t = traj.grid(20) if times is None else np.asarray(times, dtype=float)
@@ -134,6 +148,43 @@ def trajectory_loads(
         b = pin.nonLinearEffects(gm, gd, qf, vf)
         af[:6] = -np.linalg.solve(Mbb, Mba @ A6[i] + b[:6])
         tau_ff[i] = (M @ af + b)[6:]
+        vb[i] = vf[:6]
+    return Loads(t, tau, wrench, tau_ff, vb)
+
+
+def _robot_loads(traj: Trajectory, problem: Any, times: ArrayLike | None) -> Loads:
+    """:func:`trajectory_loads` of a ``RobotProblem`` (same formulas, any joint count)."""
+    import pinocchio as pin
+
+    t = traj.grid(20) if times is None else np.asarray(times, dtype=float)
+    q, v, a = traj.sample(t)
+    if q.shape[1] != problem.dim:
+        raise InvalidInputError(
+            f"the trajectory has {q.shape[1]} joints, the problem {problem.dim}"
+        )
+    fm = problem.model
+    fd = fm.createData()
+    gm = problem.floating_model()
+    gd = gm.createData()
+    cols = problem.v_indices
+    Q, V, A = problem.to_full(q), problem.to_velocity(v), problem.to_velocity(a)
+    m, d = t.shape[0], problem.dim
+    tau, tau_ff = np.empty((m, d)), np.empty((m, d))
+    wrench, vb = np.empty((m, 6)), np.empty((m, 6))
+    qf = np.asarray(pin.neutral(gm))
+    for i in range(m):
+        tau[i] = pin.rnea(fm, fd, Q[i], V[i], A[i])[cols]
+        qf[7:] = Q[i]
+        vf, af = np.zeros(gm.nv), np.zeros(gm.nv)
+        vf[6:], af[6:] = V[i], A[i]
+        wrench[i] = pin.rnea(gm, gd, qf, vf, af)[:6]
+        M = pin.crba(gm, gd, qf)
+        M = np.triu(M) + np.triu(M, 1).T
+        Mbb, Mba = M[:6, :6], M[:6, 6:]
+        vf[:6] = -np.linalg.solve(Mbb, Mba @ V[i])
+        b = pin.nonLinearEffects(gm, gd, qf, vf)
+        af[:6] = -np.linalg.solve(Mbb, Mba @ A[i] + b[:6])
+        tau_ff[i] = (M @ af + b)[6:][cols]
         vb[i] = vf[:6]
     return Loads(t, tau, wrench, tau_ff, vb)
 

@@ -192,6 +192,7 @@ class RobotProblem:
         for request in self._gdata.collisionRequests:
             request.security_margin = self.padding
         self.checks = 0
+        self._floating: Any = None
         held = self._held_state()
         self.start = held if start is None else as_vector("start", start, self.dim)
         self.goal = self.start.copy() if goal is None else as_vector("goal", goal, self.dim)
@@ -434,6 +435,24 @@ class RobotProblem:
         full = np.zeros((Vm.shape[0], self.model.nv))
         full[:, [j.idx_v for j in self._joints]] = Vm
         return full
+
+    def floating_model(self) -> Any:
+        """The robot on a free-flyer root (``pin.Model``, no gravity), built once.
+
+        Its configuration is the free flyer's 7 entries, then :attr:`model`'s;
+        its velocity the 6 base ones, then :attr:`model`'s.
+
+        Raises:
+            ModelError: the URDF has a root joint of its own (a floating robot).
+        """
+        if self._floating is None:
+            pin = self._pin
+            fm = pin.buildModelFromUrdf(str(self.urdf), pin.JointModelFreeFlyer())
+            if fm.nq != self.model.nq + 7 or fm.nv != self.model.nv + 6:
+                raise ModelError(f"cannot put {self.urdf} on a free-flyer root")
+            fm.gravity.linear[:] = 0.0
+            self._floating = fm
+        return self._floating
 
     @property
     def v_indices(self) -> list[int]:
