@@ -69,6 +69,16 @@ def test_obstacle_collisions_match_the_geometry(arm: Path) -> None:
     assert all(p.is_valid_state(list(q)) == g for q, g in zip(Q[::25], got[::25], strict=True))
 
 
+def test_padding_is_a_collision_margin(arm: Path) -> None:
+    # the upper bar's top face is at z = 0.025; a ball of r 0.05 at z = 0.125 clears it by 0.05
+    ball = [Sphere(0.05, (0.6, 0.0, 0.125))]
+    assert RobotProblem.from_urdf(arm, obstacles=ball, padding=0.04).is_valid([[0.0, 0.0]])[0]
+    with pytest.raises(InvalidStateError, match="upper_0 - obstacle_0"):
+        RobotProblem.from_urdf(arm, obstacles=ball, padding=0.06)
+    with pytest.raises(InvalidInputError, match="padding"):
+        RobotProblem.from_urdf(arm, padding=-1.0)
+
+
 def test_obstacle_in_a_moving_frame_moves_with_it(arm: Path) -> None:
     # a ball fixed 0.3 m beyond the tool frame (0.8 m from the elbow): with the
     # elbow folded back (pi) it lands at 0.2 m on the upper bar
