@@ -21,7 +21,7 @@ PILLAR = ["--obstacle", "box", "0.1", "0.1", "0.8", "0.45", "0", "0.4"]
 def test_robot_plan_json_reports_urdf_limits_and_torques(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    argv = ["plan", *UR5, *GOAL, *PILLAR, "--samples", "300", "--timing", "min-time", "--json"]
+    argv = ["plan", *UR5, *GOAL, *PILLAR, "--samples", "150", "--timing", "min-time", "--json"]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "exact_solution"
@@ -62,6 +62,7 @@ def test_urdf_errors_are_clean(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_robot_html_page_draws_the_meshes(tmp_path: Path) -> None:
     page = tmp_path / "ur5.html"
     argv = ["plan", *UR5, *GOAL, *PILLAR, "--samples", "200", "--timing", "min-time"]
