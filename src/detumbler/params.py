@@ -90,3 +90,9 @@ def lock_wrist(Q: ArrayLike) -> NDArray[np.float64]:
 
 STOWED: tuple[float, ...] = tuple(float(x) for x in lock_wrist(PAPER_START))
 """The six joint angles of the paper's start [rad]: the SRDF's ``stowed`` state."""
+
+
+#: The paper's joint speed bound [rad/s], eq. (25): 0.5 deg/s (section 4.2).
+PAPER_OMEGA_MAX = math.radians(0.5)
+#: The paper's joint acceleration bound [rad/s^2], eq. (25): 5 deg/s^2.
+PAPER_DOMEGA_MAX = math.radians(5.0)

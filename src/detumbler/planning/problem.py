@@ -30,8 +30,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_flags, as_state, as_states, as_vector, choice, positive
 from detumbler.errors import InvalidInputError, InvalidStateError
-from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
-from detumbler.planning.trajectory import PAPER_DOMEGA_MAX, PAPER_OMEGA_MAX
+from detumbler.params import (
+    PAPER_DOMEGA_MAX,
+    PAPER_GOAL,
+    PAPER_OMEGA_MAX,
+    PAPER_START,
+    lock_wrist,
+)
 from detumbler.planning.validity import (
     DEFAULT_TOLERANCE,
     CollisionValidity,

@@ -42,14 +42,10 @@ from scipy.interpolate import CubicSpline
 
 from detumbler._checks import as_flags, as_numbers, as_states, choice, positive
 from detumbler.errors import InvalidInputError, TrajectoryError
+from detumbler.params import PAPER_DOMEGA_MAX, PAPER_OMEGA_MAX
 from detumbler.protocol import PlanningProblem
 
 logger = logging.getLogger(__name__)
-
-#: The paper's joint speed bound [rad/s], eq. (25): 0.5 deg/s.
-PAPER_OMEGA_MAX = math.radians(0.5)
-#: The paper's joint acceleration bound [rad/s^2], eq. (25): 5 deg/s^2.
-PAPER_DOMEGA_MAX = math.radians(5.0)
 
 #: Relative slack on the bounds (25), for round-off at the tight min-time solution.
 BOUND_RTOL = 1e-9
