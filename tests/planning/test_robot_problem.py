@@ -167,6 +167,17 @@ def test_trajectory_loads_take_a_robot_problem(ur5: RobotProblem) -> None:
         np.testing.assert_allclose(gd.hg.vector, np.zeros(6), atol=1e-9)
 
 
+def test_a_joint_without_urdf_limits_is_unbounded_in_time(arm: Path, tmp_path: Path) -> None:
+    urdf = tmp_path / "nolimit.urdf"
+    urdf.write_text(ARM.replace('<limit velocity="3" effort="5"/>', ""))
+    p = RobotProblem.from_urdf(urdf, start=[-1.0, 0.0], goal=[1.0, 2.0])
+    np.testing.assert_array_equal(p.velocity_limits, [1.5, math.inf])
+    traj = detumbler.time_path([p.start, p.goal], timing="min-time", problem=p)
+    _, v, a = traj.sample(traj.grid())
+    assert np.abs(v[:, 0]).max() <= 1.5 * (1 + 1e-9)
+    assert np.abs(a).max() == pytest.approx(DEFAULT_ACCELERATION)  # the acceleration bound binds
+
+
 def test_paper_limits_stay_the_deployment_problems_defaults() -> None:
     problem = detumbler.DeploymentProblem.paper()
     path = np.array([problem.start, problem.goal])

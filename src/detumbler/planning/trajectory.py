@@ -196,8 +196,9 @@ def time_path(
         path: ``(k, d)`` path from start to goal [rad], ``k >= 2``.
         T_plan: time budget [s], eq. (22).
         omega_max: joint speed bound [rad/s], eq. (25): one for all joints
-            or ``(d,)`` per joint; default ``problem.velocity_limits`` when the
-            problem has them, else the paper's 0.5 deg/s.
+            or ``(d,)`` per joint (``inf`` for a joint without one); default
+            ``problem.velocity_limits`` when the problem has them, else the
+            paper's 0.5 deg/s.
         domega_max: joint acceleration bound [rad/s^2], eq. (25), likewise;
             default ``problem.acceleration_limits``, else 5 deg/s^2.
         waypoints: intermediate waypoints ``N`` of eqs. (21)-(23), >= 0.
@@ -272,7 +273,8 @@ def _rates(name: str, value: float | ArrayLike, d: int, unit: str) -> NDArray[np
             f"{name} must be one bound or {d} (one per joint) [{unit}], got shape {arr.shape}"
         )
     for x in arr:
-        _within(name, positive(name, float(x)), MIN_RATE, MAX_RATE, unit)
+        if x != math.inf:  # +inf: that joint has no bound (a URDF without one)
+            _within(name, positive(name, float(x)), MIN_RATE, MAX_RATE, unit)
     return arr
 
 
