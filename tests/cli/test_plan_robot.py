@@ -57,6 +57,10 @@ def test_urdf_errors_are_clean(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert "sphere takes 4 numbers (radius x y z), got 2" in capsys.readouterr().err
     assert main(["plan", "--urdf", str(urdf)]) == 2
     assert "need --goal" in capsys.readouterr().err
+    assert main(["plan", "--goal", "1", "0", "--padding", "0.1"]) == 2
+    assert "--goal, --padding need --urdf FILE or --robot NAME" in capsys.readouterr().err
+    assert main(["view", "--start", "1", "0", "--html", str(tmp_path / "v.html")]) == 2
+    assert "--start needs --urdf" in capsys.readouterr().err
     assert main([*base, "--out", str(tmp_path / "o")]) == 2
     assert "use --json and --html" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()

@@ -64,6 +64,40 @@ def wants_robot(args: argparse.Namespace) -> bool:
     return getattr(args, "urdf", None) is not None or getattr(args, "robot", None) is not None
 
 
+#: Robot options and their "unset" values, for :func:`refuse_robot_options`.
+_ROBOT_OPTIONS: dict[str, tuple[str, Any]] = {
+    "srdf": ("--srdf", None),
+    "package_dir": ("--package-dir", []),
+    "joints": ("--joints", None),
+    "start": ("--start", None),
+    "goal": ("--goal", None),
+    "obstacle": ("--obstacle", []),
+    "base_frame": ("--base-frame", None),
+    "padding": ("--padding", 0.0),
+    "resolution": ("--resolution", None),
+}
+
+
+def refuse_robot_options(args: argparse.Namespace) -> None:
+    """Refuse robot options given without ``--urdf``/``--robot``.
+
+    Raises:
+        InvalidInputError: the message names the options.
+    """
+    if wants_robot(args):
+        return
+    given = [
+        flag
+        for dest, (flag, unset) in _ROBOT_OPTIONS.items()
+        if getattr(args, dest, unset) != unset
+    ]
+    if given:
+        raise InvalidInputError(
+            f"{', '.join(given)} {'needs' if len(given) == 1 else 'need'} --urdf FILE or "
+            "--robot NAME (the paper's arm takes its query from the paper)"
+        )
+
+
 def parse_obstacle(words: list[str]) -> RobotObstacle:
     """One ``--obstacle`` value as a ``Box``, ``Sphere`` or ``Cylinder``.
 

@@ -306,8 +306,9 @@ def run(args: argparse.Namespace) -> int:
     check_planning_arguments(args)
     positive("--html-speed", args.html_speed)
     out, page_in_out = check_paths(args.out, args.html)
-    from detumbler.cli._robot import wants_robot
+    from detumbler.cli._robot import refuse_robot_options, wants_robot
 
+    refuse_robot_options(args)
     if wants_robot(args) and args.out is not None:
         raise InvalidInputError(
             "--out writes the paper's arm's loads and plots; with --urdf/--robot use "

@@ -104,8 +104,9 @@ def run(args: argparse.Namespace) -> int:
         check_writable(args.html, "HTML page")
     if args.plan and args.trajectory:
         raise InvalidInputError("give --trajectory FILE or --plan, not both")
-    from detumbler.cli._robot import wants_robot
+    from detumbler.cli._robot import refuse_robot_options, wants_robot
 
+    refuse_robot_options(args)
     if wants_robot(args):
         return _view_robot(args)
     motion: TimedMotion | None = load_motion(args.trajectory) if args.trajectory else None
