@@ -1,0 +1,99 @@
+"""``detumbler plan --robot NAME`` / ``--urdf FILE``: another robot from the command line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from detumbler import Box
+from detumbler.cli.main import main
+from detumbler.planning.robot_problem import RobotProblem
+from detumbler.viewer.page import read_page_commands
+
+UR5 = ["--robot", "ur5_limited", "--start", "-0.8", "-1.2", "1.2", "0", "0", "0"]
+GOAL = ["--goal", "0.8", "-1.2", "1.2", "0", "0", "0"]
+PILLAR = ["--obstacle", "box", "0.1", "0.1", "0.8", "0.45", "0", "0.4"]
+
+
+def test_robot_plan_json_reports_urdf_limits_and_torques(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    argv = ["plan", *UR5, *GOAL, *PILLAR, "--samples", "150", "--timing", "min-time", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "exact_solution"
+    problem = RobotProblem.from_robot_data(
+        "ur5_limited", start=out["path"][0], goal=out["path"][-1]
+    )
+    q = np.array(out["trajectory"]["q"])
+    # the pillar blocks the straight line; the planned trajectory goes round it
+    blocked = problem.with_query(out["path"][0], out["path"][-1])
+    walled = RobotProblem.from_robot_data(
+        "ur5_limited",
+        obstacles=[Box((0.1, 0.1, 0.8), (0.45, 0.0, 0.4))],
+        start=out["path"][0],
+        goal=out["path"][-1],
+    )
+    assert blocked.motion_valid(blocked.start, blocked.goal)
+    assert not walled.motion_valid(walled.start, walled.goal)
+    assert walled.is_valid(q).all()
+    v = np.abs(np.array(out["trajectory"]["v"])).max(axis=0)
+    assert np.all(v <= problem.velocity_limits * (1 + 1e-6))
+    assert out["effort"]["limit"] == problem.effort_limits.tolist()
+    assert out["effort"]["within"] is True
+
+
+def test_urdf_errors_are_clean(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    urdf = Path(__file__).resolve().parents[1] / "data" / "planar.urdf"
+    base = ["plan", "--urdf", str(urdf), "--goal", "1", "0"]
+    assert main([*base, "--joints", "shoulder", "knee"]) == 2
+    assert "unknown joint 'knee'" in capsys.readouterr().err
+    assert main([*base, "--obstacle", "cone", "1", "2"]) == 2
+    assert "unknown kind 'cone'; valid: box, sphere, cylinder" in capsys.readouterr().err
+    assert main([*base, "--obstacle", "sphere", "1", "2"]) == 2
+    assert "sphere takes 4 numbers (radius x y z), got 2" in capsys.readouterr().err
+    assert main(["plan", "--urdf", str(urdf)]) == 2
+    assert "need --goal" in capsys.readouterr().err
+    assert main(["plan", "--goal", "1", "0", "--padding", "0.1"]) == 2
+    assert "--goal, --padding need --urdf FILE or --robot NAME" in capsys.readouterr().err
+    assert main(["view", "--start", "1", "0", "--html", str(tmp_path / "v.html")]) == 2
+    assert "--start needs --urdf" in capsys.readouterr().err
+    assert main([*base, "--out", str(tmp_path / "o")]) == 2
+    assert "use --json and --html" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_robot_html_page_draws_the_meshes(tmp_path: Path) -> None:
+    page = tmp_path / "ur5.html"
+    argv = ["plan", *UR5, *GOAL, *PILLAR, "--samples", "200", "--timing", "min-time"]
+    assert main([*argv, "--html", str(page), "--html-speed", "5"]) == 0
+    commands = read_page_commands(page.read_text())
+    objects = {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
+    problem = RobotProblem.from_robot_data("ur5_limited")
+    names = [g.name for g in problem.visual_model.geometryObjects]
+    for layer in ("robot", "start_pose", "goal_pose"):
+        assert {f"/{layer}/{n}" for n in names} <= set(objects)
+    assert "/obstacles/0_box" in objects
+    # the visual meshes are embedded (DAE files of example-robot-data), not primitives
+    geometry = objects["/robot/" + names[1]]["geometries"][0]
+    assert geometry["type"] == "_meshfile" and geometry["format"] == "dae"
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    assert {a["path"] for a in anim["animations"]} == {f"/robot/{n}" for n in names}
+
+
+def test_view_draws_a_urdf_robot_at_its_start(tmp_path: Path) -> None:
+    urdf = Path(__file__).resolve().parents[1] / "data" / "planar.urdf"
+    page = tmp_path / "arm.html"
+    argv = ["view", "--urdf", str(urdf), "--start", "0.5", "1.0", "--html", str(page)]
+    assert main(argv) == 0
+    commands = read_page_commands(page.read_text())
+    transforms = {c["path"]: c["matrix"] for c in commands if c["type"] == "set_transform"}
+    # the fore bar's centre: elbow at (cos 0.5, sin 0.5), then 0.3 m at 1.5 rad
+    T = np.array(transforms["/robot/fore_0"], dtype=float).reshape(4, 4).T
+    want = [np.cos(0.5) + 0.3 * np.cos(1.5), np.sin(0.5) + 0.3 * np.sin(1.5), 0.0]
+    np.testing.assert_allclose(T[:3, 3], want, atol=1e-9)
+    assert main(["view", "--urdf", str(urdf)]) == 2
