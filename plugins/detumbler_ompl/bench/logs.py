@@ -86,7 +86,13 @@ class Log:
 
 def parse(path: Path) -> Log:
     """Parse an OMPL benchmark log written by ``Benchmark.saveResultsToFile``."""
-    lines = path.read_text().splitlines()
+    return parse_text(path.read_text(), str(path))
+
+
+def parse_text(text: str, where: str = "log") -> Log:
+    """Parse the text of an OMPL benchmark log; ``where`` names it in messages."""
+    path = where
+    lines = text.splitlines()
     i = next(k for k, line in enumerate(lines) if line.endswith(" planners") and line[0].isdigit())
     header, count = lines[:i], int(lines[i].split()[0])
     i += 1

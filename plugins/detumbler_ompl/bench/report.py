@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import sqlite3
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -85,20 +86,43 @@ def markdown(summary: dict[str, dict[str, float]], title: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write(database: Path, root: Path, exp: Any, crashes: dict[str, int]) -> Path:
-    """Write ``results.md`` and the PNG plots into ``root``; returns the table path."""
+def write(
+    database: Path, root: Path, variants: Sequence[Any], crashes: dict[str, int]
+) -> list[Path]:
+    """Write ``results.md`` (a table per variant) and the PNG plots into ``root``.
+
+    Args:
+        database: the benchmark database.
+        root: the folder to write into.
+        variants: the :class:`~detumbler_ompl.bench.runner.Variant` objects
+            the database holds (``name``, ``experiment``).
+        crashes: crashed runs per planner label (unused: the table counts
+            the runs with status Crash).
+
+    Returns:
+        The files written. The plots summarize one variant; with several
+        (a campaign) only the tables are written, one per variant.
+    """
     runs = load_runs(database)
-    queries = exp.build(exp.queries, exp.seed)
-    optima = {f"{exp.name}-q{i:02d}": getattr(q, "optimum", None) for i, q in enumerate(queries)}
-    summary = summarize(runs, optima)
-    title = (
-        f"{exp.name}: {exp.description} ({exp.queries} queries x {exp.runs} runs,"
-        f" N = {exp.samples}, time limit {exp.time_limit} s)"
-    )
+    sections = []
+    optima: dict[str, float | None] = {}
+    for v in variants:
+        exp = v.experiment
+        queries = exp.build(exp.queries, exp.seed)
+        mine = {f"{v.name}-q{i:02d}": getattr(q, "optimum", None) for i, q in enumerate(queries)}
+        optima.update(mine)
+        summary = summarize([r for r in runs if r["experiment"] in mine], mine)
+        title = (
+            f"{v.name}: {exp.description} ({exp.queries} queries x {exp.runs} runs,"
+            f" N = {exp.samples}, time limit {exp.time_limit} s)"
+        )
+        sections.append(markdown(summary, title))
     table = root / "results.md"
-    table.write_text(markdown(summary, title))
+    table.write_text("\n".join(sections))
+    if len(variants) != 1:
+        return [table]
     _plots(database, root, runs, optima)
-    return table
+    return [table, *(root / n for n in ("time.png", "cost.png", "success.png", "progress.png"))]
 
 
 def _plots(

@@ -1,34 +1,78 @@
-"""Run an experiment: jobs in separate processes, logs, database, report.
+"""Run experiments on Dask into a results folder: jobs, finished runs, database, report.
 
-Each (query, planner) pair is one job: a worker process running
-``ompl.tools.Benchmark`` for all its runs. A worker that dies (OMPL's FMT in
-radius mode with ``extended_fmt`` segfaults on repeated solves) is rerun one
-run per process, so a crash costs only the crashing run, which is logged with
-status ``Crash``. Jobs are independent and seeded by their identity, so
-``jobs=J`` gives the same runs as a serial run (up to timing).
+An experiment with its settings is a :class:`Variant`; a benchmark runs one,
+a campaign (:mod:`detumbler_ompl.bench.campaign`) several into one folder.
+Each (variant, query, planner) pair is one job of all its runs, a Dask task
+(:mod:`detumbler_ompl.bench.engine`). Every finished job is stored in the
+folder's ``runs/`` as it arrives (:mod:`detumbler_ompl.bench.folder`), so an
+interrupted run is continued with ``resume`` without redoing finished runs;
+the merged logs, the database and the report are then rebuilt from all
+stored jobs and moved into place by rename. Jobs are seeded by their
+identity, so the number of workers does not change the runs.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import math
 import os
+import secrets
 import shutil
 import sqlite3
 import subprocess
 import sys
 import time
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
-from detumbler.errors import InvalidInputError, PlanningError
-from detumbler_ompl.bench import experiments, logs
+from detumbler.errors import BenchmarkError, BenchmarkInterrupted, InvalidInputError
+from detumbler_ompl.bench import experiments, folder, logs, tasks
+from detumbler_ompl.bench.progress import Progress
 from detumbler_ompl.registry import available_planners
 
 log = logging.getLogger(__name__)
+
+PlannerConfig = tuple[str, str, dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """An experiment with its settings, as one part of a results folder.
+
+    Attributes:
+        name: its name in logs and the database (queries are ``NAME-qNN``).
+        experiment: the experiment with the settings applied.
+        quick: whether the experiment's quick settings apply (the workers
+            rebuild its queries from name and ``quick``).
+        planners: ``(label, registry name, settings)`` per planner.
+    """
+
+    name: str
+    experiment: experiments.Experiment
+    quick: bool
+    planners: tuple[PlannerConfig, ...]
+
+    def runs(self) -> int:
+        """Runs of the variant: queries x planners x runs."""
+        return self.experiment.queries * len(self.planners) * self.experiment.runs
+
+    def plan(self) -> dict[str, Any]:
+        """The variant as JSON data (what a resumed folder must match)."""
+        e = self.experiment
+        doc = {
+            "name": self.name,
+            "experiment": e.name,
+            "quick": self.quick,
+            "queries": e.queries,
+            "runs": e.runs,
+            "time_limit": e.time_limit,
+            "samples": e.samples,
+            "planners": [list(p) for p in self.planners],
+        }
+        return json.loads(json.dumps(doc))
 
 
 @dataclass(frozen=True)
@@ -39,9 +83,11 @@ class Outcome:
         database: the SQLite database (Planner Arena opens it).
         logs: the merged OMPL logs, one per query.
         crashes: crashed runs per planner label (logged with status Crash).
-        worker_crashes: worker processes that died, per planner label
-            (their runs were rerun one per process).
+        worker_crashes: jobs whose worker died, per planner label (their
+            runs were rerun one per task).
         seconds: wall time [s].
+        runs: runs in the database.
+        resumed: runs found finished in the folder (not run again).
     """
 
     database: Path
@@ -49,213 +95,327 @@ class Outcome:
     crashes: dict[str, int]
     worker_crashes: dict[str, int]
     seconds: float
+    runs: int = 0
+    resumed: int = 0
 
 
-def make_jobs(
-    exp: experiments.Experiment,
-    out: Path,
-    planners: Sequence[tuple[str, str, dict[str, Any]]],
-    quick: bool,
-    chunk: int = 1,
-) -> list[dict[str, Any]]:
-    """Job specs: per planner configuration, the queries in chunks of ``chunk``.
-
-    A worker process costs about a second to start (imports, problem
-    building), so a job runs one planner on several queries.
-    """
-    jobs = []
-    for label, name, settings in planners:
-        for first in range(0, exp.queries, chunk):
-            queries = list(range(first, min(first + chunk, exp.queries)))
-            jobs.append(
-                {
-                    "experiment": exp.name,
-                    "quick": quick,
-                    "queries": queries,
-                    "label": label,
-                    "planner": name,
-                    "settings": settings,
-                    "runs": exp.runs,
-                    "run_offset": 0,
-                    "time_limit": exp.time_limit,
-                    "samples": exp.samples,
-                    "logs": [str(out / "jobs" / f"q{q:02d}-{label}-r0.log") for q in queries],
-                }
-            )
-    return jobs
-
-
-def _per_query(spec: dict[str, Any]) -> list[dict[str, Any]]:
-    """A finished job as one record per query (what merging and progress read)."""
-    return [
-        dict(spec, query=q, log=log) for q, log in zip(spec["queries"], spec["logs"], strict=True)
-    ]
-
-
-def _run_worker(spec: dict[str, Any], timeout: float) -> int:
-    path = Path(spec["logs"][0] + ".spec.json")
-    path.write_text(json.dumps(spec))
-    cmd = [sys.executable, "-m", "detumbler_ompl.bench.worker", str(path)]
-    try:
-        done = subprocess.run(
-            cmd, capture_output=True, text=True, timeout=timeout, check=False, env=_worker_env()
-        )
-    except subprocess.TimeoutExpired:
-        return -9
-    if done.returncode != 0:
-        log.warning("job %s failed (%d): %s", path.name, done.returncode, done.stderr[-2000:])
-    return done.returncode
-
-
-def _worker_env() -> dict[str, str]:
-    """The environment for a worker: it imports the packages this process imported.
-
-    A relative ``PYTHONPATH`` or another installed copy would otherwise give
-    the worker other code than the runner's (its cwd may differ).
-    """
-    import detumbler
-    import detumbler_ompl
-
-    roots = [str(Path(m.__file__ or "").resolve().parents[1]) for m in (detumbler_ompl, detumbler)]
-    inherited = os.environ.get("PYTHONPATH", "")
-    paths = [p for p in dict.fromkeys([*roots, *inherited.split(os.pathsep)]) if p]
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
-
-
-def run_experiment(
-    name: str,
+def make_variant(
+    experiment: str,
     runs: int | None = None,
     time_limit: float | None = None,
     samples: int | None = None,
-    out: Path | str = "benchmarks/results",
-    jobs: int = 1,
     quick: bool = False,
     planners: Sequence[str] | None = None,
-    stream: TextIO | None = None,
-    crash_at: dict[str, int] | None = None,
-) -> Outcome:
-    """Run experiment ``name`` and write logs, database and report into ``out``.
+    name: str | None = None,
+) -> Variant:
+    """The experiment ``experiment`` with settings, checked (nothing touches the disk).
 
     Args:
-        name: an experiment of :data:`experiments.EXPERIMENTS`.
+        experiment: an experiment of :data:`experiments.EXPERIMENTS`.
         runs: runs per planner and query (default: the experiment's).
         time_limit: per run [s] (default: the experiment's).
         samples: sample count N of the FMT family (default: the experiment's).
-        out: output directory; ``out/NAME/`` receives the files.
-        jobs: worker processes at a time.
-        quick: the experiment's quick settings (for tests).
+        quick: the experiment's quick settings.
         planners: labels from :data:`experiments.PLANNERS` (run with the
             experiment's settings) or any other name of
             :func:`~detumbler_ompl.registry.available_planners` (run with its
             defaults); all of :data:`experiments.PLANNERS` if None.
-        stream: where the progress bar goes (``None``: no bar).
-        crash_at: fault injection for tests: planner label -> run index at
-            which that planner's worker kills itself with SIGSEGV.
-
-    Returns:
-        An :class:`Outcome`.
+        name: its name in the database (default: the experiment's).
 
     Raises:
         InvalidInputError: unknown experiment or planner, bad numbers.
-        PlanningError: the experiment's problems cannot be built.
     """
-    t0 = time.perf_counter()
-    exp = experiments.get(name, quick=quick)
+    exp = experiments.get(experiment, quick=quick)
     if runs is not None:
+        _check_int("runs", runs, 1)
         exp = replace(exp, runs=int(runs))
     if time_limit is not None:
-        exp = replace(exp, time_limit=float(time_limit))
+        t = time_limit
+        if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t) or t <= 0:
+            raise InvalidInputError(f"time_limit must be a finite number of seconds > 0, got {t}")
+        exp = replace(exp, time_limit=float(t))
     if samples is not None:
+        _check_int("samples", samples, 2)
         exp = replace(exp, samples=int(samples))
-    if exp.runs < 1 or exp.time_limit <= 0 or exp.samples < 2 or jobs < 1:
-        raise InvalidInputError("runs >= 1, time_limit > 0, samples >= 2 and jobs >= 1 required")
-    configs = _planner_configs(planners)
-    exp.build(exp.queries, exp.seed)  # fail here, once, if the problem cannot be built
-    root = Path(out) / exp.name
-    if root.exists():
-        shutil.rmtree(root)
-    (root / "jobs").mkdir(parents=True)
-    # Enough jobs per planner to keep `jobs` workers busy, few enough to start cheaply.
-    chunk = max(1, -(-exp.queries // (2 * jobs)))
-    pending = make_jobs(exp, root, configs, quick, chunk)
-    for spec in pending:
+    label = name or exp.name
+    if not label or any(not (c.isalnum() or c in "._+-") for c in label):
+        raise InvalidInputError(f"name {label!r}: use letters, digits and . _ + - only")
+    return Variant(label, exp, quick, tuple(_planner_configs(planners)))
+
+
+def _check_int(what: str, value: Any, least: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise InvalidInputError(f"{what} must be an integer >= {least}, got {value!r}")
+
+
+def make_jobs(variants: Sequence[Variant]) -> list[dict[str, Any]]:
+    """Job specs: one per variant, query and planner, all its runs."""
+    jobs = []
+    for v in variants:
+        e = v.experiment
+        for q in range(e.queries):
+            for label, planner, settings in v.planners:
+                jobs.append(
+                    {
+                        "name": v.name,
+                        "experiment": e.name,
+                        "quick": v.quick,
+                        "queries": [q],
+                        "label": label,
+                        "planner": planner,
+                        "settings": settings,
+                        "runs": e.runs,
+                        "run_offset": 0,
+                        "time_limit": e.time_limit,
+                        "samples": e.samples,
+                    }
+                )
+    return jobs
+
+
+def _key(spec: dict[str, Any]) -> tuple[str, int, str]:
+    return (spec["name"], int(spec["queries"][0]), spec["label"])
+
+
+def _coverage(docs: dict[str, dict[str, Any]]) -> dict[tuple[str, int, str], set[int]]:
+    covered: dict[tuple[str, int, str], set[int]] = {}
+    for doc in docs.values():
+        covered.setdefault(_key(doc["spec"]), set()).update(tasks.runs_of(doc["spec"]))
+    return covered
+
+
+def remaining(specs: list[dict[str, Any]], docs: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """The jobs still to run: those of ``specs`` whose runs are not all in ``docs``.
+
+    A job of which some runs finished (its worker died, then some of its
+    one-run retries finished) continues as one job per missing run.
+    """
+    covered = _coverage(docs)
+    todo = []
+    for spec in specs:
+        done = covered.get(_key(spec), set())
+        missing = [k for k in tasks.runs_of(spec) if k not in done]
+        if len(missing) == int(spec["runs"]):
+            todo.append(spec)
+        elif missing:
+            todo += tasks.split(spec, missing)
+    return todo
+
+
+def run_variants(
+    variants: Sequence[Variant],
+    root: Path | str,
+    database: str,
+    mode: str = "new",
+    jobs: int = 1,
+    scheduler: str | None = None,
+    stream: TextIO | None = None,
+    crash_at: dict[str, int] | None = None,
+    flag: str = "--out",
+) -> Outcome:
+    """Run ``variants`` into folder ``root``: logs, database ``DATABASE.db``, report.
+
+    Args:
+        variants: what to run (distinct names).
+        root: the results folder.
+        database: the database's file name without ``.db``.
+        mode: ``"new"`` (``root`` must be new or empty), ``"resume"`` (keep
+            the finished runs of the same plan) or ``"overwrite"`` (remove
+            detumbler's files in ``root`` first).
+        jobs: worker processes of the embedded cluster.
+        scheduler: address of a Dask scheduler to use instead.
+        stream: where progress goes (``None``: nowhere).
+        crash_at: fault injection for tests: planner label -> run index at
+            which that planner's worker kills itself with SIGSEGV.
+        flag: the flag ``root`` came from, for messages.
+
+    Raises:
+        InvalidInputError: bad arguments or a refused folder (nothing written).
+        BenchmarkInterrupted: Ctrl-C; finished runs are kept for ``resume``.
+    """
+    t0 = time.perf_counter()
+    _check_int("jobs", jobs, 1)
+    if scheduler is not None and not str(scheduler).strip():
+        raise InvalidInputError("--scheduler: empty address; give one such as tcp://host:8786")
+    names = [v.name for v in variants]
+    if not variants or len(set(names)) != len(names):
+        raise InvalidInputError(f"variants need distinct names, got {names}")
+    for v in variants:
+        v.experiment.build(v.experiment.queries, v.experiment.seed)  # fail here if it cannot
+    root = Path(os.path.abspath(root))
+    plan = {"database": database, "variants": [v.plan() for v in variants]}
+    folder.check(root, plan, mode, flag)
+    specs = make_jobs(variants)
+    for spec in specs:
         if crash_at and spec["label"] in crash_at:
             spec["crash_at"] = crash_at[spec["label"]]
-    crashes: dict[tuple[int, str], int] = {}
-    done: list[dict[str, Any]] = []
-    worker_crashes: dict[str, int] = {}
-    timeout = 60.0 + 3.0 * chunk * exp.runs * exp.time_limit
-    total = len(pending)
-    finished = 0
-    _bar(stream, finished, total, exp.name)
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(_run_worker, spec, timeout): spec for spec in pending}
-        while futures:
-            for fut in as_completed(list(futures)):
-                spec = futures.pop(fut)
-                code = fut.result()
-                if code == 0 and all(Path(log).exists() for log in spec["logs"]):
-                    done += _per_query(spec)
-                elif spec["runs"] > 1 or len(spec["queries"]) > 1:
-                    worker_crashes[spec["label"]] = worker_crashes.get(spec["label"], 0) + 1
-                    # Rerun one query and run per process so that only crashing runs are lost.
-                    total += spec["runs"] * len(spec["queries"]) - 1
-                    for q, log in zip(spec["queries"], spec["logs"], strict=True):
-                        for k in range(spec["runs"]):
-                            single = dict(spec, queries=[q], runs=1)
-                            single["run_offset"] = spec["run_offset"] + k
-                            single["logs"] = [log.replace("-r0.log", f"-r{k}.log")]
-                            futures[pool.submit(_run_worker, single, timeout)] = single
-                    continue
-                else:
-                    key = (spec["queries"][0], spec["label"])
-                    crashes[key] = crashes.get(key, 0) + 1
-                finished += 1
-                _bar(stream, finished, total, exp.name)
-    if stream is not None:
-        stream.write("\n")
-    merged = _merge(root, exp, done, crashes, [c[0] for c in configs])
-    database = root / f"{exp.name}.db"
-    _statistics(database, merged)
-    _add_progress(database, exp, done)
-    by_planner: dict[str, int] = {}
-    for (_, label), n in crashes.items():
-        by_planner[label] = by_planner.get(label, 0) + n
+    total = sum(v.runs() for v in variants)
+    with folder.locked(root, flag):
+        folder.check(root, plan, mode, flag)  # again, now that no other run can write
+        if mode == "overwrite":
+            folder.clear(root)
+        marker = folder.read_marker(root)
+        outputs = list(marker.get("files", [])) if marker else []
+        docs = _belonging(folder.finished_jobs(root), specs)
+        todo = remaining(specs, docs)
+        resumed = sum(len(r) for r in _coverage(docs).values())
+        progress = Progress(stream, names[0] if len(names) == 1 else database, total, resumed)
+        died: dict[str, int] = {}
+        if todo:
+            folder.write_marker(root, plan, outputs)
+
+            def store(result: dict[str, Any]) -> None:
+                job = tasks.job_id(result["spec"])
+                folder.store_job(root, job, result)
+                docs[job] = result
+
+            try:
+                died = _execute(todo, store, progress, jobs, scheduler, stream)
+            except BenchmarkInterrupted:
+                raise
+            except KeyboardInterrupt as exc:
+                if hasattr(exc, "exit_code"):  # SIGTERM/SIGHUP: reported by the CLI as such
+                    raise
+                raise BenchmarkInterrupted(progress.done, total) from None
+        progress.finish()
+        merged, db, crashes = build(root, variants, docs, database)
+        folder.write_marker(root, plan, [p.name for p in [*merged, db, *_report_files(root)]])
+    runs = sum(len(r) for r in _coverage(docs).values())
+    return Outcome(db, tuple(merged), crashes, died, time.perf_counter() - t0, runs, resumed)
+
+
+def _execute(
+    todo: list[dict[str, Any]],
+    store: Any,
+    progress: Progress,
+    jobs: int,
+    scheduler: str | None,
+    stream: TextIO | None,
+) -> dict[str, int]:
+    from detumbler_ompl.bench import engine
+
+    try:
+        context = engine.connect(jobs, scheduler)
+        eng = context.__enter__()
+    except (OSError, TimeoutError) as exc:
+        raise InvalidInputError(
+            f"--scheduler {scheduler}: cannot connect: {exc}; start one with `dask scheduler`"
+            " or leave --scheduler out for the embedded cluster"
+        ) from exc
+    try:
+        if stream is not None:
+            where = f"scheduler {scheduler}" if scheduler else f"local cluster of {jobs} workers"
+            shown = f", dashboard {eng.dashboard}" if eng.dashboard else ""
+            stream.write(f"running on {where}{shown}\n")
+        progress.update(force=True)
+        died = engine.run_jobs(eng, todo, store, progress)
+    except BaseException as exc:
+        context.__exit__(type(exc), exc, exc.__traceback__)
+        raise
+    context.__exit__(None, None, None)
+    return died
+
+
+def _belonging(docs: dict[str, dict[str, Any]], specs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The stored jobs that are runs of ``specs`` (a later plan's folder may hold others)."""
+    planned = {_key(s): set(tasks.runs_of(s)) for s in specs}
+    out = {}
+    for job, doc in docs.items():
+        spec = doc.get("spec", {})
+        try:
+            runs = set(tasks.runs_of(spec))
+            ok = runs <= planned.get(_key(spec), set()) and doc.get("status") in ("ok", "crash")
+        except (KeyError, TypeError, ValueError):
+            ok = False
+        if ok:
+            out[job] = doc
+    return out
+
+
+def _report_files(root: Path) -> list[Path]:
+    names = ("results.md", "time.png", "cost.png", "success.png", "progress.png")
+    return [root / n for n in names if (root / n).exists()]
+
+
+def build(
+    root: Path, variants: Sequence[Variant], docs: dict[str, dict[str, Any]], database: str
+) -> tuple[list[Path], Path, dict[str, int]]:
+    """Rebuild merged logs, database and report in ``root`` from the stored jobs.
+
+    Everything is made in a hidden folder inside ``root``, then moved into
+    place file by file (by rename), the report last.
+
+    Returns:
+        The merged logs, the database, crashed runs per planner label.
+
+    Raises:
+        BenchmarkError: a query of which every run crashed.
+    """
     from detumbler_ompl.bench import report
 
-    report.write(database, root, exp, by_planner)
-    return Outcome(database, tuple(merged), by_planner, worker_crashes, time.perf_counter() - t0)
+    tmp = root / f".build-{os.getpid()}-{secrets.token_hex(4)}"
+    tmp.mkdir()
+    try:
+        merged: list[Path] = []
+        crashes: dict[str, int] = {}
+        for v in variants:
+            files, counts = _merge(tmp, v, docs)
+            merged += files
+            for label, n in counts.items():
+                crashes[label] = crashes.get(label, 0) + n
+        db = tmp / f"{database}.db"
+        _statistics(db, merged)
+        for v in variants:
+            _add_progress(db, v, docs)
+        written = report.write(db, tmp, variants, crashes)
+        names = [p.name for p in [*merged, db, *written]]
+        folder.publish(root, tmp, names)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return [root / p.name for p in merged], root / db.name, crashes
 
 
-def _bar(stream: TextIO | None, k: int, n: int, name: str) -> None:
-    if stream is None:
-        return
-    width = 30
-    fill = int(width * k / max(n, 1))
-    stream.write(f"\r{name}: [{'#' * fill}{'.' * (width - fill)}] {k}/{n} jobs")
-    stream.flush()
+def _ordered(v: Variant, docs: dict[str, dict[str, Any]], q: int) -> list[dict[str, Any]]:
+    """The finished jobs of query ``q`` of ``v``, by planner order then first run, no overlap."""
+    labels = [p[0] for p in v.planners]
+    mine = [d for d in docs.values() if d["spec"]["name"] == v.name and _key(d["spec"])[1] == q]
+    mine.sort(key=lambda d: (labels.index(d["spec"]["label"]), int(d["spec"]["run_offset"])))
+    out: list[dict[str, Any]] = []
+    seen: set[tuple[str, int]] = set()
+    for d in mine:
+        runs = {(d["spec"]["label"], k) for k in tasks.runs_of(d["spec"])}
+        if runs & seen:
+            log.warning("skipping job %s: its runs are stored twice", tasks.job_id(d["spec"]))
+            continue
+        seen |= runs
+        out.append(d)
+    return out
 
 
 def _merge(
-    root: Path,
-    exp: experiments.Experiment,
-    done: list[dict[str, Any]],
-    crashes: dict[tuple[int, str], int],
-    labels: list[str],
-) -> list[Path]:
-    out = []
-    for q in range(exp.queries):
-        specs = sorted(
-            (s for s in done if s["query"] == q), key=lambda s: (s["label"], s["run_offset"])
-        )
-        parsed = [logs.parse(Path(s["log"])) for s in specs]
-        counts = {label: crashes.get((q, label), 0) for label in labels}
+    tmp: Path, v: Variant, docs: dict[str, dict[str, Any]]
+) -> tuple[list[Path], dict[str, int]]:
+    labels = [p[0] for p in v.planners]
+    out, total = [], dict.fromkeys(labels, 0)
+    for q in range(v.experiment.queries):
+        jobs = _ordered(v, docs, q)
+        parsed = [logs.parse_text(d["log"], tasks.job_id(d["spec"])) for d in jobs if _ok(d)]
+        counts = dict.fromkeys(labels, 0)
+        for d in jobs:
+            if not _ok(d):
+                counts[d["spec"]["label"]] += 1
         if not parsed:
-            raise PlanningError(f"{exp.name} query {q}: every planner crashed")
-        path = root / f"{exp.name}-q{q:02d}.log"
-        path.write_text(logs.merge(parsed, counts, labels, seed=exp.seed).text())
+            raise BenchmarkError(f"{v.name} query {q}: every run crashed or none finished")
+        path = tmp / f"{v.name}-q{q:02d}.log"
+        path.write_text(logs.merge(parsed, counts, labels, seed=v.experiment.seed).text())
         out.append(path)
-    return out
+        for label, n in counts.items():
+            total[label] += n
+    return out, {k: n for k, n in total.items() if n}
+
+
+def _ok(doc: dict[str, Any]) -> bool:
+    return doc.get("status") == "ok"
 
 
 def _statistics(database: Path, merged: list[Path]) -> None:
@@ -265,10 +425,10 @@ def _statistics(database: Path, merged: list[Path]) -> None:
     cmd += ["-d", str(database), *map(str, merged)]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode != 0 or not database.exists():
-        raise PlanningError(f"ompl_benchmark_statistics failed: {done.stderr[-2000:]}")
+        raise BenchmarkError(f"ompl_benchmark_statistics failed: {done.stderr[-2000:]}")
 
 
-def _planner_configs(planners: Sequence[str] | None) -> list[tuple[str, str, dict[str, Any]]]:
+def _planner_configs(planners: Sequence[str] | None) -> list[PlannerConfig]:
     """(label, registry name, settings) of the planners to run.
 
     Raises:
@@ -278,6 +438,8 @@ def _planner_configs(planners: Sequence[str] | None) -> list[tuple[str, str, dic
     configs = list(experiments.PLANNERS)
     if planners is None:
         return configs
+    if isinstance(planners, str) or not planners:
+        raise InvalidInputError(f"planners must be a non-empty list of names, got {planners!r}")
     labels = [c[0] for c in configs]
     known = list(dict.fromkeys(labels + list(available_planners())))
     for p in planners:
@@ -287,20 +449,7 @@ def _planner_configs(planners: Sequence[str] | None) -> list[tuple[str, str, dic
     return chosen + [(p, p, {}) for p in dict.fromkeys(planners) if p not in labels]
 
 
-def _side_file(spec: dict[str, Any]) -> dict[str, Any]:
-    """The worker's JSON beside its OMPL log.
-
-    Returns:
-        ``{"runs": [record, ...], "reports_progress": bool, "settings": {...}}``:
-        per-run records of :func:`worker.run_record` (the core's solution
-        time, cost and graph counts), whether the planner reported them, and
-        its settings as logged.
-    """
-    path = Path(spec["log"] + ".json")
-    return json.loads(path.read_text()) if path.exists() else {"runs": []}
-
-
-def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[str, Any]]) -> int:
+def _add_progress(database: Path, v: Variant, docs: dict[str, dict[str, Any]]) -> int:
     """Add best-cost-over-time rows for our planners; returns the rows added.
 
     FMT-family planners are not anytime: the best cost is unknown (NULL) at
@@ -314,24 +463,21 @@ def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[s
         if "best_cost" not in cols:
             con.execute("ALTER TABLE progress ADD best_cost REAL")
         added = 0
-        # Planners that report their own solution time and cost (detumbler's
-        # adapters: OMPL 2.0.1's bindings cannot record progress properties).
-        labels = sorted({s["label"] for s in done if _side_file(s).get("reports_progress")})
-        for q in range(exp.queries):
+        for q in range(v.experiment.queries):
+            jobs = [d for d in _ordered(v, docs, q) if _ok(d)]
+            # Planners that report their own solution time and cost (detumbler's
+            # adapters: OMPL 2.0.1's bindings cannot record progress properties).
+            labels = sorted({d["spec"]["label"] for d in jobs if d["side"].get("reports_progress")})
             for label in labels:
-                specs = sorted(
-                    (s for s in done if s["query"] == q and s["label"] == label),
-                    key=lambda s: s["run_offset"],
-                )
-                records = []
-                for s in specs:
-                    records += _side_file(s)["runs"]
+                records = [
+                    r for d in jobs if d["spec"]["label"] == label for r in d["side"]["runs"]
+                ]
                 runs = con.execute(
                     "SELECT runs.id, runs.time FROM runs"
                     " JOIN experiments e ON runs.experimentid = e.id"
                     " JOIN plannerConfigs p ON runs.plannerid = p.id"
                     " WHERE e.name = ? AND p.name = ? ORDER BY runs.id",
-                    (f"{exp.name}-q{q:02d}", f"geometric_{label}"),
+                    (f"{v.name}-q{q:02d}", f"geometric_{label}"),
                 ).fetchall()
                 # Crashed runs come last in the merged log and have no record.
                 for (run_id, seconds), record in zip(runs, records, strict=False):
@@ -352,3 +498,54 @@ def _add_progress(database: Path, exp: experiments.Experiment, done: list[dict[s
     finally:
         con.close()
     return added
+
+
+def run_experiment(
+    name: str,
+    runs: int | None = None,
+    time_limit: float | None = None,
+    samples: int | None = None,
+    out: Path | str = "benchmarks/results",
+    jobs: int = 1,
+    quick: bool = False,
+    planners: Sequence[str] | None = None,
+    stream: TextIO | None = None,
+    crash_at: dict[str, int] | None = None,
+    mode: str = "new",
+    scheduler: str | None = None,
+) -> Outcome:
+    """Run experiment ``name`` and write logs, database and report into ``out/NAME/``.
+
+    Args:
+        name: an experiment of :data:`experiments.EXPERIMENTS`.
+        runs: runs per planner and query (see :func:`make_variant`).
+        time_limit: per run [s].
+        samples: sample count N of the FMT family.
+        quick: the experiment's quick settings.
+        planners: planner labels or registered names (all of the experiment's if None).
+        out: output folder; ``out/NAME/`` receives the files.
+        jobs: worker processes of the embedded Dask cluster.
+        stream: where progress goes (``None``: nowhere).
+        crash_at: fault injection for tests, see :func:`run_variants`.
+        mode: ``"new"``, ``"resume"`` or ``"overwrite"``, see :func:`run_variants`.
+        scheduler: a Dask scheduler's address (``None``: the embedded cluster).
+
+    Returns:
+        An :class:`Outcome`.
+
+    Raises:
+        InvalidInputError: unknown experiment or planner, bad numbers, a
+            refused folder.
+        BenchmarkInterrupted: Ctrl-C (finished runs kept for ``resume``).
+    """
+    variant = make_variant(name, runs, time_limit, samples, quick, planners)
+    return run_variants(
+        [variant],
+        Path(out) / variant.name,
+        variant.name,
+        mode=mode,
+        jobs=jobs,
+        scheduler=scheduler,
+        stream=stream,
+        crash_at=crash_at,
+    )

@@ -1,22 +1,23 @@
-"""One benchmark job in its own process: one planner, some queries, some runs.
+"""One benchmark job: one planner, some queries, some runs.
 
-``python -m detumbler_ompl.bench.worker SPEC.json`` runs ``ompl.tools.Benchmark``
+:func:`run_job` (called in a Dask worker process by
+:func:`detumbler_ompl.bench.tasks.execute`) runs ``ompl.tools.Benchmark``
 and writes the OMPL log named in the spec plus a JSON side file with our
 planners' per-run solution time, cost and graph counts. OMPL 2.0.1's Python
 bindings cannot declare parameters, record progress properties or override
 ``getPlannerData``, so for our planners the worker writes into the log what
 OMPL writes for its own: the settings as the planner block's common
 properties (``name = value``, as ``og.FMT``'s ``num_samples``) and the
-``graph states`` / ``graph motions`` of each run. A crash kills only this
-process.
+``graph states`` / ``graph motions`` of each run. A crash kills only the
+worker process.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import signal
-import sys
 import zlib
 from pathlib import Path
 from typing import Any
@@ -34,13 +35,11 @@ def run_job(spec: dict[str, Any]) -> None:
     import ompl.tools as ot
     import ompl.util as ou
 
-    from detumbler_ompl.bench import experiments
     from detumbler_ompl.registry import make_planner
     from detumbler_ompl.solver import setup_for
 
     ou.setLogLevel(ou.LOG_NONE)
-    exp = experiments.get(spec["experiment"], quick=spec["quick"])
-    queries = exp.build(exp.queries, exp.seed)
+    queries = _queries(spec["experiment"], spec["quick"])
     warm = False
     for q, log in zip(spec["queries"], spec["logs"], strict=True):
         ident = f"{spec['experiment']}/{q}/{spec['label']}/{spec['run_offset']}"
@@ -60,8 +59,17 @@ def run_job(spec: dict[str, Any]) -> None:
         _benchmark(ot, ss, planner, spec, q, log)
 
 
+@functools.lru_cache(maxsize=8)
+def _queries(name: str, quick: bool) -> list[Any]:
+    """The experiment's queries, built once per worker process."""
+    from detumbler_ompl.bench import experiments
+
+    exp = experiments.get(name, quick=quick)
+    return exp.build(exp.queries, exp.seed)
+
+
 def _benchmark(ot: Any, ss: Any, planner: Any, spec: dict[str, Any], q: int, log: str) -> None:
-    bench = ot.Benchmark(ss, f"{spec['experiment']}-q{q:02d}")
+    bench = ot.Benchmark(ss, f"{spec.get('name', spec['experiment'])}-q{q:02d}")
     bench.addPlanner(planner)
     records: list[dict[str, Any]] = []
     base_seed = 1000 * q + spec["run_offset"]
@@ -70,7 +78,7 @@ def _benchmark(ot: Any, ss: Any, planner: Any, spec: dict[str, Any], q: int, log
         if spec.get("crash_at") == spec["run_offset"] + len(records):
             # Fault injection for tests of the crash path: die like a segfault.
             os.kill(os.getpid(), signal.SIGSEGV)
-        if hasattr(p, "last_result"):
+        if hasattr(p, "seed"):  # planners that take a seed get the run's
             p.seed = base_seed + len(records)
 
     def post(p: Any, run: Any) -> None:
@@ -187,16 +195,3 @@ def _patch_log(path: Path, label: str, settings: dict[str, str], records: list[A
         if line == aware and log.header[i - 4] == f"Planner {label} specs:":
             log.header[i] = f"{aware} {' '.join(sorted(settings))}"
     path.write_text(log.text())
-
-
-def main() -> None:
-    """Entry point: read the spec, run, leave without nanobind's exit noise."""
-    spec = json.loads(Path(sys.argv[1]).read_text())
-    run_job(spec)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(0)
-
-
-if __name__ == "__main__":
-    main()

@@ -5,9 +5,41 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+import os
 import sys
+from pathlib import Path
 
 from detumbler.errors import InvalidInputError
+
+#: Where results go: the committed tables for full runs, a git-ignored folder
+#: for ``--quick`` ones (a smoke test never replaces a committed result).
+DEFAULT_OUT = "benchmarks/results"
+DEFAULT_QUICK_OUT = "benchmarks/quick-results"
+#: Names a Dask scheduler when ``--scheduler`` is not given.
+SCHEDULER_ENV = "DETUMBLER_SCHEDULER"
+
+
+def add_cluster_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags ``benchmark`` and ``campaign`` share: workers, scheduler, resume."""
+    p.add_argument(
+        "--jobs", type=int, default=1, help="worker processes of the embedded Dask cluster"
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help=f"run on a running Dask scheduler (tcp://host:8786) instead of an embedded "
+        f"cluster (default: ${SCHEDULER_ENV} if set)",
+    )
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--resume", action="store_true", help="continue an interrupted run in the same folder"
+    )
+    mode.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier result in the folder (only detumbler's files are removed)",
+    )
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -15,8 +47,9 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p = subparsers.add_parser(
         "benchmark",
         help="run an OMPL benchmark experiment (logs, Planner Arena database, plots)",
-        description="Run a named experiment with ompl.tools.Benchmark: BiFMTstar and FMTstar "
-        "against OMPL's FMT, BFMT, RRTstar, RRTConnect, BITstar, PRMstar, InformedRRTstar.",
+        description="Run a named experiment with ompl.tools.Benchmark on a Dask cluster: "
+        "BiFMTstar and FMTstar against OMPL's FMT, BFMT, RRTstar, RRTConnect, BITstar, "
+        "PRMstar, InformedRRTstar.",
     )
     p.add_argument(
         "experiment",
@@ -28,13 +61,33 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument(
         "--out",
         metavar="DIR",
-        default="benchmarks/results",
-        help="output folder; DIR/EXPERIMENT/ receives the files (default benchmarks/results)",
+        default=None,
+        help=f"output folder; DIR/EXPERIMENT/ receives the files (default {DEFAULT_OUT}, "
+        f"with --quick {DEFAULT_QUICK_OUT})",
     )
-    p.add_argument("--jobs", type=int, default=1, help="worker processes at a time")
     p.add_argument("--quick", action="store_true", help="tiny settings (tests, smoke checks)")
     p.add_argument("--planners", nargs="+", default=None, help="subset of planner labels")
+    add_cluster_arguments(p)
     p.set_defaults(run=run)
+
+
+def check_cluster_arguments(args: argparse.Namespace) -> None:
+    """Refuse a bad ``--jobs`` or ``--scheduler``; fill the scheduler in from the environment.
+
+    Raises:
+        InvalidInputError: the message says what would be valid.
+    """
+    if args.jobs < 1:
+        raise InvalidInputError(f"--jobs must be an integer >= 1, got {args.jobs}")
+    if args.scheduler is None:
+        args.scheduler = os.environ.get(SCHEDULER_ENV) or None
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise InvalidInputError("--scheduler: empty address; give one such as tcp://host:8786")
+
+
+def mode(args: argparse.Namespace) -> str:
+    """``resume``, ``overwrite`` or ``new`` from the flags."""
+    return "resume" if args.resume else "overwrite" if args.overwrite else "new"
 
 
 def check_arguments(args: argparse.Namespace) -> None:
@@ -46,13 +99,10 @@ def check_arguments(args: argparse.Namespace) -> None:
     from detumbler._output import check_folder_path
     from detumbler.cli.plan import MAX_TIME_LIMIT
 
-    for flag, value, least in (
-        ("--runs", args.runs, 1),
-        ("--samples", args.samples, 2),
-        ("--jobs", args.jobs, 1),
-    ):
+    for flag, value, least in (("--runs", args.runs, 1), ("--samples", args.samples, 2)):
         if value is not None and value < least:
             raise InvalidInputError(f"{flag} must be an integer >= {least}, got {value}")
+    check_cluster_arguments(args)
     limit = args.time_limit
     if limit is not None and not (0 < limit <= MAX_TIME_LIMIT):
         why = " (inf would never end: OMPL's anytime planners plan until the limit)"
@@ -60,6 +110,8 @@ def check_arguments(args: argparse.Namespace) -> None:
             f"--time-limit must be a number of seconds in (0, {MAX_TIME_LIMIT:.0f}], got {limit}"
             + (why if math.isinf(limit) else "")
         )
+    if args.out is None:
+        args.out = DEFAULT_QUICK_OUT if args.quick else DEFAULT_OUT
     check_folder_path(args.out, "--out")
 
 
@@ -77,12 +129,25 @@ def run(args: argparse.Namespace) -> int:
         quick=args.quick,
         planners=args.planners,
         stream=sys.stderr,
+        mode=mode(args),
+        scheduler=args.scheduler,
     )
-    root = outcome.database.parent
-    print((root / "results.md").read_text())
-    print(f"database: {outcome.database}  (plannerarena opens it)")
-    print(f"plots: {root}/time.png cost.png success.png progress.png")
-    if outcome.crashes:
-        print("crashed runs: " + ", ".join(f"{k} {v}" for k, v in outcome.crashes.items()))
-    print(f"wall time: {outcome.seconds:.1f} s")
+    report(outcome)
     return 0
+
+
+def report(outcome: object) -> None:
+    """Print the results table, the database and the plots of a finished run."""
+    database: Path = outcome.database  # type: ignore[attr-defined]
+    root = database.parent
+    print((root / "results.md").read_text())
+    print(f"database: {database}  (plannerarena opens it)")
+    if (root / "time.png").exists():
+        print(f"plots: {root}/time.png cost.png success.png progress.png")
+    crashes: dict[str, int] = outcome.crashes  # type: ignore[attr-defined]
+    if crashes:
+        print("crashed runs: " + ", ".join(f"{k} {v}" for k, v in crashes.items()))
+    resumed = getattr(outcome, "resumed", 0)
+    if resumed:
+        print(f"runs: {outcome.runs} ({resumed} finished earlier, kept)")  # type: ignore[attr-defined]
+    print(f"wall time: {outcome.seconds:.1f} s")  # type: ignore[attr-defined]

@@ -18,7 +18,7 @@ from detumbler import __version__
 from detumbler.cli._signals import Terminated, raise_on
 from detumbler.errors import DetumblerError
 
-SUBCOMMANDS = ("simulate", "plan", "view", "benchmark")
+SUBCOMMANDS = ("simulate", "plan", "view", "benchmark", "campaign")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -60,10 +60,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         except Terminated as exc:  # before KeyboardInterrupt, its base class
             print(f"{_name(command)}: {exc}", file=sys.stderr)
             code = exc.exit_code
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             # Every output is written whole or not at all, so there is nothing
-            # to report but the interruption itself.
-            print(f"{_name(command)}: interrupted", file=sys.stderr)
+            # to report but the interruption itself (a benchmark says how many
+            # runs finished and how to continue).
+            print(f"{_name(command)}: {exc or 'interrupted'}", file=sys.stderr)
             code = 130
         # Leave from inside: with OMPL loaded, _exit ends the process here, before
         # Python's own SIGINT handler (a traceback) is back.

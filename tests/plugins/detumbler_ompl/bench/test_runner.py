@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sqlite3
 from pathlib import Path
 
@@ -11,7 +12,7 @@ from detumbler_ompl.bench.runner import run_experiment
 
 from detumbler.errors import InvalidInputError
 
-pytestmark = pytest.mark.slow  # subprocess workers / a real browser
+pytestmark = pytest.mark.slow  # Dask clusters of worker processes
 
 
 def _counts(db: Path) -> dict[str, int]:
@@ -94,14 +95,13 @@ def _results(db: Path) -> dict[tuple[str, str, int], tuple[int, float | None]]:
 
 
 def test_jobs_give_the_same_results_as_serial(tmp_path: Path) -> None:
-    # Deterministic planners only (anytime planners' answers depend on timing);
-    # serially the 3 quick queries run in jobs of 2, with jobs=3 one per job.
+    # Deterministic planners only (anytime planners' answers depend on timing).
     planners = ["BiFMTstar", "BFMT"]
     serial = run_experiment(
         "paper-random", quick=True, out=tmp_path / "serial", jobs=1, planners=planners
     )
     parallel = run_experiment(
-        "paper-random", quick=True, out=tmp_path / "jobs", jobs=3, planners=planners
+        "paper-random", quick=True, out=tmp_path / "jobs", jobs=2, planners=planners
     )
     a, b = _results(serial.database), _results(parallel.database)
     assert len(a) == 3 * 2 * len(planners)  # 3 queries x 2 runs in quick mode
@@ -163,7 +163,8 @@ def test_database_describes_our_planner_as_ompls(tmp_path: Path) -> None:
         ).fetchone()
     finally:
         con.close()
-    jobs = [logs.parse(p) for p in sorted((outcome.database.parent / "jobs").glob("*.log"))]
+    stored = sorted((outcome.database.parent / "runs").glob("*.json"))
+    jobs = [logs.parse_text(json.loads(p.read_text())["log"]) for p in stored]
     spent = [
         float(line.split()[0])
         for job in jobs

@@ -1,0 +1,56 @@
+"""``detumbler campaign FILE.toml``: a declared set of benchmark experiments, resumable."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+from detumbler.cli.benchmark import add_cluster_arguments, check_cluster_arguments, mode, report
+
+#: Where a campaign's folder goes by default: benchmarks/campaigns/results/NAME.
+DEFAULT_ROOT = "benchmarks/campaigns/results"
+
+
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Register the ``campaign`` subcommand."""
+    p = subparsers.add_parser(
+        "campaign",
+        help="run a campaign file (experiments x planners x N x runs x time limits)",
+        description="Run every benchmark variant a TOML campaign file declares into one "
+        "results folder with one Planner Arena database; --resume continues an interrupted "
+        "campaign without redoing finished runs.",
+    )
+    p.add_argument("file", metavar="FILE.toml", help="the campaign file")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help=f"results folder (default {DEFAULT_ROOT}/NAME, NAME the campaign's)",
+    )
+    add_cluster_arguments(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the campaign and print where the results are."""
+    from detumbler._output import check_folder_path
+
+    check_cluster_arguments(args)
+    campaign = importlib.import_module("detumbler_ompl.bench.campaign")
+    runner = importlib.import_module("detumbler_ompl.bench.runner")
+    name, variants = campaign.load(args.file)
+    out = Path(args.out) if args.out is not None else Path(DEFAULT_ROOT) / name
+    check_folder_path(out, "--out")
+    outcome = runner.run_variants(
+        variants,
+        out,
+        name,
+        mode=mode(args),
+        jobs=args.jobs,
+        scheduler=args.scheduler,
+        stream=sys.stderr,
+    )
+    report(outcome)
+    return 0
