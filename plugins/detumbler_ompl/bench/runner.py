@@ -276,7 +276,9 @@ def run_variants(
             except KeyboardInterrupt as exc:
                 if hasattr(exc, "exit_code"):  # SIGTERM/SIGHUP: reported by the CLI as such
                     raise
-                raise BenchmarkInterrupted(progress.done, total) from None
+                # Counted from the folder: what is stored is what a resume keeps.
+                kept = _coverage(_belonging(folder.finished_jobs(root), specs))
+                raise BenchmarkInterrupted(sum(map(len, kept.values())), total) from None
         progress.finish()
         merged, db, crashes = build(root, variants, docs, database)
         folder.write_marker(root, plan, [p.name for p in [*merged, db, *_report_files(root)]])

@@ -64,7 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             # Every output is written whole or not at all, so there is nothing
             # to report but the interruption itself (a benchmark says how many
             # runs finished and how to continue).
-            print(f"{_name(command)}: {exc or 'interrupted'}", file=sys.stderr)
+            print(f"{_name(command)}: {str(exc) or 'interrupted'}", file=sys.stderr)
             code = 130
         # Leave from inside: with OMPL loaded, _exit ends the process here, before
         # Python's own SIGINT handler (a traceback) is back.

@@ -1,0 +1,161 @@
+"""The runner on Dask: embedded cluster, crash isolation, resume, a separate scheduler."""
+
+from __future__ import annotations
+
+import os
+import re
+import sqlite3
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from detumbler_ompl.bench import folder, logs
+from detumbler_ompl.bench.campaign import parse
+from detumbler_ompl.bench.runner import run_experiment, run_variants
+
+from detumbler.errors import BenchmarkInterrupted
+
+pytestmark = pytest.mark.slow  # Dask clusters of worker processes
+
+
+def _rows(db: Path) -> list[tuple[str, str, int, float | None, int]]:
+    """(query, planner, solved, solution length, status) of every run, in order."""
+    con = sqlite3.connect(db)
+    try:
+        return con.execute(
+            "SELECT e.name, p.name, runs.solved, runs.solution_length, runs.status FROM runs"
+            " JOIN experiments e ON runs.experimentid = e.id"
+            " JOIN plannerConfigs p ON runs.plannerid = p.id ORDER BY e.name, p.name, runs.id"
+        ).fetchall()
+    finally:
+        con.close()
+
+
+def _crash_rows(db: Path) -> dict[str, tuple[int, int]]:
+    """Per planner: (runs, runs with status Crash)."""
+    out: dict[str, tuple[int, int]] = {}
+    for _, planner, _, _, status in _rows(db):
+        n, c = out.get(planner.removeprefix("geometric_"), (0, 0))
+        out[planner.removeprefix("geometric_")] = (n + 1, c + (status == 7))
+    return out
+
+
+def test_a_planner_that_aborts_costs_only_its_run(tmp_path: Path, aborting_planner: Path) -> None:
+    outcome = run_experiment(
+        "paper", quick=True, out=tmp_path, jobs=2, planners=["AbortingFMT", "BFMT"]
+    )
+    # Quick: 2 runs; run 1 aborts its worker, in the job of both runs and alone again.
+    assert outcome.worker_crashes == {"AbortingFMT": 1}
+    assert outcome.crashes == {"AbortingFMT": 1}
+    assert _crash_rows(outcome.database) == {"AbortingFMT": (2, 1), "BFMT": (2, 0)}
+    merged = logs.parse(outcome.logs[0])
+    block = next(b for b in merged.planners if b.name == "geometric_AbortingFMT")
+    solved = [p.rsplit(" ", 1)[0] for p in block.properties].index("solved")
+    assert [run.split("; ")[solved] for run in block.runs] == ["1", "0"]  # run 0 planned
+
+
+CAMPAIGN = {
+    "name": "tiny",
+    "defaults": {"quick": True, "planners": ["BiFMTstar", "BFMT"]},
+    "experiments": [
+        {"experiment": "paper", "samples": [100, 200]},
+        {"experiment": "paper-random", "runs": 1},
+    ],
+}
+
+
+def test_a_resumed_campaign_gives_the_uninterrupted_database(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    name, variants = parse(CAMPAIGN, "tiny")
+    assert [v.name for v in variants] == ["paper-N100", "paper-N200", "paper-random"]
+    whole = run_variants(variants, tmp_path / "whole", name, jobs=2)
+    # 2 x (1 query x 2 planners x 2 runs) + 3 queries x 2 planners x 1 run
+    assert whole.runs == 14 and len(_rows(whole.database)) == 14
+
+    stored = folder.store_job
+    calls = []
+
+    def store_then_stop(root: Path, job: str, doc: dict) -> None:
+        stored(root, job, doc)
+        calls.append(job)
+        if len(calls) == 3:
+            raise KeyboardInterrupt  # Ctrl-C after the third finished job
+
+    monkeypatch.setattr(folder, "store_job", store_then_stop)
+    with pytest.raises(BenchmarkInterrupted) as info:
+        run_variants(variants, tmp_path / "cut", name, jobs=2)
+    assert 0 < info.value.finished < 14 and info.value.total == 14
+    assert "rerun with --resume" in str(info.value)
+    assert len(list((tmp_path / "cut" / "runs").glob("*.json"))) == 3
+    assert not (tmp_path / "cut" / "tiny.db").exists()
+    monkeypatch.setattr(folder, "store_job", stored)
+    resumed = run_variants(variants, tmp_path / "cut", name, mode="resume", jobs=2)
+    assert resumed.resumed == info.value.finished and resumed.runs == 14
+    # Deterministic planners, seeded per run: the same rows, none twice, none lost.
+    assert _rows(resumed.database) == _rows(whole.database)
+
+
+@pytest.fixture
+def scheduler(tmp_path: Path, aborting_planner: Path) -> Iterator[str]:
+    """A ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1 (random port)."""
+    env = {**os.environ, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"}
+    env["DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION"] = "1.0"
+    file = tmp_path / "scheduler.json"
+    cli = [sys.executable, "-m", "distributed.cli"]
+    procs = [
+        subprocess.Popen(
+            [*cli[:2], "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+             "--no-dashboard", "--scheduler-file", str(file)],
+            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path,
+        )
+    ]  # fmt: skip
+    try:
+        deadline = time.monotonic() + 30
+        while not file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        import json
+
+        address = json.loads(file.read_text())["address"]
+        for _ in range(2):
+            procs.append(
+                subprocess.Popen(
+                    [*cli[:2], "distributed.cli.dask_worker", address, "--nthreads", "1",
+                     "--no-dashboard", "--host", "127.0.0.1"],
+                    env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path,
+                )
+            )  # fmt: skip
+        from distributed import Client
+
+        with Client(address, timeout="20s") as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def test_a_separately_started_scheduler_runs_the_jobs(tmp_path: Path, scheduler: str) -> None:
+    assert re.fullmatch(r"tcp://127\.0\.0\.1:\d+", scheduler)
+    outcome = run_experiment(
+        "paper",
+        quick=True,
+        out=tmp_path / "out",
+        scheduler=scheduler,
+        planners=["AbortingFMT", "BiFMTstar", "RRTConnect"],
+    )
+    assert _crash_rows(outcome.database) == {
+        "AbortingFMT": (2, 1),
+        "BiFMTstar": (2, 0),
+        "RRTConnect": (2, 0),
+    }
+    assert (outcome.database.parent / "results.md").exists()
