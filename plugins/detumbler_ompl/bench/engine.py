@@ -23,6 +23,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
+from detumbler.errors import InvalidInputError
 from detumbler_ompl.bench import tasks
 from detumbler_ompl.bench.progress import Progress
 
@@ -76,14 +77,28 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
     Yields:
         An :class:`Engine`; on leaving, the client is closed and the embedded
         cluster shut down (its worker processes end with it).
+
+    Raises:
+        InvalidInputError: ``scheduler`` cannot be reached.
     """
     import dask
     from distributed import Client, LocalCluster
 
+    # distributed configures its loggers at import (INFO); the scheduler and
+    # nannies of the embedded cluster run in this process, and what they say
+    # (workers restarted, connections closed) is ours to report.
+    for name in ("distributed", "bokeh", "tornado"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
     quiet = {"distributed.logging.distributed": "error"}
     if scheduler:
-        with dask.config.set(quiet):
-            client = Client(scheduler, timeout="10s")
+        try:
+            with dask.config.set(quiet):
+                client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InvalidInputError(
+                f"--scheduler {scheduler}: cannot connect: {exc}; start one with "
+                "`dask scheduler`, or leave --scheduler out for the embedded cluster"
+            ) from exc
         engine = Engine(client, None, _link(client))
         try:
             yield engine
@@ -104,7 +119,7 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
         except BaseException:
             cluster.close(timeout=2)
             raise
-    engine = Engine(client, cluster, _link(client))
+    engine = Engine(client, cluster, _link(client) if _has_dashboard() else None)
     try:
         yield engine
     finally:

@@ -267,6 +267,13 @@ def _ur5(n: int, seed: int) -> list[Query]:
     return random_queries(UR5Problem(), n, seed, min_dist=2.0)
 
 
+def _ball6(n: int, seed: int) -> list[Query]:
+    from detumbler_ompl.bench.ball import BallProblem
+
+    p = BallProblem()
+    return [Query(p, p.start, p.goal, p.optimum, p.is_valid_state)]
+
+
 _QUICK = {"queries": 1, "runs": 2, "time_limit": 0.05, "samples": 200}
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -289,6 +296,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         ),
         Experiment("arm6", "6-DoF arm, wrist free, coal", _arm6, 5, 4, 2, 10.0),
         Experiment("ur5", "example-robot-data UR5, SRDF pairs + pillar", _ur5, 5, 5, 2, 10.0),
+        Experiment("ball6", "[0, 1]^6 minus a ball, corner to corner (the N sweep's)", _ball6),
     )
 }
 

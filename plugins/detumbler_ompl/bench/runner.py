@@ -262,9 +262,10 @@ def run_variants(
         progress = Progress(stream, names[0] if len(names) == 1 else database, total, resumed)
         died: dict[str, int] = {}
         if todo:
-            folder.write_marker(root, plan, outputs)
 
             def store(result: dict[str, Any]) -> None:
+                if not docs:  # the first run stored: the folder is now a result
+                    folder.write_marker(root, plan, outputs)
                 job = tasks.job_id(result["spec"])
                 folder.store_job(root, job, result)
                 docs[job] = result
@@ -294,28 +295,16 @@ def _execute(
     scheduler: str | None,
     stream: TextIO | None,
 ) -> dict[str, int]:
+    """Run ``todo`` on Dask; returns the jobs whose worker died, per planner label."""
     from detumbler_ompl.bench import engine
 
-    try:
-        context = engine.connect(jobs, scheduler)
-        eng = context.__enter__()
-    except (OSError, TimeoutError) as exc:
-        raise InvalidInputError(
-            f"--scheduler {scheduler}: cannot connect: {exc}; start one with `dask scheduler`"
-            " or leave --scheduler out for the embedded cluster"
-        ) from exc
-    try:
+    with engine.connect(jobs, scheduler) as eng:
         if stream is not None:
             where = f"scheduler {scheduler}" if scheduler else f"local cluster of {jobs} workers"
             shown = f", dashboard {eng.dashboard}" if eng.dashboard else ""
             stream.write(f"running on {where}{shown}\n")
         progress.update(force=True)
-        died = engine.run_jobs(eng, todo, store, progress)
-    except BaseException as exc:
-        context.__exit__(type(exc), exc, exc.__traceback__)
-        raise
-    context.__exit__(None, None, None)
-    return died
+        return engine.run_jobs(eng, todo, store, progress)
 
 
 def _belonging(docs: dict[str, dict[str, Any]], specs: list[dict[str, Any]]) -> dict[str, Any]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import sqlite3
 import subprocess
 import sys
@@ -159,3 +160,65 @@ def test_a_separately_started_scheduler_runs_the_jobs(tmp_path: Path, scheduler:
         "RRTConnect": (2, 0),
     }
     assert (outcome.database.parent / "results.md").exists()
+
+
+def _descendants(pid: int) -> list[int]:
+    """Process ids below ``pid`` (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [pid]
+    while todo:
+        for kid in children.get(todo.pop(), []):
+            out.append(kid)
+            todo.append(kid)
+    return out
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to list worker processes")
+def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None:
+    repo = Path(__file__).resolve().parents[4]
+    env = {**os.environ, "PYTHONPATH": f"{repo / 'src'}{os.pathsep}{repo / 'plugins'}"}
+    cmd = [sys.executable, "-m", "detumbler", "benchmark", "paper-random", "--quick",
+           "--out", str(tmp_path), "--jobs", "2", "--planners", "RRTstar", "PRMstar",
+           "--time-limit", "1"]  # fmt: skip
+    proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    runs = tmp_path / "paper-random" / "runs"
+    try:
+        deadline = time.monotonic() + 60
+        while not (runs.is_dir() and any(runs.glob("*.json"))):
+            assert proc.poll() is None and time.monotonic() < deadline, "no job finished"
+            time.sleep(0.1)
+        workers = _descendants(proc.pid)
+        assert len(workers) >= 2
+        proc.send_signal(signal.SIGINT)
+        err = proc.stderr.read() if proc.stderr else ""
+        assert proc.wait(timeout=30) == 130
+    finally:
+        proc.kill()
+        proc.wait()
+    lines = err.strip().splitlines()
+    match = re.fullmatch(
+        r"detumbler benchmark: interrupted: (\d+) of 12 runs finished; "
+        r"rerun with --resume to continue",
+        lines[-1],
+    )
+    assert match, err
+    assert int(match.group(1)) == 2 * len(list(runs.glob("*.json")))  # 2 runs a job
+    assert "Traceback" not in err
+    time.sleep(0.5)
+    assert [pid for pid in workers if _running(pid)] == []
+    assert not (tmp_path / "paper-random" / folder.LOCK).exists()

@@ -165,3 +165,10 @@ def test_cli_refuses_nan_and_both_modes(capsys: pytest.CaptureFixture[str]) -> N
     with pytest.raises(SystemExit):
         main(["benchmark", "paper", "--resume", "--overwrite"])
     assert "not allowed with argument" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # the client tries to connect for 10 s
+def test_an_unreachable_scheduler_is_refused_and_nothing_is_left(tmp_path: Path) -> None:
+    with pytest.raises(InvalidInputError, match="tcp://127.0.0.1:9: cannot connect"):
+        run_experiment("paper", quick=True, out=tmp_path / "out", scheduler="tcp://127.0.0.1:9")
+    assert not (tmp_path / "out").exists()
