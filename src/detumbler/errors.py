@@ -89,31 +89,3 @@ class TrajectoryError(DetumblerError):
     def __init__(self, message: str, min_T_plan: float | None = None) -> None:
         self.min_T_plan = min_T_plan
         super().__init__(message)
-
-
-class BenchmarkInterrupted(KeyboardInterrupt):
-    """A benchmark or campaign was stopped by Ctrl-C (or SIGTERM) after some runs finished.
-
-    Not a :class:`DetumblerError`: like ``KeyboardInterrupt`` it passes every
-    ``except Exception`` on its way to the command line, which prints it as
-    one line and exits with status 130.
-
-    Args:
-        finished: runs finished (stored in the results folder).
-        total: runs planned.
-
-    Attributes:
-        finished: runs finished.
-        total: runs planned.
-    """
-
-    def __init__(self, finished: int, total: int) -> None:
-        super().__init__(finished, total)
-        self.finished = finished
-        self.total = total
-
-    def __str__(self) -> str:
-        return (
-            f"interrupted: {self.finished} of {self.total} runs finished; "
-            "rerun with --resume to continue"
-        )

@@ -111,7 +111,7 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
-            dashboard_address=":0" if _has_dashboard() else None,
+            dashboard_address=":0",  # a free port; a link is printed only with bokeh
             silence_logs=logging.CRITICAL,
         )
         try:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
-from detumbler.errors import BenchmarkError, BenchmarkInterrupted, InvalidInputError
+from detumbler.errors import BenchmarkError, InvalidInputError
 from detumbler_ompl.bench import experiments, folder, logs, tasks
 from detumbler_ompl.bench.progress import Progress
 from detumbler_ompl.registry import available_planners
@@ -36,6 +36,34 @@ from detumbler_ompl.registry import available_planners
 log = logging.getLogger(__name__)
 
 PlannerConfig = tuple[str, str, dict[str, Any]]
+
+
+class BenchmarkInterrupted(KeyboardInterrupt):
+    """A benchmark or campaign was stopped by Ctrl-C; the finished runs are kept.
+
+    Not a :class:`~detumbler.errors.DetumblerError`: like ``KeyboardInterrupt`` it passes every
+    ``except Exception`` on its way to the command line, which prints it as
+    one line and exits with status 130.
+
+    Args:
+        finished: runs finished (stored in the results folder).
+        total: runs planned.
+
+    Attributes:
+        finished: runs finished.
+        total: runs planned.
+    """
+
+    def __init__(self, finished: int, total: int) -> None:
+        super().__init__(finished, total)
+        self.finished = finished
+        self.total = total
+
+    def __str__(self) -> str:
+        return (
+            f"interrupted: {self.finished} of {self.total} runs finished; "
+            "rerun with --resume to continue"
+        )
 
 
 @dataclass(frozen=True)

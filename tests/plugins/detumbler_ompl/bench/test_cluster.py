@@ -15,9 +15,7 @@ from pathlib import Path
 import pytest
 from detumbler_ompl.bench import folder, logs
 from detumbler_ompl.bench.campaign import parse
-from detumbler_ompl.bench.runner import run_experiment, run_variants
-
-from detumbler.errors import BenchmarkInterrupted
+from detumbler_ompl.bench.runner import BenchmarkInterrupted, run_experiment, run_variants
 
 pytestmark = pytest.mark.slow  # Dask clusters of worker processes
 

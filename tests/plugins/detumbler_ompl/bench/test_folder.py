@@ -172,3 +172,26 @@ def test_an_unreachable_scheduler_is_refused_and_nothing_is_left(tmp_path: Path)
     with pytest.raises(InvalidInputError, match="tcp://127.0.0.1:9: cannot connect"):
         run_experiment("paper", quick=True, out=tmp_path / "out", scheduler="tcp://127.0.0.1:9")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("command", ["benchmark", "campaign"])
+def test_cli_keeps_a_users_file_in_the_results_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str
+) -> None:
+    from detumbler.cli.main import main
+
+    if command == "benchmark":
+        argv, root = ["benchmark", "paper", "--quick", "--out", str(tmp_path)], tmp_path / "paper"
+    else:
+        campaign = tmp_path / "c.toml"
+        campaign.write_text('[[experiments]]\nexperiment = "paper"\nquick = true\n')
+        root = tmp_path / "results"
+        argv = ["campaign", str(campaign), "--out", str(root)]
+    root.mkdir()
+    (root / "notes.txt").write_text("mine")
+    for extra in ([], ["--overwrite"], ["--resume"]):
+        assert main([*argv, *extra]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "did not write (notes.txt)" in err[0], err
+    assert [p.name for p in root.iterdir()] == ["notes.txt"]
+    assert (root / "notes.txt").read_text() == "mine"
