@@ -92,3 +92,15 @@ def test_collision_state_twin_agrees_with_the_batch_validity(name: str) -> None:
     want = q.is_valid(Q)
     assert 0 < want.sum() < len(want)
     np.testing.assert_array_equal([q.is_valid_state(list(x)) for x in Q], want)
+
+
+def test_ball6_is_the_sweeps_problem_with_its_scalar_twin() -> None:
+    (q,) = experiments.get("ball6").build(1, 0)
+    assert q.start.shape == (6,) and q.is_valid(np.vstack([q.start, q.goal])).all()
+    assert _blocked(q)  # the ball sits on the diagonal
+    # The optimum goes around the ball: longer than the straight segment.
+    assert q.optimum > np.linalg.norm(q.goal - q.start)
+    X = np.random.default_rng(0).uniform(-0.1, 1.1, (2000, 6))
+    batch = q.is_valid(X)
+    assert 0 < batch.sum() < len(X)
+    assert [q.is_valid_state(list(x)) for x in X] == batch.tolist()
