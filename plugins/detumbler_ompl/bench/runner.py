@@ -240,6 +240,7 @@ def run_variants(
     stream: TextIO | None = None,
     crash_at: dict[str, int] | None = None,
     flag: str = "--out",
+    job_timeout: float | None = None,
 ) -> Outcome:
     """Run ``variants`` into folder ``root``: logs, database ``DATABASE.db``, report.
 
@@ -256,6 +257,9 @@ def run_variants(
         crash_at: fault injection for tests: planner label -> run index at
             which that planner's worker kills itself with SIGSEGV.
         flag: the flag ``root`` came from, for messages.
+        job_timeout: seconds after which a job's worker is killed (its runs
+            then count as crashes after the one-run retry); ``None``: 60 s +
+            3 x runs x time limit.
 
     Raises:
         InvalidInputError: bad arguments or a refused folder (nothing written).
@@ -274,9 +278,13 @@ def run_variants(
     plan = {"database": database, "variants": [v.plan() for v in variants]}
     folder.check(root, plan, mode, flag)
     specs = make_jobs(variants)
+    if job_timeout is not None and not (math.isfinite(job_timeout) and job_timeout > 0):
+        raise InvalidInputError(f"job_timeout must be a number of seconds > 0, got {job_timeout}")
     for spec in specs:
         if crash_at and spec["label"] in crash_at:
             spec["crash_at"] = crash_at[spec["label"]]
+        if job_timeout is not None:
+            spec["timeout"] = float(job_timeout)
     total = sum(v.runs() for v in variants)
     with folder.locked(root, flag):
         folder.check(root, plan, mode, flag)  # again, now that no other run can write

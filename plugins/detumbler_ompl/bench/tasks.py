@@ -13,7 +13,10 @@ import json
 import os
 import re
 import shutil
+import signal
+import sys
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -51,12 +54,34 @@ def execute(spec: dict[str, Any]) -> dict[str, Any]:
     from detumbler_ompl.bench import worker
 
     _remove_leftovers()
-    with tempfile.TemporaryDirectory(prefix=f"detumbler-job-{os.getpid()}-") as tmp:
-        log = Path(tmp) / "job.log"
-        worker.run_job(dict(spec, logs=[str(log)]))
-        side_path = Path(str(log) + ".json")
-        side = json.loads(side_path.read_text()) if side_path.exists() else {"runs": []}
-        return {"spec": spec, "status": "ok", "log": log.read_text(), "side": side}
+    # A planner that never returns would hold its worker for ever: past the
+    # job's time bound the process is killed, like a crash (rerun one run per
+    # task, then logged with status Crash).
+    watchdog = threading.Timer(timeout(spec), _kill_self, args=(job_id(spec),))
+    watchdog.daemon = True
+    watchdog.start()
+    try:
+        with tempfile.TemporaryDirectory(prefix=f"detumbler-job-{os.getpid()}-") as tmp:
+            log = Path(tmp) / "job.log"
+            worker.run_job(dict(spec, logs=[str(log)]))
+            side_path = Path(str(log) + ".json")
+            side = json.loads(side_path.read_text()) if side_path.exists() else {"runs": []}
+            return {"spec": spec, "status": "ok", "log": log.read_text(), "side": side}
+    finally:
+        watchdog.cancel()
+
+
+def timeout(spec: dict[str, Any]) -> float:
+    """The job's time bound [s]: ``spec["timeout"]``, else 60 s + 3 x runs x time limit."""
+    if spec.get("timeout") is not None:
+        return float(spec["timeout"])
+    return 60.0 + 3.0 * int(spec["runs"]) * float(spec["time_limit"])
+
+
+def _kill_self(job: str) -> None:
+    sys.stderr.write(f"detumbler: job {job} passed its time bound; killing its worker\n")
+    sys.stderr.flush()
+    os.kill(os.getpid(), signal.SIGKILL)
 
 
 def _remove_leftovers() -> None:

@@ -15,6 +15,7 @@ _MODULE = f'''
 """A planner registered through the entry-point group that aborts on run {ABORT_RUN}."""
 
 import os
+import time
 
 from detumbler_ompl.planners import FMTstar
 
@@ -30,6 +31,15 @@ class AbortingFMT(FMTstar):
         if self.seed is not None and self.seed % 1000 == {ABORT_RUN}:
             os.abort()
         return super().solve(ptc)
+
+
+class HangingFMT(FMTstar):
+    """FMTstar that never returns from run {ABORT_RUN} of any query."""
+
+    def solve(self, ptc):
+        if self.seed is not None and self.seed % 1000 == {ABORT_RUN}:
+            time.sleep(3600)
+        return super().solve(ptc)
 '''
 
 
@@ -37,7 +47,7 @@ class AbortingFMT(FMTstar):
 def aborting_planner(
     tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
 ) -> Path:
-    """Install ``AbortingFMT`` (a ``detumbler.planners`` entry point) on ``sys.path``.
+    """Install ``AbortingFMT`` and ``HangingFMT`` (``detumbler.planners`` entry points).
 
     The folder also goes on ``PYTHONPATH`` (first), so worker processes see it.
 
@@ -51,6 +61,7 @@ def aborting_planner(
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: abortplug\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text(
         "[detumbler.planners]\nAbortingFMT = abortplug:AbortingFMT\n"
+        "HangingFMT = abortplug:HangingFMT\n"
     )
     monkeypatch.syspath_prepend(str(root))
     repo = Path(__file__).resolve().parents[4]

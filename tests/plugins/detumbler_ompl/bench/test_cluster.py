@@ -15,7 +15,12 @@ from pathlib import Path
 import pytest
 from detumbler_ompl.bench import folder, logs
 from detumbler_ompl.bench.campaign import parse
-from detumbler_ompl.bench.runner import BenchmarkInterrupted, run_experiment, run_variants
+from detumbler_ompl.bench.runner import (
+    BenchmarkInterrupted,
+    make_variant,
+    run_experiment,
+    run_variants,
+)
 
 pytestmark = pytest.mark.slow  # Dask clusters of worker processes
 
@@ -220,3 +225,18 @@ def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None
     time.sleep(0.5)
     assert [pid for pid in workers if _running(pid)] == []
     assert not (tmp_path / "paper-random" / folder.LOCK).exists()
+
+
+def test_a_planner_that_hangs_is_stopped_at_the_jobs_time_bound(
+    tmp_path: Path, aborting_planner: Path
+) -> None:
+    outcome = run_variants(
+        [make_variant("paper", quick=True, planners=["HangingFMT"])],
+        tmp_path / "paper",
+        "paper",
+        jobs=2,
+        job_timeout=6.0,  # a quick job takes well under a second
+    )
+    # The job of both runs is killed at 6 s, then run 1 alone again.
+    assert outcome.worker_crashes == {"HangingFMT": 1}
+    assert _crash_rows(outcome.database) == {"HangingFMT": (2, 1)}
