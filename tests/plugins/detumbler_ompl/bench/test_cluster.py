@@ -191,20 +191,58 @@ def _running(pid: int) -> bool:
     return state != "Z"
 
 
-@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to list worker processes")
-def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None:
+def _interrupted(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen[str], Path]:
+    """`detumbler benchmark` with busy workers, once its first job is stored."""
     repo = Path(__file__).resolve().parents[4]
     env = {**os.environ, "PYTHONPATH": f"{repo / 'src'}{os.pathsep}{repo / 'plugins'}"}
     cmd = [sys.executable, "-m", "detumbler", "benchmark", "paper-random", "--quick",
            "--out", str(tmp_path), "--jobs", "2", "--planners", "RRTstar", "PRMstar",
-           "--time-limit", "1"]  # fmt: skip
+           "--time-limit", "1", *extra]  # fmt: skip
     proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     runs = tmp_path / "paper-random" / "runs"
+    deadline = time.monotonic() + 60
+    while not (runs.is_dir() and any(runs.glob("*.json"))):
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise AssertionError(f"no job finished: {proc.communicate()[1]}")
+        time.sleep(0.1)
+    return proc, runs
+
+
+LAST_LINE = (
+    r"detumbler benchmark: interrupted: (\d+) of 12 runs finished; "
+    r"rerun with --resume to continue"
+)
+
+
+def test_ctrl_c_cancels_our_tasks_on_a_separate_scheduler(tmp_path: Path, scheduler: str) -> None:
+    from distributed import Client
+
+    proc, runs = _interrupted(tmp_path, "--scheduler", scheduler)
     try:
-        deadline = time.monotonic() + 60
-        while not (runs.is_dir() and any(runs.glob("*.json"))):
-            assert proc.poll() is None and time.monotonic() < deadline, "no job finished"
-            time.sleep(0.1)
+        proc.send_signal(signal.SIGINT)
+        err = proc.stderr.read() if proc.stderr else ""
+        assert proc.wait(timeout=30) == 130
+    finally:
+        proc.kill()
+        proc.wait()
+    assert re.fullmatch(LAST_LINE, err.strip().splitlines()[-1]), err
+
+    def ours(dask_scheduler: object) -> list[str]:
+        tasks = dask_scheduler.tasks  # type: ignore[attr-defined]
+        return [str(k) for k in tasks if str(k).startswith("detumbler-")]
+
+    with Client(scheduler, timeout="20s") as client:
+        deadline = time.monotonic() + 10
+        while client.run_on_scheduler(ours) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert client.run_on_scheduler(ours) == []  # the scheduler holds none of our tasks
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to list worker processes")
+def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None:
+    proc, runs = _interrupted(tmp_path)
+    try:
         workers = _descendants(proc.pid)
         assert len(workers) >= 2
         proc.send_signal(signal.SIGINT)
@@ -214,11 +252,7 @@ def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None
         proc.kill()
         proc.wait()
     lines = err.strip().splitlines()
-    match = re.fullmatch(
-        r"detumbler benchmark: interrupted: (\d+) of 12 runs finished; "
-        r"rerun with --resume to continue",
-        lines[-1],
-    )
+    match = re.fullmatch(LAST_LINE, lines[-1])
     assert match, err
     assert int(match.group(1)) == 2 * len(list(runs.glob("*.json")))  # 2 runs a job
     assert "Traceback" not in err
