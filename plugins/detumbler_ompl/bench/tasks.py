@@ -54,9 +54,11 @@ def execute(spec: dict[str, Any]) -> dict[str, Any]:
     from detumbler_ompl.bench import worker
 
     _remove_leftovers()
+    worker.prepare(spec)
     # A planner that never returns would hold its worker for ever: past the
-    # job's time bound the process is killed, like a crash (rerun one run per
-    # task, then logged with status Crash).
+    # job's time bound (counted from here, after the per-process set-up) the
+    # process is killed, like a crash (rerun one run per task, then logged
+    # with status Crash).
     watchdog = threading.Timer(timeout(spec), _kill_self, args=(job_id(spec),))
     watchdog.daemon = True
     watchdog.start()
@@ -72,7 +74,10 @@ def execute(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def timeout(spec: dict[str, Any]) -> float:
-    """The job's time bound [s]: ``spec["timeout"]``, else 60 s + 3 x runs x time limit."""
+    """The job's time bound [s], from the end of :func:`worker.prepare` on.
+
+    ``spec["timeout"]`` if given, else 60 s + 3 x runs x time limit.
+    """
     if spec.get("timeout") is not None:
         return float(spec["timeout"])
     return 60.0 + 3.0 * int(spec["runs"]) * float(spec["time_limit"])

@@ -40,7 +40,6 @@ def run_job(spec: dict[str, Any]) -> None:
 
     ou.setLogLevel(ou.LOG_NONE)
     queries = _queries(spec["experiment"], spec["quick"])
-    warm = False
     for q, log in zip(spec["queries"], spec["logs"], strict=True):
         ident = f"{spec['experiment']}/{q}/{spec['label']}/{spec['run_offset']}"
         ou.RNG.setSeed(zlib.crc32(ident.encode()) % 2**31 + 1)
@@ -49,14 +48,35 @@ def run_job(spec: dict[str, Any]) -> None:
         settings = spec.get("settings", {})
         planner = make_planner(spec["planner"], si, samples=spec["samples"], **settings)
         planner.setName(spec["label"])
-        if hasattr(planner, "last_result") and not warm:
+        if hasattr(planner, "last_result"):
             # Load our compiled kernels (numba's on-disk cache) before the
             # timed runs, as OMPL's planners are compiled ahead of time.
-            from detumbler.planning.bifmt import warm_up
-
-            warm_up()
-            warm = True
+            _warm_up()
         _benchmark(ot, ss, planner, spec, q, log)
+
+
+def prepare(spec: dict[str, Any]) -> None:
+    """What a job needs before its runs, done once per process: imports, queries, kernels.
+
+    Called before the job's time bound starts (a freshly started worker
+    spends seconds here); :func:`run_job` would do the same on its own.
+    """
+    import ompl.tools  # noqa: F401
+    import ompl.util  # noqa: F401
+
+    from detumbler_ompl.registry import is_ompl_planner
+
+    _queries(spec["experiment"], spec["quick"])
+    if not is_ompl_planner(spec["planner"]):
+        _warm_up()
+
+
+@functools.lru_cache(maxsize=1)
+def _warm_up() -> None:
+    """Load our compiled kernels (numba's on-disk cache), once per process."""
+    from detumbler.planning.bifmt import warm_up
+
+    warm_up()
 
 
 @functools.lru_cache(maxsize=8)

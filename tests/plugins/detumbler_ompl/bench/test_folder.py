@@ -195,3 +195,25 @@ def test_cli_keeps_a_users_file_in_the_results_folder(
         assert len(err) == 1 and "did not write (notes.txt)" in err[0], err
     assert [p.name for p in root.iterdir()] == ["notes.txt"]
     assert (root / "notes.txt").read_text() == "mine"
+
+
+def test_the_scheduler_comes_from_the_flag_or_the_environment(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from detumbler.cli.benchmark import SCHEDULER_ENV, check_arguments
+    from detumbler.cli.main import build_parser
+
+    parser = build_parser()
+    monkeypatch.setenv(SCHEDULER_ENV, "tcp://10.0.0.1:8786")
+    args = parser.parse_args(["benchmark", "paper"])
+    check_arguments(args)
+    assert args.scheduler == "tcp://10.0.0.1:8786"
+    args = parser.parse_args(["benchmark", "paper", "--scheduler", "tcp://h:1"])
+    check_arguments(args)
+    assert args.scheduler == "tcp://h:1"
+    monkeypatch.delenv(SCHEDULER_ENV)
+    args = parser.parse_args(["campaign", "c.toml"])
+    assert args.scheduler is None and args.jobs == 1
+    args = parser.parse_args(["benchmark", "paper", "--jobs", "0"])
+    with pytest.raises(InvalidInputError, match="--jobs must be an integer >= 1"):
+        check_arguments(args)
