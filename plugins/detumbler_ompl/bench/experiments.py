@@ -316,6 +316,13 @@ def _panda(n: int, seed: int) -> list[Query]:
     return random_queries(arm_problem("panda"), n, seed, blocked=True, min_dist=2.0)
 
 
+def _ball6(n: int, seed: int) -> list[Query]:
+    from detumbler_ompl.bench.ball import BallProblem
+
+    p = BallProblem()
+    return [Query(p, p.start, p.goal, p.optimum, p.is_valid_state)]
+
+
 _QUICK = {"queries": 1, "runs": 2, "time_limit": 0.05, "samples": 200}
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -363,6 +370,7 @@ EXPERIMENTS: dict[str, Experiment] = {
             2,
             10.0,
         ),
+        Experiment("ball6", "[0, 1]^6 minus a ball, corner to corner (the N sweep's)", _ball6),
     )
 }
 
