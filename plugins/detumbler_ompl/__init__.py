@@ -16,19 +16,22 @@ from typing import TYPE_CHECKING
 from detumbler._lazy import lazy_exports
 
 if TYPE_CHECKING:
+    from detumbler_ompl._spaces import SpaceLayout
     from detumbler_ompl.objectives import CoreObjective, ompl_objective
     from detumbler_ompl.planners import BiFMTstar, FMTstar
     from detumbler_ompl.problem import OMPLProblem
     from detumbler_ompl.registry import available_planners, make_planner
     from detumbler_ompl.solver import setup_for, solve
-    from detumbler_ompl.validity import BatchStateValidityChecker
+    from detumbler_ompl.validity import BatchMotionValidator, BatchStateValidityChecker
 
 _EXPORTS = {
+    "BatchMotionValidator": "detumbler_ompl.validity",
     "BatchStateValidityChecker": "detumbler_ompl.validity",
     "BiFMTstar": "detumbler_ompl.planners",
     "CoreObjective": "detumbler_ompl.objectives",
     "FMTstar": "detumbler_ompl.planners",
     "OMPLProblem": "detumbler_ompl.problem",
+    "SpaceLayout": "detumbler_ompl._spaces",
     "available_planners": "detumbler_ompl.registry",
     "make_planner": "detumbler_ompl.registry",
     "ompl_objective": "detumbler_ompl.objectives",
@@ -37,11 +40,13 @@ _EXPORTS = {
 }
 
 __all__ = [
+    "BatchMotionValidator",
     "BatchStateValidityChecker",
     "BiFMTstar",
     "CoreObjective",
     "FMTstar",
     "OMPLProblem",
+    "SpaceLayout",
     "available_planners",
     "make_planner",
     "ompl_objective",

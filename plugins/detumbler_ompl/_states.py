@@ -6,6 +6,7 @@ OMPL 2.0.1's ``copyFromReals`` segfaults and ``copyToReals`` returns nothing
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -45,8 +46,10 @@ def path_to_array(path: Any, dim: int) -> NDArray[np.float64]:
     return out
 
 
-def start_states(pdef: Any, dim: int) -> list[NDArray[np.float64]]:
-    """The problem definition's valid start states, as ``(dim,)`` arrays.
+def start_states(
+    pdef: Any, read: Callable[[Any], NDArray[np.float64]]
+) -> list[NDArray[np.float64]]:
+    """The problem definition's valid start states, as rows made by ``read(state)``.
 
     Read through an ``ob.PlannerInputStates``, as OMPL's own planners do (it
     skips states that are out of bounds or invalid). Not through
@@ -63,7 +66,7 @@ def start_states(pdef: Any, dim: int) -> list[NDArray[np.float64]]:
         state = pis.nextStart()
         if state is None:
             return out
-        out.append(to_array(state, dim))
+        out.append(read(state))
 
 
 #: Most goal samples read from a goal region with unbounded ``maxSampleCount``.
@@ -72,8 +75,8 @@ GOAL_SAMPLES = 100
 _ALL_GOALS = 100_000
 
 
-def goal_states(pdef: Any, dim: int) -> list[NDArray[np.float64]]:
-    """The valid goal states of the problem definition's sampleable goal, as ``(dim,)`` arrays.
+def goal_states(pdef: Any, read: Callable[[Any], NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """The valid goal states of the problem definition's sampleable goal, as rows ``read(state)``.
 
     Read through an ``ob.PlannerInputStates``, as OMPL's FMT does: one
     sampling attempt per call of ``nextGoal()``, which skips (and logs)
@@ -94,5 +97,5 @@ def goal_states(pdef: Any, dim: int) -> list[NDArray[np.float64]]:
             break
         state = pis.nextGoal()
         if state is not None:
-            out.append(to_array(state, dim))
+            out.append(read(state))
     return out

@@ -18,8 +18,10 @@ import ompl.base as ob
 from numpy.typing import NDArray
 
 from detumbler._checks import choice
-from detumbler.errors import InvalidInputError
+from detumbler.errors import InvalidInputError, UnsupportedObjectiveError
+from detumbler.planning.metric import MetricLength
 from detumbler.planning.objectives import AdditiveObjective, Objective
+from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl._states import to_array
 
 OBJECTIVES = ("length", "jacobian-trace")
@@ -116,18 +118,22 @@ def ompl_objective(si: Any, name: str = "length", problem: Any = None) -> Any:
 
 
 class OMPLObjectiveAsCore(AdditiveObjective):
-    """Any OMPL objective seen as a detumbler objective (one callback per edge).
+    """Any additive OMPL objective seen as a detumbler objective (one callback per edge).
 
-    Lets detumbler's planners optimise objectives they do not know natively,
-    at the price of one C++ call per edge.
+    Lets detumbler's planners optimise objectives they do not know natively
+    (a custom ``motionCost``, an ``ob.MultiOptimizationObjective``), at the
+    price of one C++ call per edge.
 
     Args:
         si: the ``ob.SpaceInformation``.
-        objective: an ``ob.OptimizationObjective`` with additive motion costs.
+        objective: an ``ob.OptimizationObjective`` with additive motion costs
+            (see :func:`check_additive`).
+        layout: how the space's states map to rows; ``None``: a real vector space.
     """
 
-    def __init__(self, si: Any, objective: Any) -> None:
+    def __init__(self, si: Any, objective: Any, layout: SpaceLayout | None = None) -> None:
         self.objective = objective
+        self._layout = layout if layout is not None else SpaceLayout(si.getStateSpace())
         self._a = si.allocState()
         self._b = si.allocState()
 
@@ -136,26 +142,72 @@ class OMPLObjectiveAsCore(AdditiveObjective):
         A = np.atleast_2d(np.asarray(A, dtype=float))
         B = np.atleast_2d(np.asarray(B, dtype=float))
         out = np.empty(A.shape[0])
-        sa, sb = self._a, self._b
+        sa, sb, fill = self._a, self._b, self._layout.fill
         for k, (a, b) in enumerate(zip(A, B, strict=True)):
-            for i, value in enumerate(a):
-                sa[i] = float(value)
-            for i, value in enumerate(b):
-                sb[i] = float(value)
-            out[k] = self.objective.motionCost(sa, sb).value()
+            out[k] = self.objective.motionCost(fill(sa, a), fill(sb, b)).value()
         return out
 
 
-def core_for_pdef(si: Any, pdef: Any) -> Any | None:
+def check_additive(objective: Any) -> None:
+    """Refuse an OMPL objective whose costs do not add up along a path.
+
+    The planners sum edge costs (a path's cost is the sum of its motions'
+    costs) and minimise. An objective is taken as additive when, probed on
+    costs 1 and 2, ``combineCosts`` gives 3, ``identityCost`` is 0 and
+    ``isCostBetterThan`` prefers the smaller cost.
+
+    Raises:
+        UnsupportedObjectiveError: ``combineCosts`` is not a sum (a bottleneck
+            ``max``, a ``min`` clearance, ...), or the objective maximises.
+    """
+    one, two = ob.Cost(1.0), ob.Cost(2.0)
+    name = type(objective).__name__
+    combined = float(objective.combineCosts(one, two).value())
+    if combined != 3.0:
+        raise UnsupportedObjectiveError(
+            f"objective {name} is not additive: combineCosts(Cost(1), Cost(2)) = {combined:g},"
+            " not 3; detumbler's planners sum motion costs along a path, so only objectives"
+            " with OMPL's default combineCosts (a sum) and identityCost 0 are valid"
+        )
+    identity = float(objective.identityCost().value())
+    if identity != 0.0:
+        raise UnsupportedObjectiveError(
+            f"objective {name} is not additive: identityCost() = {identity:g}, not 0"
+        )
+    if not objective.isCostBetterThan(one, two):
+        raise UnsupportedObjectiveError(
+            f"objective {name} maximises (isCostBetterThan(Cost(1), Cost(2)) is False);"
+            " detumbler's planners minimise a sum of motion costs"
+        )
+
+
+def core_for_pdef(si: Any, pdef: Any, layout: SpaceLayout | None = None) -> Any | None:
     """The detumbler objective matching the problem definition's objective.
 
-    Returns ``None`` for no objective or OMPL's path length (the core's
-    default), ``CoreObjective.core`` for ours, and an
-    :class:`OMPLObjectiveAsCore` wrapper for any other OMPL objective.
+    Args:
+        si: the ``ob.SpaceInformation``.
+        pdef: the ``ob.ProblemDefinition``.
+        layout: the space's :class:`~detumbler_ompl._spaces.SpaceLayout`;
+            ``None``: read from ``si``.
+
+    Returns:
+        ``None`` for no objective or OMPL's path length on a real vector
+        space (the core's default), a
+        :class:`~detumbler.planning.metric.MetricLength` for path length on
+        any other space (OMPL's path length is ``si.distance``),
+        ``CoreObjective.core`` for ours, and an :class:`OMPLObjectiveAsCore`
+        wrapper for any other additive OMPL objective.
+
+    Raises:
+        UnsupportedObjectiveError: the objective is not additive
+            (:func:`check_additive`).
     """
+    layout = layout if layout is not None else SpaceLayout(si.getStateSpace())
     objective = pdef.getOptimizationObjective() if pdef.hasOptimizationObjective() else None
-    if objective is None or isinstance(objective, ob.PathLengthOptimizationObjective):
-        return None
+    # exactly OMPL's class: a Python subclass may override motionCost
+    if objective is None or type(objective) is ob.PathLengthOptimizationObjective:
+        return None if layout.metric is None else MetricLength(layout.metric)
     if isinstance(objective, CoreObjective):
         return objective.core
-    return OMPLObjectiveAsCore(si, objective)
+    check_additive(objective)
+    return OMPLObjectiveAsCore(si, objective, layout)

@@ -1,6 +1,7 @@
 """detumbler's Bi-FMT* and FMT* as ``ompl.base.Planner`` subclasses.
 
-``BiFMTstar(si)`` plans any problem on an ``ob.RealVectorStateSpace`` with the
+``BiFMTstar(si)`` plans any problem on a real vector, SO2, SO3, SE2 or SE3
+space, or a compound of these (:data:`detumbler_ompl._spaces.SUPPORTED`), with the
 planner core :class:`detumbler.planning.bifmt.BiFMTStar` (``FMTstar``:
 :class:`detumbler.planning.bifmt.FMTStar`). It runs under ``og.SimpleSetup`` and
 ``ompl.tools.Benchmark`` like OMPL's own planners::
@@ -40,11 +41,12 @@ from detumbler.errors import (
     PlanningError,
     PlanningInterrupted,
     UnrecognizedGoalError,
+    UnsupportedObjectiveError,
     UnsupportedSettingError,
 )
 from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
 from detumbler.protocol import PlanResult, PlanStats, PlanStatus
-from detumbler_ompl._states import fill_state
+from detumbler_ompl._spaces import SpaceLayout, check_space
 from detumbler_ompl._status import to_ompl
 from detumbler_ompl.objectives import core_for_pdef
 from detumbler_ompl.problem import OMPLProblem
@@ -99,7 +101,8 @@ class _CorePlanner(ob.Planner):
     """``ob.Planner`` that hands the problem to a detumbler planner core.
 
     Args:
-        si: the ``ob.SpaceInformation`` of an ``ob.RealVectorStateSpace``.
+        si: the ``ob.SpaceInformation`` of a supported space
+            (:data:`~detumbler_ompl._spaces.SUPPORTED`).
         samples: number of samples N (start and goal excluded).
         eta: neighbourhood radius coefficient of eq. (20); ``None`` takes the
             core's default.
@@ -125,6 +128,15 @@ class _CorePlanner(ob.Planner):
         last_result: the core's :class:`~detumbler.protocol.PlanResult` of the
             latest :meth:`solve` (``None`` before the first); benchmarks read
             its stats and its solution time from here.
+        cost_threshold_met: whether the last solution's cost satisfies the
+            objective's cost threshold (``opt.isSatisfied``; ``None`` before a
+            solution). OMPL's planners record this in the solution's
+            ``optimized`` flag (``pdef.hasOptimizedSolution()``), which
+            Python cannot set in OMPL 2.0.1 (``PlannerSolution`` is not bound).
+
+    Raises:
+        UnsupportedSpaceError: ``si``'s state space is not supported; the
+            message names the supported ones.
     """
 
     ompl_name: ClassVar[str]
@@ -142,6 +154,7 @@ class _CorePlanner(ob.Planner):
         batch: bool = True,
         **options: Any,
     ) -> None:
+        check_space(si)
         super().__init__(si, self.ompl_name)
         self.samples = samples
         self.eta = _CORE_DEFAULTS["eta"] if eta is None else eta
@@ -153,6 +166,7 @@ class _CorePlanner(ob.Planner):
         self.options = dict(options)
         self.last_result: PlanResult | None = None
         self.solve_seconds = float("nan")
+        self.cost_threshold_met: bool | None = None
         # (start, goals, result) of the last solved query, for solve() before clear()
         self._solved: tuple[Any, Any, PlanResult] | None = None
 
@@ -188,8 +202,9 @@ class _CorePlanner(ob.Planner):
         Returns:
             ``ob.PlannerStatus``: EXACT_SOLUTION (the path is added to the
             problem definition under this planner's name), INVALID_START,
-            INVALID_GOAL, UNRECOGNIZED_GOAL_TYPE, or TIMEOUT (terminated, or no
-            path through the sample set, as OMPL's FMT reports it).
+            INVALID_GOAL, UNRECOGNIZED_GOAL_TYPE, TIMEOUT (terminated, or no
+            path through the sample set, as OMPL's FMT reports it), or ABORT
+            for an objective that is not additive (logged).
 
         Raises:
             TypeError: ``ptc`` is none of the above.
@@ -210,6 +225,11 @@ class _CorePlanner(ob.Planner):
         except (UnrecognizedGoalError, PlanningError) as exc:
             logger.error("%s: %s", self.getName(), exc)
             return ob.PlannerStatus(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
+        try:
+            objective = core_for_pdef(si, pdef, problem.layout)
+        except UnsupportedObjectiveError as exc:
+            logger.error("%s: %s", self.getName(), exc)
+            return ob.PlannerStatus(ob.PlannerStatus.ABORT)
         if self._solved is not None:
             start, goals, result = self._solved
             if np.array_equal(start, problem.start) and np.array_equal(goals, problem.goals):
@@ -217,7 +237,7 @@ class _CorePlanner(ob.Planner):
                     "%s: solve() called before clear(); returning the previous solution",
                     self.getName(),
                 )
-                self._add_path(si, pdef, result)
+                self._add_path(si, pdef, result, problem.layout)
                 return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
             self._solved = None
         try:
@@ -225,7 +245,7 @@ class _CorePlanner(ob.Planner):
                 return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
             if not problem.is_valid(problem.goal)[0]:
                 return ob.PlannerStatus(ob.PlannerStatus.INVALID_GOAL)
-            core = self.make_core(core_for_pdef(si, pdef))
+            core = self.make_core(objective)
             result = core.plan(problem, should_stop=lambda: bool(stop()))
         except PlanningInterrupted:
             stats = PlanStats(seconds=time.perf_counter() - t0)
@@ -235,21 +255,37 @@ class _CorePlanner(ob.Planner):
         if not result.solved:
             return to_ompl(result.status)
         self._solved = (problem.start, problem.goals, result)
-        self._add_path(si, pdef, result)
+        self._add_path(si, pdef, result, problem.layout)
         return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
 
-    def _add_path(self, si: Any, pdef: Any, result: PlanResult) -> None:
-        """Add ``result``'s path to ``pdef`` as an exact solution under this planner's name."""
+    def _add_path(self, si: Any, pdef: Any, result: PlanResult, layout: SpaceLayout) -> None:
+        """Add ``result``'s path to ``pdef`` as an exact solution under this planner's name.
+
+        Also sets :attr:`cost_threshold_met` and logs it, as OMPL's FMT marks
+        its solution ``optimized`` when the objective is satisfied.
+        """
         path = og.PathGeometric(si)
         state = si.allocState()
         for q in result.path:
-            path.append(fill_state(state, q))
+            path.append(layout.fill(state, q))
         pdef.addSolutionPath(path, False, 0.0, self.getName())
+        if pdef.hasOptimizationObjective():
+            opt = pdef.getOptimizationObjective()
+            cost = path.cost(opt)
+            self.cost_threshold_met = bool(opt.isSatisfied(cost))
+            logger.info(
+                "%s: solution cost %.6g %s the objective's cost threshold %.6g",
+                self.getName(),
+                cost.value(),
+                "meets" if self.cost_threshold_met else "does not meet",
+                opt.getCostThreshold().value(),
+            )
 
     def clear(self) -> None:
         """Forget the last result and solution (OMPL calls this between benchmark runs)."""
         super().clear()
         self.last_result = None
+        self.cost_threshold_met = None
         self._solved = None
 
     # OMPL FMT/BFMT's getters and setters, on the attributes above.

@@ -28,8 +28,10 @@ from detumbler.errors import (
     PlanningInterrupted,
     UnrecognizedGoalError,
 )
-from detumbler_ompl._states import fill_state, goal_states, start_states
-from detumbler_ompl.validity import BatchStateValidityChecker
+from detumbler.planning.metric import SpaceMetric
+from detumbler_ompl._spaces import SpaceLayout
+from detumbler_ompl._states import goal_states, start_states
+from detumbler_ompl.validity import BatchMotionValidator, BatchStateValidityChecker
 
 # States per batch call of the fast path, to bound memory on long edges.
 _CHUNK = 65536
@@ -41,34 +43,46 @@ class OMPLProblem:
     """Single-query problem read from OMPL objects (PlanningProblem protocol).
 
     Args:
-        si: a set-up ``ob.SpaceInformation`` on an ``ob.RealVectorStateSpace``.
+        si: an ``ob.SpaceInformation`` on a supported space
+            (:data:`~detumbler_ompl._spaces.SUPPORTED`): a real vector space,
+            SO2, SO3, SE2, SE3 or a compound of these.
         pdef: the ``ob.ProblemDefinition``: its first valid start state and its
             goal, an ``ob.GoalSampleableRegion`` (``ob.GoalState``,
             ``ob.GoalStates``, ``ob.GoalSpace`` or a user's subclass). Its
             valid goal states are read up front, as OMPL's FMT does: all of a
             ``GoalStates``, up to :data:`~detumbler_ompl._states.GOAL_SAMPLES`
             samples of an unbounded region.
-        batch: use the batch fast path when the validity checker offers it;
+        batch: use the batch fast path when the validity checker offers it
+            (or the motion validator is a :class:`BatchMotionValidator`);
             ``False`` forces per-state OMPL calls (for comparisons).
         should_stop: polled (at most every :data:`POLL_INTERVAL`) between the
             states and edges of a batch of checks; when it returns True the
             batch raises :class:`~detumbler.errors.PlanningInterrupted`. ``None``: never stop.
 
     Attributes:
+        layout: the :class:`~detumbler_ompl._spaces.SpaceLayout` (states as rows).
+        metric: the space's :class:`~detumbler.planning.metric.SpaceMetric`
+            (``None`` for a real vector space: the core's Euclidean fast path).
         start: ``(d,)`` start [rad].
         goals: ``(g, d)`` the goal's valid states [rad], in sampling order.
         goal: ``(d,)`` the goal state the planner core plans to [rad]: the row
-            of ``goals`` nearest ``start`` (the core has one goal node).
-        lower: ``(d,)`` lower bounds [rad].
-        upper: ``(d,)`` upper bounds [rad].
+            of ``goals`` nearest ``start`` under the space's metric (the core
+            has one goal node).
+        lower: ``(d,)`` lower bounds of the rows [rad].
+        upper: ``(d,)`` upper bounds of the rows [rad].
         resolution: longest segment OMPL's motion validator leaves unchecked
             [rad] (``getLongestValidSegmentLength``).
-        fast: True when validity runs through the batch fast path.
+        fast: True when state validity runs through the batch fast path.
+        fast_motions: True when motions are checked in batches (a batch
+            state checker and OMPL's own motion validator, or a
+            :class:`BatchMotionValidator`); False when every motion goes
+            through ``si.checkMotion`` (a user's ``ob.MotionValidator``).
         should_stop: as above, settable.
 
     Raises:
-        PlanningError: the space is not a real vector space, or there is no
-            start state.
+        UnsupportedSpaceError: the space is not supported (a
+            :class:`~detumbler.errors.PlanningError`).
+        PlanningError: there is no start state.
         InvalidStartError: no start state is valid and within the bounds.
         UnrecognizedGoalError: no goal, or one that cannot be sampled.
         InvalidGoalError: the goal gave no valid state within the bounds.
@@ -82,38 +96,41 @@ class OMPLProblem:
         should_stop: Callable[[], bool] | None = None,
     ) -> None:
         space = si.getStateSpace()
-        if not hasattr(space, "getBounds"):
-            raise PlanningError(
-                f"detumbler planners need an ob.RealVectorStateSpace, got {type(space).__name__}"
-            )
+        layout = SpaceLayout(space)
         if not si.isSetup():
             si.setup()
         self.si = si
         self.pdef = pdef
         self.space = space
-        self.dim = int(space.getDimension())
-        bounds = space.getBounds()
-        self.lower = np.array(list(bounds.low), dtype=float)
-        self.upper = np.array(list(bounds.high), dtype=float)
+        self.layout = layout
+        self.metric: SpaceMetric | None = layout.metric
+        self.dim = layout.columns
+        self.lower, self.upper = layout.lower.copy(), layout.upper.copy()
         if pdef.getStartStateCount() < 1:
             raise PlanningError("the problem definition has no start state; valid: one or more")
-        starts = start_states(pdef, self.dim)
+        starts = start_states(pdef, layout.to_array)
         if not starts:
             raise InvalidStartError(
                 "no start state of the problem definition is valid and within the bounds"
             )
         self.start = starts[0]
-        self.goals = _goal_arrays(pdef, self.dim)
-        self.goal = self.goals[np.argmin(np.linalg.norm(self.goals - self.start, axis=1))]
+        self.goals = _goal_arrays(pdef, layout.to_array)
+        self.goal = self.goals[np.argmin(self._distances(self.goals, self.start[None, :]))]
         self.should_stop = should_stop
         self._next_poll = 0.0
         self.resolution = float(space.getLongestValidSegmentLength())
         self._segment_factor = int(space.getValidSegmentCountFactor())
         checker = si.getStateValidityChecker()
         self._batch = checker if isinstance(checker, BatchStateValidityChecker) else None
+        motions = si.getMotionValidator()
+        self._batch_motions = motions if isinstance(motions, BatchMotionValidator) else None
         if not batch:
-            self._batch = None
+            self._batch = self._batch_motions = None
         self.fast = self._batch is not None
+        # a user's own ob.MotionValidator (a Python subclass; OMPL's default
+        # DiscreteMotionValidator comes back as the base class) sees every motion
+        own_validator = type(motions) is not ob.MotionValidator
+        self.fast_motions = self._batch_motions is not None or (self.fast and not own_validator)
         self._a = space.allocState()
         self._b = space.allocState()
 
@@ -131,7 +148,10 @@ class OMPLProblem:
             PlanningInterrupted: ``should_stop`` fired before all states were checked.
         """
         Q = as_states("Q", Q, self.dim, single=True)
-        inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
+        if self.metric is None:
+            inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
+        else:
+            inside = self.metric.inside(Q)
         out = np.zeros(Q.shape[0], dtype=bool)
         idx = np.flatnonzero(inside)
         if idx.size == 0:
@@ -139,18 +159,22 @@ class OMPLProblem:
         if self._batch is not None:
             out[idx] = self._batch.is_valid_batch(Q[idx])
             return out
-        state, si = self._a, self.si
+        state, si, fill = self._a, self.si, self.layout.fill
         for i in idx:
             self._poll()
-            out[i] = si.isValid(fill_state(state, Q[i]))
+            out[i] = si.isValid(fill(state, Q[i]))
         return out
 
     def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Validity of the straight segments ``A[i] -> B[i]``; returns ``(m,)`` bools.
+        """Validity of the motions ``A[i] -> B[i]``; returns ``(m,)`` bools.
 
-        Checks what ``ob.DiscreteMotionValidator`` checks: the end state and the
-        ``nd - 1`` interior states ``A + j/nd (B - A)``, with
-        ``nd = factor * ceil(|B - A| / resolution)``; not the start state.
+        Per-state mode (and with a user's own ``ob.MotionValidator``): one
+        ``si.checkMotion`` per motion. A :class:`BatchMotionValidator`: its
+        batch function. Otherwise, what ``ob.DiscreteMotionValidator`` checks:
+        the end state and the ``nd - 1`` interior states at ``j/nd`` along the
+        motion (the space's ``interpolate``: straight in a real vector space,
+        the shorter arc for SO2, slerp for SO3), with
+        ``nd = factor * ceil(distance(A, B) / resolution)``; not the start state.
 
         Args:
             A: ``(m, d)`` segment starts.
@@ -165,12 +189,14 @@ class OMPLProblem:
             PlanningInterrupted: ``should_stop`` fired before all segments were checked.
         """
         A, B = self._segments(A, B)
-        if self._batch is None:
-            si, sa, sb = self.si, self._a, self._b
+        if self._batch_motions is not None:
+            return self._batch_motions.motions_valid_batch(A, B, self._poll)
+        if self._batch is None or not self.fast_motions:
+            si, sa, sb, fill = self.si, self._a, self._b, self.layout.fill
             valid = np.zeros(A.shape[0], dtype=bool)
             for i in range(A.shape[0]):
                 self._poll()
-                valid[i] = si.checkMotion(fill_state(sa, A[i]), fill_state(sb, B[i]))
+                valid[i] = si.checkMotion(fill(sa, A[i]), fill(sb, B[i]))
             return valid
         m = A.shape[0]
         if m == 0:
@@ -187,7 +213,10 @@ class OMPLProblem:
                 self._poll()
             e = edge[lo : lo + _CHUNK]
             f = frac[lo : lo + _CHUNK, None]
-            pts = A[e] + f * (B[e] - A[e])
+            if self.metric is None:
+                pts = A[e] + f * (B[e] - A[e])
+            else:
+                pts = self.metric.interpolate(A[e], B[e], f[:, 0])
             pts[f[:, 0] == 1.0] = B[e[f[:, 0] == 1.0]]
             # As OMPL's motion validator: the checker alone, no bounds check.
             ok = self._batch.is_valid_batch(pts)
@@ -210,9 +239,16 @@ class OMPLProblem:
                 their shapes differ.
         """
         A, B = self._segments(A, B)
-        dist = np.linalg.norm(B - A, axis=1)
+        dist = self._distances(A, B)
         counts = self._segment_factor * np.ceil(dist / self.resolution).astype(np.int64)
         return np.maximum(counts, 1)
+
+    def _distances(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The space's distances of the row pairs (``B`` may be one broadcast row)."""
+        B = np.broadcast_to(B, A.shape)
+        if self.metric is None:
+            return np.linalg.norm(B - A, axis=1)
+        return self.metric.distances(A, B)
 
     def _poll(self) -> None:
         """Raise PlanningInterrupted when ``should_stop`` fires (polled every POLL_INTERVAL)."""
@@ -236,7 +272,7 @@ class OMPLProblem:
         return Am, Bm
 
 
-def _goal_arrays(pdef: Any, dim: int) -> NDArray[np.float64]:
+def _goal_arrays(pdef: Any, read: Callable[[Any], NDArray[np.float64]]) -> NDArray[np.float64]:
     """The goal's valid states as a ``(g, dim)`` array, g >= 1."""
     goal = pdef.getGoal()
     if goal is None:
@@ -247,7 +283,7 @@ def _goal_arrays(pdef: Any, dim: int) -> NDArray[np.float64]:
         )
     if not goal.couldSample():
         raise InvalidGoalError(f"goal of type {type(goal).__name__} has no states to sample")
-    states = goal_states(pdef, dim)
+    states = goal_states(pdef, read)
     if not states:
         raise InvalidGoalError(
             f"no state sampled from the goal ({type(goal).__name__}) is valid and within the bounds"

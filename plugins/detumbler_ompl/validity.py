@@ -1,4 +1,4 @@
-"""A state validity checker that OMPL calls per state and we call in batches."""
+"""Validity checkers that OMPL calls per state or motion and we call in batches."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from detumbler._checks import as_flags, as_states
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import BatchValidity
+from detumbler_ompl._spaces import SpaceLayout
 
 
 class BatchStateValidityChecker(ob.StateValidityChecker):
@@ -25,9 +26,12 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
     function, so every planner in a benchmark uses the same validity.
 
     Args:
-        si: the ``ob.SpaceInformation`` of a ``RealVectorStateSpace``.
+        si: the ``ob.SpaceInformation`` of a supported space (a real vector
+            space, SO2, SO3, SE2, SE3 or a compound of these).
         is_valid: batch validity, ``(n, d)`` array -> ``(n,)`` bool array,
-            for example ``DeploymentProblem.is_valid``.
+            for example ``DeploymentProblem.is_valid``. Rows are the space's
+            array form (:mod:`detumbler_ompl._spaces`: SE2 ``x, y, yaw``;
+            SE3 ``x, y, z`` and a quaternion ``x, y, z, w``; ...).
         state_valid: optional scalar twin of ``is_valid`` for OMPL's
             per-state calls, ``tuple of d floats -> bool``. A batch function
             called on one row pays numpy's per-call overhead (about 30 us for
@@ -37,7 +41,7 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
             It must agree with ``is_valid`` on every state.
 
     Attributes:
-        dim: state dimension ``d``.
+        dim: width ``d`` of a row (the state dimension of a real vector space).
         state_checks: number of states checked so far, both paths together.
     """
 
@@ -56,13 +60,18 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
             raise InvalidInputError(f"state_valid must be a callable or None, got {state_valid!r}")
         self._is_valid = is_valid
         self._state_valid = state_valid
-        self.dim = int(si.getStateDimension())
+        layout = SpaceLayout(si.getStateSpace())
+        self.dim = layout.columns
         self.state_checks = 0
         self._row = np.empty((1, self.dim))
-        # itemgetter reads the state's coordinates in C; a list comprehension
-        # here doubled the cost of every per-state call of OMPL's planners.
-        getter = operator.itemgetter(*range(self.dim))
-        self._read = getter if self.dim > 1 else (lambda state: (getter(state),))
+        self._read: Callable[[Any], Sequence[float]]
+        if layout.euclidean:
+            # itemgetter reads the state's coordinates in C; a list comprehension
+            # here doubled the cost of every per-state call of OMPL's planners.
+            getter = operator.itemgetter(*range(self.dim))
+            self._read = getter if self.dim > 1 else (lambda state: (getter(state),))
+        else:
+            self._read = lambda state: tuple(layout.to_array(state))
 
     def isValid(self, state: Any) -> bool:  # noqa: N802 - OMPL's name
         """Validity of one OMPL state (called from C++)."""
@@ -70,8 +79,7 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         if self._state_valid is not None:
             return bool(self._state_valid(self._read(state)))
         row = self._row
-        for i in range(self.dim):
-            row[0, i] = state[i]
+        row[0, :] = self._read(state)
         return bool(as_flags("is_valid", self._is_valid(row), 1)[0])
 
     def is_valid_batch(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -90,3 +98,79 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         Q = as_states("Q", Q, self.dim)
         self.state_checks += Q.shape[0]
         return as_flags("is_valid", self._is_valid(Q), Q.shape[0])
+
+
+class BatchMotionValidator(ob.MotionValidator):
+    """``ob.MotionValidator`` backed by a batch motion function.
+
+    Set it with ``si.setMotionValidator(BatchMotionValidator(si, motions_valid))``.
+    OMPL's planners call :meth:`checkMotion` one motion at a time; detumbler's
+    planners call the batch function on all the motions of a round at once
+    (unless built with ``batch=False``). Both go through the same function.
+
+    Args:
+        si: the ``ob.SpaceInformation``.
+        motions_valid: ``(A, B) -> (m,)`` bools for the motions ``A[i] -> B[i]``,
+            ``A`` and ``B`` ``(m, d)`` arrays of rows (the space's array form,
+            as for :class:`BatchStateValidityChecker`).
+
+    Attributes:
+        dim: width ``d`` of a row.
+        motion_checks: number of motions checked so far, both paths together.
+    """
+
+    def __init__(
+        self,
+        si: Any,
+        motions_valid: Callable[[NDArray[np.float64], NDArray[np.float64]], Any],
+    ) -> None:
+        super().__init__(si)
+        if not callable(motions_valid):
+            raise InvalidInputError(
+                f"motions_valid must be a callable (A, B) -> (m,) bools, got {motions_valid!r}"
+            )
+        self._motions_valid = motions_valid
+        self._layout = SpaceLayout(si.getStateSpace())
+        self.dim = self._layout.columns
+        self.motion_checks = 0
+
+    def checkMotion(self, s1: Any, s2: Any, *last_valid: Any) -> bool:  # noqa: N802 - OMPL's name
+        """Validity of one motion (called from C++); ``last_valid`` is not filled in."""
+        a = self._layout.to_array(s1)[None, :]
+        b = self._layout.to_array(s2)[None, :]
+        return bool(self.motions_valid_batch(a, b)[0])
+
+    def motions_valid_batch(
+        self,
+        A: NDArray[np.float64],
+        B: NDArray[np.float64],
+        poll: Callable[[], None] | None = None,
+    ) -> NDArray[np.bool_]:
+        """Validity of each motion ``A[i] -> B[i]``, an ``(m,)`` bool array.
+
+        Args:
+            A: ``(m, d)`` motion starts.
+            B: ``(m, d)`` motion ends.
+            poll: called between chunks of :data:`MOTION_CHUNK` motions (the
+                planners' termination poll, which may raise).
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
+                the function does not return one bool per motion.
+        """
+        A = as_states("A", A, self.dim)
+        B = as_states("B", B, self.dim)
+        out = np.empty(A.shape[0], dtype=bool)
+        for lo in range(0, A.shape[0], MOTION_CHUNK):
+            if poll is not None and lo > 0:
+                poll()
+            a, b = A[lo : lo + MOTION_CHUNK], B[lo : lo + MOTION_CHUNK]
+            self.motion_checks += a.shape[0]
+            out[lo : lo + a.shape[0]] = as_flags(
+                "motions_valid", self._motions_valid(a, b), a.shape[0]
+            )
+        return out
+
+
+#: Motions per call of a :class:`BatchMotionValidator`'s function from detumbler's planners.
+MOTION_CHUNK = 4096

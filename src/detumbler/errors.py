@@ -66,6 +66,14 @@ class UnsupportedSettingError(PlanningError, NotImplementedError):
     """A planner setting (an OMPL FMT/BFMT setter's value) that detumbler does not implement."""
 
 
+class UnsupportedSpaceError(PlanningError, NotImplementedError):
+    """An OMPL state space the planners cannot plan in; the message names the supported ones."""
+
+
+class UnsupportedObjectiveError(PlanningError, NotImplementedError):
+    """An OMPL objective the planners cannot optimise (a non-additive one)."""
+
+
 class SimulationError(DetumblerError):
     """The integrator failed; the message carries scipy's reason."""
 

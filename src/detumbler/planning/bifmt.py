@@ -54,6 +54,7 @@ from detumbler.errors import InvalidInputError
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
 from detumbler.planning.budget import check_memory
+from detumbler.planning.metric import SpaceMetric
 from detumbler.planning.objectives import Objective, PathLength
 from detumbler.planning.options import BiFMTOptions
 from detumbler.planning.sampling import sample_free
@@ -234,7 +235,10 @@ class BiFMTStar:
             return PlanResult(np.zeros((0, d)), math.inf, status, stats)
 
         ntrees = 2 if self.bidirectional else 1
-        check_memory(self.samples, d, self._neighbour_count(d), ntrees)
+        # a non-Euclidean space's metric (detumbler.planning.metric.SpaceMetric), if any
+        metric = getattr(problem, "metric", None)
+        dim = d if metric is None else metric.dimension
+        check_memory(self.samples, d, self._neighbour_count(dim), ntrees)
         samples, drawn = sample_free(problem, self.samples, self.seed, should_stop=stop)
         X = np.vstack([start, goal, samples])
         if samples.shape[0] < self.samples and stop():  # stopped while sampling
@@ -247,15 +251,16 @@ class BiFMTStar:
         upper = np.asarray(problem.upper, dtype=float)
         # mu(X_free) of eq. (20) from the valid fraction; one sample's share when
         # none was valid, so that the graph of start and goal alone is still built
-        mu_free = float(np.prod(upper - lower)) * max(samples.shape[0], 1) / max(drawn, 1)
-        graph = self._graph(X, lower, upper, mu_free)
+        measure = float(np.prod(upper - lower)) if metric is None else metric.measure
+        mu_free = measure * max(samples.shape[0], 1) / max(drawn, 1)
+        graph = self._graph(X, lower, upper, mu_free, metric)
         indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
         edge = np.zeros(indices.shape[0], dtype=np.int8)
         assumed = np.empty(indices.shape[0], dtype=np.int64)
         newbuf = np.empty(n, dtype=np.int64)
         checks = rounds = iterations = 0
         code = wf.PAUSED
-        h, astar = self._cost_to_go(X, ntrees)
+        h, astar = self._cost_to_go(X, ntrees, metric)
         front = _Wavefront.fresh(n, ntrees, h)
         timed_out = stop()
         while not timed_out:
@@ -316,17 +321,22 @@ class BiFMTStar:
             return lambda n: min(nearest_count(n, d, self.eta), n - 1)
         return lambda n: nearest_count(n, d, self.eta)
 
-    def _cost_to_go(self, X: NDArray[np.float64], trees: int) -> tuple[NDArray[np.float64], bool]:
+    def _cost_to_go(
+        self, X: NDArray[np.float64], trees: int, metric: SpaceMetric | None = None
+    ) -> tuple[NDArray[np.float64], bool]:
         """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).
 
         Tree 0 heads for the goal (node 1), tree 1 for the start (node 0). The
-        Euclidean distance times a lower bound on the objective's cost per
-        unit length is consistent, so A* order and its stopping rule hold.
+        Euclidean distance (the ``metric``'s, when given) times a lower bound
+        on the objective's cost per unit length is consistent, so A* order and
+        its stopping rule hold.
         """
         rate = getattr(self.objective, "cost_per_length", None)
         if not self.heuristic or rate is None or not float(rate) > 0.0:
             return np.zeros((trees, X.shape[0])), False
         targets = X[[1, 0][:trees]]
+        if metric is not None:
+            return np.ascontiguousarray(float(rate) * metric.to_rows(targets, X)), True
         h = float(rate) * np.linalg.norm(X[None, :, :] - targets[:, None, :], axis=2)
         return np.ascontiguousarray(h), True
 
@@ -336,18 +346,27 @@ class BiFMTStar:
         lower: NDArray[np.float64],
         upper: NDArray[np.float64],
         mu_free: float,
+        metric: SpaceMetric | None = None,
     ) -> _Graph:
         """Neighbour lists (table 3, step 4): k nearest or the eq. (20) ball.
 
         With k nearest and the path-length objective, rows are left for the
         wavefront to fill on first use; otherwise all rows are built and
-        priced with the objective here.
+        priced with the objective here. Under a ``metric`` (a non-Euclidean
+        space), neighbours are exact under that metric and all built here;
+        ``d`` is then the space's dimension, not the row width.
         """
-        n, d = X.shape
+        n, d = X.shape[0], (X.shape[1] if metric is None else metric.dimension)
         k = min(nearest_count(n, d, self.eta), n - 1) if self.k_nearest else 0
         # first search radius: 1.2 x the k-nearest distance at the mean density
         R0 = 1.2 * (max(k, 1) * mu_free / (n * ball_volume(d))) ** (1.0 / d)
         grid = nb.build_grid(X, lower, upper, R0, R0 / 2.0)
+        if metric is not None:
+            r_ball = None if self.k_nearest else radius(n, d, mu_free, self.eta)
+            indptr, indices = _metric_neighbours(metric, X, k, r_ball)
+            src = np.repeat(np.arange(n), np.diff(indptr))
+            w = np.ascontiguousarray(self.objective.edge_costs(X[src], X[indices]), dtype=float)
+            return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, r_ball)
         if self.k_nearest:
             indptr = np.arange(0, n * k + 1, k, dtype=np.int64)
             indices = np.empty(n * k, dtype=np.int64)
@@ -459,6 +478,17 @@ def warm_up() -> None:
     problem = DeploymentProblem.paper()
     BiFMTStar(samples=20).plan(problem)
     BiFMTStar(samples=20, k_nearest=False).plan(problem)
+
+
+def _metric_neighbours(
+    metric: SpaceMetric, X: NDArray[np.float64], k: int, r: float | None
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """CSR neighbour rows under ``metric``: the ``k`` nearest, or the ball of radius ``r``."""
+    if r is not None:
+        return metric.ball(X, r)
+    n = X.shape[0]
+    indices, _ = metric.knn(X, k)
+    return np.arange(0, n * k + 1, k, dtype=np.int64), indices
 
 
 def _never() -> bool:

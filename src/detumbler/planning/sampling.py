@@ -151,7 +151,9 @@ def sample_free(
     ``max_draws`` points (default ``100 n``) have been drawn.
 
     Args:
-        problem: the problem (box bounds and batch validity).
+        problem: the problem (box bounds and batch validity). When it has a
+            ``metric`` (a :class:`~detumbler.planning.metric.SpaceMetric`), the
+            Halton points of its unit cube go through ``metric.from_unit``.
         n: number of valid samples wanted.
         seed: seed or generator for the scrambling.
         max_draws: cap on the number of points drawn.
@@ -162,7 +164,13 @@ def sample_free(
         ``(samples, drawn)``: an ``(m, d)`` array, ``m <= n``, in sequence
         order, and the number of points drawn (and checked).
     """
-    sampler = HaltonSampler(problem.lower, problem.upper, seed)
+    # a non-Euclidean space (detumbler.planning.metric.SpaceMetric): Halton points
+    # of its unit cube, mapped to uniformly spread states
+    metric = getattr(problem, "metric", None)
+    if metric is None:
+        sampler = HaltonSampler(problem.lower, problem.upper, seed)
+    else:
+        sampler = HaltonSampler(np.zeros(metric.dimension), np.ones(metric.dimension), seed)
     cap = 100 * n if max_draws is None else max_draws
     kept: list[NDArray[np.float64]] = []
     have = 0
@@ -171,11 +179,13 @@ def sample_free(
         if should_stop is not None and should_stop():
             break
         P = sampler.draw(min(batch, cap - sampler.drawn, SAMPLE_BATCH))
+        if metric is not None:
+            P = metric.from_unit(P)
         P = P[np.asarray(problem.is_valid(P), dtype=bool)]
         kept.append(P)
         have += P.shape[0]
         frac = max(have / sampler.drawn, 0.01)
         batch = math.ceil(1.1 * (n - have) / frac) + 16
-    d = problem.lower.shape[0]
+    d = np.asarray(problem.lower).shape[0]
     samples = np.concatenate(kept)[:n] if kept else np.zeros((0, d))
     return samples, sampler.drawn
