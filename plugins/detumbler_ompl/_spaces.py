@@ -105,20 +105,31 @@ def _se3_write(s: Any, x: list[float]) -> None:
 
 
 def _parse(
-    space: Any, weight: float, path: tuple[int, ...], out: list[tuple[Any, ...]]
+    space: Any,
+    weight: float,
+    path: tuple[int, ...],
+    out: list[tuple[Any, ...]],
+    spaces: list[Any] | None = None,
 ) -> list[MetricPart]:
-    """Append ``(path, width, read, write)`` leaves to ``out``; return their metric parts."""
+    """Append ``(path, width, read, write)`` leaves to ``out``; return their metric parts.
+
+    ``spaces`` gets the OMPL space of each part (SE2's and SE3's two subspaces).
+    """
+    spaces = [] if spaces is None else spaces
     kind = int(space.getType())
     name = type(space).__name__
     if kind == _REAL and not space.isCompound():
         lo, hi = _bounds(space)
         out.append((path, len(lo), *_real(len(lo))))
+        spaces.append(space)
         return [MetricPart("real", weight, lo, hi)]
     if kind == _SO2:
         out.append((path, 1, _so2_read, _so2_write))
+        spaces.append(space)
         return [MetricPart("so2", weight)]
     if kind == _SO3:
         out.append((path, 4, _so3_read, _so3_write))
+        spaces.append(space)
         return [MetricPart("so3", weight)]
     if kind in (_SE2, _SE3) and space.isCompound():
         lo, hi = _bounds(space)
@@ -128,12 +139,13 @@ def _parse(
             out.append((path, 3, _se2_read, _se2_write))
         else:
             out.append((path, 7, _se3_read, _se3_write))
+        spaces += [space.getSubspace(0), space.getSubspace(1)]
         return [MetricPart("real", weight * w_pos, lo, hi), rot]
     if kind == _UNKNOWN and space.isCompound():
         parts: list[MetricPart] = []
         for i in range(int(space.getSubspaceCount())):
             w = weight * float(space.getSubspaceWeight(i))
-            parts += _parse(space.getSubspace(i), w, (*path, i), out)
+            parts += _parse(space.getSubspace(i), w, (*path, i), out, spaces)
         return parts
     why = _WHY_NOT.get(kind, "it is not one of the supported spaces")
     raise UnsupportedSpaceError(f"{name} is not supported: {why}; supported: {SUPPORTED}")
@@ -162,24 +174,47 @@ class SpaceLayout:
 
     def __init__(self, space: Any) -> None:
         leaves: list[tuple[Any, ...]] = []
-        parts = _parse(space, 1.0, (), leaves)
+        self._part_spaces: list[Any] = []
+        parts = _parse(space, 1.0, (), leaves, self._part_spaces)
         self._leaves = leaves
-        full = SpaceMetric(tuple(parts))
+        full = SpaceMetric(tuple(parts), float(space.getMeasure()) or None)
         self.parts = full.parts
         self.columns = full.columns
         self.lower, self.upper = full.lower, full.upper
         self.euclidean = int(space.getType()) == _REAL and not space.isCompound()
         self.metric: SpaceMetric | None = None if self.euclidean else full
 
-    def to_array(self, state: Any) -> NDArray[np.float64]:
-        """The state as a ``(columns,)`` row."""
+    def segment_counts(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.int64]:
+        """OMPL's ``validSegmentCount`` of each motion ``A[i] -> B[i]`` (not a real vector space).
+
+        A compound space's count is the largest of its subspaces' counts,
+        each ``factor * ceil(d / L)`` with the subspace's own (unweighted)
+        distance ``d``, longest valid segment ``L`` and count factor, read
+        from OMPL now (after ``si.setup()``).
+
+        Returns:
+            ``(m,)`` int array, each at least 1.
+        """
+        assert self.metric is not None
+        d = self.metric.part_distances(A, B)
+        L = np.array([float(s.getLongestValidSegmentLength()) for s in self._part_spaces])
+        f = np.array([int(s.getValidSegmentCountFactor()) for s in self._part_spaces])
+        counts = (f * np.ceil(d / L)).astype(np.int64).max(axis=1)
+        return np.maximum(counts, 1)
+
+    def to_list(self, state: Any) -> list[float]:
+        """The state as a list of ``columns`` floats (cheaper than an array for one state)."""
         row: list[float] = []
         for path, _, read, _ in self._leaves:
             sub = state
             for i in path:
                 sub = sub[i]
             row += read(sub)
-        return np.array(row, dtype=float)
+        return row
+
+    def to_array(self, state: Any) -> NDArray[np.float64]:
+        """The state as a ``(columns,)`` row."""
+        return np.array(self.to_list(state), dtype=float)
 
     def fill(self, state: Any, x: NDArray[np.float64]) -> Any:
         """Write the row ``x`` into an allocated state of the space; returns the state."""

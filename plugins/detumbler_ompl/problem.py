@@ -227,6 +227,10 @@ class OMPLProblem:
     def segment_counts(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.int64]:
         """OMPL's ``validSegmentCount`` for each segment, at least 1.
 
+        ``factor * ceil(|B - A| / resolution)`` in a real vector space; in a
+        compound space the largest of its subspaces' counts
+        (:meth:`~detumbler_ompl._spaces.SpaceLayout.segment_counts`).
+
         Args:
             A: ``(m, d)`` segment starts.
             B: ``(m, d)`` segment ends.
@@ -239,7 +243,9 @@ class OMPLProblem:
                 their shapes differ.
         """
         A, B = self._segments(A, B)
-        dist = self._distances(A, B)
+        if self.metric is not None:
+            return self.layout.segment_counts(A, B)
+        dist = np.linalg.norm(B - A, axis=1)
         counts = self._segment_factor * np.ceil(dist / self.resolution).astype(np.int64)
         return np.maximum(counts, 1)
 

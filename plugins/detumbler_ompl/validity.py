@@ -71,7 +71,7 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
             getter = operator.itemgetter(*range(self.dim))
             self._read = getter if self.dim > 1 else (lambda state: (getter(state),))
         else:
-            self._read = lambda state: tuple(layout.to_array(state))
+            self._read = layout.to_list
 
     def isValid(self, state: Any) -> bool:  # noqa: N802 - OMPL's name
         """Validity of one OMPL state (called from C++)."""

@@ -91,22 +91,25 @@ class SpaceMetric:
 
     Args:
         parts: the parts in column order.
+        measure: the space's measure; ``None``: the product of the parts'
+            weights times their measures (OMPL's ``getMeasure`` of one flat
+            compound space; nested compound spaces weigh differently, so
+            pass OMPL's own value for them).
 
     Attributes:
         parts: as above.
         columns: width of a state row (sum of the parts' widths).
         dimension: the space's dimension (OMPL's ``getDimension``), for the
             neighbour count and the eq. (20) radius.
-        measure: the space's measure (OMPL's ``getMeasure``: the product of
-            the parts' measures).
+        measure: as above, a float.
         lower, upper: ``(columns,)`` bounding box of state rows (a real part's
             bounds, ``[-pi, pi]`` for an angle, ``[-1, 1]`` for a quaternion).
     """
 
     parts: tuple[MetricPart, ...]
+    measure: float | None = None
     columns: int = field(init=False)
     dimension: int = field(init=False)
-    measure: float = field(init=False)
     lower: NDArray[np.float64] = field(init=False, repr=False, compare=False)
     upper: NDArray[np.float64] = field(init=False, repr=False, compare=False)
 
@@ -117,7 +120,14 @@ class SpaceMetric:
         object.__setattr__(self, "parts", parts)
         object.__setattr__(self, "columns", sum(p.width for p in parts))
         object.__setattr__(self, "dimension", sum(p.dimension for p in parts))
-        object.__setattr__(self, "measure", float(np.prod([p.measure for p in parts])))
+        if self.measure is None:
+            # as OMPL's CompoundStateSpace::getMeasure of one flat compound space
+            measure = float(np.prod([p.weight * p.measure for p in parts]))
+        else:
+            measure = float(self.measure)
+            if not (math.isfinite(measure) and measure > 0.0):
+                raise InvalidInputError(f"measure must be finite and > 0, got {self.measure!r}")
+        object.__setattr__(self, "measure", measure)
         lo: list[float] = []
         hi: list[float] = []
         for p in parts:
@@ -158,6 +168,17 @@ class SpaceMetric:
             else:
                 d = _arc(np.abs(np.einsum("ij,ij->i", a, b)))
             out += p.weight * d
+        return out
+
+    def part_distances(
+        self, A: NDArray[np.float64], B: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Unweighted distances of each part for the row pairs ``A[i], B[i]``, ``(m, parts)``."""
+        A, B = _segments(A, B)
+        self._check_width(A)
+        out = np.empty((A.shape[0], len(self.parts)))
+        for j, (p, s) in enumerate(self._slices()):
+            out[:, j] = SpaceMetric((p,)).distances(A[:, s], B[:, s]) / p.weight
         return out
 
     def to_rows(self, X: NDArray[np.float64], Y: NDArray[np.float64]) -> NDArray[np.float64]:
