@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
 from detumbler.errors import InvalidInputError
+from detumbler.planning import sampling
 from detumbler.planning.bifmt import BiFMTStar
 from detumbler.planning.metric import MetricLength, MetricPart, SpaceMetric
 from detumbler.planning.problem import DeploymentProblem
+from detumbler.planning.sampling import HaltonSampler, sample_free
 
 SE3 = SpaceMetric(
     (MetricPart("real", 1.0, (-1.0,) * 3, (1.0,) * 3), MetricPart("so3", 1.0)),
@@ -59,7 +62,9 @@ def test_dimension_measure_and_box() -> None:
     assert (SE3.columns, SE3.dimension) == (7, 6)
     assert SE3.measure == pytest.approx(8.0 * math.pi**2)
     assert (ARM.columns, ARM.dimension) == (8, 7)
-    assert ARM.measure == pytest.approx(2.0 * 4.0 * 0.5 * 2.0 * (2 * math.pi) ** 2 * 0.7 * math.pi**2)
+    assert ARM.measure == pytest.approx(
+        2.0 * 4.0 * 0.5 * 2.0 * (2 * math.pi) ** 2 * 0.7 * math.pi**2
+    )
     np.testing.assert_array_equal(ARM.lower[:4], [-1.0, -2.0, -math.pi, -math.pi])
 
 
@@ -144,8 +149,16 @@ class _WithMetric:
 
 
 @pytest.mark.parametrize("k_nearest", [True, False])
-def test_metric_path_matches_the_euclidean_grid_path(k_nearest: bool) -> None:
-    """Cross-check: brute-force metric neighbours give the grid's plan on a Euclidean space."""
+def test_metric_path_matches_the_euclidean_grid_path(k_nearest: bool, monkeypatch: Any) -> None:
+    """Cross-check: brute-force metric neighbours give the grid's plan on a Euclidean space.
+
+    The metric path samples uniformly; here it draws the grid path's Halton
+    points instead (of the unit cube, which ``from_unit`` maps to the box by
+    the same formula), so that both plan on the same samples.
+    """
+    monkeypatch.setattr(
+        sampling, "UniformSampler", lambda d, seed: HaltonSampler(np.zeros(d), np.ones(d), seed)
+    )
     problem = DeploymentProblem.paper()
     grid = BiFMTStar(samples=600, seed=5, k_nearest=k_nearest).plan(problem)
     wrapped = _WithMetric(problem)
@@ -155,3 +168,19 @@ def test_metric_path_matches_the_euclidean_grid_path(k_nearest: bool) -> None:
     assert grid.solved and metric.solved
     assert metric.cost == pytest.approx(grid.cost, rel=1e-12)
     np.testing.assert_allclose(metric.path, grid.path)
+
+
+def test_sample_free_draws_uniform_states_of_a_metric_space() -> None:
+    class Space:
+        metric = SE3
+        lower, upper = SE3.lower, SE3.upper
+
+        @staticmethod
+        def is_valid(Q: np.ndarray) -> np.ndarray:
+            return Q[:, 0] > 0.0  # half the box
+
+    S, drawn = sample_free(Space(), 500, seed=3)
+    assert S.shape == (500, 7) and np.all(SE3.inside(S)) and np.all(S[:, 0] > 0.0)
+    assert 800 < drawn < 1300  # about twice as many drawn as kept
+    again, _ = sample_free(Space(), 500, seed=3)
+    np.testing.assert_array_equal(S, again)  # the seed fixes the samples

@@ -89,7 +89,9 @@ class SpaceProblem:
             ss.setStartState(start)
             ss.setGoal(goal)
         else:
-            ss.setStartAndGoalStates(start, layout.fill(space.allocState(), np.array(self.goals[0])))
+            ss.setStartAndGoalStates(
+                start, layout.fill(space.allocState(), np.array(self.goals[0]))
+            )
         si.setup()
         ss._detumbler_keep = (space, start)
         return ss

@@ -170,9 +170,7 @@ class SpaceMetric:
             out += p.weight * d
         return out
 
-    def part_distances(
-        self, A: NDArray[np.float64], B: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
+    def part_distances(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
         """Unweighted distances of each part for the row pairs ``A[i], B[i]``, ``(m, parts)``."""
         A, B = _segments(A, B)
         self._check_width(A)

@@ -125,6 +125,32 @@ class HaltonSampler:
         return self.lower + u * (self.upper - self.lower)
 
 
+class UniformSampler:
+    """Seeded uniform random points of the unit cube, drawn like :class:`HaltonSampler`'s.
+
+    Used for non-Euclidean spaces (SO3 and SE3 rows have 6 or more unit-cube
+    coordinates): there the scrambled Halton sequence's high bases (7 to 17
+    and up) gave measurably worse paths than uniform points at N = 1000
+    (benchmarks/README.md, "OMPL state spaces"), and uniform points are
+    what OMPL's FMT and BFMT sample.
+
+    Attributes:
+        drawn: number of points drawn so far.
+    """
+
+    def __init__(self, d: int, seed: int | np.random.Generator | None = None) -> None:
+        """Start a stream of ``d``-dimensional points from ``seed``."""
+        self._d = int(d)
+        self._rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self.drawn = 0
+
+    def draw(self, n: int) -> NDArray[np.float64]:
+        """Return the next ``n`` points, an ``(n, d)`` array in ``[0, 1)^d``."""
+        n = max(int(n), 0)
+        self.drawn += n
+        return self._rng.random((n, self._d))
+
+
 def halton(
     n: int,
     lower: ArrayLike,
@@ -152,8 +178,9 @@ def sample_free(
 
     Args:
         problem: the problem (box bounds and batch validity). When it has a
-            ``metric`` (a :class:`~detumbler.planning.metric.SpaceMetric`), the
-            Halton points of its unit cube go through ``metric.from_unit``.
+            ``metric`` (a :class:`~detumbler.planning.metric.SpaceMetric`),
+            seeded uniform points of its unit cube (:class:`UniformSampler`)
+            go through ``metric.from_unit`` instead.
         n: number of valid samples wanted.
         seed: seed or generator for the scrambling.
         max_draws: cap on the number of points drawn.
@@ -164,13 +191,14 @@ def sample_free(
         ``(samples, drawn)``: an ``(m, d)`` array, ``m <= n``, in sequence
         order, and the number of points drawn (and checked).
     """
-    # a non-Euclidean space (detumbler.planning.metric.SpaceMetric): Halton points
-    # of its unit cube, mapped to uniformly spread states
+    # a non-Euclidean space (detumbler.planning.metric.SpaceMetric): uniform random
+    # points of its unit cube, mapped to uniformly spread states
     metric = getattr(problem, "metric", None)
+    sampler: HaltonSampler | UniformSampler
     if metric is None:
         sampler = HaltonSampler(problem.lower, problem.upper, seed)
     else:
-        sampler = HaltonSampler(np.zeros(metric.dimension), np.ones(metric.dimension), seed)
+        sampler = UniformSampler(metric.dimension, seed)
     cap = 100 * n if max_draws is None else max_draws
     kept: list[NDArray[np.float64]] = []
     have = 0

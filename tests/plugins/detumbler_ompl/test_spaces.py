@@ -10,12 +10,12 @@ import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import pytest
-
-from detumbler.errors import UnsupportedSpaceError
 from detumbler_ompl import BiFMTstar, OMPLProblem
 from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl.bench.spaces import PROBLEMS
 from detumbler_ompl.validity import BatchStateValidityChecker
+
+from detumbler.errors import UnsupportedSpaceError
 
 
 def _box(n: int, lo: float = -1.0, hi: float = 1.0) -> Any:
@@ -122,7 +122,9 @@ def test_rows_round_trip_and_samples_stay_in_bounds(name: str) -> None:
     for row in rows:
         np.testing.assert_array_equal(layout.to_array(layout.fill(state, row)), row)
     if layout.metric is not None:
-        samples = layout.metric.from_unit(np.random.default_rng(1).random((300, space.getDimension())))
+        samples = layout.metric.from_unit(
+            np.random.default_rng(1).random((300, space.getDimension()))
+        )
         for row in samples:
             assert space.satisfiesBounds(layout.fill(state, row))
         assert np.all(layout.metric.inside(rows))
