@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from detumbler.errors import InvalidInputError
@@ -199,24 +200,34 @@ class SpaceMetric:
         return out
 
     def knn(self, X: NDArray[np.float64], k: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-        """The ``k`` nearest other rows of every row (exact, brute force in chunks).
+        """The ``k`` nearest other rows of every row (exact, compiled brute force).
+
+        Args:
+            X: ``(n, columns)`` rows.
+            k: neighbours per row, ``1 <= k <= n - 1``.
 
         Returns:
             ``(indices, dist)``, both ``(n * k,)``: row ``p``'s neighbours and
             their distances at ``[p*k:(p+1)*k]``, in no particular order.
         """
+        X = np.ascontiguousarray(X, dtype=float)
         n = X.shape[0]
-        indices = np.empty((n, k), dtype=np.int64)
-        dist = np.empty((n, k))
-        step = max(1, _CHUNK_ENTRIES // max(n, 1))
-        for lo in range(0, n, step):
-            D = self.to_rows(X[lo : lo + step], X)
-            rows = np.arange(D.shape[0])
-            D[rows, lo + rows] = np.inf  # not its own neighbour
-            part = np.argpartition(D, k - 1, axis=1)[:, :k] if k < n else np.argsort(D, axis=1)
-            indices[lo : lo + step] = part[:, :k]
-            dist[lo : lo + step] = np.take_along_axis(D, part[:, :k], axis=1)
-        return indices.ravel(), dist.ravel()
+        if not 1 <= k <= n - 1:
+            raise InvalidInputError(f"k must be in [1, n - 1] = [1, {n - 1}], got {k}")
+        self._check_width(X)
+        kinds, starts, weights = self._codes()
+        indices = np.empty(n * k, dtype=np.int64)
+        dist = np.empty(n * k)
+        _knn_all(X, kinds, starts, weights, k, indices, dist)
+        return indices, dist
+
+    def _codes(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+        """Parts as arrays for the compiled kernel: kind codes, first columns (+ end), weights."""
+        kinds = np.array([KINDS.index(p.kind) for p in self.parts], dtype=np.int64)
+        starts = np.zeros(len(self.parts) + 1, dtype=np.int64)
+        np.cumsum([p.width for p in self.parts], out=starts[1:])
+        weights = np.array([p.weight for p in self.parts])
+        return kinds, starts, weights
 
     def ball(self, X: NDArray[np.float64], r: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """Neighbours within distance ``r`` of every row, itself excluded, as CSR.
@@ -304,6 +315,88 @@ class SpaceMetric:
     def _check_width(self, A: NDArray[np.float64]) -> None:
         if A.shape[1] != self.columns:
             raise InvalidInputError(f"states must have {self.columns} columns, got {A.shape[1]}")
+
+
+@njit(cache=True)
+def _pair(X, p, q, kinds, starts, weights, bound):  # type: ignore[no-untyped-def]
+    """Metric distance of rows ``p`` and ``q`` (the formulas of :meth:`SpaceMetric.distances`).
+
+    Stops once the partial sum reaches ``bound`` (every part adds >= 0) and
+    returns that partial sum, a value >= ``bound``.
+    """
+    total = 0.0
+    for j in range(kinds.shape[0]):
+        a, b = starts[j], starts[j + 1]
+        if kinds[j] == 0:  # real
+            s = 0.0
+            for c in range(a, b):
+                t = X[p, c] - X[q, c]
+                s += t * t
+            d = np.sqrt(s)
+        elif kinds[j] == 1:  # so2
+            d = abs(X[p, a] - X[q, a])
+            if d > np.pi:
+                d = 2.0 * np.pi - d
+        else:  # so3
+            dot = 0.0
+            for c in range(a, b):
+                dot += X[p, c] * X[q, c]
+            dot = abs(dot)
+            d = 0.0 if dot > 1.0 - _QUAT_EPS else np.arccos(min(dot, 1.0))
+        total += weights[j] * d
+        if total >= bound:
+            return total
+    return total
+
+
+@njit(cache=True)
+def _sift_down(hd, hi, i, k):  # type: ignore[no-untyped-def]
+    """Restore the max-heap ``hd[:k]`` (with ``hi`` alike) below slot ``i``."""
+    while True:
+        c = 2 * i + 1
+        if c >= k:
+            return
+        if c + 1 < k and hd[c + 1] > hd[c]:
+            c += 1
+        if hd[c] <= hd[i]:
+            return
+        hd[i], hd[c] = hd[c], hd[i]
+        hi[i], hi[c] = hi[c], hi[i]
+        i = c
+
+
+@njit(cache=True)
+def _knn_all(X, kinds, starts, weights, k, indices, dist):  # type: ignore[no-untyped-def]
+    """Row by row, the ``k`` nearest by a bounded max-heap (not sorted).
+
+    A candidate's distance is summed part by part only until it reaches the
+    heap's largest distance, so far rows cost one or two parts.
+    """
+    n = X.shape[0]
+    hd = np.empty(k)
+    hi = np.empty(k, dtype=np.int64)
+    for p in range(n):
+        m = 0
+        q = 0
+        while m < k:  # the first k other rows fill the heap
+            if q != p:
+                hd[m] = _pair(X, p, q, kinds, starts, weights, np.inf)
+                hi[m] = q
+                m += 1
+            q += 1
+        for i in range(k // 2 - 1, -1, -1):
+            _sift_down(hd, hi, i, k)
+        for r in range(q, n):
+            if r == p:
+                continue
+            d = _pair(X, p, r, kinds, starts, weights, hd[0])
+            if d < hd[0]:
+                hd[0] = d
+                hi[0] = r
+                _sift_down(hd, hi, 0, k)
+        for j in range(k):
+            indices[p * k + j] = hi[j]
+            dist[p * k + j] = hd[j]
 
 
 def _arc(dot: NDArray[np.float64]) -> NDArray[np.float64]:
