@@ -54,7 +54,7 @@ from detumbler.errors import InvalidInputError
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
 from detumbler.planning.budget import check_memory
-from detumbler.planning.metric import SpaceMetric
+from detumbler.planning.metric import MetricLength, SpaceMetric
 from detumbler.planning.objectives import Objective, PathLength
 from detumbler.planning.options import BiFMTOptions
 from detumbler.planning.sampling import sample_free
@@ -363,10 +363,12 @@ class BiFMTStar:
         grid = nb.build_grid(X, lower, upper, R0, R0 / 2.0)
         if metric is not None:
             r_ball = None if self.k_nearest else radius(n, d, mu_free, self.eta)
-            indptr, indices = _metric_neighbours(metric, X, k, r_ball)
-            src = np.repeat(np.arange(n), np.diff(indptr))
-            w = np.ascontiguousarray(self.objective.edge_costs(X[src], X[indices]), dtype=float)
-            return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, r_ball)
+            indptr, indices, dist = _metric_neighbours(metric, X, k, r_ball)
+            obj = self.objective
+            if dist is None or not (isinstance(obj, MetricLength) and obj.metric == metric):
+                src = np.repeat(np.arange(n), np.diff(indptr))
+                dist = np.ascontiguousarray(obj.edge_costs(X[src], X[indices]), dtype=float)
+            return _Graph(indptr, indices, dist, np.ones(n, np.uint8), k, grid, r_ball)
         if self.k_nearest:
             indptr = np.arange(0, n * k + 1, k, dtype=np.int64)
             indices = np.empty(n * k, dtype=np.int64)
@@ -482,13 +484,17 @@ def warm_up() -> None:
 
 def _metric_neighbours(
     metric: SpaceMetric, X: NDArray[np.float64], k: int, r: float | None
-) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """CSR neighbour rows under ``metric``: the ``k`` nearest, or the ball of radius ``r``."""
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64] | None]:
+    """CSR neighbour rows under ``metric``: the ``k`` nearest, or the ball of radius ``r``.
+
+    Returns ``(indptr, indices, dist)``; ``dist`` (the edges' metric lengths)
+    is ``None`` for the ball.
+    """
     if r is not None:
-        return metric.ball(X, r)
+        return (*metric.ball(X, r), None)
     n = X.shape[0]
-    indices, _ = metric.knn(X, k)
-    return np.arange(0, n * k + 1, k, dtype=np.int64), indices
+    indices, dist = metric.knn(X, k)
+    return np.arange(0, n * k + 1, k, dtype=np.int64), indices, dist
 
 
 def _never() -> bool:
