@@ -184,3 +184,27 @@ def test_sample_free_draws_uniform_states_of_a_metric_space() -> None:
     assert 800 < drawn < 1300  # about twice as many drawn as kept
     again, _ = sample_free(Space(), 500, seed=3)
     np.testing.assert_array_equal(S, again)  # the seed fixes the samples
+
+
+@pytest.mark.parametrize(
+    "parts",
+    [
+        (MetricPart("so2"),),
+        (MetricPart("so3", 0.8),),
+        (MetricPart("real", 1.0, (-1.0, -1.0), (1.0, 1.0)), MetricPart("so2", 0.5)),  # SE2
+    ],
+)
+def test_embedded_knn_is_exact(parts: tuple[MetricPart, ...]) -> None:
+    """The k-d tree search on the lower-bounding embedding against brute force."""
+    m = SpaceMetric(parts)
+    X = m.from_unit(np.random.default_rng(5).random((2500, m.dimension)))
+    E = m.embed(X[:200])
+    lower = np.linalg.norm(E[:100] - E[100:], axis=1)
+    assert np.all(lower <= m.distances(X[:100], X[100:200]) + 1e-12)  # a lower bound
+    k = 40
+    indices, dist = m.knn(X, k)
+    for p in (0, 999, 2499):
+        d = m.distances(X, np.broadcast_to(X[p], X.shape))
+        d[p] = np.inf
+        assert set(indices[p * k : (p + 1) * k]) == set(np.argsort(d)[:k])
+        np.testing.assert_allclose(np.sort(dist[p * k : (p + 1) * k]), np.sort(d)[:k])

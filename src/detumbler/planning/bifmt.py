@@ -50,7 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from detumbler.errors import InvalidInputError
+from detumbler.errors import InvalidInputError, PlanningInterrupted
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
 from detumbler.planning.budget import check_memory
@@ -253,7 +253,13 @@ class BiFMTStar:
         # none was valid, so that the graph of start and goal alone is still built
         measure = float(np.prod(upper - lower)) if metric is None else metric.measure
         mu_free = measure * max(samples.shape[0], 1) / max(drawn, 1)
-        graph = self._graph(X, lower, upper, mu_free, metric)
+        try:
+            graph = self._graph(X, lower, upper, mu_free, metric, stop)
+        except PlanningInterrupted:  # stopped while finding a metric's neighbours
+            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + 2)
+            return _result(
+                np.zeros((0, d)), math.inf, PlanStatus.TIMEOUT, stats, PlannerTrees(X), t0
+            )
         indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
         edge = np.zeros(indices.shape[0], dtype=np.int8)
         assumed = np.empty(indices.shape[0], dtype=np.int64)
@@ -347,14 +353,16 @@ class BiFMTStar:
         upper: NDArray[np.float64],
         mu_free: float,
         metric: SpaceMetric | None = None,
+        stop: Callable[[], bool] | None = None,
     ) -> _Graph:
         """Neighbour lists (table 3, step 4): k nearest or the eq. (20) ball.
 
         With k nearest and the path-length objective, rows are left for the
         wavefront to fill on first use; otherwise all rows are built and
         priced with the objective here. Under a ``metric`` (a non-Euclidean
-        space), neighbours are exact under that metric and all built here;
-        ``d`` is then the space's dimension, not the row width.
+        space), neighbours are exact under that metric and all built here,
+        polling ``stop`` (PlanningInterrupted when it fires); ``d`` is then the
+        space's dimension, not the row width.
         """
         n, d = X.shape[0], (X.shape[1] if metric is None else metric.dimension)
         k = min(nearest_count(n, d, self.eta), n - 1) if self.k_nearest else 0
@@ -363,7 +371,7 @@ class BiFMTStar:
         grid = nb.build_grid(X, lower, upper, R0, R0 / 2.0)
         if metric is not None:
             r_ball = None if self.k_nearest else radius(n, d, mu_free, self.eta)
-            indptr, indices, dist = _metric_neighbours(metric, X, k, r_ball)
+            indptr, indices, dist = _metric_neighbours(metric, X, k, r_ball, stop)
             obj = self.objective
             if dist is None or not (isinstance(obj, MetricLength) and obj.metric == metric):
                 src = np.repeat(np.arange(n), np.diff(indptr))
@@ -483,7 +491,11 @@ def warm_up() -> None:
 
 
 def _metric_neighbours(
-    metric: SpaceMetric, X: NDArray[np.float64], k: int, r: float | None
+    metric: SpaceMetric,
+    X: NDArray[np.float64],
+    k: int,
+    r: float | None,
+    stop: Callable[[], bool] | None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64] | None]:
     """CSR neighbour rows under ``metric``: the ``k`` nearest, or the ball of radius ``r``.
 
@@ -491,9 +503,9 @@ def _metric_neighbours(
     is ``None`` for the ball.
     """
     if r is not None:
-        return (*metric.ball(X, r), None)
+        return (*metric.ball(X, r, stop), None)
     n = X.shape[0]
-    indices, dist = metric.knn(X, k)
+    indices, dist = metric.knn(X, k, stop)
     return np.arange(0, n * k + 1, k, dtype=np.int64), indices, dist
 
 

@@ -20,14 +20,15 @@ uses it instead of its Euclidean grid when a problem carries one as
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
-from detumbler.errors import InvalidInputError
+from detumbler.errors import InvalidInputError, PlanningInterrupted
 from detumbler.planning.objectives import AdditiveObjective, _segments
 
 KINDS = ("real", "so2", "so3")
@@ -35,6 +36,8 @@ KINDS = ("real", "so2", "so3")
 _QUAT_EPS = 1e-9
 # Distance entries per chunk of the brute-force neighbour search.
 _CHUNK_ENTRIES = 1 << 22
+# Fewest rows for which the k-d tree search on an embedding is tried.
+_EMBED_MIN_ROWS = 2000
 
 
 @dataclass(frozen=True)
@@ -199,26 +202,104 @@ class SpaceMetric:
             out += p.weight * d
         return out
 
-    def knn(self, X: NDArray[np.float64], k: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    def knn(
+        self,
+        X: NDArray[np.float64],
+        k: int,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """The ``k`` nearest other rows of every row (exact, compiled brute force).
 
         Args:
             X: ``(n, columns)`` rows.
             k: neighbours per row, ``1 <= k <= n - 1``.
+            should_stop: polled between chunks of rows (about
+                ``2^22 / n`` rows each).
 
         Returns:
             ``(indices, dist)``, both ``(n * k,)``: row ``p``'s neighbours and
             their distances at ``[p*k:(p+1)*k]``, in no particular order.
+
+        Raises:
+            PlanningInterrupted: ``should_stop`` returned True.
         """
         X = np.ascontiguousarray(X, dtype=float)
         n = X.shape[0]
         if not 1 <= k <= n - 1:
             raise InvalidInputError(f"k must be in [1, n - 1] = [1, {n - 1}], got {k}")
         self._check_width(X)
+        if n >= _EMBED_MIN_ROWS and 4 * k < n and self._embeds_well():
+            return self._knn_embedded(X, k)
         kinds, starts, weights = self._codes()
         indices = np.empty(n * k, dtype=np.int64)
         dist = np.empty(n * k)
-        _knn_all(X, kinds, starts, weights, k, indices, dist)
+        step = max(1, _CHUNK_ENTRIES // n)
+        for lo in range(0, n, step):
+            if lo > 0 and should_stop is not None and should_stop():
+                raise PlanningInterrupted("stopped while finding nearest neighbours")
+            _knn_rows(X, kinds, starts, weights, k, lo, min(lo + step, n), indices, dist)
+        return indices, dist
+
+    def _embeds_well(self) -> bool:
+        """Whether :meth:`embed`'s lower bound is tight enough to prune (one part, or SE2-like)."""
+        kinds = [p.kind for p in self.parts]
+        return len(kinds) == 1 or (len(kinds) == 2 and "so3" not in kinds)
+
+    def embed(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Rows mapped to a Euclidean space where distances bound the metric from below.
+
+        Each part, times its weight: real coordinates as they are, an angle
+        as ``(cos, sin)`` (chord <= arc), a quaternion as its rotation matrix
+        over ``2 sqrt 2`` (``sin d <= d``, whatever the quaternion's sign).
+        So ``|E(a) - E(b)| = sqrt(sum (w_i c_i)^2) <= sum w_i d_i = d(a, b)``.
+
+        Returns:
+            ``(n, e)`` array.
+        """
+        cols: list[NDArray[np.float64]] = []
+        for p, s in self._slices():
+            q = X[:, s]
+            if p.kind == "real":
+                cols.append(p.weight * q)
+            elif p.kind == "so2":
+                cols.append(p.weight * np.column_stack([np.cos(q[:, 0]), np.sin(q[:, 0])]))
+            else:
+                x, y, z, w = q.T
+                R = np.column_stack(
+                    [
+                        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+                    ]
+                )  # fmt: skip
+                cols.append(p.weight / (2.0 * math.sqrt(2.0)) * R)
+        return np.hstack(cols)
+
+    def _knn_embedded(
+        self, X: NDArray[np.float64], k: int
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """Exact k nearest from a k-d tree on :meth:`embed`, verified row by row.
+
+        Candidates are each row's ``3k`` nearest in the embedding; the ``k``
+        nearest of them under the metric are the answer when the ``k``-th
+        distance is at most the last candidate's embedded distance (every
+        other row is then at least that far under the metric too); rows
+        where it is not are searched by brute force.
+        """
+        n = X.shape[0]
+        E = self.embed(X)
+        kc = min(n - 1, 3 * k) + 1  # with the row itself
+        ed, ei = cKDTree(E).query(E, kc)
+        kinds, starts, weights = self._codes()
+        exact = np.empty((n, kc))
+        _candidate_distances(X, kinds, starts, weights, np.ascontiguousarray(ei), exact)
+        part = np.argpartition(exact, k - 1, axis=1)[:, :k]
+        dist = np.take_along_axis(exact, part, axis=1)
+        indices = np.take_along_axis(ei, part, axis=1).astype(np.int64)
+        indices, dist = np.ascontiguousarray(indices.ravel()), np.ascontiguousarray(dist.ravel())
+        unsure = np.flatnonzero(dist.reshape(n, k).max(axis=1) > ed[:, -1])
+        for p in unsure:
+            _knn_rows(X, kinds, starts, weights, k, p, p + 1, indices, dist)
         return indices, dist
 
     def _codes(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
@@ -229,18 +310,33 @@ class SpaceMetric:
         weights = np.array([p.weight for p in self.parts])
         return kinds, starts, weights
 
-    def ball(self, X: NDArray[np.float64], r: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    def ball(
+        self,
+        X: NDArray[np.float64],
+        r: float,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """Neighbours within distance ``r`` of every row, itself excluded, as CSR.
+
+        Args:
+            X: ``(n, columns)`` rows.
+            r: the radius.
+            should_stop: polled between chunks of rows.
 
         Returns:
             ``(indptr, indices)``: row ``p``'s neighbours are
             ``indices[indptr[p]:indptr[p+1]]``, in increasing order.
+
+        Raises:
+            PlanningInterrupted: ``should_stop`` returned True.
         """
         n = X.shape[0]
         step = max(1, _CHUNK_ENTRIES // max(n, 1))
         cols: list[NDArray[np.int64]] = []
         counts = np.zeros(n, dtype=np.int64)
         for lo in range(0, n, step):
+            if lo > 0 and should_stop is not None and should_stop():
+                raise PlanningInterrupted("stopped while finding ball neighbours")
             D = self.to_rows(X[lo : lo + step], X)
             rows = np.arange(D.shape[0])
             D[rows, lo + rows] = np.inf
@@ -350,6 +446,15 @@ def _pair(X, p, q, kinds, starts, weights, bound):  # type: ignore[no-untyped-de
 
 
 @njit(cache=True)
+def _candidate_distances(X, kinds, starts, weights, cand, out):  # type: ignore[no-untyped-def]
+    """``out[p, j]``: distance from row ``p`` to row ``cand[p, j]``; inf for ``p`` itself."""
+    for p in range(cand.shape[0]):
+        for j in range(cand.shape[1]):
+            q = cand[p, j]
+            out[p, j] = np.inf if q == p else _pair(X, p, q, kinds, starts, weights, np.inf)
+
+
+@njit(cache=True)
 def _sift_down(hd, hi, i, k):  # type: ignore[no-untyped-def]
     """Restore the max-heap ``hd[:k]`` (with ``hi`` alike) below slot ``i``."""
     while True:
@@ -366,8 +471,8 @@ def _sift_down(hd, hi, i, k):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _knn_all(X, kinds, starts, weights, k, indices, dist):  # type: ignore[no-untyped-def]
-    """Row by row, the ``k`` nearest by a bounded max-heap (not sorted).
+def _knn_rows(X, kinds, starts, weights, k, first, last, indices, dist):  # type: ignore[no-untyped-def]
+    """Rows ``first .. last-1``: the ``k`` nearest by a bounded max-heap (not sorted).
 
     A candidate's distance is summed part by part only until it reaches the
     heap's largest distance, so far rows cost one or two parts.
@@ -375,7 +480,7 @@ def _knn_all(X, kinds, starts, weights, k, indices, dist):  # type: ignore[no-un
     n = X.shape[0]
     hd = np.empty(k)
     hi = np.empty(k, dtype=np.int64)
-    for p in range(n):
+    for p in range(first, last):
         m = 0
         q = 0
         while m < k:  # the first k other rows fill the heap

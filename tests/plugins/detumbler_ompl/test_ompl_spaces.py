@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -287,3 +288,19 @@ def test_batch_motion_validator_on_the_fast_path_and_for_ompl() -> None:
             assert len(calls) < validator.motion_checks / 10
         else:
             assert max(calls) == 1
+
+
+def test_deadline_holds_while_finding_metric_neighbours() -> None:
+    """SE3 at N = 20000: the brute-force k-nearest search (tens of seconds) polls the condition."""
+    SpaceLayout(PROBLEMS["se3"].make_space()).metric.knn(
+        np.zeros((3, 7)) + [0, 0, 0, 0, 0, 0, 1], 1
+    )
+    ss = PROBLEMS["se3"].setup(batch=True)
+    planner = BiFMTstar(ss.getSpaceInformation(), samples=20000, seed=0)
+    ss.setPlanner(planner)
+    ss.setup()
+    t0 = time.perf_counter()
+    status = planner.solve(0.5)
+    elapsed = time.perf_counter() - t0
+    assert status == ob.PlannerStatus.TIMEOUT
+    assert elapsed < 3.0, elapsed  # unpolled, the search alone takes > 30 s here
