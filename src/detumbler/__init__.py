@@ -29,7 +29,9 @@ if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on firs
         SimulationError,
         TrajectoryError,
         UnrecognizedGoalError,
+        UnsupportedObjectiveError,
         UnsupportedSettingError,
+        UnsupportedSpaceError,
     )
     from detumbler.model.collision import Box, CollisionChecker, Cylinder, Sphere
     from detumbler.model.dh import DHChain, DHRow
@@ -66,6 +68,8 @@ _EXPORTS = {
     "UnrecognizedGoalError": "detumbler.errors",
     "PlanningInterrupted": "detumbler.errors",
     "UnsupportedSettingError": "detumbler.errors",
+    "UnsupportedObjectiveError": "detumbler.errors",
+    "UnsupportedSpaceError": "detumbler.errors",
     "PlanResult": "detumbler.protocol",
     "PlannerTrees": "detumbler.protocol",
     "PlanStats": "detumbler.protocol",
@@ -147,7 +151,9 @@ __all__ = [
     "Trajectory",
     "TrajectoryError",
     "UnrecognizedGoalError",
+    "UnsupportedObjectiveError",
     "UnsupportedSettingError",
+    "UnsupportedSpaceError",
     "Validity",
     "Viewer",
     "load_motion",
