@@ -3,7 +3,8 @@
 Usage::
 
     python benchmarks/bench_ompl_spaces.py [--problems se2,se3,arm7] [--samples 1000]
-        [--runs 5] [--modes per-state,fast] [--time-limit 60] [--planners BFMT,FMT,BiFMTstar]
+        [--runs 5] [--first-run 0] [--modes per-state,fast] [--time-limit 60]
+        [--planners BFMT,FMT,BiFMTstar]
 
 Problems (``detumbler_ompl.bench.spaces``): ``se2`` a rod among two discs
 (SE2StateSpace), ``se3`` a rod turning through a window in a wall
@@ -82,6 +83,7 @@ def main() -> None:
     parser.add_argument("--problems", default="se2,se3,arm7")
     parser.add_argument("--samples", default="1000", help="comma-separated N values")
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--first-run", type=int, default=0, help="index of the first run (seeds)")
     parser.add_argument("--modes", default="per-state,fast")
     parser.add_argument("--planners", default="BFMT,FMT,BiFMTstar")
     parser.add_argument("--time-limit", type=float, default=60.0)
@@ -96,7 +98,7 @@ def main() -> None:
             for name in planners:  # warm-up, untimed
                 run_once(name, problem_name, modes[0], min(samples, 300), 0, args.time_limit)
             rows: dict[tuple[str, str], list[dict[str, Any]]] = {}
-            for run in range(args.runs):
+            for run in range(args.first_run, args.first_run + args.runs):
                 for mode in modes:
                     for name in planners:
                         r = run_once(name, problem_name, mode, samples, run + 1, args.time_limit)
