@@ -24,16 +24,15 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from detumbler.errors import InvalidInputError, PlanningInterrupted
+from detumbler.planning._metric_knn import QUAT_EPS as _QUAT_EPS
+from detumbler.planning._metric_knn import candidate_distances, knn_rows
 from detumbler.planning.objectives import AdditiveObjective, _segments
 
 KINDS = ("real", "so2", "so3")
-# OMPL's MAX_QUATERNION_NORM_ERROR: |<q1, q2>| above 1 - this counts as distance 0
-_QUAT_EPS = 1e-9
 # Distance entries per chunk of the brute-force neighbour search.
 _CHUNK_ENTRIES = 1 << 22
 # Fewest rows for which the k-d tree search on an embedding is tried.
@@ -237,7 +236,7 @@ class SpaceMetric:
         for lo in range(0, n, step):
             if lo > 0 and should_stop is not None and should_stop():
                 raise PlanningInterrupted("stopped while finding nearest neighbours")
-            _knn_rows(X, kinds, starts, weights, k, lo, min(lo + step, n), indices, dist)
+            knn_rows(X, kinds, starts, weights, k, lo, min(lo + step, n), indices, dist)
         return indices, dist
 
     def _embeds_well(self) -> bool:
@@ -292,14 +291,14 @@ class SpaceMetric:
         ed, ei = cKDTree(E).query(E, kc)
         kinds, starts, weights = self._codes()
         exact = np.empty((n, kc))
-        _candidate_distances(X, kinds, starts, weights, np.ascontiguousarray(ei), exact)
+        candidate_distances(X, kinds, starts, weights, np.ascontiguousarray(ei), exact)
         part = np.argpartition(exact, k - 1, axis=1)[:, :k]
         dist = np.take_along_axis(exact, part, axis=1)
         indices = np.take_along_axis(ei, part, axis=1).astype(np.int64)
         indices, dist = np.ascontiguousarray(indices.ravel()), np.ascontiguousarray(dist.ravel())
         unsure = np.flatnonzero(dist.reshape(n, k).max(axis=1) > ed[:, -1])
         for p in unsure:
-            _knn_rows(X, kinds, starts, weights, k, p, p + 1, indices, dist)
+            knn_rows(X, kinds, starts, weights, k, p, p + 1, indices, dist)
         return indices, dist
 
     def _codes(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
@@ -411,97 +410,6 @@ class SpaceMetric:
     def _check_width(self, A: NDArray[np.float64]) -> None:
         if A.shape[1] != self.columns:
             raise InvalidInputError(f"states must have {self.columns} columns, got {A.shape[1]}")
-
-
-@njit(cache=True)
-def _pair(X, p, q, kinds, starts, weights, bound):  # type: ignore[no-untyped-def]
-    """Metric distance of rows ``p`` and ``q`` (the formulas of :meth:`SpaceMetric.distances`).
-
-    Stops once the partial sum reaches ``bound`` (every part adds >= 0) and
-    returns that partial sum, a value >= ``bound``.
-    """
-    total = 0.0
-    for j in range(kinds.shape[0]):
-        a, b = starts[j], starts[j + 1]
-        if kinds[j] == 0:  # real
-            s = 0.0
-            for c in range(a, b):
-                t = X[p, c] - X[q, c]
-                s += t * t
-            d = np.sqrt(s)
-        elif kinds[j] == 1:  # so2
-            d = abs(X[p, a] - X[q, a])
-            if d > np.pi:
-                d = 2.0 * np.pi - d
-        else:  # so3
-            dot = 0.0
-            for c in range(a, b):
-                dot += X[p, c] * X[q, c]
-            dot = abs(dot)
-            d = 0.0 if dot > 1.0 - _QUAT_EPS else np.arccos(min(dot, 1.0))
-        total += weights[j] * d
-        if total >= bound:
-            return total
-    return total
-
-
-@njit(cache=True)
-def _candidate_distances(X, kinds, starts, weights, cand, out):  # type: ignore[no-untyped-def]
-    """``out[p, j]``: distance from row ``p`` to row ``cand[p, j]``; inf for ``p`` itself."""
-    for p in range(cand.shape[0]):
-        for j in range(cand.shape[1]):
-            q = cand[p, j]
-            out[p, j] = np.inf if q == p else _pair(X, p, q, kinds, starts, weights, np.inf)
-
-
-@njit(cache=True)
-def _sift_down(hd, hi, i, k):  # type: ignore[no-untyped-def]
-    """Restore the max-heap ``hd[:k]`` (with ``hi`` alike) below slot ``i``."""
-    while True:
-        c = 2 * i + 1
-        if c >= k:
-            return
-        if c + 1 < k and hd[c + 1] > hd[c]:
-            c += 1
-        if hd[c] <= hd[i]:
-            return
-        hd[i], hd[c] = hd[c], hd[i]
-        hi[i], hi[c] = hi[c], hi[i]
-        i = c
-
-
-@njit(cache=True)
-def _knn_rows(X, kinds, starts, weights, k, first, last, indices, dist):  # type: ignore[no-untyped-def]
-    """Rows ``first .. last-1``: the ``k`` nearest by a bounded max-heap (not sorted).
-
-    A candidate's distance is summed part by part only until it reaches the
-    heap's largest distance, so far rows cost one or two parts.
-    """
-    n = X.shape[0]
-    hd = np.empty(k)
-    hi = np.empty(k, dtype=np.int64)
-    for p in range(first, last):
-        m = 0
-        q = 0
-        while m < k:  # the first k other rows fill the heap
-            if q != p:
-                hd[m] = _pair(X, p, q, kinds, starts, weights, np.inf)
-                hi[m] = q
-                m += 1
-            q += 1
-        for i in range(k // 2 - 1, -1, -1):
-            _sift_down(hd, hi, i, k)
-        for r in range(q, n):
-            if r == p:
-                continue
-            d = _pair(X, p, r, kinds, starts, weights, hd[0])
-            if d < hd[0]:
-                hd[0] = d
-                hi[0] = r
-                _sift_down(hd, hi, 0, k)
-        for j in range(k):
-            indices[p * k + j] = hi[j]
-            dist[p * k + j] = hd[j]
 
 
 def _arc(dot: NDArray[np.float64]) -> NDArray[np.float64]:
