@@ -50,10 +50,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from detumbler.errors import InvalidInputError
+from detumbler.errors import InvalidInputError, PlanningInterrupted
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
 from detumbler.planning.budget import check_memory
+from detumbler.planning.metric import MetricLength, SpaceMetric
 from detumbler.planning.objectives import Objective, PathLength, make_objective
 from detumbler.planning.options import BiFMTOptions
 from detumbler.planning.sampling import sample_free
@@ -287,7 +288,10 @@ class BiFMTStar:
             return PlanResult(np.zeros((0, d)), math.inf, status, stats)
 
         ntrees = 2 if self.bidirectional else 1
-        check_memory(self.samples, d, self._neighbour_count(d), ntrees)
+        # a non-Euclidean space's metric (detumbler.planning.metric.SpaceMetric), if any
+        metric = getattr(problem, "metric", None)
+        dim = d if metric is None else metric.dimension
+        check_memory(self.samples, d, self._neighbour_count(dim), ntrees)
         samples, drawn = sample_free(problem, self.samples, self.seed, should_stop=stop)
         X = np.vstack([start, goal, samples])
         if samples.shape[0] < self.samples and stop():  # stopped while sampling
@@ -299,15 +303,23 @@ class BiFMTStar:
         lower = np.asarray(problem.lower, dtype=float)
         upper = np.asarray(problem.upper, dtype=float)
         objective = make_objective(self.objective, problem)
-        mu_free, volume_source = self._free_volume(problem, lower, upper, samples.shape[0], drawn)
-        graph = self._graph(X, lower, upper, mu_free, objective)
+        mu_free, volume_source = self._free_volume(
+            problem, lower, upper, samples.shape[0], drawn, metric
+        )
+        try:
+            graph = self._graph(X, lower, upper, mu_free, objective, metric, stop)
+        except PlanningInterrupted:  # stopped while finding a metric's neighbours
+            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + 2)
+            return _result(
+                np.zeros((0, d)), math.inf, PlanStatus.TIMEOUT, stats, PlannerTrees(X), t0
+            )
         indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
         edge = np.zeros(indices.shape[0], dtype=np.int8)
         assumed = np.empty(indices.shape[0], dtype=np.int64)
         newbuf = np.empty(n, dtype=np.int64)
         checks = rounds = iterations = examined = 0
         code = wf.PAUSED
-        h, astar = self._cost_to_go(X, ntrees, objective)
+        h, astar = self._cost_to_go(X, ntrees, objective, metric)
         first_meeting = self.termination == "first-meeting"
         front = _Wavefront.fresh(n, ntrees, h)
         timed_out = stop()
@@ -380,6 +392,7 @@ class BiFMTStar:
         upper: NDArray[np.float64],
         valid: int,
         drawn: int,
+        metric: SpaceMetric | None = None,
     ) -> tuple[float, str]:
         """mu(X_free) of eq. (20) [rad^d] and where it came from: given, exact or estimate.
 
@@ -387,6 +400,7 @@ class BiFMTStar:
         samples (one sample's share when none was valid, so that the graph of
         start and goal alone is still built). ``"exact"`` asks the problem's
         ``free_volume()`` and falls back to the estimate when it gives ``None``.
+        A non-Euclidean space's box volume is its ``metric``'s measure.
         """
         if not isinstance(self.free_volume, str):
             return float(self.free_volume), "given"
@@ -395,21 +409,31 @@ class BiFMTStar:
             value = exact() if callable(exact) else None
             if value is not None:
                 return float(value), "exact"
-        return float(np.prod(upper - lower)) * max(valid, 1) / max(drawn, 1), "estimate"
+        measure = float(np.prod(upper - lower))
+        if metric is not None and metric.measure is not None:
+            measure = metric.measure
+        return measure * max(valid, 1) / max(drawn, 1), "estimate"
 
     def _cost_to_go(
-        self, X: NDArray[np.float64], trees: int, objective: Objective
+        self,
+        X: NDArray[np.float64],
+        trees: int,
+        objective: Objective,
+        metric: SpaceMetric | None = None,
     ) -> tuple[NDArray[np.float64], bool]:
         """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).
 
         Tree 0 heads for the goal (node 1), tree 1 for the start (node 0). The
-        Euclidean distance times a lower bound on the objective's cost per
-        unit length is consistent, so A* order and its stopping rule hold.
+        Euclidean distance (the ``metric``'s, when given) times a lower bound
+        on the objective's cost per unit length is consistent, so A* order and
+        its stopping rule hold.
         """
         rate = getattr(objective, "cost_per_length", None)
         if not self.heuristic or rate is None or not float(rate) > 0.0:
             return np.zeros((trees, X.shape[0])), False
         targets = X[[1, 0][:trees]]
+        if metric is not None:
+            return np.ascontiguousarray(float(rate) * metric.to_rows(targets, X)), True
         h = float(rate) * np.linalg.norm(X[None, :, :] - targets[:, None, :], axis=2)
         return np.ascontiguousarray(h), True
 
@@ -420,18 +444,31 @@ class BiFMTStar:
         upper: NDArray[np.float64],
         mu_free: float,
         objective: Objective,
+        metric: SpaceMetric | None = None,
+        stop: Callable[[], bool] | None = None,
     ) -> _Graph:
         """Neighbour lists (table 3, step 4): k nearest or the eq. (20) ball.
 
         With k nearest and the path-length objective, rows are left for the
         wavefront to fill on first use; otherwise all rows are built and
-        priced with the objective here.
+        priced with the objective here. Under a ``metric`` (a non-Euclidean
+        space), neighbours are exact under that metric and all built here,
+        polling ``stop`` (PlanningInterrupted when it fires); ``d`` is then the
+        space's dimension, not the row width.
         """
-        n, d = X.shape
+        n, d = X.shape[0], (X.shape[1] if metric is None else metric.dimension)
         k = min(nearest_count(n, d, self.eta), n - 1) if self.k_nearest else 0
         # first search radius: 1.2 x the k-nearest distance at the mean density
         R0 = 1.2 * (max(k, 1) * mu_free / (n * ball_volume(d))) ** (1.0 / d)
         grid = nb.build_grid(X, lower, upper, R0, R0 / 2.0)
+        if metric is not None:
+            r_ball = None if self.k_nearest else radius(n, d, mu_free, self.eta)
+            indptr, indices, dist = _metric_neighbours(metric, X, k, r_ball, stop)
+            obj = objective
+            if dist is None or not (isinstance(obj, MetricLength) and obj.metric == metric):
+                src = np.repeat(np.arange(n), np.diff(indptr))
+                dist = np.ascontiguousarray(obj.edge_costs(X[src], X[indices]), dtype=float)
+            return _Graph(indptr, indices, dist, np.ones(n, np.uint8), k, grid, r_ball)
         if self.k_nearest:
             indptr = np.arange(0, n * k + 1, k, dtype=np.int64)
             indices = np.empty(n * k, dtype=np.int64)
@@ -545,6 +582,25 @@ def warm_up() -> None:
     BiFMTStar(samples=20).plan(problem)
     BiFMTStar(samples=20, neighbourhood="ball").plan(problem)
     BiFMTStar(samples=20, termination="first-meeting").plan(problem)
+
+
+def _metric_neighbours(
+    metric: SpaceMetric,
+    X: NDArray[np.float64],
+    k: int,
+    r: float | None,
+    stop: Callable[[], bool] | None,
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64] | None]:
+    """CSR neighbour rows under ``metric``: the ``k`` nearest, or the ball of radius ``r``.
+
+    Returns ``(indptr, indices, dist)``; ``dist`` (the edges' metric lengths)
+    is ``None`` for the ball.
+    """
+    if r is not None:
+        return (*metric.ball(X, r, stop), None)
+    n = X.shape[0]
+    indices, dist = metric.knn(X, k, stop)
+    return np.arange(0, n * k + 1, k, dtype=np.int64), indices, dist
 
 
 def _never() -> bool:
