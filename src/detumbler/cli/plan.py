@@ -564,7 +564,9 @@ _COST_LABELS = {"length": "path length [rad]", "jacobian-trace": "J = integral o
 def _print_summary(r: dict[str, Any]) -> None:
     planner = r["planner"] + (f" (variant {r['variant']})" if r.get("variant") else "")
     print(f"planner        {planner}")
-    if r.get("settings") is not None:
+    if r.get("settings") is not None and r.get("free_volume") is None:
+        print(f"graph          not built: stopped after {r['samples']} samples")
+    elif r.get("settings") is not None:
         graph = (
             f"k = {r['neighbours']} nearest"
             if r["neighbours"] is not None
