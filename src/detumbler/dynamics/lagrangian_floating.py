@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector
 from detumbler.dynamics.lagrangian import ArmKinematics, LagrangianArm, christoffel_coriolis
-from detumbler.dynamics.spatial import skew
+from detumbler.dynamics.spatial import cross, skew
 from detumbler.model.dh import DHChain
 from detumbler.params import PAPER, RobotParameters
 
@@ -117,6 +117,68 @@ class FloatingLagrangianArm:
         Hb, Hbm = self.base_inertias(q)
         twist: Array = np.asarray(-np.linalg.solve(Hb, Hbm @ as_vector("v", v, self.nq)))
         return twist
+
+    def base_jacobian(self, q: ArrayLike) -> Array:
+        """Generalized Jacobian ``J_b = -H_b^-1 H_bm``, ``(6, nq)``, at one configuration.
+
+        ``[v_b; omega_b] = J_b qd`` at zero momentum, in the platform frame
+        (see :meth:`base_twist`).
+        """
+        Hb, Hbm = self.base_inertias(q)
+        J: Array = np.asarray(-np.linalg.solve(Hb, Hbm), dtype=float)
+        return J
+
+    def base_jacobians(self, Q: ArrayLike) -> Array:
+        """Generalized Jacobians at many configurations, vectorised over the batch.
+
+        The blocks ``H_b``, ``H_bm`` of the module docstring from the chain's
+        batched frames; no Python loop over configurations.
+
+        Args:
+            Q: ``(n, nq)`` joint angles [rad].
+
+        Returns:
+            ``(n, 6, nq)`` array, rows ``[v; omega]`` in the platform frame.
+
+        Raises:
+            InvalidInputError: ``Q`` is not a finite ``(n, nq)`` array.
+        """
+        arm = self.fixed
+        F = arm.chain.frames_batch(Q)  # (b, rows + 1, 4, 4)
+        Fa, Fb = F[:, list(arm._axis_frames)], F[:, list(arm._body_frames)]
+        z = -Fa[..., :3, 2]  # (b, n, 3) joint axes
+        o = Fa[..., :3, 3]  # (b, n, 3) points on them
+        p = Fb[..., :3, 3]  # (b, n, 3) mass points
+        R = Fb[..., :3, :3]  # (b, n, 3, 3)
+        Ib = R @ arm.inertias[None] @ R.transpose(0, 1, 3, 2)
+        # Moments of the bodies each joint moves: W[j, i] = m_i if joint j moves body i.
+        W = arm._moves * arm.masses[None, :]
+        mass = W.sum(axis=1)  # (n,)
+        s = np.einsum("ji,bix->bjx", W, p)  # (b, n, 3): sum_i m_i p_i
+        G = np.einsum("ji,bix,biy->bjxy", W, p, p)  # (b, n, 3, 3): sum_i m_i p_i p_i^T
+        K = np.einsum("ji,bixy->bjxy", arm._moves, Ib)  # (b, n, 3, 3): sum_i R_i I_i R_i^T
+        # Column j is the momentum about the platform origin of the bodies joint j
+        # moves, turning at unit rate about z_j through o_j: v_i = z_j x (p_i - o_j), so
+        # linear sum_i m_i v_i = z_j x (s_j - M_j o_j) and angular sum_i m_i p_i x v_i
+        # + I_i z_j = z_j (tr G_j - o_j . s_j) - G_j z_j + o_j (s_j . z_j) + K_j z_j.
+        lin = cross(z, s - mass[None, :, None] * o)
+        trG = np.trace(G, axis1=2, axis2=3)
+        Gz = np.einsum("bjxy,bjy->bjx", G - K, z)
+        ang = z * (trG - np.einsum("bjx,bjx->bj", o, s))[..., None] - Gz
+        ang += o * np.einsum("bjx,bjx->bj", s, z)[..., None]
+        Hbm = np.concatenate([lin, ang], axis=2).transpose(0, 2, 1)  # (b, 6, n)
+        # The locked inertia, over all bodies (every body moves with the platform).
+        m = arm.masses
+        s0 = np.einsum("i,bix->bx", m, p)
+        G0 = np.einsum("i,bix,biy->bxy", m, p, p)
+        Hb = np.zeros((F.shape[0], 6, 6))
+        Hb[:, :3, :3] = self.total_mass * np.eye(3)
+        S = skew(s0)
+        Hb[:, :3, 3:], Hb[:, 3:, :3] = -S, S
+        eye_tr = np.trace(G0, axis1=1, axis2=2)[:, None, None] * np.eye(3)
+        Hb[:, 3:, 3:] = self._I0 + Ib.sum(axis=1) + eye_tr - G0
+        J: Array = -np.linalg.solve(Hb, Hbm)
+        return J
 
     # -- internals ----------------------------------------------------------
 
