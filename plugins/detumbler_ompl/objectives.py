@@ -6,7 +6,9 @@ as :class:`detumbler.planning.objectives.PathLength`). The paper's cost, the int
 of tr(J J^T) along the path (section 3.2), is :class:`CoreObjective` wrapping
 :class:`detumbler.planning.objectives.JacobianTrace`: its ``motionCost`` is the core's
 ``edge_costs`` on that one edge, so OMPL's planners and ours add up the same
-numbers.
+numbers. The platform's disturbance (beyond the paper), the rotation a
+free-floating platform travels, alone or added to the path length, is a
+:class:`CoreObjective` on :class:`detumbler.planning.objectives.PlatformDisturbance`.
 """
 
 from __future__ import annotations
@@ -22,7 +24,12 @@ from detumbler.errors import InvalidInputError
 from detumbler.planning.objectives import AdditiveObjective, Objective
 from detumbler_ompl._states import to_array
 
-OBJECTIVES = ("length", "jacobian-trace")
+OBJECTIVES = ("length", "jacobian-trace", "platform-disturbance")
+
+_DESCRIPTIONS = {
+    "jacobian-trace": "tr(J J^T) integral",
+    "platform-disturbance": "platform rotation travelled",
+}
 
 
 class CoreObjective(ob.OptimizationObjective):
@@ -61,47 +68,55 @@ class CoreObjective(ob.OptimizationObjective):
         return ob.Cost(float(self.core.edge_costs(a, b)[0]))
 
 
-def core_objective(name: str, problem: Any = None) -> Any:
+def core_objective(name: str, problem: Any = None, **options: Any) -> Any:
     """Return detumbler's core objective called ``name``.
 
     Args:
-        name: ``"length"`` or ``"jacobian-trace"``.
+        name: ``"length"``, ``"jacobian-trace"`` or ``"platform-disturbance"``.
         problem: the problem whose configurations the objective sees. The
             Jacobian-trace objective is tr(J J^T) of the paper's arm
             (``detumbler.planning.objectives.paper_jacobians``): states are lifted to the six
             joints with ``problem.to_full`` when the problem has it (the
-            locked-wrist subspace), else they must be 6-vectors.
+            locked-wrist subspace), else they must be 6-vectors. The
+            platform-disturbance objective lifts the same way, onto the
+            paper's floating arm (or a ``batch_jacobian=`` option's robot).
+        **options: passed to the objective's factory in
+            ``detumbler.planning.objectives.OBJECTIVES`` (``weight=`` for
+            platform-disturbance).
 
     Returns:
-        A ``detumbler.planning.objectives.PathLength`` or ``JacobianTrace`` instance.
+        A ``PathLength``, ``JacobianTrace`` or ``PlatformDisturbance`` instance.
 
     Raises:
-        InvalidInputError: unknown ``name``, or ``"jacobian-trace"`` for a
-            problem that is neither 6-D nor liftable to the arm's six joints.
+        InvalidInputError: unknown ``name`` or options, or an arm objective
+            for a problem that is neither 6-D nor liftable to the arm's six joints.
     """
     choice("objective", name, OBJECTIVES)
-    from detumbler.planning.objectives import JacobianTrace, PathLength
+    from detumbler.planning.objectives import make_objective
 
     if name == "length":
-        return PathLength()
+        return make_objective(name, problem, **options)
     dim = None if problem is None else np.asarray(problem.lower).shape[0]
-    if dim not in (None, 6) and getattr(problem, "to_full", None) is None:
+    custom = "batch_jacobian" in options
+    if dim not in (None, 6) and getattr(problem, "to_full", None) is None and not custom:
         raise InvalidInputError(
-            "objective 'jacobian-trace' is tr(J J^T) of detumbler's 6-joint arm: the problem "
+            f"objective {name!r} is defined on detumbler's 6-joint arm: the problem "
             f"needs 6-D states or a to_full() lift, got {dim}-D"
         )
-    return JacobianTrace.for_problem(problem)
+    return make_objective(name, problem, **options)
 
 
-def ompl_objective(si: Any, name: str = "length", problem: Any = None) -> Any:
+def ompl_objective(si: Any, name: str = "length", problem: Any = None, **options: Any) -> Any:
     """Return the OMPL objective called ``name`` on ``si``.
 
     Args:
         si: the ``ob.SpaceInformation``.
-        name: ``"length"`` (``ob.PathLengthOptimizationObjective``) or
-            ``"jacobian-trace"`` (:class:`CoreObjective` on
-            ``detumbler.planning.objectives.JacobianTrace``).
+        name: ``"length"`` (``ob.PathLengthOptimizationObjective``),
+            ``"jacobian-trace"`` or ``"platform-disturbance"``
+            (:class:`CoreObjective` on ``JacobianTrace`` or
+            ``PlatformDisturbance`` of ``detumbler.planning.objectives``).
         problem: passed to :func:`core_objective`.
+        **options: passed to :func:`core_objective` (not for ``"length"``).
 
     Returns:
         An ``ob.OptimizationObjective``.
@@ -111,8 +126,10 @@ def ompl_objective(si: Any, name: str = "length", problem: Any = None) -> Any:
     """
     choice("objective", name, OBJECTIVES)
     if name == "length":
+        if options:
+            raise InvalidInputError(f"objective 'length' takes no options, got {sorted(options)}")
         return ob.PathLengthOptimizationObjective(si)
-    return CoreObjective(si, core_objective(name, problem), description="tr(J J^T) integral")
+    return CoreObjective(si, core_objective(name, problem, **options), _DESCRIPTIONS[name])
 
 
 class OMPLObjectiveAsCore(AdditiveObjective):

@@ -36,18 +36,23 @@ log = logging.getLogger(__name__)
 
 def setup_for(
     problem: PlanningProblem,
-    objective: str = "length",
+    objective: str | None = None,
     resolution: float | None = None,
+    objective_options: dict[str, Any] | None = None,
 ) -> Any:
     """An ``og.SimpleSetup`` (set up) for ``problem``.
 
     Args:
         problem: any :class:`~detumbler.protocol.PlanningProblem`.
-        objective: ``"length"`` or ``"jacobian-trace"``
-            (:func:`~detumbler_ompl.objectives.ompl_objective`).
+        objective: ``"length"``, ``"jacobian-trace"`` or ``"platform-disturbance"``
+            (:func:`~detumbler_ompl.objectives.ompl_objective`); ``None``:
+            the problem's ``objective`` attribute if it has one (benchmark
+            queries that compare objectives), else ``"length"``.
         resolution: longest segment OMPL's motion validator leaves unchecked
             [rad]; ``None`` takes ``problem.resolution`` when the problem has
             one, else OMPL's default (1 % of the space's extent).
+        objective_options: passed to the objective (``weight=``); ``None``:
+            the problem's ``objective_options`` attribute if it has one.
 
     Returns:
         The ``og.SimpleSetup`` with its ``SpaceInformation`` set up (no planner:
@@ -78,7 +83,12 @@ def setup_for(
     start = new_state(space, as_vector("problem.start", problem.start, dim))
     goal = new_state(space, as_vector("problem.goal", problem.goal, dim))
     ss.setStartAndGoalStates(start, goal)
-    ss.setOptimizationObjective(ompl_objective(si, objective, problem))
+    if objective is None:
+        objective = str(getattr(problem, "objective", "length"))
+        if objective_options is None:
+            objective_options = dict(getattr(problem, "objective_options", {}))
+    options = objective_options or {}
+    ss.setOptimizationObjective(ompl_objective(si, objective, problem, **options))
     si.setup()
     # The space frees these states; keep them alive with the setup.
     ss._detumbler_keep = (space, start, goal)
@@ -93,6 +103,7 @@ def solve(
     time_limit: float = 10.0,
     objective: str = "length",
     resolution: float | None = None,
+    objective_options: dict[str, Any] | None = None,
     **settings: Any,
 ) -> PlanResult:
     """Plan ``problem`` with the planner called ``planner``.
@@ -109,8 +120,9 @@ def solve(
             (``ompl.util.RNG.setSeed``), so that the same seed gives the same
             answer; ``None`` leaves OMPL's RNG alone.
         time_limit: planning time limit [s].
-        objective: ``"length"`` or ``"jacobian-trace"``.
+        objective: ``"length"``, ``"jacobian-trace"`` or ``"platform-disturbance"``.
         resolution: motion-check resolution [rad], see :func:`setup_for`.
+        objective_options: the objective's options (``weight=``), see :func:`setup_for`.
         **settings: passed to :func:`~detumbler_ompl.registry.make_planner`.
 
     Returns:
@@ -126,7 +138,7 @@ def solve(
     if int(samples) < 2:
         raise InvalidInputError(f"samples must be an integer >= 2, got {samples!r}")
     positive("time_limit", time_limit)
-    ss = setup_for(problem, objective, resolution)
+    ss = setup_for(problem, objective, resolution, objective_options)
     si = ss.getSpaceInformation()
     if seed is not None and is_ompl_planner(planner):
         _seed_ompl(int(seed))

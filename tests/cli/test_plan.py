@@ -183,3 +183,28 @@ def test_the_summary_of_an_untimed_path(capsys: pytest.CaptureFixture[str]) -> N
     captured = capsys.readouterr()
     assert "exact_solution, not timed" in captured.out and "cost" in captured.out
     assert "duration" not in captured.out and "--T-plan >=" in captured.err
+
+
+def test_objective_platform_disturbance(capsys: pytest.CaptureFixture[str]) -> None:
+    from detumbler.planning.objectives import PlatformDisturbance
+    from detumbler.planning.problem import DeploymentProblem
+
+    argv = ["plan", "--samples", "200", "--json", "--objective", "platform-disturbance"]
+    assert main([*argv, "--disturbance-weight", "2.5"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    reference = PlatformDisturbance.for_problem(DeploymentProblem.paper(), weight=2.5)
+    assert out["cost"] == pytest.approx(reference.path_cost(out["path"]), rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--disturbance-weight", "2"], "applies to --objective platform-disturbance only"),
+        (["--objective", "platform-disturbance", "--disturbance-weight", "nan"], ">= 0"),
+    ],
+)
+def test_bad_objective_options(
+    extra: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["plan", "--samples", "50", *extra]) == 2
+    assert message in capsys.readouterr().err

@@ -114,7 +114,52 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
         p.add_argument(
             "--waypoints", type=int, default=10, help="intermediate waypoints N, eq. (23)"
         ),
+        *add_objective_arguments(p),
     ]
+
+
+def add_objective_arguments(p: argparse._ActionsContainer) -> list[argparse.Action]:
+    """Add ``--objective`` and ``--disturbance-weight`` (the planners' edge cost)."""
+    from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT, OBJECTIVE_NAMES
+
+    return [
+        p.add_argument(
+            "--objective",
+            choices=OBJECTIVE_NAMES,
+            default="length",
+            help="path cost the planner minimises (default length)",
+        ),
+        p.add_argument(
+            "--disturbance-weight",
+            type=float,
+            default=None,
+            metavar="W",
+            help="platform-disturbance only: cost = length + W * platform rotation travelled; "
+            f"inf for the rotation alone (default {DEFAULT_DISTURBANCE_WEIGHT:g})",
+        ),
+    ]
+
+
+def objective_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The objective's options from ``--disturbance-weight``.
+
+    Raises:
+        InvalidInputError: a weight that is negative or NaN, or given with
+            another objective than platform-disturbance.
+    """
+    weight = getattr(args, "disturbance_weight", None)
+    if weight is None:
+        return {}
+    if getattr(args, "objective", "length") != "platform-disturbance":
+        raise InvalidInputError(
+            "--disturbance-weight applies to --objective platform-disturbance only, "
+            f"got --objective {args.objective}"
+        )
+    if not weight >= 0:
+        raise InvalidInputError(
+            f"--disturbance-weight must be a number >= 0 (or inf: rotation only), got {weight}"
+        )
+    return {"weight": float(weight)}
 
 
 def check_planning_arguments(args: argparse.Namespace) -> None:
@@ -174,6 +219,7 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
         raise InvalidInputError(
             f"--waypoints must be an integer in [0, {tr.MAX_WAYPOINTS}], got {args.waypoints}"
         )
+    objective_options(args)
     known = planner_names()
     if args.planner not in known:
         raise InvalidInputError(
@@ -185,12 +231,17 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
     """Run the planner named by ``args.planner``; returns a ``PlanResult``."""
     import time
 
+    name = getattr(args, "objective", "length")
+    options = objective_options(args)
     if args.planner in NATIVE:
         from detumbler.planning.bifmt import BiFMTStar, FMTStar, warm_up
+        from detumbler.planning.objectives import make_objective
 
         warm_up()  # so that the planning time excludes loading compiled code
         cls = {c.name: c for c in (BiFMTStar, FMTStar)}[args.planner]
         kwargs: dict[str, Any] = {"samples": args.samples, "seed": args.seed}
+        if name != "length":
+            kwargs["objective"] = make_objective(name, problem, **options)
         if args.eta is not None:
             kwargs["eta"] = args.eta
         deadline = time.perf_counter() + args.time_limit
@@ -208,6 +259,8 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
         samples=args.samples,
         seed=args.seed,
         time_limit=args.time_limit,
+        objective=name,
+        objective_options=options or None,
     )
 
 

@@ -1,22 +1,25 @@
-"""Path objectives for the planners: joint-space length and the paper's tr(J J^T).
+"""Path objectives: joint-space length, the paper's tr(J J^T), platform disturbance.
 
 Objectives are batch-first: :meth:`Objective.edge_costs` prices many straight
 segments in one call; the planners price every graph edge once, up front.
-Both objectives are additive over segments and symmetric (a segment costs the
+All objectives are additive over segments and symmetric (a segment costs the
 same in both directions), which the bidirectional planner relies on.
+:data:`OBJECTIVES` names them for the command line and the benchmarks.
 """
 
 from __future__ import annotations
 
 import abc
+import math
 from collections.abc import Callable
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_states
 from detumbler.errors import InvalidInputError
+from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
 
 Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
@@ -236,3 +239,175 @@ class JacobianTrace(AdditiveObjective):
 
     def __repr__(self) -> str:
         return f"JacobianTrace(nodes={self.nodes})"
+
+
+class PlatformDisturbance(AdditiveObjective):
+    """Platform rotation travelled along the path [rad], optionally added to its length.
+
+    Beyond the paper: on a free-floating platform at zero momentum the
+    platform turns at ``omega_b = J_omega(q) qd`` (the angular rows of the
+    generalized Jacobian, :mod:`detumbler.dynamics.generalized_jacobian`). A
+    segment ``a -> b`` of joint-space length ``L`` has disturbance
+    ``D = integral_0^L |J_omega(q(s)) u| ds = integral_0^1 |J_omega(q(t)) (b - a)| dt``
+    (``u`` the unit direction), the total angle the platform turns through,
+    by ``nodes``-point Gauss-Legendre quadrature. It depends on the path's
+    geometry only, not its timing. The segment costs ``D`` when ``weight`` is
+    ``inf`` and ``L + weight * D`` otherwise.
+
+    ``D`` bounds the final attitude change from above (rotations along a path
+    partly cancel), so this objective prices the work the attitude control
+    does, not only where the platform ends up.
+
+    Attributes:
+        weight: the disturbance's weight ``w`` [1] (``inf``: disturbance only).
+        nodes: quadrature points per segment.
+        cost_per_length: lower bound on cost per unit of Euclidean length: 1
+            with a finite weight (``D >= 0``), 0 for disturbance only (no
+            straight-line heuristic bounds it from below but 0).
+    """
+
+    def __init__(
+        self,
+        weight: float = math.inf,
+        *,
+        batch_jacobian: Jacobian | None = None,
+        lift: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+        nodes: int = 3,
+    ) -> None:
+        """Build the objective.
+
+        Args:
+            weight: ``w >= 0`` in ``L + w D``, or ``inf`` for ``D`` alone.
+            batch_jacobian: ``(n, j) -> (n, 6, j)`` generalized Jacobians
+                (rows ``[v; omega]``) of the joints the lift gives; default:
+                detumbler's arm, hand-derived
+                (:func:`detumbler.dynamics.generalized_jacobian.paper_base_jacobians`).
+                For another free-flyer robot use
+                :func:`~detumbler.dynamics.generalized_jacobian.pinocchio_base_jacobians`.
+            lift: maps planning states ``(n, d)`` to joint vectors ``(n, j)``,
+                affine (e.g. ``DeploymentProblem.to_full``); identity when omitted.
+            nodes: Gauss-Legendre points per segment, >= 1.
+
+        Raises:
+            InvalidInputError: a negative or NaN weight, ``nodes < 1``.
+        """
+        w = float(weight)
+        if not w >= 0.0:
+            raise InvalidInputError(
+                f"weight must be >= 0 (or inf: disturbance only), got {weight!r}"
+            )
+        if int(nodes) < 1:
+            raise InvalidInputError(f"nodes must be >= 1, got {nodes!r}")
+        self.weight = w
+        self.nodes = int(nodes)
+        self.cost_per_length = 0.0 if math.isinf(w) else 1.0
+        if batch_jacobian is None:
+            from detumbler.dynamics.generalized_jacobian import paper_base_jacobians
+
+            batch_jacobian = paper_base_jacobians
+        self._batch = batch_jacobian
+        self._lift = lift
+        x, wts = np.polynomial.legendre.leggauss(self.nodes)
+        self._s = 0.5 * (x + 1.0)
+        self._w = 0.5 * wts
+
+    @classmethod
+    def for_problem(cls, problem: object, **kwargs: Any) -> PlatformDisturbance:
+        """The objective on a problem's states, lifted by its ``to_full`` if any."""
+        return cls(lift=getattr(problem, "to_full", None), **kwargs)
+
+    def _joints(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
+        if self._lift is None:
+            return Q
+        out = np.asarray(self._lift(Q), dtype=float)
+        if out.ndim != 2 or out.shape[0] != Q.shape[0]:
+            raise InvalidInputError(
+                f"lift must map ({Q.shape[0]}, d) to ({Q.shape[0]}, j), got shape {out.shape}"
+            )
+        return out
+
+    def platform_rates(self, Q: ArrayLike, V: ArrayLike) -> NDArray[np.float64]:
+        """Platform angular velocities ``J_omega(q) qd`` at states with rates.
+
+        Args:
+            Q: ``(n, d)`` planning states [rad].
+            V: ``(n, d)`` their rates [rad/s] (or directions [rad]).
+
+        Returns:
+            ``(n, 3)`` array [rad/s], in the platform frame.
+        """
+        Qm, Vm = _segments(Q, V)
+        Q6 = self._joints(Qm)
+        # The lift is affine, so a direction maps through its linear part.
+        V6 = self._joints(Qm + Vm) - Q6
+        J = np.asarray(self._batch(Q6), dtype=float)
+        if J.shape != (Q6.shape[0], 6, Q6.shape[1]):
+            raise InvalidInputError(
+                f"the generalized Jacobian must be (6, {Q6.shape[1]}) per state, got {J.shape}"
+            )
+        return np.einsum("nij,nj->ni", J[:, 3:], V6)
+
+    def disturbance(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Platform rotation travelled along each segment, ``D`` [rad], ``(m,)`` array."""
+        A, B = _segments(A, B)
+        D = B - A
+        m, k = A.shape[0], self.nodes
+        P = (A[:, None, :] + self._s[None, :, None] * D[:, None, :]).reshape(m * k, A.shape[1])
+        Dk = np.repeat(D, k, axis=0)
+        rates = np.linalg.norm(self.platform_rates(P, Dk), axis=1).reshape(m, k)
+        return rates @ self._w
+
+    def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``D`` (weight ``inf``) or ``L + weight * D`` of each segment [rad].
+
+        Args:
+            A: ``(m, d)`` segment starts [rad].
+            B: ``(m, d)`` segment ends [rad].
+
+        Returns:
+            ``(m,)`` array.
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
+                their shapes differ.
+        """
+        A, B = _segments(A, B)
+        out = np.empty(A.shape[0])
+        # Chunks keep the quadrature's work arrays small on big graphs.
+        step = max(1, 20000 // self.nodes)
+        for i in range(0, A.shape[0], step):
+            out[i : i + step] = self.disturbance(A[i : i + step], B[i : i + step])
+        if math.isinf(self.weight):
+            return out
+        return np.linalg.norm(B - A, axis=1) + self.weight * out
+
+    def __repr__(self) -> str:
+        return f"PlatformDisturbance(weight={self.weight:g}, nodes={self.nodes})"
+
+
+ObjectiveFactory = Callable[..., AdditiveObjective]
+
+#: Objectives by CLI name: ``factory(problem, **options)`` -> objective on that problem's states.
+OBJECTIVES: dict[str, ObjectiveFactory] = {
+    "length": lambda problem=None, **options: PathLength(**options),
+    "jacobian-trace": lambda problem=None, **options: JacobianTrace.for_problem(problem, **options),
+    "platform-disturbance": lambda problem=None, **options: PlatformDisturbance.for_problem(
+        problem, **{"weight": DEFAULT_DISTURBANCE_WEIGHT, **options}
+    ),
+}
+
+
+def make_objective(name: str, problem: object = None, **options: Any) -> AdditiveObjective:
+    """The objective called ``name`` (a key of :data:`OBJECTIVES`) on ``problem``'s states.
+
+    Raises:
+        InvalidInputError: unknown name (the message lists the valid ones) or bad options.
+    """
+    if name not in OBJECTIVES:
+        raise InvalidInputError(f"unknown objective {name!r}; valid: {', '.join(OBJECTIVES)}")
+    try:
+        return OBJECTIVES[name](problem, **options)
+    except TypeError as exc:
+        raise InvalidInputError(
+            f"objective {name!r}: bad options {sorted(options)}: {exc}"
+        ) from exc

@@ -10,7 +10,7 @@ from detumbler_ompl.objectives import OMPLObjectiveAsCore, core_for_pdef
 
 from detumbler.errors import InvalidInputError
 from detumbler.model.dh import DHChain
-from detumbler.planning.objectives import JacobianTrace
+from detumbler.planning.objectives import JacobianTrace, PlatformDisturbance
 from detumbler.planning.problem import DeploymentProblem
 
 
@@ -108,3 +108,45 @@ def test_jacobian_trace_needs_the_arm_dimension(disc_problem, simple_setup) -> N
     ss = simple_setup(disc_problem())
     with pytest.raises(InvalidInputError, match="6-D states or a to_full"):
         ompl_objective(ss.getSpaceInformation(), "jacobian-trace", disc_problem())
+
+
+def test_platform_disturbance_objective_for_ompl_planners() -> None:
+    problem = DeploymentProblem.paper(validity="analytic")
+    ss = setup_for(problem, objective="platform-disturbance", objective_options={"weight": 5.0})
+    objective = ss.getOptimizationObjective()
+    assert isinstance(objective, CoreObjective)
+    assert isinstance(objective.core, PlatformDisturbance)
+    assert objective.core.weight == 5.0
+    # An OMPL planner (FMT) and ours optimise the same numbers.
+    for planner in ("FMT", "BiFMTstar"):
+        result = solve(
+            problem,
+            planner=planner,
+            samples=200,
+            seed=0,
+            time_limit=20.0,
+            objective="platform-disturbance",
+            objective_options={"weight": 5.0},
+        )
+        assert result.solved
+        reference = PlatformDisturbance.for_problem(problem, weight=5.0)
+        assert result.cost == pytest.approx(reference.path_cost(result.path), rel=1e-9)
+
+
+def test_setup_takes_the_objective_of_a_benchmark_query() -> None:
+    problem = DeploymentProblem.paper(validity="analytic")
+
+    class Query:
+        lower, upper, start, goal = problem.lower, problem.upper, problem.start, problem.goal
+        is_valid, to_full = problem.is_valid, problem.to_full
+        objective, objective_options = "platform-disturbance", {"weight": 2.0}
+
+    objective = setup_for(Query()).getOptimizationObjective()
+    assert isinstance(objective, CoreObjective)
+    assert objective.core.weight == 2.0
+
+
+def test_length_objective_takes_no_options(disc_problem, simple_setup) -> None:
+    ss = simple_setup(disc_problem())
+    with pytest.raises(InvalidInputError, match="no options"):
+        ompl_objective(ss.getSpaceInformation(), "length", None, weight=1.0)
