@@ -24,6 +24,10 @@ def test_json_output(capsys: pytest.CaptureFixture[str]) -> None:
     traj = out["trajectory"]
     assert len(traj["t"]) == len(traj["q"]) and traj["t"][-1] == pytest.approx(600.0)
     assert out["path"][0] == pytest.approx([math.pi / 4, 0.0, math.pi])
+    turn = out["platform_attitude_change"]
+    assert 0.0 < turn["angle_deg"] < 180.0
+    assert sum(x * x for x in turn["axis"]) == pytest.approx(1.0)
+    assert out["platform_peak_rate"] > 0 and out["platform_peak_torque"] > 0
 
 
 def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -42,6 +46,8 @@ def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
         "trajectory.png",
         "torques.csv",
         "torques.png",
+        "attitude.csv",
+        "attitude.png",
     }
     assert (out / "path.png").read_bytes()[:4] == b"\x89PNG"
     header = (out / "trajectory.csv").read_text().splitlines()[0]

@@ -25,6 +25,7 @@ from detumbler.errors import InvalidInputError
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from detumbler.dynamics.attitude import PlatformAttitude
     from detumbler.dynamics.loads import Loads
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.planning.trajectory import Trajectory
@@ -40,6 +41,8 @@ OUTPUT_NAMES = (
     "trajectory.png",
     "torques.csv",
     "torques.png",
+    "attitude.csv",
+    "attitude.png",
 )
 
 
@@ -93,6 +96,8 @@ def write_all(
     traj: Trajectory | None,
     report: dict[str, Any],
     speed: float,
+    loads: Loads | None = None,
+    attitude: PlatformAttitude | None = None,
 ) -> None:
     """Build every output of ``detumbler plan`` in memory, then write them all or none.
 
@@ -105,6 +110,8 @@ def write_all(
         traj: the timed path, or ``None`` (no trajectory or torque files).
         report: the summary written as plan.json.
         speed: the page's animation speed-up over real time.
+        loads: ``trajectory_loads`` of ``traj``, if already computed.
+        attitude: the platform's attitude along ``traj`` (attitude files), if computed.
 
     Raises:
         InvalidInputError: a write failed; nothing was written then.
@@ -118,8 +125,9 @@ def write_all(
     if out is not None:
         from detumbler.dynamics.loads import trajectory_loads
 
-        loads = None if traj is None else trajectory_loads(traj, lift=problem.to_full)
-        files = build_outputs(problem, result, traj, report, loads)
+        if loads is None and traj is not None:
+            loads = trajectory_loads(traj, lift=problem.to_full)
+        files = build_outputs(problem, result, traj, report, loads, attitude)
         if page is not None and page_in_out is not None:
             files[page_in_out] = page
     with contextlib.ExitStack() as stack:
@@ -136,10 +144,12 @@ def build_outputs(
     traj: Trajectory | None,
     report: dict[str, Any],
     loads: Loads | None = None,
+    attitude: PlatformAttitude | None = None,
 ) -> dict[str, bytes]:
     """Build plan.json, path.csv/png (fig. 11), trajectory.csv/png (fig. 12), torques.csv/png.
 
-    The trajectory files need ``traj``, the torque files ``loads``.
+    The trajectory files need ``traj``, the torque files ``loads``, the
+    platform attitude files (attitude.csv/png) ``attitude``.
 
     Returns:
         File name to content, for :func:`detumbler._output.write_folder`.
@@ -163,6 +173,13 @@ def build_outputs(
         table = np.column_stack([loads.t, loads.tau, loads.tau_floating, loads.platform_wrench])
         files["torques.csv"] = _csv(cols, table)
         files["torques.png"] = _figure_torques(loads)
+    if attitude is not None:
+        cols = ["t", "qx", "qy", "qz", "qw", "angle", "wx", "wy", "wz"]
+        table = np.column_stack(
+            [attitude.t, attitude.quaternion, attitude.angles(), attitude.omega]
+        )
+        files["attitude.csv"] = _csv(cols, table)
+        files["attitude.png"] = _figure_attitude(attitude)
     return files
 
 
@@ -274,5 +291,38 @@ def _figure_torques(loads: Loads) -> bytes:
         ax.grid(alpha=0.3)
         ax.legend(ncol=3, fontsize=7)
     axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _figure_attitude(att: PlatformAttitude) -> bytes:
+    """The free-floating platform's rotation from its start and its rate against time, degrees."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
+    # rotation vector (axis times angle) of the attitude quaternion, per component
+    q = att.quaternion * np.where(att.quaternion[:, 3:] < 0, -1.0, 1.0)
+    s = np.linalg.norm(q[:, :3], axis=1)
+    angle = att.angles()
+    rotvec = q[:, :3] * np.divide(angle, s, out=np.full_like(s, 2.0), where=s > 1e-12)[:, None]
+    axes[0].plot(att.t, np.degrees(angle), "k")
+    axes[0].set_ylabel("rotation [deg]")
+    for j, name in enumerate("xyz"):
+        axes[1].plot(att.t, np.degrees(rotvec[:, j]), label=f"about {name}")
+        axes[2].plot(att.t, np.degrees(att.omega[:, j]), label=f"omega {name}")
+    axes[1].set_ylabel("rotation vector [deg]")
+    axes[2].set_ylabel("rate [deg/s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=8)
+    axes[2].legend(fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(
+        f"free-floating platform, zero momentum: ends {math.degrees(att.angle):.3f} deg "
+        "from its start"
+    )
     fig.tight_layout()
     return _png(fig)

@@ -347,8 +347,13 @@ def run(args: argparse.Namespace) -> int:
         traj = time_plan(args, problem, result)
     except TrajectoryError as exc:
         not_timed = exc
+    loads, attitude = _platform(problem, traj)
     report = _report(args, result, traj, not_timed)
-    write_all(out, args.html, page_in_out, problem, result, traj, report, args.html_speed)
+    if attitude is not None:
+        report.update(attitude.report())
+    write_all(
+        out, args.html, page_in_out, problem, result, traj, report, args.html_speed, loads, attitude
+    )
     if args.json:
         print(json.dumps(report))
     else:
@@ -356,6 +361,17 @@ def run(args: argparse.Namespace) -> int:
     if not_timed is not None:
         print(f"detumbler plan: {report['timing_error']}", file=sys.stderr)
     return 0 if traj is not None else 1
+
+
+def _platform(problem: DeploymentProblem, traj: Trajectory | None) -> tuple[Any, Any]:
+    """Loads and the free-floating platform's attitude along ``traj`` (``None``s without one)."""
+    if traj is None:
+        return None, None
+    from detumbler.dynamics.attitude import platform_attitude
+    from detumbler.dynamics.loads import trajectory_loads
+
+    loads = trajectory_loads(traj, lift=problem.to_full)
+    return loads, platform_attitude(traj, lift=problem.to_full, loads=loads)
 
 
 def _report(
@@ -424,3 +440,11 @@ def _print_summary(r: dict[str, Any]) -> None:
     print(f"duration       {r['duration']:.1f} s")
     print(f"peak speed     {math.degrees(r['max_velocity']):.4f} deg/s")
     print(f"peak accel.    {math.degrees(r['max_acceleration']):.4f} deg/s^2")
+    if "platform_attitude_change" in r:
+        turn = r["platform_attitude_change"]
+        axis = ", ".join(f"{x:.3f}" for x in turn["axis"])
+        print(
+            f"platform turns {turn['angle_deg']:.4f} deg about ({axis}) (floating, zero momentum)"
+        )
+        print(f"platform rate  {r['platform_peak_rate']:.3g} deg/s peak")
+        print(f"platform load  {r['platform_peak_torque']:.3g} N m peak (torque to hold it)")

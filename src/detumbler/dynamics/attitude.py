@@ -1,0 +1,185 @@
+"""The platform's attitude along a timed deployment (beyond the paper).
+
+A free-floating platform at zero momentum turns at ``omega_b = J_omega(q) qd``
+(:mod:`detumbler.dynamics.generalized_jacobian`; platform frame). Its
+attitude, the unit quaternion ``quat`` (``(x, y, z, w)``, platform frame in
+the world, identity at the start), obeys ``d quat/dt = quat * (omega_b, 0) / 2``.
+:func:`platform_attitude` integrates that equation along a trajectory with
+the classical fourth-order Runge-Kutta method on the trajectory's grid (the
+rates sampled at each step's ends and middle), renormalising after each step:
+no small-angle approximation. The attitude depends on the path only, not on
+its timing, so the same path timed faster ends in the same attitude.
+
+It also reports the peak platform rate and the peak torque the arm exerts on
+the platform when the platform is held still (what an attitude controller
+that holds the platform must absorb; :func:`detumbler.dynamics.loads.trajectory_loads`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from detumbler.errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from detumbler.dynamics.loads import Loads
+    from detumbler.planning.trajectory import Trajectory
+
+Array = NDArray[np.float64]
+Lift = Callable[[Array], Array]
+
+#: Runge-Kutta steps per trajectory step (eq. 21) by default.
+DEFAULT_STEPS = 50
+
+
+@dataclass(frozen=True)
+class PlatformAttitude:
+    """The platform's attitude along a trajectory.
+
+    Attributes:
+        t: times ``(m,)`` [s].
+        quaternion: platform attitude ``(m, 4)`` ``(x, y, z, w)`` in the world
+            (the platform's initial frame), identity at ``t[0]``.
+        omega: platform angular velocity ``(m, 3)`` [rad/s], platform frame.
+        angle: final rotation angle [rad], in ``[0, pi]``.
+        axis: ``(3,)`` unit axis of the final rotation (initial platform
+            frame); ``(0, 0, 0)`` when the platform ends where it started.
+        peak_rate: largest ``|omega|`` [rad/s].
+        peak_torque: largest torque magnitude on the held platform [N m]
+            (``nan`` when no loads were given).
+    """
+
+    t: Array
+    quaternion: Array
+    omega: Array
+    angle: float
+    axis: Array
+    peak_rate: float
+    peak_torque: float
+
+    def angles(self) -> Array:
+        """Rotation angle from the start at each time ``(m,)`` [rad]."""
+        return 2.0 * np.arctan2(
+            np.linalg.norm(self.quaternion[:, :3], axis=1), np.abs(self.quaternion[:, 3])
+        )
+
+    def report(self) -> dict[str, Any]:
+        """The JSON fields of ``detumbler plan``: angle [deg] and axis, peak rate [deg/s], torque.
+
+        Returns:
+            ``platform_attitude_change`` (``{"angle_deg", "axis"}``),
+            ``platform_peak_rate`` [deg/s] and ``platform_peak_torque`` [N m]
+            (``None`` when unknown).
+        """
+        torque = None if math.isnan(self.peak_torque) else self.peak_torque
+        return {
+            "platform_attitude_change": {
+                "angle_deg": math.degrees(self.angle),
+                "axis": [float(x) for x in self.axis],
+            },
+            "platform_peak_rate": math.degrees(self.peak_rate),
+            "platform_peak_torque": torque,
+        }
+
+
+def quat_multiply(a: Array, b: Array) -> Array:
+    """Hamilton products ``a * b`` of ``(..., 4)`` quaternions ``(x, y, z, w)``."""
+    av, aw, bv, bw = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
+    vec = aw * bv + bw * av + np.cross(av, bv)
+    return np.concatenate([vec, aw * bw - np.sum(av * bv, axis=-1, keepdims=True)], axis=-1)
+
+
+def rotation_of(quat: Array) -> tuple[float, Array]:
+    """Angle [rad] in ``[0, pi]`` and unit axis ``(3,)`` of a unit quaternion ``(x, y, z, w)``."""
+    q = np.asarray(quat, dtype=float)
+    q = q if q[3] >= 0 else -q
+    s = float(np.linalg.norm(q[:3]))
+    angle = 2.0 * math.atan2(s, float(q[3]))
+    axis = q[:3] / s if s > 0 else np.zeros(3)
+    return angle, axis
+
+
+def platform_attitude(
+    traj: Trajectory,
+    *,
+    lift: Lift | None = None,
+    batch_jacobian: Callable[[Array], Array] | None = None,
+    steps: int = DEFAULT_STEPS,
+    loads: Loads | None = None,
+) -> PlatformAttitude:
+    """Integrate the platform's attitude along ``traj`` (zero momentum, quaternion RK4).
+
+    Args:
+        traj: the timed path (planning coordinates).
+        lift: planning states ``(n, d)`` -> joint angles ``(n, j)``, affine
+            (e.g. ``DeploymentProblem.to_full``); identity when omitted.
+        batch_jacobian: ``(n, j) -> (n, 6, j)`` generalized Jacobians
+            (default: detumbler's arm, hand-derived).
+        steps: Runge-Kutta steps per trajectory step, >= 1.
+        loads: :func:`~detumbler.dynamics.loads.trajectory_loads` of ``traj``
+            for the peak torque; ``None`` leaves it ``nan``.
+
+    Returns:
+        :class:`PlatformAttitude` on the trajectory's grid of ``steps`` points per step.
+
+    Raises:
+        InvalidInputError: ``steps < 1``, or a lift or Jacobian of the wrong shape.
+    """
+    if int(steps) < 1:
+        raise InvalidInputError(f"steps must be an integer >= 1, got {steps!r}")
+    if batch_jacobian is None:
+        from detumbler.dynamics.generalized_jacobian import paper_base_jacobians
+
+        batch_jacobian = paper_base_jacobians
+    n = int(steps)
+    fine = traj.grid(2 * n)  # even entries: step ends; odd: midpoints
+    q, v, _ = traj.sample(fine)
+    if lift is not None:
+        q6 = np.asarray(lift(q), dtype=float)
+        v6 = np.asarray(lift(q + v), dtype=float) - q6  # the lift is affine
+    else:
+        q6, v6 = q, v
+    J = np.asarray(batch_jacobian(q6), dtype=float)
+    if J.shape != (q6.shape[0], 6, q6.shape[1]):
+        raise InvalidInputError(
+            f"the generalized Jacobian must be (6, {q6.shape[1]}) per state, got {J.shape}"
+        )
+    omega = np.einsum("nij,nj->ni", J[:, 3:], v6)
+    quats = _rk4(omega, fine)
+    t, om = fine[::2], omega[::2]
+    angle, axis = rotation_of(quats[-1])
+    torque = math.nan
+    if loads is not None:
+        torque = float(np.linalg.norm(loads.platform_wrench[:, 3:], axis=1).max(initial=0.0))
+    peak = float(np.linalg.norm(omega, axis=1).max(initial=0.0))
+    return PlatformAttitude(t, quats, om, angle, axis, peak, torque)
+
+
+def _rk4(omega: Array, fine: Array) -> Array:
+    """RK4 of ``d quat/dt = quat * (omega, 0) / 2`` with rates at step ends and middles."""
+    count = (fine.shape[0] - 1) // 2
+    out = np.empty((count + 1, 4))
+    out[0] = (0.0, 0.0, 0.0, 1.0)
+    pure = np.concatenate([omega, np.zeros((omega.shape[0], 1))], axis=1)
+
+    def f(x: Array, w: Array) -> Array:
+        return 0.5 * quat_multiply(x, w)
+
+    x = out[0]
+    for k in range(count):
+        h = fine[2 * k + 2] - fine[2 * k]
+        w0, wm, w1 = pure[2 * k], pure[2 * k + 1], pure[2 * k + 2]
+        k1 = f(x, w0)
+        k2 = f(x + 0.5 * h * k1, wm)
+        k3 = f(x + 0.5 * h * k2, wm)
+        k4 = f(x + h * k3, w1)
+        x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = x / np.linalg.norm(x)
+        out[k + 1] = x
+    return out
