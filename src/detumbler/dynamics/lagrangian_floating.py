@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector
 from detumbler.dynamics.lagrangian import ArmKinematics, LagrangianArm, christoffel_coriolis
-from detumbler.dynamics.spatial import cross, skew
+from detumbler.dynamics.spatial import skew
 from detumbler.model.dh import DHChain
 from detumbler.params import PAPER, RobotParameters
 
@@ -66,6 +66,16 @@ class FloatingLagrangianArm:
         self.nq = self.fixed.nq
         self._m0, self._I0 = platform_inertia(params)
         self.total_mass = self._m0 + float(self.fixed.masses.sum())
+        chain = self.fixed.chain
+        self._kernel_args = (
+            np.array([(r.a, r.alpha, r.d, r.theta) for r in chain.rows], dtype=float),
+            np.array([-1 if r.joint is None else r.joint - 1 for r in chain.rows], dtype=np.int64),
+            np.array(self.fixed._axis_frames, dtype=np.int64),
+            np.array(self.fixed._body_frames, dtype=np.int64),
+            np.ascontiguousarray(self.fixed.masses, dtype=float),
+            np.ascontiguousarray(self.fixed.inertias, dtype=float),
+            np.ascontiguousarray(self.fixed._moves, dtype=float),
+        )
 
     def base_inertias(self, q: ArrayLike) -> tuple[Array, Array]:
         """The platform blocks of the full mass matrix.
@@ -131,8 +141,14 @@ class FloatingLagrangianArm:
     def base_jacobians(self, Q: ArrayLike) -> Array:
         """Generalized Jacobians at many configurations, vectorised over the batch.
 
-        The blocks ``H_b``, ``H_bm`` of the module docstring from the chain's
-        batched frames; no Python loop over configurations.
+        Compiled (numba), with the blocks in moment form: column ``j`` of
+        ``H_bm`` is the momentum about the platform origin of the bodies joint
+        ``j`` moves, turning at unit rate about ``z_j`` through ``o_j``. With
+        ``M_j``, ``s_j = sum m_i p_i``, ``G_j = sum m_i p_i p_i^T`` and
+        ``K_j = sum R_i I_i R_i^T`` over those bodies: linear part
+        ``z_j x (s_j - M_j o_j)``, angular part
+        ``z_j (tr G_j - o_j . s_j) - (G_j - K_j) z_j + o_j (s_j . z_j)``.
+        Cross-checked against :meth:`base_jacobian` and Pinocchio in the tests.
 
         Args:
             Q: ``(n, nq)`` joint angles [rad].
@@ -143,42 +159,15 @@ class FloatingLagrangianArm:
         Raises:
             InvalidInputError: ``Q`` is not a finite ``(n, nq)`` array.
         """
+        from detumbler.dynamics._base_jacobian_kernel import base_jacobians_kernel
+
         arm = self.fixed
-        F = arm.chain.frames_batch(Q)  # (b, rows + 1, 4, 4)
-        Fa, Fb = F[:, list(arm._axis_frames)], F[:, list(arm._body_frames)]
-        z = -Fa[..., :3, 2]  # (b, n, 3) joint axes
-        o = Fa[..., :3, 3]  # (b, n, 3) points on them
-        p = Fb[..., :3, 3]  # (b, n, 3) mass points
-        R = Fb[..., :3, :3]  # (b, n, 3, 3)
-        Ib = R @ arm.inertias[None] @ R.transpose(0, 1, 3, 2)
-        # Moments of the bodies each joint moves: W[j, i] = m_i if joint j moves body i.
-        W = arm._moves * arm.masses[None, :]
-        mass = W.sum(axis=1)  # (n,)
-        s = np.einsum("ji,bix->bjx", W, p)  # (b, n, 3): sum_i m_i p_i
-        G = np.einsum("ji,bix,biy->bjxy", W, p, p)  # (b, n, 3, 3): sum_i m_i p_i p_i^T
-        K = np.einsum("ji,bixy->bjxy", arm._moves, Ib)  # (b, n, 3, 3): sum_i R_i I_i R_i^T
-        # Column j is the momentum about the platform origin of the bodies joint j
-        # moves, turning at unit rate about z_j through o_j: v_i = z_j x (p_i - o_j), so
-        # linear sum_i m_i v_i = z_j x (s_j - M_j o_j) and angular sum_i m_i p_i x v_i
-        # + I_i z_j = z_j (tr G_j - o_j . s_j) - G_j z_j + o_j (s_j . z_j) + K_j z_j.
-        lin = cross(z, s - mass[None, :, None] * o)
-        trG = np.trace(G, axis1=2, axis2=3)
-        Gz = np.einsum("bjxy,bjy->bjx", G - K, z)
-        ang = z * (trG - np.einsum("bjx,bjx->bj", o, s))[..., None] - Gz
-        ang += o * np.einsum("bjx,bjx->bj", s, z)[..., None]
-        Hbm = np.concatenate([lin, ang], axis=2).transpose(0, 2, 1)  # (b, 6, n)
-        # The locked inertia, over all bodies (every body moves with the platform).
-        m = arm.masses
-        s0 = np.einsum("i,bix->bx", m, p)
-        G0 = np.einsum("i,bix,biy->bxy", m, p, p)
-        Hb = np.zeros((F.shape[0], 6, 6))
-        Hb[:, :3, :3] = self.total_mass * np.eye(3)
-        S = skew(s0)
-        Hb[:, :3, 3:], Hb[:, 3:, :3] = -S, S
-        eye_tr = np.trace(G0, axis1=1, axis2=2)[:, None, None] * np.eye(3)
-        Hb[:, 3:, 3:] = self._I0 + Ib.sum(axis=1) + eye_tr - G0
-        J: Array = -np.linalg.solve(Hb, Hbm)
-        return J
+        A = arm.chain._Q(Q)
+        out = np.empty((A.shape[0], 6, self.nq))
+        base_jacobians_kernel(
+            np.ascontiguousarray(A), *self._kernel_args, self._I0, self.total_mass, out
+        )
+        return out
 
     # -- internals ----------------------------------------------------------
 
