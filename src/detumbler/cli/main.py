@@ -18,7 +18,7 @@ from detumbler import __version__
 from detumbler.cli._signals import Terminated, raise_on
 from detumbler.errors import DetumblerError
 
-SUBCOMMANDS = ("simulate", "plan", "view", "benchmark")
+SUBCOMMANDS = ("simulate", "plan", "view", "benchmark", "disturbance-map")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"detumbler {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in SUBCOMMANDS:
-        importlib.import_module(f"detumbler.cli.{name}").add_parser(sub)
+        importlib.import_module(f"detumbler.cli.{name.replace('-', '_')}").add_parser(sub)
     return parser
 
 
