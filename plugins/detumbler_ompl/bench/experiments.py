@@ -267,6 +267,52 @@ def _ur5(n: int, seed: int) -> list[Query]:
     return random_queries(UR5Problem(), n, seed, min_dist=2.0)
 
 
+#: Objectives compared by the ``*-disturbance`` experiments, in query order.
+DISTURBANCE_OBJECTIVES: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("length", {}),
+    ("jacobian-trace", {}),
+    ("platform-disturbance", {}),  # the default weight, as ``detumbler plan``
+)
+
+
+def with_objective(query: Query, objective: str, options: dict[str, Any]) -> Query:
+    """A copy of ``query`` whose ``objective`` the benchmark's setup optimises.
+
+    ``detumbler_ompl.solver.setup_for`` reads ``objective`` and
+    ``objective_options`` from the problem, so every planner of the
+    experiment minimises that objective on this query. The known optimum is
+    kept for the length objective only.
+    """
+    state_valid = getattr(query, "is_valid_state", None)
+    optimum = query.optimum if objective == "length" else None
+    out = Query(query.base, query.start, query.goal, optimum, state_valid)
+    out.objective = objective  # type: ignore[attr-defined]
+    out.objective_options = dict(options)  # type: ignore[attr-defined]
+    out.to_full = query.base.to_full  # type: ignore[attr-defined]
+    return out
+
+
+def _objectives_on(bases: list[Query], n: int) -> list[Query]:
+    """Each base query under each of :data:`DISTURBANCE_OBJECTIVES`; the first ``n``."""
+    out = [with_objective(q, name, opts) for q in bases for name, opts in DISTURBANCE_OBJECTIVES]
+    return out[:n]
+
+
+def _paper_disturbance(n: int, seed: int) -> list[Query]:
+    k = -(-n // len(DISTURBANCE_OBJECTIVES))
+    p = _deployment(validity="analytic")
+    bases = [Query(p, p.start, p.goal, float(np.linalg.norm(p.goal - p.start)))]
+    if k > 1:
+        bases += random_queries(p, k - 1, seed)
+    return _objectives_on(bases, n)
+
+
+def _arm6_disturbance(n: int, seed: int) -> list[Query]:
+    k = -(-n // len(DISTURBANCE_OBJECTIVES))
+    base = _deployment(validity="collision", wrist="free")
+    return _objectives_on(random_queries(base, k, seed, state_valid=collision_state_check(base)), n)
+
+
 _QUICK = {"queries": 1, "runs": 2, "time_limit": 0.05, "samples": 200}
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -289,6 +335,28 @@ EXPERIMENTS: dict[str, Experiment] = {
         ),
         Experiment("arm6", "6-DoF arm, wrist free, coal", _arm6, 5, 4, 2, 10.0),
         Experiment("ur5", "example-robot-data UR5, SRDF pairs + pillar", _ur5, 5, 5, 2, 10.0),
+        Experiment(
+            "paper-disturbance",
+            "paper query + 20 random, analytic; query 3k+m: objective m of length, "
+            "tr(J J^T), platform disturbance",
+            _paper_disturbance,
+            63,
+            1,
+            5,
+            10.0,
+            quick={"queries": 3},
+        ),
+        Experiment(
+            "arm6-disturbance",
+            "6-DoF arm, wrist free, coal; query 3k+m: objective m of length, tr(J J^T), "
+            "platform disturbance",
+            _arm6_disturbance,
+            15,
+            4,
+            2,
+            20.0,
+            quick={"queries": 3},
+        ),
     )
 }
 

@@ -20,7 +20,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     p.add_argument(
         "experiment",
-        help="paper, paper-random, deck-obstacle, deck-random, arm6 or ur5",
+        help="paper, paper-random, deck-obstacle, deck-random, arm6, ur5, paper-disturbance "
+        "or arm6-disturbance",
     )
     p.add_argument("--runs", type=int, default=None, help="runs per planner and query")
     p.add_argument("--time-limit", type=float, default=None, help="per run [s]")

@@ -92,3 +92,27 @@ def test_collision_state_twin_agrees_with_the_batch_validity(name: str) -> None:
     want = q.is_valid(Q)
     assert 0 < want.sum() < len(want)
     np.testing.assert_array_equal([q.is_valid_state(list(x)) for x in Q], want)
+
+
+def test_paper_disturbance_puts_three_objectives_on_the_same_queries() -> None:
+    from detumbler_ompl.solver import setup_for
+
+    from detumbler.planning.objectives import JacobianTrace, PlatformDisturbance
+
+    exp = experiments.get("paper-disturbance")
+    queries = exp.build(exp.queries, exp.seed)
+    assert len(queries) == 63
+    random = experiments.get("paper-random").build(20, 1)
+    for k in range(21):
+        trio = queries[3 * k : 3 * k + 3]
+        assert [q.objective for q in trio] == ["length", "jacobian-trace", "platform-disturbance"]
+        for q in trio:
+            np.testing.assert_array_equal(q.start, trio[0].start)
+            np.testing.assert_array_equal(q.goal, trio[0].goal)
+        if k:
+            np.testing.assert_array_equal(trio[0].start, random[k - 1].start)
+    assert queries[0].optimum == pytest.approx(math.pi * math.sqrt(21) / 4)
+    assert queries[1].optimum is None and queries[2].optimum is None
+    cores = [setup_for(q).getOptimizationObjective() for q in queries[1:3]]
+    assert isinstance(cores[0].core, JacobianTrace)
+    assert isinstance(cores[1].core, PlatformDisturbance)
