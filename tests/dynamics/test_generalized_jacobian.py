@@ -108,3 +108,31 @@ def test_bad_configurations_are_refused() -> None:
         paper_base_jacobians(np.zeros((3, 5)))
     with pytest.raises(InvalidInputError):
         pinocchio_base_jacobian(ROBOT.model, ROBOT.data, np.zeros(6))
+
+
+def test_any_free_flyer_urdf_ur5_on_a_floating_base() -> None:
+    """A robot detumbler did not design (example-robot-data's UR5) on a free-flyer root."""
+    ur5 = pytest.importorskip("detumbler_ompl.bench.ur5")
+    try:
+        urdf = ur5.example_robot_data_file("ur_description/urdf/ur5_robot.urdf")
+    except ModelError as exc:  # the data package is optional
+        pytest.skip(f"example-robot-data not available: {exc}")
+    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    data = model.createData()
+    batch = pinocchio_base_jacobians(model)
+    Qa = np.random.default_rng(2).uniform(-np.pi, np.pi, (10, model.nv - 6))
+    J = batch(Qa)
+    q = pin.neutral(model)
+    for i, row in enumerate(Qa):
+        q[7:] = row
+        assert np.abs(J[i] - centroidal_base_jacobian(model, data, q)).max() < 1e-10
+        qd = np.linspace(-0.5, 0.5, model.nv - 6)
+        h = pin.computeCentroidalMomentum(model, data, q, np.concatenate([J[i] @ qd, qd]))
+        assert np.abs(h.vector).max() < 1e-10
+    assert np.abs(J[:, 3:]).max() > 1e-3  # the base does turn
+    from detumbler.planning.objectives import PlatformDisturbance
+
+    objective = PlatformDisturbance(batch_jacobian=batch)
+    cost = objective.edge_costs(Qa[:5], Qa[5:])
+    assert np.all(cost > 0)
+    np.testing.assert_allclose(objective.edge_costs(Qa[5:], Qa[:5]), cost, rtol=1e-12)
