@@ -22,7 +22,9 @@ timed with the shortest T_plan that does (reported). The platform's final
 attitude change is integrated along that timed trajectory (quaternion RK4,
 zero momentum; it does not depend on the timing, only on the splined path).
 A weight sweep on the paper query at N = 1000 picks the default weight.
-Writes ``results.md`` and ``results.json``.
+``--arm6 N ...`` adds the paper query with the wrist free (6-D, coal collision
+validity): the extra joints give a reaction null space. Writes ``results.md``
+and ``results.json``.
 """
 
 from __future__ import annotations
@@ -56,6 +58,12 @@ class _Query:
         self.resolution = base.resolution
         self.is_valid, self.motions_valid = base.is_valid, base.motions_valid
         self.to_full = base.to_full
+
+
+def arm6_query() -> _Query:
+    """The paper's start and goal with the wrist free: 6-D, coal collision validity."""
+    base = DeploymentProblem.paper(validity="collision", wrist="free")
+    return _Query(base, base.start, base.goal)
 
 
 def queries(count: int) -> list[_Query]:
@@ -127,6 +135,21 @@ def run(sizes: list[int], count: int, weight: float) -> dict[str, Any]:
     return out
 
 
+def arm6(sizes: list[int], weight: float) -> dict[str, Any]:
+    """The 6-D wrist-free paper query under length and the two disturbance objectives."""
+    q = arm6_query()
+    out: dict[str, Any] = {}
+    for n in sizes:
+        rows = {}
+        for name, make in objectives(weight).items():
+            if name == "jacobian-trace":
+                continue
+            rows[name] = measure(q, make(q), n)
+            print(f"arm6 N={n} {name}: {rows[name]}")
+        out[str(n)] = rows
+    return out
+
+
 def sweep(weights: list[float], samples: int = 1000) -> list[dict[str, Any]]:
     """The paper query under length + w * disturbance for each weight."""
     q = queries(0)[0]
@@ -144,7 +167,9 @@ def _stats(values: list[float]) -> str:
     return f"{statistics.median(values):.3f} / {max(values):.3f}"
 
 
-def report(data: dict[str, Any], swept: list[dict[str, Any]]) -> str:
+def report(
+    data: dict[str, Any], swept: list[dict[str, Any]], six: dict[str, Any] | None = None
+) -> str:
     """Markdown tables of :func:`run` and :func:`sweep`."""
     lines = [
         "# Platform disturbance of planned deployments",
@@ -218,6 +243,23 @@ def report(data: dict[str, Any], swept: list[dict[str, Any]]) -> str:
                 f"| {r.get('rotation_travelled_deg', float('nan')):.3f} "
                 f"| {r.get('length', float('nan')):.3f} | {r.get('T_plan', float('nan')):g} |"
             )
+    if six:
+        lines += [
+            "",
+            "## Paper query, wrist free (6-D, coal collision validity)",
+            "",
+            "| N | objective | final attitude [deg] | rotation travelled [deg] | length [rad] "
+            "| T_plan needed [s] | planning time [s] |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for n, rows in six.items():
+            for name, r in rows.items():
+                lines.append(
+                    f"| {n} | {name} | {r.get('attitude_deg', float('nan')):.3f} "
+                    f"| {r.get('rotation_travelled_deg', float('nan')):.3f} "
+                    f"| {r.get('length', float('nan')):.3f} | {r.get('T_plan', float('nan')):g} "
+                    f"| {r['seconds']:.2f} |"
+                )
     return "\n".join(lines) + "\n"
 
 
@@ -229,13 +271,15 @@ def main() -> None:
     ap.add_argument("--queries", type=int, default=20)
     ap.add_argument("--weight", type=float, default=DEFAULT_DISTURBANCE_WEIGHT)
     ap.add_argument("--weights", type=float, nargs="*", default=[0, 10, 30, 100, 300, 1000, 3000])
+    ap.add_argument("--arm6", type=int, nargs="*", default=[], help="N for the 6-D query")
     args = ap.parse_args()
     swept = sweep(args.weights) if args.weights else []
     data = run(args.sizes, args.queries, args.weight)
+    six = arm6(args.arm6, args.weight) if args.arm6 else {}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps({"sweep": swept, **data}, indent=1))
-    (out / "results.md").write_text(report(data, swept))
+    (out / "results.json").write_text(json.dumps({"sweep": swept, "arm6": six, **data}, indent=1))
+    (out / "results.md").write_text(report(data, swept, six))
     print((out / "results.md").read_text())
 
 
