@@ -214,3 +214,11 @@ def test_bad_objective_options(
 ) -> None:
     assert main(["plan", "--samples", "50", *extra]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_html_floating_page(tmp_path: Path) -> None:
+    page = tmp_path / "floating.html"
+    assert main(["plan", "--samples", "150", "--html", str(page), "--html-floating"]) == 0
+    commands = read_page_commands(page.read_text())
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    assert "/robot/platform_0" in {a["path"] for a in anim["animations"]}

@@ -142,3 +142,26 @@ def test_a_problem_alone_draws_the_poses_and_obstacles() -> None:
     layers = objects_by_layer(read_page_commands(viewer.html()))
     assert {"robot", "start_pose", "goal_pose", "obstacles"} <= set(layers)
     assert not {"tip_path", "trees", "samples"} & set(layers)
+
+
+def test_floating_page_turns_the_platform_with_its_attitude() -> None:
+    from detumbler.dynamics.attitude import platform_attitude
+    from detumbler.planning.problem import DeploymentProblem
+    from detumbler.planning.trajectory import time_path
+    from detumbler.viewer.plan_page import plan_page_html
+
+    problem = DeploymentProblem.paper()
+    traj = time_path(np.array([problem.start, [0.5, 0.6, 2.0], problem.goal]), T_plan=1200.0)
+    html = plan_page_html(problem, None, traj, speed=60.0, floating=True)
+    (anim,) = [c for c in read_page_commands(html) if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    assert {"/robot/platform_0", "/robot/panel_left_0", "/robot/panel_right_0"} <= set(clips)
+    (track,) = [t for t in clips["/robot/platform_0"]["tracks"] if t["name"] == ".quaternion"]
+    final = platform_attitude(traj, lift=problem.to_full).quaternion[-1]
+    np.testing.assert_allclose(track["keys"][-1]["value"], final, atol=1e-9)
+    np.testing.assert_allclose(track["keys"][0]["value"], [0, 0, 0, 1], atol=1e-12)
+    assert np.linalg.norm(final[:3]) > 1e-3  # it does turn
+    with pytest.raises(InvalidInputError, match="floating robot"):
+        Viewer().play(
+            traj, speed=60.0, base_attitude=lambda t: np.tile([0, 0, 0, 1.0], (len(t), 1))
+        )

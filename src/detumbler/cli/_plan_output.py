@@ -98,6 +98,7 @@ def write_all(
     speed: float,
     loads: Loads | None = None,
     attitude: PlatformAttitude | None = None,
+    floating: bool = False,
 ) -> None:
     """Build every output of ``detumbler plan`` in memory, then write them all or none.
 
@@ -112,6 +113,7 @@ def write_all(
         speed: the page's animation speed-up over real time.
         loads: ``trajectory_loads`` of ``traj``, if already computed.
         attitude: the platform's attitude along ``traj`` (attitude files), if computed.
+        floating: the page shows the free-floating platform turning.
 
     Raises:
         InvalidInputError: a write failed; nothing was written then.
@@ -120,7 +122,7 @@ def write_all(
     if html is not None:
         from detumbler.viewer.plan_page import plan_page_html
 
-        page = plan_page_html(problem, result, traj, speed=speed).encode()
+        page = plan_page_html(problem, result, traj, speed=speed, floating=floating).encode()
     files: dict[str, bytes] = {}
     if out is not None:
         from detumbler.dynamics.loads import trajectory_loads

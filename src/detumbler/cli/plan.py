@@ -71,6 +71,11 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         default=20.0,
         help="animation speed-up over real time in the --html page (> 0; default 20)",
     )
+    p.add_argument(
+        "--html-floating",
+        action="store_true",
+        help="in the --html page, the free-floating platform turns as the arm deploys",
+    )
     p.set_defaults(run=run)
 
 
@@ -352,7 +357,17 @@ def run(args: argparse.Namespace) -> int:
     if attitude is not None:
         report.update(attitude.report())
     write_all(
-        out, args.html, page_in_out, problem, result, traj, report, args.html_speed, loads, attitude
+        out,
+        args.html,
+        page_in_out,
+        problem,
+        result,
+        traj,
+        report,
+        args.html_speed,
+        loads,
+        attitude,
+        floating=args.html_floating,
     )
     if args.json:
         print(json.dumps(report))

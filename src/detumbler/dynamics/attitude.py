@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from detumbler.errors import InvalidInputError
 
@@ -68,6 +68,23 @@ class PlatformAttitude:
         return 2.0 * np.arctan2(
             np.linalg.norm(self.quaternion[:, :3], axis=1), np.abs(self.quaternion[:, 3])
         )
+
+    def sample(self, times: ArrayLike) -> Array:
+        """Attitude quaternions ``(m, 4)`` at times ``(m,)`` [s], interpolated (normalised lerp).
+
+        Times outside ``[t[0], t[-1]]`` take the end attitudes.
+        """
+        ts = np.clip(np.asarray(times, dtype=float).reshape(-1), self.t[0], self.t[-1])
+        k = np.clip(np.searchsorted(self.t, ts, side="right") - 1, 0, max(len(self.t) - 2, 0))
+        if len(self.t) < 2:
+            return np.repeat(self.quaternion[:1], ts.shape[0], axis=0)
+        span = self.t[k + 1] - self.t[k]
+        w = np.where(span > 0, (ts - self.t[k]) / np.where(span > 0, span, 1.0), 0.0)[:, None]
+        a, b = self.quaternion[k], self.quaternion[k + 1]
+        b = np.where(np.sum(a * b, axis=1, keepdims=True) < 0, -b, b)
+        q = (1 - w) * a + w * b
+        out: Array = q / np.linalg.norm(q, axis=1, keepdims=True)
+        return out
 
     def report(self) -> dict[str, Any]:
         """The JSON fields of ``detumbler plan``: angle [deg] and axis, peak rate [deg/s], torque.

@@ -76,6 +76,7 @@ def plan_page_html(
     speed: float = 20.0,
     robot: Robot | None = None,
     show_trees: bool = False,
+    floating: bool = False,
 ) -> str:
     """The self-contained page of a planned deployment, as text (see :func:`write_plan_page`).
 
@@ -92,18 +93,38 @@ def plan_page_html(
         speed: animation speed-up over real time (> 0).
         robot: the robot (default: loaded).
         show_trees: whether the tree and sample layers start switched on.
+        floating: show the free-floating platform turning as the arm deploys
+            (zero momentum, :func:`detumbler.dynamics.attitude.platform_attitude`);
+            needs a :class:`detumbler.planning.trajectory.Trajectory`.
 
     Returns:
         The page's HTML.
 
     Raises:
-        InvalidInputError: ``speed`` not > 0, or inputs of the wrong shape.
+        InvalidInputError: ``speed`` not > 0, inputs of the wrong shape, or
+            ``floating`` with a fixed-base robot or a motion that is not a
+            planned trajectory.
     """
     positive("speed", speed)
+    if floating and robot is None:
+        from detumbler.model.robot import load_robot
+
+        robot = load_robot("floating")
     viewer = Viewer(robot)
     add_plan(viewer, problem, result, show_trees=show_trees)
     if trajectory is not None:
-        viewer.play(trajectory, speed=speed)
+        attitude = None
+        if floating:
+            from detumbler.dynamics.attitude import platform_attitude
+            from detumbler.errors import InvalidInputError
+
+            if not hasattr(trajectory, "grid"):
+                raise InvalidInputError(
+                    "floating=True needs a planned Trajectory (detumbler.planning.trajectory), "
+                    f"got {type(trajectory).__name__}"
+                )
+            attitude = platform_attitude(trajectory, lift=problem.to_full).sample  # type: ignore[arg-type]
+        viewer.play(trajectory, speed=speed, base_attitude=attitude)
     return viewer.html()
 
 

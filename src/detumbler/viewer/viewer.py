@@ -301,7 +301,13 @@ class Viewer:
 
     # -- animation ------------------------------------------------------------
 
-    def play(self, trajectory: TimedMotion, speed: float = 10.0, fps: float = 30.0) -> float:
+    def play(
+        self,
+        trajectory: TimedMotion,
+        speed: float = 10.0,
+        fps: float = 30.0,
+        base_attitude: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    ) -> float:
         """Animate a motion ``speed`` times faster than real time and draw the tip's path.
 
         Args:
@@ -314,6 +320,12 @@ class Viewer:
             speed: speed-up over real time (> 0): the page shows
                 ``duration / speed`` seconds.
             fps: frames per second of the page's animation (> 0).
+            base_attitude: floating robot only: times ``(m,)`` [s] -> platform
+                attitude quaternions ``(m, 4)`` ``(x, y, z, w)``, e.g.
+                :meth:`detumbler.dynamics.attitude.PlatformAttitude.sample`:
+                the platform (and the arm on it) turns with it. Its
+                translation is not shown; the tip path stays in the
+                platform's initial frame.
 
         Returns:
             The animation's length on the page [s].
@@ -343,9 +355,10 @@ class Viewer:
             log.info("animation limited to %d frames (%.3g fps)", frames, fps)
         ts = start + np.linspace(0.0, duration, frames)
         Q = sample_arm(trajectory, ts)
+        poses = self._base_poses(base_attitude, ts)
         anim = meshcat.animation.Animation(default_framerate=fps)
         for k, q in enumerate(Q):
-            oMg = self._placements(q)
+            oMg = self._placements(q if poses is None else np.concatenate([poses[k], q]))
             frame = anim.at_frame(self.vis, k)
             for path, gid in self._moving:
                 frame[path].set_transform(oMg[gid])
@@ -356,6 +369,26 @@ class Viewer:
         self.vis.set_animation(anim, play=True, repetitions=1)
         self.duration = (frames - 1) / fps
         return self.duration
+
+    def _base_poses(
+        self,
+        base_attitude: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None,
+        ts: NDArray[np.float64],
+    ) -> NDArray[np.float64] | None:
+        """Free-flyer poses ``(m, 7)`` (origin, attitude) for :meth:`play`, or ``None``."""
+        if base_attitude is None:
+            return None
+        if self.robot.base != "floating":
+            raise InvalidInputError(
+                "base_attitude needs a floating robot: Viewer(load_robot('floating'))"
+            )
+        quats = np.asarray(base_attitude(ts), dtype=float)
+        if quats.shape != (ts.shape[0], 4) or not np.all(np.isfinite(quats)):
+            raise InvalidInputError(
+                f"base_attitude must give finite ({ts.shape[0]}, 4) quaternions, got {quats.shape}"
+            )
+        quats = quats / np.linalg.norm(quats, axis=1, keepdims=True)
+        return np.concatenate([np.zeros((ts.shape[0], 3)), quats], axis=1)
 
     # -- output ---------------------------------------------------------------
 
