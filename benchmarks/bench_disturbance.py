@@ -119,16 +119,26 @@ def measure(query: _Query, objective: Any, samples: int) -> dict[str, Any]:
     return row
 
 
-def run(sizes: list[int], count: int, weight: float) -> dict[str, Any]:
-    """Every query, N and objective, objectives interleaved within each query."""
+def run(
+    sizes: list[int], count: int, weight: float, only: list[str] | None = None
+) -> dict[str, Any]:
+    """Every query, N and objective, objectives interleaved within each query.
+
+    ``only``: objective labels to run (``length`` is always run, as the reference).
+    """
     warm_up()
     qs = queries(count)
     out: dict[str, Any] = {"weight": weight, "sizes": sizes, "queries": len(qs), "runs": {}}
+    chosen = {
+        name: make
+        for name, make in objectives(weight).items()
+        if not only or name == "length" or name in only
+    }
     for n in sizes:
-        rows: dict[str, list[dict[str, Any]]] = {name: [] for name in objectives(weight)}
+        rows: dict[str, list[dict[str, Any]]] = {name: [] for name in chosen}
         t0 = time.perf_counter()
         for i, q in enumerate(qs):
-            for name, make in objectives(weight).items():
+            for name, make in chosen.items():
                 rows[name].append(measure(q, make(q), n))
             print(f"N={n} query {i + 1}/{len(qs)} done ({time.perf_counter() - t0:.0f} s)")
         out["runs"][str(n)] = rows
@@ -216,7 +226,7 @@ def report(
                 f"- planning time {name} / length: ratio of medians {ratio:.0f}x "
                 f"({len(other)} runs each)"
             )
-        for name in names[2:]:
+        for name in names[1:]:
             ratios = [
                 a["attitude_deg"] / b["attitude_deg"]
                 for a, b in zip(rows[name], rows["length"], strict=True)
@@ -272,9 +282,10 @@ def main() -> None:
     ap.add_argument("--weight", type=float, default=DEFAULT_DISTURBANCE_WEIGHT)
     ap.add_argument("--weights", type=float, nargs="*", default=[0, 10, 30, 100, 300, 1000, 3000])
     ap.add_argument("--arm6", type=int, nargs="*", default=[], help="N for the 6-D query")
+    ap.add_argument("--only", nargs="*", default=None, help="objective labels to run")
     args = ap.parse_args()
     swept = sweep(args.weights) if args.weights else []
-    data = run(args.sizes, args.queries, args.weight)
+    data = run(args.sizes, args.queries, args.weight, args.only)
     six = arm6(args.arm6, args.weight) if args.arm6 else {}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -8,4 +8,4 @@ OBJECTIVE_NAMES = ("length", "jacobian-trace", "platform-disturbance")
 
 #: Default weight ``w`` of ``--objective platform-disturbance``
 #: (cost = length + w * platform rotation travelled); see the README.
-DEFAULT_DISTURBANCE_WEIGHT = 300.0
+DEFAULT_DISTURBANCE_WEIGHT = 10.0
