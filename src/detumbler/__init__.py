@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 from detumbler._lazy import lazy_exports
 
 if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on first use
+    from detumbler.dynamics.attitude import PlatformAttitude, platform_attitude
     from detumbler.dynamics.lagrangian import LagrangianArm
     from detumbler.dynamics.lagrangian_floating import FloatingLagrangianArm
     from detumbler.dynamics.loads import trajectory_loads
@@ -36,7 +37,7 @@ if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on firs
     from detumbler.model.robot import Robot, load_robot
     from detumbler.params import PAPER_GOAL, PAPER_START, lock_wrist
     from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
-    from detumbler.planning.objectives import JacobianTrace, PathLength
+    from detumbler.planning.objectives import JacobianTrace, PathLength, PlatformDisturbance
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.planning.trajectory import Trajectory, time_path
     from detumbler.planning.validity import (
@@ -99,6 +100,9 @@ _EXPORTS = {
     "trajectory_loads": "detumbler.dynamics.loads",
     "PathLength": "detumbler.planning.objectives",
     "JacobianTrace": "detumbler.planning.objectives",
+    "PlatformDisturbance": "detumbler.planning.objectives",
+    "PlatformAttitude": "detumbler.dynamics.attitude",
+    "platform_attitude": "detumbler.dynamics.attitude",
     "Viewer": "detumbler.viewer.viewer",
     "JointMotion": "detumbler.viewer.motion",
     "load_motion": "detumbler.viewer.motion",
@@ -140,6 +144,8 @@ __all__ = [
     "PlanningError",
     "PlanningInterrupted",
     "PlanningProblem",
+    "PlatformAttitude",
+    "PlatformDisturbance",
     "Robot",
     "SimulationError",
     "SimulationResult",
@@ -153,6 +159,7 @@ __all__ = [
     "load_motion",
     "load_robot",
     "lock_wrist",
+    "platform_attitude",
     "save_motion",
     "simulate",
     "time_path",
