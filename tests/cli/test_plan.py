@@ -24,6 +24,10 @@ def test_json_output(capsys: pytest.CaptureFixture[str]) -> None:
     traj = out["trajectory"]
     assert len(traj["t"]) == len(traj["q"]) and traj["t"][-1] == pytest.approx(600.0)
     assert out["path"][0] == pytest.approx([math.pi / 4, 0.0, math.pi])
+    turn = out["platform_attitude_change"]
+    assert 0.0 < turn["angle_deg"] < 180.0
+    assert sum(x * x for x in turn["axis"]) == pytest.approx(1.0)
+    assert out["platform_peak_rate"] > 0 and out["platform_peak_torque"] > 0
 
 
 def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -42,6 +46,8 @@ def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
         "trajectory.png",
         "torques.csv",
         "torques.png",
+        "attitude.csv",
+        "attitude.png",
     }
     assert (out / "path.png").read_bytes()[:4] == b"\x89PNG"
     header = (out / "trajectory.csv").read_text().splitlines()[0]
@@ -183,3 +189,36 @@ def test_the_summary_of_an_untimed_path(capsys: pytest.CaptureFixture[str]) -> N
     captured = capsys.readouterr()
     assert "exact_solution, not timed" in captured.out and "cost" in captured.out
     assert "duration" not in captured.out and "--T-plan >=" in captured.err
+
+
+def test_objective_platform_disturbance(capsys: pytest.CaptureFixture[str]) -> None:
+    from detumbler.planning.objectives import PlatformDisturbance
+    from detumbler.planning.problem import DeploymentProblem
+
+    argv = ["plan", "--samples", "200", "--json", "--objective", "platform-disturbance"]
+    assert main([*argv, "--disturbance-weight", "2.5"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    reference = PlatformDisturbance.for_problem(DeploymentProblem.paper(), weight=2.5)
+    assert out["cost"] == pytest.approx(reference.path_cost(out["path"]), rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--disturbance-weight", "2"], "applies to --objective platform-disturbance only"),
+        (["--objective", "platform-disturbance", "--disturbance-weight", "nan"], ">= 0"),
+    ],
+)
+def test_bad_objective_options(
+    extra: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["plan", "--samples", "50", *extra]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_html_floating_page(tmp_path: Path) -> None:
+    page = tmp_path / "floating.html"
+    assert main(["plan", "--samples", "150", "--html", str(page), "--html-floating"]) == 0
+    commands = read_page_commands(page.read_text())
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    assert "/robot/platform_0" in {a["path"] for a in anim["animations"]}

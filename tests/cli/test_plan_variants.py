@@ -107,4 +107,18 @@ def test_help_says_what_the_flags_do(capsys: pytest.CaptureFixture[str]) -> None
     assert "with knn it sets k = ceil(e (2 + eta)^d / d ln n)" in text
     assert "the paper's N is its sampling number" in text
     assert "first-meeting' = the first iteration where the trees meet" in text
-    assert "{jacobian-trace,length}" in text
+    assert "{jacobian-trace,length,platform-disturbance}" in text
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--objective", "jacobian-trace"],
+        ["--objective", "platform-disturbance"],
+        ["--variant", "paper"],
+    ],
+)
+def test_robots_plan_for_length_only(flags: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["plan", "--robot", "ur5", "--goal", "0", "-1", "1", "0", "0", "0", *flags])
+    assert code == 2
+    assert "with --urdf/--robot the objective is path length" in capsys.readouterr().err

@@ -54,7 +54,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument(
         "experiment",
         help="paper, paper-random, deck-obstacle, deck-random (collision kernel), "
-        "deck-obstacle-coal, deck-random-coal (coal alone), arm6, ur5, panda or ball6",
+        "deck-obstacle-coal, deck-random-coal (coal alone), arm6, ur5, panda, ball6, "
+        "paper-disturbance or arm6-disturbance",
     )
     p.add_argument("--runs", type=int, default=None, help="runs per planner and query")
     p.add_argument("--time-limit", type=float, default=None, help="per run [s]")

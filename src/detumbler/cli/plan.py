@@ -74,6 +74,11 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         default=20.0,
         help="animation speed-up over real time in the --html page (> 0; default 20)",
     )
+    p.add_argument(
+        "--html-floating",
+        action="store_true",
+        help="in the --html page, the free-floating platform turns as the arm deploys",
+    )
     p.set_defaults(run=run)
 
 
@@ -121,8 +126,9 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
             choices=_objective_names(),
             default=None,
             help="edge cost: 'length' = joint-space path length [rad], 'jacobian-trace' = the "
-            "paper's J = integral of tr(J J^T) along the path (default: the variant's; "
-            "OMPL's planners: length)",
+            "paper's J = integral of tr(J J^T) along the path, 'platform-disturbance' = length "
+            "+ W x the free-floating platform's rotation travelled (--disturbance-weight) "
+            "(default: the variant's; OMPL's planners: length)",
         ),
         p.add_argument(
             "--neighbourhood",
@@ -184,6 +190,7 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
             "is dt = T_plan / (waypoints + 1), where the paper's N is its sampling number "
             "(README, 'Where the paper is loose')",
         ),
+        *add_objective_arguments(p),
     ]
 
 
@@ -249,11 +256,58 @@ def _check_variant_flags(args: argparse.Namespace) -> None:
                     f"--variant {variant} uses --{name} {wanted}, got --{name} {value}; drop "
                     f"--{name}, or use --variant default with the flags you want"
                 )
+    from detumbler.cli._robot import wants_robot
+
+    objective = given.get("objective", "length")
+    if wants_robot(args) and (variant != "default" or objective != "length"):
+        raise InvalidInputError(
+            "with --urdf/--robot the objective is path length: jacobian-trace and "
+            "platform-disturbance (and --variant paper) price detumbler's own arm"
+        )
     if given.get("objective") == "jacobian-trace" and given.get("ordering") == "cost-to-go":
         raise InvalidInputError(
             "--ordering cost-to-go needs a lower bound on cost per unit length, which "
             "--objective jacobian-trace does not provide; use --ordering cost"
         )
+
+
+def add_objective_arguments(p: argparse._ActionsContainer) -> list[argparse.Action]:
+    """Add ``--disturbance-weight`` (the option of ``--objective platform-disturbance``)."""
+    from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
+
+    return [
+        p.add_argument(
+            "--disturbance-weight",
+            type=float,
+            default=None,
+            metavar="W",
+            help="platform-disturbance only: cost = length + W * platform rotation travelled; "
+            f"inf for the rotation alone (default {DEFAULT_DISTURBANCE_WEIGHT:g})",
+        ),
+    ]
+
+
+def objective_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The objective's options from ``--disturbance-weight``.
+
+    Raises:
+        InvalidInputError: a weight that is negative or NaN, or given with
+            another objective than platform-disturbance.
+    """
+    weight = getattr(args, "disturbance_weight", None)
+    if weight is None:
+        return {}
+    objective = getattr(args, "objective", None) or "length"
+    if objective != "platform-disturbance":
+        raise InvalidInputError(
+            "--disturbance-weight applies to --objective platform-disturbance only, "
+            f"got --objective {objective}"
+        )
+    if not weight >= 0:
+        raise InvalidInputError(
+            f"--disturbance-weight must be a number >= 0 (or inf: rotation only), got {weight}"
+        )
+    return {"weight": float(weight)}
 
 
 def check_planning_arguments(args: argparse.Namespace) -> None:
@@ -315,6 +369,7 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
         raise InvalidInputError(
             f"--waypoints must be an integer in [0, {tr.MAX_WAYPOINTS}], got {args.waypoints}"
         )
+    objective_options(args)
     known = planner_names()
     if args.planner not in known:
         raise InvalidInputError(
@@ -327,13 +382,18 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
     """Run the planner named by ``args.planner``; returns a ``PlanResult``."""
     import time
 
+    name = getattr(args, "objective", None) or "length"
+    options = objective_options(args)
     if args.planner in NATIVE:
         from detumbler.planning.bifmt import BiFMTStar, FMTStar, warm_up
+        from detumbler.planning.objectives import make_objective
 
         warm_up()  # so that the planning time excludes loading compiled code
         cls = {c.name: c for c in (BiFMTStar, FMTStar)}[args.planner]
         kwargs: dict[str, Any] = {"samples": args.samples, "seed": args.seed}
         kwargs.update(core_settings(args))
+        if options:  # a named objective with options: built here for the problem
+            kwargs["objective"] = make_objective(kwargs["objective"], problem, **options)
         if args.eta is not None:
             kwargs["eta"] = args.eta
         deadline = time.perf_counter() + args.time_limit
@@ -351,7 +411,8 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
         samples=args.samples,
         seed=args.seed,
         time_limit=args.time_limit,
-        objective=getattr(args, "objective", None) or "length",
+        objective=name,
+        objective_options=options or None,
     )
 
 
@@ -450,6 +511,8 @@ def run(args: argparse.Namespace) -> int:
         traj = time_plan(args, problem, result)
     except TrajectoryError as exc:
         not_timed = exc
+    # the platform's motion is our arm's (the paper's platform); other robots have none here
+    loads, attitude = (None, None) if wants_robot(args) else _platform(problem, traj)
     report = _report(args, result, traj, not_timed)
     if traj is not None and wants_robot(args):
         from detumbler.dynamics.loads import joint_torques
@@ -461,13 +524,27 @@ def run(args: argparse.Namespace) -> int:
             "limit": check.effort_limits.tolist(),
             "within": check.within,
         }
+    if attitude is not None:
+        report.update(attitude.report())
     if wants_robot(args):
         if args.html is not None:
             from detumbler.viewer.robot_page import write_robot_page
 
             write_robot_page(args.html, problem, traj, speed=args.html_speed)
     else:
-        write_all(out, args.html, page_in_out, problem, result, traj, report, args.html_speed)
+        write_all(
+            out,
+            args.html,
+            page_in_out,
+            problem,
+            result,
+            traj,
+            report,
+            args.html_speed,
+            loads,
+            attitude,
+            floating=args.html_floating,
+        )
     if args.json:
         print(json.dumps(report))
     else:
@@ -475,6 +552,17 @@ def run(args: argparse.Namespace) -> int:
     if not_timed is not None:
         print(f"detumbler plan: {report['timing_error']}", file=sys.stderr)
     return 0 if traj is not None else 1
+
+
+def _platform(problem: DeploymentProblem, traj: Trajectory | None) -> tuple[Any, Any]:
+    """Loads and the free-floating platform's attitude along ``traj`` (``None``s without one)."""
+    if traj is None:
+        return None, None
+    from detumbler.dynamics.attitude import platform_attitude
+    from detumbler.dynamics.loads import trajectory_loads
+
+    loads = trajectory_loads(traj, lift=problem.to_full)
+    return loads, platform_attitude(traj, lift=problem.to_full, loads=loads)
 
 
 def _report(
@@ -602,6 +690,15 @@ def _print_summary(r: dict[str, Any]) -> None:
         worst = max(p / lim if lim > 0 else float("inf") for p, lim in pairs)
         verdict = "within" if effort["within"] else "EXCEEDS"
         print(f"torques        {verdict} the URDF effort limits (peak {100 * worst:.1f} % of one)")
+
+    if "platform_attitude_change" in r:
+        turn = r["platform_attitude_change"]
+        axis = ", ".join(f"{x:.3f}" for x in turn["axis"])
+        print(
+            f"platform turns {turn['angle_deg']:.4f} deg about ({axis}) (floating, zero momentum)"
+        )
+        print(f"platform rate  {r['platform_peak_rate']:.3g} deg/s peak")
+        print(f"platform load  {r['platform_peak_torque']:.3g} N m peak (torque to hold it)")
 
 
 def _degrees(q: list[float]) -> str:

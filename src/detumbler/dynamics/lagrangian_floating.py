@@ -66,6 +66,16 @@ class FloatingLagrangianArm:
         self.nq = self.fixed.nq
         self._m0, self._I0 = platform_inertia(params)
         self.total_mass = self._m0 + float(self.fixed.masses.sum())
+        chain = self.fixed.chain
+        self._kernel_args = (
+            np.array([(r.a, r.alpha, r.d, r.theta) for r in chain.rows], dtype=float),
+            np.array([-1 if r.joint is None else r.joint - 1 for r in chain.rows], dtype=np.int64),
+            np.array(self.fixed._axis_frames, dtype=np.int64),
+            np.array(self.fixed._body_frames, dtype=np.int64),
+            np.ascontiguousarray(self.fixed.masses, dtype=float),
+            np.ascontiguousarray(self.fixed.inertias, dtype=float),
+            np.ascontiguousarray(self.fixed._moves, dtype=float),
+        )
 
     def base_inertias(self, q: ArrayLike) -> tuple[Array, Array]:
         """The platform blocks of the full mass matrix.
@@ -117,6 +127,47 @@ class FloatingLagrangianArm:
         Hb, Hbm = self.base_inertias(q)
         twist: Array = np.asarray(-np.linalg.solve(Hb, Hbm @ as_vector("v", v, self.nq)))
         return twist
+
+    def base_jacobian(self, q: ArrayLike) -> Array:
+        """Generalized Jacobian ``J_b = -H_b^-1 H_bm``, ``(6, nq)``, at one configuration.
+
+        ``[v_b; omega_b] = J_b qd`` at zero momentum, in the platform frame
+        (see :meth:`base_twist`).
+        """
+        Hb, Hbm = self.base_inertias(q)
+        J: Array = np.asarray(-np.linalg.solve(Hb, Hbm), dtype=float)
+        return J
+
+    def base_jacobians(self, Q: ArrayLike) -> Array:
+        """Generalized Jacobians at many configurations, vectorised over the batch.
+
+        Compiled (numba), with the blocks in moment form: column ``j`` of
+        ``H_bm`` is the momentum about the platform origin of the bodies joint
+        ``j`` moves, turning at unit rate about ``z_j`` through ``o_j``. With
+        ``M_j``, ``s_j = sum m_i p_i``, ``G_j = sum m_i p_i p_i^T`` and
+        ``K_j = sum R_i I_i R_i^T`` over those bodies: linear part
+        ``z_j x (s_j - M_j o_j)``, angular part
+        ``z_j (tr G_j - o_j . s_j) - (G_j - K_j) z_j + o_j (s_j . z_j)``.
+        Cross-checked against :meth:`base_jacobian` and Pinocchio in the tests.
+
+        Args:
+            Q: ``(n, nq)`` joint angles [rad].
+
+        Returns:
+            ``(n, 6, nq)`` array, rows ``[v; omega]`` in the platform frame.
+
+        Raises:
+            InvalidInputError: ``Q`` is not a finite ``(n, nq)`` array.
+        """
+        from detumbler.dynamics._base_jacobian_kernel import base_jacobians_kernel
+
+        arm = self.fixed
+        A = arm.chain._Q(Q)
+        out = np.empty((A.shape[0], 6, self.nq))
+        base_jacobians_kernel(
+            np.ascontiguousarray(A), *self._kernel_args, self._I0, self.total_mass, out
+        )
+        return out
 
     # -- internals ----------------------------------------------------------
 
