@@ -23,6 +23,7 @@ The core gets a fresh instance with the current settings on every
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import numbers
@@ -99,6 +100,14 @@ def termination_condition(ptc: Any) -> Callable[[], bool]:
         "solve() takes an ob.PlannerTerminationCondition, a callable returning a bool,"
         f" or a number of seconds; got {ptc!r}"
     )
+
+
+@functools.cache
+def _load_kernels() -> None:
+    """Load the core's compiled kernels once per process (``bifmt.warm_up``)."""
+    from detumbler.planning.bifmt import warm_up
+
+    warm_up()
 
 
 class _CorePlanner(ob.Planner):
@@ -199,6 +208,16 @@ class _CorePlanner(ob.Planner):
             kwargs["objective"] = objective
         kwargs.update(self.options)
         return self.core(**kwargs)
+
+    def setup(self) -> None:
+        """OMPL's set-up step; also loads the compiled kernels (once per process).
+
+        ``SimpleSetup.solve`` and ``Benchmark`` call it before ``solve``, so the
+        first solve's deadline is not spent loading numba's cache (about 0.2 s,
+        not interruptible).
+        """
+        super().setup()
+        _load_kernels()
 
     def solve(self, ptc: Any) -> Any:
         """Plan from the problem definition's start to its goal.

@@ -46,6 +46,26 @@ def test_solve_takes_seconds_a_callable_or_a_condition(cls, disc_problem, simple
             _planner(ss, cls).solve(bad)
 
 
+def test_setup_loads_the_compiled_kernels_once(
+    disc_problem, simple_setup, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from detumbler_ompl import planners
+
+    import detumbler.planning.bifmt as bifmt
+
+    calls: list[int] = []
+    monkeypatch.setattr(bifmt, "warm_up", lambda: calls.append(1))
+    planners._load_kernels.cache_clear()
+    try:
+        ss = simple_setup(disc_problem())
+        for cls in (BiFMTstar, FMTstar, BiFMTstar):
+            ss.setPlanner(cls(ss.getSpaceInformation(), samples=100))
+            ss.setup()  # SimpleSetup.solve and Benchmark call it before solve
+        assert calls == [1]
+    finally:
+        planners._load_kernels.cache_clear()
+
+
 def _slow_setup(simple_setup, disc_problem, slow_after: int) -> tuple[og.SimpleSetup, list[float]]:
     """A per-state checker that sleeps 1 ms a state after its first ``slow_after`` calls.
 
