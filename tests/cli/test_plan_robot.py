@@ -97,3 +97,20 @@ def test_view_draws_a_urdf_robot_at_its_start(tmp_path: Path) -> None:
     want = [np.cos(0.5) + 0.3 * np.cos(1.5), np.sin(0.5) + 0.3 * np.sin(1.5), 0.0]
     np.testing.assert_allclose(T[:3, 3], want, atol=1e-9)
     assert main(["view", "--urdf", str(urdf)]) == 2
+
+
+def test_robot_plans_for_its_free_floating_base(capsys: pytest.CaptureFixture[str]) -> None:
+    from detumbler.planning.objectives import make_objective
+
+    argv = ["plan", *UR5, *GOAL, "--samples", "100", "--timing", "min-time", "--json"]
+    assert main([*argv, "--objective", "platform-disturbance", "--disturbance-weight", "inf"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["objective"] == "platform-disturbance" and out["status"] == "exact_solution"
+    # the reported cost is the robot's platform rotation along the returned path
+    problem = RobotProblem.from_robot_data("ur5_limited")
+    path = np.array(out["path"])
+    rotation = make_objective("platform-disturbance", problem, weight=float("inf"))
+    assert out["cost"] == pytest.approx(rotation.edge_costs(path[:-1], path[1:]).sum(), rel=1e-9)
+    assert main(argv) == 0  # path length: the rotation-optimal path turns the base less
+    length_path = np.array(json.loads(capsys.readouterr().out)["path"])
+    assert rotation.edge_costs(length_path[:-1], length_path[1:]).sum() >= out["cost"] - 1e-9

@@ -112,13 +112,13 @@ def test_help_says_what_the_flags_do(capsys: pytest.CaptureFixture[str]) -> None
 
 @pytest.mark.parametrize(
     "flags",
-    [
-        ["--objective", "jacobian-trace"],
-        ["--objective", "platform-disturbance"],
-        ["--variant", "paper"],
-    ],
+    [["--objective", "jacobian-trace"], ["--variant", "paper"]],
 )
-def test_robots_plan_for_length_only(flags: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+def test_robots_refuse_the_paper_arms_objectives(
+    flags: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
     code = main(["plan", "--robot", "ur5", "--goal", "0", "-1", "1", "0", "0", "0", *flags])
     assert code == 2
-    assert "with --urdf/--robot the objective is path length" in capsys.readouterr().err
+    assert "with --urdf/--robot the objective is length or platform-disturbance" in (
+        capsys.readouterr().err
+    )

@@ -112,12 +112,9 @@ def test_bad_configurations_are_refused() -> None:
 
 def test_any_free_flyer_urdf_ur5_on_a_floating_base() -> None:
     """A robot detumbler did not design (example-robot-data's UR5) on a free-flyer root."""
-    ur5 = pytest.importorskip("detumbler_ompl.bench.ur5")
-    try:
-        urdf = ur5.example_robot_data_file("ur_description/urdf/ur5_robot.urdf")
-    except ModelError as exc:  # the data package is optional
-        pytest.skip(f"example-robot-data not available: {exc}")
-    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    from detumbler.planning.robot_problem import RobotProblem
+
+    model = RobotProblem.from_robot_data("ur5_limited").floating_model()
     data = model.createData()
     batch = pinocchio_base_jacobians(model)
     Qa = np.random.default_rng(2).uniform(-np.pi, np.pi, (10, model.nv - 6))

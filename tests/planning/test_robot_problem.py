@@ -272,3 +272,29 @@ def test_srdf_naming_unknown_links(arm: Path, tmp_path: Path) -> None:
     objs = p.collision_model.geometryObjects
     names = {(objs[c.first].name, objs[c.second].name) for c in p.collision_model.collisionPairs}
     assert names == {("base_0", "upper_0"), ("upper_0", "fore_0")}
+
+
+def test_platform_disturbance_on_a_robot_is_its_free_flyer_platforms_rotation(
+    ur5: RobotProblem,
+) -> None:
+    import pinocchio as pin
+
+    from detumbler.dynamics.generalized_jacobian import centroidal_base_jacobian
+    from detumbler.planning.objectives import make_objective
+
+    obj = make_objective("platform-disturbance", ur5, weight=math.inf)
+    a = np.array([0.1, -1.2, 1.0, -0.5, 0.3, 0.0])
+    b = np.array([0.6, -0.7, 0.4, -0.1, 0.9, 0.5])
+    got = float(obj.disturbance(a[None], b[None])[0])
+    # the other route: zero centroidal momentum (ccrba), integrated by the trapezoid rule
+    model = ur5.floating_model()
+    data = model.createData()
+    q = np.asarray(pin.neutral(model))
+    t = np.linspace(0.0, 1.0, 801)
+    rates = []
+    for s in t:
+        q[7:] = ur5.to_full(a + s * (b - a))[0]
+        Jw = centroidal_base_jacobian(model, data, q)[3:]
+        rates.append(np.linalg.norm(Jw @ ur5.to_velocity(b - a)[0]))
+    assert got == pytest.approx(np.trapezoid(rates, t), rel=1e-4)
+    assert got > 1e-3  # the UR5's motion turns a free-floating base

@@ -259,10 +259,11 @@ def _check_variant_flags(args: argparse.Namespace) -> None:
     from detumbler.cli._robot import wants_robot
 
     objective = given.get("objective", "length")
-    if wants_robot(args) and (variant != "default" or objective != "length"):
+    if wants_robot(args) and (variant != "default" or objective == "jacobian-trace"):
         raise InvalidInputError(
-            "with --urdf/--robot the objective is path length: jacobian-trace and "
-            "platform-disturbance (and --variant paper) price detumbler's own arm"
+            "with --urdf/--robot the objective is length or platform-disturbance (the "
+            "robot on a free-flyer root): jacobian-trace and --variant paper price "
+            "detumbler's own arm"
         )
     if given.get("objective") == "jacobian-trace" and given.get("ordering") == "cost-to-go":
         raise InvalidInputError(

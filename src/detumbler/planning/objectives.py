@@ -313,7 +313,19 @@ class PlatformDisturbance(AdditiveObjective):
 
     @classmethod
     def for_problem(cls, problem: object, **kwargs: Any) -> PlatformDisturbance:
-        """The objective on a problem's states, lifted by its ``to_full`` if any."""
+        """The objective on a problem's states, lifted by its ``to_full`` if any.
+
+        A problem with a ``floating_model()`` (a
+        :class:`~detumbler.planning.robot_problem.RobotProblem`: any URDF put on
+        a free-flyer root) gets that robot's generalized Jacobian
+        (:func:`~detumbler.dynamics.generalized_jacobian.pinocchio_base_jacobians`);
+        other problems, detumbler's arm.
+        """
+        floating = getattr(problem, "floating_model", None)
+        if callable(floating) and "batch_jacobian" not in kwargs:
+            from detumbler.dynamics.generalized_jacobian import pinocchio_base_jacobians
+
+            kwargs["batch_jacobian"] = pinocchio_base_jacobians(floating())
         return cls(lift=getattr(problem, "to_full", None), **kwargs)
 
     def _joints(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 from detumbler_ompl.bench.campaign import load, parse
+from detumbler_ompl.bench.experiments import PLANNERS
 
 from detumbler.errors import InvalidInputError
 
@@ -72,6 +73,6 @@ def test_the_committed_campaigns_load() -> None:
         name, variants = load(path)
         runs[name] = sum(v.runs() for v in variants)
     assert runs["resume-1000"] == 1000
-    # the six experiments of the README's tables, 9 planners each
-    assert runs["tables"] == 9 * (1 * 50 + 20 * 10 + 1 * 20 + 20 * 5 + 5 * 2 + 5 * 2)
+    # the six experiments of the README's tables, every planner of the experiments
+    assert runs["tables"] == len(PLANNERS) * (1 * 50 + 20 * 10 + 1 * 20 + 20 * 5 + 5 * 2 + 5 * 2)
     assert runs["sweep"] == 2 * 4 * (7 * 3 + 2 * 1)
