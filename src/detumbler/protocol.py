@@ -87,13 +87,14 @@ class PlannerTrees:
     """The graph a sampling-based planner grew, for viewers and tests.
 
     Attributes:
-        samples: ``(n, d)`` graph nodes [rad]: start (node 0), goal (node 1),
-            then the samples.
+        samples: ``(n, d)`` graph nodes [rad]: start (node 0), the goal
+            states (nodes ``1 .. goals``), then the samples.
         parents: ``(trees, n)`` parent of each node in each tree (tree 0 from
-            the start, tree 1 to the goal), -1 for none; ``None`` when the run
-            was stopped (TIMEOUT) and its trees are not final.
+            the start, tree 1 to the goal states, each a root), -1 for none;
+            ``None`` when the run was stopped (TIMEOUT) and its trees are not final.
         meeting: the node joining the start tree to the goal tree on the
-            solution path (the goal for a single tree); ``None`` when unsolved.
+            solution path (the goal node reached, for a single tree); ``None``
+            when unsolved.
         tree_cost: cost of the solution path summed along the tree edges;
             ``None`` when unsolved.
         rounds: how many times the trees were grown (rounds of speculative
@@ -104,6 +105,8 @@ class PlannerTrees:
         free_volume_source: where it came from: ``"exact"`` (the problem's
             ``free_volume()``), ``"estimate"`` (valid fraction of the samples)
             or ``"given"``; ``None`` with no volume.
+        goals: how many goal nodes follow the start (the problem's valid
+            goal states).
     """
 
     samples: NDArray[np.float64]
@@ -115,6 +118,7 @@ class PlannerTrees:
     radius: float | None = None
     free_volume: float | None = None
     free_volume_source: str | None = None
+    goals: int = 1
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,9 @@
 """Compiled FMT* wavefront loop shared by :class:`~detumbler.planning.bifmt.BiFMTStar` and FMTStar.
 
 The graph is a CSR neighbour list (``indptr``, ``indices``, edge costs ``w``).
-Per tree ``t`` (0: from the start, node 0; 1: to the goal, node 1) the arrays
+Nodes are ``[start, goal_1 .. goal_g, samples...]``: node 0 is the start,
+nodes ``1 .. ngoals`` are the goal states. Per tree ``t`` (0: from the start,
+rooted at node 0; 1: to the goal, rooted at every goal node) the arrays
 ``cost[t]``, ``parent[t]`` and ``state[t]`` hold the paper's sets: state 0 is
 S_check (unvisited), 1 is S_tree (open), 2 is S_cut (closed). Open nodes sit
 in a binary min-heap keyed on ``cost[t, x] + h[t, x]``: ``h`` is zero
@@ -126,13 +128,15 @@ def expand(  # type: ignore[no-untyped-def]
     astar,
     first_meeting,
     max_iter,
+    ngoals,
 ):
     """Run up to ``max_iter`` expansions (table 3, steps 5-11).
 
     ``run`` and ``best_cost`` are the round's state (module docstring);
     ``h`` ``(trees, n)`` is the heap keys' cost-to-go part; ``newbuf`` is
     scratch of length n; ``first_meeting`` selects table 3's stop (see
-    :func:`_terminated`). Returns SOLVED when :func:`_terminated` holds,
+    :func:`_terminated`); ``ngoals`` is the number of goal nodes (nodes
+    ``1 .. ngoals``), FMT*'s targets. Returns SOLVED when :func:`_terminated` holds,
     EXHAUSTED when no tree can grow, PAUSED after ``max_iter`` expansions.
     """
     it = 0
@@ -149,8 +153,9 @@ def expand(  # type: ignore[no-untyped-def]
             edge, cost, parent, state, assumed, newbuf, run,
         )  # fmt: skip
         _close_and_open(
-            t, z, nnew, newbuf, cost, state, hc, hn, hsize, h, run, best_cost, bidirectional
-        )
+            t, z, nnew, newbuf, cost, state, hc, hn, hsize, h, run, best_cost, bidirectional,
+            ngoals,
+        )  # fmt: skip
         it += 1
         run[ITERATIONS] += 1
     return PAUSED
@@ -282,7 +287,7 @@ def _lazy_edge_valid(s, edge, assumed, run):  # type: ignore[no-untyped-def]
 
 @_step
 def _close_and_open(  # type: ignore[no-untyped-def]
-    t, z, nnew, newbuf, cost, state, hc, hn, hsize, h, run, best_cost, bidirectional
+    t, z, nnew, newbuf, cost, state, hc, hn, hsize, h, run, best_cost, bidirectional, ngoals
 ):
     """Move ``z`` from S_tree to S_cut and the new nodes ``newbuf[:nnew]`` into S_tree.
 
@@ -295,16 +300,20 @@ def _close_and_open(  # type: ignore[no-untyped-def]
         x = newbuf[i]
         state[t, x] = OPEN
         _push(hc, hn, hsize, t, cost[t, x] + h[t, x], x)
-        _record_meeting(t, x, cost, state, run, best_cost, bidirectional)
+        _record_meeting(t, x, cost, state, run, best_cost, bidirectional, ngoals)
 
 
 @_step
-def _record_meeting(t, x, cost, state, run, best_cost, bidirectional):  # type: ignore[no-untyped-def]
+def _record_meeting(t, x, cost, state, run, best_cost, bidirectional, ngoals):  # type: ignore[no-untyped-def]
     """Keep ``x`` as the meeting point if it is the cheapest so far (table 3, steps 5-8).
 
     Bi-FMT*: x, just joined to tree ``t``, is a meeting point when the other
     tree has reached it too; its total cost J is ``cost[0, x] + cost[1, x]``.
-    FMT*: the goal (node 1) is the only meeting point.
+    (Every goal node is a root of tree 1, open from the start, so a goal
+    reached by tree 0 is a meeting point of total cost ``cost[0, x]``.)
+    FMT*: the goal nodes (``1 .. ngoals``) are the meeting points; the
+    cheapest reached so far is kept, and the stop rule (:func:`_terminated`)
+    waits until no open node is cheaper, so the one kept is the best goal.
     """
     if bidirectional:
         if state[1 - t, x] != UNVISITED:
@@ -312,6 +321,6 @@ def _record_meeting(t, x, cost, state, run, best_cost, bidirectional):  # type: 
             if total < best_cost[0]:
                 best_cost[0] = total
                 run[MEETING] = x
-    elif x == 1:
+    elif 0 < x <= ngoals and cost[0, x] < best_cost[0]:
         best_cost[0] = cost[0, x]
         run[MEETING] = x

@@ -5,9 +5,14 @@ start and one from the goal; :class:`FMTStar` (Janson et al. 2015) grows the
 start tree only. The steps of table 3:
 
 3. Halton samples over the box, kept when valid (:func:`sample_free`);
-   nodes are ``[start, goal, samples...]``.
+   nodes are ``[start, goal_1 .. goal_g, samples...]``: a problem with a
+   ``goals`` array (``(g, d)``, several goal states, OMPL's ``GoalStates``)
+   gives all its valid goal states, otherwise ``goal`` is the one goal node.
 4. Each tree holds S_tree (open), S_check (unvisited) and S_cut (closed);
    the neighbour graph is the eq. (20) ball or its k-nearest analogue.
+   Tree 0 grows from the start; tree 1 from every goal node at once (all
+   open at cost 0, as OMPL's BFMT's goal tree), so the path ends at whichever
+   goal state is best. FMT*'s targets are the goal nodes.
 5-9. A node in both trees is a meeting point with total cost
    ``cost_from_start + cost_to_goal``; the answer is the meeting point of
    least total cost. Termination rule (bidirectional Dijkstra's): stop once a
@@ -15,10 +20,10 @@ start tree only. The steps of table 3:
    at least the best total cost, since every meeting found later would cost
    at least that sum. This costs more expansions than Starek's "first
    meeting" rule (OMPL's BFMT) and gives better paths at equal N. FMT*
-   stops when the goal has the smallest open cost.
+   stops when a goal node reached is no costlier than the smallest open key.
    With ``heuristic`` on, each tree's open set is ordered A*-like on cost +
-   the straight-line distance to its target (the start tree's is the goal,
-   the goal tree's the start), as OMPL's FMT/BFMT ``heuristics``. The sum
+   the straight-line distance to its target (the start tree's is the nearest
+   goal node, the goal tree's the start), as OMPL's FMT/BFMT ``heuristics``. The sum
    rule above assumes Dijkstra order, so Bi-FMT* then stops once a meeting
    point exists and the larger of the two trees' smallest keys reaches the
    best total cost (bidirectional A* with a consistent heuristic: each
@@ -50,6 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from detumbler._checks import as_states
 from detumbler.errors import InvalidInputError, PlanningInterrupted
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
@@ -64,6 +70,8 @@ logger = logging.getLogger(__name__)
 
 #: Expansions between two polls of ``should_stop``.
 CHUNK = 1024
+#: Heuristic targets (goal nodes, start) whose distances are computed at once.
+_TARGET_CHUNK = 64
 
 
 def ball_volume(d: int) -> float:
@@ -264,28 +272,35 @@ class BiFMTStar:
         """Solve one query.
 
         Args:
-            problem: start, goal, box and batch validity.
+            problem: start, goal, box and batch validity; an optional
+                ``goals`` attribute ``(g, d)`` gives several goal states (all
+                roots of the goal tree; the path ends at the best one), else
+                ``goal`` is the only one.
             should_stop: polled between batches of expansions and between
                 rounds; when it returns True the run ends with TIMEOUT.
 
         Returns:
             A :class:`~detumbler.protocol.PlanResult`: ``path`` ``(k, d)`` from
-            start to goal, its ``cost``, ``status`` (EXACT_SOLUTION, TIMEOUT,
-            INVALID_START, INVALID_GOAL, FAILURE), ``stats`` and ``trees``
+            start to the best goal state, its ``cost``, ``status``
+            (EXACT_SOLUTION, TIMEOUT, INVALID_START, INVALID_GOAL: no goal
+            state is valid, FAILURE), ``stats`` and ``trees``
             (:class:`~detumbler.protocol.PlannerTrees`: the nodes, the parents
             in each tree, the meeting node, rounds, ``neighbours`` or
             ``radius``; ``None`` for an invalid start or goal).
         """
         t0 = time.perf_counter()
         start = np.asarray(problem.start, dtype=float)
-        goal = np.asarray(problem.goal, dtype=float)
         d = start.shape[0]
+        all_goals = _goal_rows(problem, d)
         stop = should_stop if should_stop is not None else _never
-        ends_ok = np.asarray(problem.is_valid(np.vstack([start, goal])), dtype=bool)
-        if not ends_ok[0] or not ends_ok[1]:
+        ends_ok = np.asarray(problem.is_valid(np.vstack([start, all_goals])), dtype=bool)
+        ends_checks = ends_ok.shape[0]
+        goals = all_goals[ends_ok[1:]]
+        if not ends_ok[0] or goals.shape[0] == 0:
             status = PlanStatus.INVALID_START if not ends_ok[0] else PlanStatus.INVALID_GOAL
-            stats = PlanStats(state_checks=2, seconds=time.perf_counter() - t0)
+            stats = PlanStats(state_checks=ends_checks, seconds=time.perf_counter() - t0)
             return PlanResult(np.zeros((0, d)), math.inf, status, stats)
+        ngoals = goals.shape[0]
 
         ntrees = 2 if self.bidirectional else 1
         # a non-Euclidean space's metric (detumbler.planning.metric.SpaceMetric), if any
@@ -293,11 +308,16 @@ class BiFMTStar:
         dim = d if metric is None else metric.dimension
         check_memory(self.samples, d, self._neighbour_count(dim), ntrees)
         samples, drawn = sample_free(problem, self.samples, self.seed, should_stop=stop)
-        X = np.vstack([start, goal, samples])
+        X = np.vstack([start, goals, samples])
         if samples.shape[0] < self.samples and stop():  # stopped while sampling
-            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + 2)
+            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + ends_checks)
             return _result(
-                np.zeros((0, d)), math.inf, PlanStatus.TIMEOUT, stats, PlannerTrees(X), t0
+                np.zeros((0, d)),
+                math.inf,
+                PlanStatus.TIMEOUT,
+                stats,
+                PlannerTrees(X, goals=ngoals),
+                t0,
             )
         n = X.shape[0]
         lower = np.asarray(problem.lower, dtype=float)
@@ -309,9 +329,14 @@ class BiFMTStar:
         try:
             graph = self._graph(X, lower, upper, mu_free, objective, metric, stop)
         except PlanningInterrupted:  # stopped while finding a metric's neighbours
-            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + 2)
+            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + ends_checks)
             return _result(
-                np.zeros((0, d)), math.inf, PlanStatus.TIMEOUT, stats, PlannerTrees(X), t0
+                np.zeros((0, d)),
+                math.inf,
+                PlanStatus.TIMEOUT,
+                stats,
+                PlannerTrees(X, goals=ngoals),
+                t0,
             )
         indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
         edge = np.zeros(indices.shape[0], dtype=np.int8)
@@ -319,13 +344,13 @@ class BiFMTStar:
         newbuf = np.empty(n, dtype=np.int64)
         checks = rounds = iterations = examined = 0
         code = wf.PAUSED
-        h, astar = self._cost_to_go(X, ntrees, objective, metric)
+        h, astar = self._cost_to_go(X, ntrees, objective, metric, ngoals)
         first_meeting = self.termination == "first-meeting"
-        front = _Wavefront.fresh(n, ntrees, h)
+        front = _Wavefront.fresh(n, ntrees, h, ngoals)
         timed_out = stop()
         while not timed_out:
             if rounds > 0:
-                front = _Wavefront.fresh(n, ntrees, h)
+                front = _Wavefront.fresh(n, ntrees, h, ngoals)
             rounds += 1
             code = wf.PAUSED
             while code == wf.PAUSED and not timed_out:
@@ -333,7 +358,7 @@ class BiFMTStar:
                     indptr, indices, w, filled, graph.k, X, lower, graph.grid, edge,
                     front.cost, front.parent, front.state, front.hc, front.hn, front.hsize, h,
                     assumed, newbuf, front.run, front.best_cost,
-                    self.bidirectional, self.balanced, astar, first_meeting, CHUNK,
+                    self.bidirectional, self.balanced, astar, first_meeting, CHUNK, ngoals,
                 )  # fmt: skip
                 timed_out = code == wf.PAUSED and stop()
             iterations += int(front.run[wf.ITERATIONS])
@@ -351,7 +376,7 @@ class BiFMTStar:
         stats = PlanStats(
             samples=samples.shape[0],
             collision_checks=checks,
-            state_checks=drawn + 2,
+            state_checks=drawn + ends_checks,
             iterations=iterations,
             seconds=0.0,
             edge_evaluations=examined,
@@ -368,6 +393,7 @@ class BiFMTStar:
             radius=graph.radius,
             free_volume=mu_free,
             free_volume_source=volume_source,
+            goals=ngoals,
         )
         if not solved:
             status = PlanStatus.TIMEOUT if timed_out else PlanStatus.FAILURE
@@ -420,22 +446,35 @@ class BiFMTStar:
         trees: int,
         objective: Objective,
         metric: SpaceMetric | None = None,
+        ngoals: int = 1,
     ) -> tuple[NDArray[np.float64], bool]:
         """Heap-key estimates ``(trees, n)`` and whether they are on (A* order).
 
-        Tree 0 heads for the goal (node 1), tree 1 for the start (node 0). The
-        Euclidean distance (the ``metric``'s, when given) times a lower bound
-        on the objective's cost per unit length is consistent, so A* order and
+        Tree 0 heads for the nearest goal node (nodes ``1 .. ngoals``), tree 1
+        for the start (node 0). The Euclidean distance (the ``metric``'s, when
+        given) times a lower bound on the objective's cost per unit length is
+        consistent, and so is its minimum over the goal nodes, so A* order and
         its stopping rule hold.
         """
         rate = getattr(objective, "cost_per_length", None)
         if not self.heuristic or rate is None or not float(rate) > 0.0:
             return np.zeros((trees, X.shape[0])), False
-        targets = X[[1, 0][:trees]]
-        if metric is not None:
-            return np.ascontiguousarray(float(rate) * metric.to_rows(targets, X)), True
-        h = float(rate) * np.linalg.norm(X[None, :, :] - targets[:, None, :], axis=2)
-        return np.ascontiguousarray(h), True
+        # targets: the goal nodes, then (goal tree) the start; in chunks of rows
+        targets = np.r_[1 : ngoals + 1, 0][: ngoals + trees - 1]
+        dist = np.full((trees, X.shape[0]), np.inf)
+        for lo in range(0, targets.shape[0], _TARGET_CHUNK):
+            rows = targets[lo : lo + _TARGET_CHUNK]
+            T = X[rows]
+            if metric is not None:
+                part = metric.to_rows(T, X)
+            else:
+                part = np.linalg.norm(X[None, :, :] - T[:, None, :], axis=2)
+            is_goal = rows > 0
+            if is_goal.any():
+                dist[0] = np.minimum(dist[0], part[is_goal].min(axis=0))
+            if not is_goal.all():
+                dist[1] = part[~is_goal][0]
+        return np.ascontiguousarray(float(rate) * dist), True
 
     def _graph(
         self,
@@ -552,8 +591,8 @@ class _Wavefront:
     best_cost: NDArray[np.float64]
 
     @classmethod
-    def fresh(cls, n: int, trees: int, h: NDArray[np.float64]) -> _Wavefront:
-        """Empty trees: start (node 0) open in tree 0, goal (node 1) open in tree 1.
+    def fresh(cls, n: int, trees: int, h: NDArray[np.float64], ngoals: int = 1) -> _Wavefront:
+        """Empty trees: start (node 0) open in tree 0, the goal nodes (``1 .. ngoals``) in tree 1.
 
         ``h`` ``(trees, n)``: the cost-to-go part of the heap keys.
         """
@@ -563,11 +602,15 @@ class _Wavefront:
         hc = np.empty((trees, n))
         hn = np.empty((trees, n), dtype=np.int64)
         hsize = np.ones(trees, dtype=np.int64)
+        roots = [np.zeros(1, dtype=np.int64), np.arange(1, ngoals + 1, dtype=np.int64)]
         for t in range(trees):
-            cost[t, t] = 0.0
-            state[t, t] = wf.OPEN
-            hc[t, 0] = h[t, t]
-            hn[t, 0] = t
+            # roots by key: a sorted array is a valid binary min-heap
+            nodes = roots[t][np.argsort(h[t, roots[t]], kind="stable")]
+            cost[t, nodes] = 0.0
+            state[t, nodes] = wf.OPEN
+            hc[t, : nodes.shape[0]] = h[t, nodes]
+            hn[t, : nodes.shape[0]] = nodes
+            hsize[t] = nodes.shape[0]
         run = np.zeros(5, dtype=np.int64)
         run[wf.MEETING] = -1
         best_cost = np.array([np.inf])
@@ -607,14 +650,30 @@ def _never() -> bool:
     return False
 
 
+def _goal_rows(problem: PlanningProblem, d: int) -> NDArray[np.float64]:
+    """The problem's goal states ``(g, d)``: its ``goals`` array if it has one, else ``goal``.
+
+    Raises:
+        InvalidInputError: ``goals`` is not a non-empty ``(g, d)`` array.
+    """
+    goals = getattr(problem, "goals", None)
+    if goals is None:
+        return np.asarray(problem.goal, dtype=float).reshape(1, d)
+    rows = as_states("problem.goals", goals, d)
+    if rows.shape[0] == 0:
+        raise InvalidInputError(f"problem.goals must hold at least one ({d},) goal state, got none")
+    return rows
+
+
 def _trace_path(
     X: NDArray[np.float64], parent: NDArray[np.int64], meet: int
 ) -> NDArray[np.float64]:
     """Trace the path through the trees from the meeting node, table 3 step 9.
 
-    Start -> ``meet`` along tree 0's parents (reversed), then ``meet`` -> goal
-    along tree 1's (OMPL BFMT's ``traceSolutionPathThroughTree``). FMT*'s
-    meeting node is the goal itself.
+    Start -> ``meet`` along tree 0's parents (reversed), then ``meet`` -> a
+    goal node (a root of tree 1, no parent) along tree 1's (OMPL BFMT's
+    ``traceSolutionPathThroughTree``). FMT*'s meeting node is the goal node
+    itself.
 
     Returns:
         ``(k, d)`` waypoints.
@@ -625,7 +684,7 @@ def _trace_path(
     head.reverse()
     if parent.shape[0] > 1:
         node = meet
-        while node != 1:
+        while parent[1, node] >= 0:
             node = int(parent[1, node])
             head.append(node)
     return X[np.asarray(head)]
