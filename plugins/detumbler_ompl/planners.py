@@ -201,7 +201,7 @@ class _CorePlanner(ob.Planner):
         return self.core(**kwargs)
 
     def solve(self, ptc: Any) -> Any:
-        """Plan from the problem definition's start to its goal.
+        """Plan from the problem definition's start to the best of its goal states.
 
         Called again before :meth:`clear` on the same start and goal states,
         it adds the previous solution path again and returns EXACT_SOLUTION
@@ -259,8 +259,6 @@ class _CorePlanner(ob.Planner):
         try:
             if not problem.is_valid(problem.start)[0]:
                 return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
-            if not problem.is_valid(problem.goal)[0]:
-                return ob.PlannerStatus(ob.PlannerStatus.INVALID_GOAL)
             core = self.make_core(objective)
             result = core.plan(problem, should_stop=lambda: bool(stop()))
         except PlanningInterrupted:

@@ -64,10 +64,12 @@ class OMPLProblem:
         metric: the space's :class:`~detumbler.planning.metric.SpaceMetric`
             (``None`` for a real vector space: the core's Euclidean fast path).
         start: ``(d,)`` start [rad].
-        goals: ``(g, d)`` the goal's valid states [rad], in sampling order.
-        goal: ``(d,)`` the goal state the planner core plans to [rad]: the row
-            of ``goals`` nearest ``start`` under the space's metric (the core
-            has one goal node).
+        goals: ``(g, d)`` the goal's valid states [rad], in sampling order:
+            the planner core's goal nodes, every one a root of the goal tree
+            (FMT*: a target), so the path ends at the best of them.
+        goal: ``(d,)`` one goal state [rad], for code that reads one (the
+            protocol's ``goal``): the row of ``goals`` nearest ``start`` under
+            the space's metric. The core plans to all of ``goals``.
         lower: ``(d,)`` lower bounds of the rows [rad].
         upper: ``(d,)`` upper bounds of the rows [rad].
         resolution: longest segment OMPL's motion validator leaves unchecked

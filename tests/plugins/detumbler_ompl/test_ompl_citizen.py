@@ -156,13 +156,83 @@ def test_goal_states_with_one_state(cls, disc_problem, simple_setup) -> None:
     np.testing.assert_allclose(path_to_array(ss.getSolutionPath(), 2)[-1], [0.8, 0.0])
 
 
-def test_goal_states_skip_invalid_ones_and_end_at_the_nearest(disc_problem, simple_setup) -> None:
+def test_goal_states_skip_invalid_ones_and_end_at_the_best(disc_problem, simple_setup) -> None:
     ss = simple_setup(disc_problem())
     # inside the disc, out of bounds, far, near the start
     ss.setGoal(_goal_states(ss, [(0.1, 0.0), (2.0, 0.0), (0.9, 0.9), (-0.2, 0.7)]))
     ss.setPlanner(BiFMTstar(ss.getSpaceInformation(), samples=300, seed=2))
     assert ss.solve(5.0) == ob.PlannerStatus.EXACT_SOLUTION
     np.testing.assert_allclose(path_to_array(ss.getSolutionPath(), 2)[-1], [-0.2, 0.7])
+
+
+#: Goal states around a disc of radius 0.5, start (-0.8, 0): the nearest, (0.6, 0),
+#: is behind the disc (~1.79 around it); (0.3, 0.98) is farther but in plain sight
+#: (~1.47); (0.9, -0.9) is behind it too (~1.95).
+BLOCKED_GOALS = [(0.6, 0.0), (0.3, 0.98), (0.9, -0.9)]
+BEST_GOAL = (0.3, 0.98)
+
+
+def _blocked_goal_setup(disc_problem, simple_setup) -> og.SimpleSetup:
+    ss = simple_setup(disc_problem(r=0.5))
+    ss.getStateSpace().setLongestValidSegmentFraction(0.005)  # motion resolution, all planners
+    ss.setGoal(_goal_states(ss, BLOCKED_GOALS))
+    return ss
+
+
+def _solved_cost(ss: og.SimpleSetup, planner: object) -> tuple[float, np.ndarray]:
+    ss.setPlanner(planner)
+    assert ss.solve(10.0) == ob.PlannerStatus.EXACT_SOLUTION
+    assert ss.haveExactSolutionPath()
+    return ss.getSolutionPath().length(), path_to_array(ss.getSolutionPath(), 2)
+
+
+@pytest.mark.parametrize(("cls", "reference"), [(BiFMTstar, og.BFMT), (FMTstar, og.FMT)])
+def test_goal_states_path_ends_at_the_best_not_the_nearest(
+    cls, reference, disc_problem, simple_setup
+) -> None:
+    """Every goal state is a root of the goal tree (FMTstar: a target), so the
+    path ends at the cheapest one. Same N = 1000, radius multiplier 1.1 and
+    motion resolution as OMPL's planner; cost within 5 % of it, or better
+    (OMPL 2.0.1's BFMT plans to one goal state only: measured over four
+    orders, its path ends at the goal state added last, here (0.9, -0.9),
+    cost ~1.95; og.FMT's at the best one, ~1.475, as ours: 1.4755-1.4771
+    over seeds 0-3).
+    """
+    costs, ends = {}, {}
+    for name in ("ompl", "ours"):
+        ss = _blocked_goal_setup(disc_problem, simple_setup)
+        si = ss.getSpaceInformation()
+        planner = reference(si) if name == "ompl" else cls(si, samples=1000, seed=1)
+        planner.setNumSamples(1000)
+        planner.setRadiusMultiplier(1.1)
+        costs[name], path = _solved_cost(ss, planner)
+        ends[name] = path[-1]
+        if name == "ours":
+            np.testing.assert_allclose(path[0], [-0.8, 0.0])
+    np.testing.assert_allclose(ends["ours"], BEST_GOAL)
+    assert costs["ours"] <= 1.05 * costs["ompl"]
+    nearest_alone = _blocked_goal_setup(disc_problem, simple_setup)
+    nearest_alone.setGoal(_goal_states(nearest_alone, BLOCKED_GOALS[:1]))
+    cost_nearest, _ = _solved_cost(
+        nearest_alone, cls(nearest_alone.getSpaceInformation(), samples=1000, seed=1)
+    )
+    assert costs["ours"] < cost_nearest / 1.1  # planning to the nearest would cost more
+
+
+def test_fmt_and_bifmt_agree_on_the_best_goal_state(disc_problem, simple_setup) -> None:
+    costs = []
+    for cls in (BiFMTstar, FMTstar):
+        ss = _blocked_goal_setup(disc_problem, simple_setup)
+        cost, path = _solved_cost(ss, cls(ss.getSpaceInformation(), samples=1000, seed=2))
+        np.testing.assert_allclose(path[-1], BEST_GOAL)
+        costs.append(cost)
+    # same samples and graph; the bidirectional optimal stop (measured: equal to 1e-12)
+    assert costs[0] <= costs[1] + 1e-9
+    ss = _blocked_goal_setup(disc_problem, simple_setup)
+    ss.setPlanner(og.FMT(ss.getSpaceInformation()))
+    ss.getPlanner().setNumSamples(1000)
+    assert ss.solve(10.0) == ob.PlannerStatus.EXACT_SOLUTION
+    assert costs[1] == pytest.approx(ss.getSolutionPath().length(), rel=0.05)
 
 
 def test_goal_states_all_invalid_gives_invalid_goal(disc_problem, simple_setup) -> None:
@@ -221,7 +291,7 @@ def test_sampleable_goal_region_and_goal_space(disc_problem, simple_setup) -> No
     assert ss.solve(5.0) == ob.PlannerStatus.EXACT_SOLUTION
     end = path_to_array(ss.getSolutionPath(), 2)[-1]
     assert math.hypot(end[0] - 0.8, end[1]) == pytest.approx(0.1)
-    assert end[0] < 0.8  # the rim sample nearest the start
+    assert end[0] < 0.8  # a rim sample on the start's side (the cheapest to reach)
     assert region.count > 1  # goal states were sampled up front
     space_goal = ob.GoalSpace(si)
     space_goal.setSpace(ss.getStateSpace())
