@@ -19,7 +19,7 @@ import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import pytest
-from detumbler_ompl import BatchMotionValidator, BiFMTstar
+from detumbler_ompl import BatchMotionValidator, BiFMTstar, FMTstar
 from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl.bench.spaces import PROBLEMS
 
@@ -124,6 +124,29 @@ def test_goal_states_path_ends_at_a_goal_state() -> None:
     layout = SpaceLayout(ss.getStateSpace())
     end = layout.to_array(ss.getSolutionPath().getState(ss.getSolutionPath().getStateCount() - 1))
     np.testing.assert_allclose(end, PROBLEMS["se2"].goals[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("cls", [BiFMTstar, FMTstar])
+def test_goal_states_under_the_space_metric_end_at_the_best(cls: Any) -> None:
+    """SO2, start 1, |angle| < 0.5 blocked; goal states 3.0 (2.0 away, free),
+    -0.6 (the nearest, 1.6 away, but blocked: 2 pi - 1.6 round through pi) and
+    -2.5 (2 pi - 3.5 through pi): the path goes to 3.0, cost exactly 2.0.
+    """
+    ss = PROBLEMS["so2"].setup(batch=True)
+    si = ss.getSpaceInformation()
+    goal = ob.GoalStates(si)
+    for angle in (3.0, -0.6, -2.5):
+        state = si.allocState()
+        state.value = angle
+        goal.addState(state)
+    ss.setGoal(goal)
+    planner = cls(si, samples=300, seed=0)
+    ss.setPlanner(planner)
+    assert ss.solve(10.0) == ob.PlannerStatus.EXACT_SOLUTION
+    path = ss.getSolutionPath()
+    assert path.getState(path.getStateCount() - 1).value == pytest.approx(3.0, abs=1e-12)
+    assert path.length() == pytest.approx(2.0, rel=1e-9)
+    assert planner.last_result.trees.goals == 3
 
 
 # --- objectives -------------------------------------------------------------
