@@ -126,3 +126,10 @@ def test_malformed_goals_are_refused(goals: object) -> None:
     problem.goals = goals  # type: ignore[attr-defined]
     with pytest.raises(InvalidInputError, match="goals"):
         BiFMTStar(samples=50).plan(problem)
+
+
+def test_a_goal_of_the_wrong_shape_is_refused() -> None:
+    problem = WallProblem(None)
+    problem.goal = np.zeros(3)
+    with pytest.raises(InvalidInputError, match=r"problem\.goal"):
+        BiFMTStar(samples=50).plan(problem)

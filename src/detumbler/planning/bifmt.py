@@ -459,6 +459,12 @@ class BiFMTStar:
         rate = getattr(objective, "cost_per_length", None)
         if not self.heuristic or rate is None or not float(rate) > 0.0:
             return np.zeros((trees, X.shape[0])), False
+        if ngoals == 1:
+            targets = X[[1, 0][:trees]]
+            if metric is not None:
+                return np.ascontiguousarray(float(rate) * metric.to_rows(targets, X)), True
+            h = float(rate) * np.linalg.norm(X[None, :, :] - targets[:, None, :], axis=2)
+            return np.ascontiguousarray(h), True
         # targets: the goal nodes, then (goal tree) the start; in chunks of rows
         targets = np.r_[1 : ngoals + 1, 0][: ngoals + trees - 1]
         dist = np.full((trees, X.shape[0]), np.inf)
@@ -602,15 +608,19 @@ class _Wavefront:
         hc = np.empty((trees, n))
         hn = np.empty((trees, n), dtype=np.int64)
         hsize = np.ones(trees, dtype=np.int64)
-        roots = [np.zeros(1, dtype=np.int64), np.arange(1, ngoals + 1, dtype=np.int64)]
         for t in range(trees):
-            # roots by key: a sorted array is a valid binary min-heap
-            nodes = roots[t][np.argsort(h[t, roots[t]], kind="stable")]
-            cost[t, nodes] = 0.0
-            state[t, nodes] = wf.OPEN
-            hc[t, : nodes.shape[0]] = h[t, nodes]
-            hn[t, : nodes.shape[0]] = nodes
-            hsize[t] = nodes.shape[0]
+            cost[t, t] = 0.0
+            state[t, t] = wf.OPEN
+            hc[t, 0] = h[t, t]
+            hn[t, 0] = t
+        if trees > 1 and ngoals > 1:
+            # all goal nodes by key: a sorted array is a valid binary min-heap
+            nodes = np.arange(1, ngoals + 1)[np.argsort(h[1, 1 : ngoals + 1], kind="stable")]
+            cost[1, nodes] = 0.0
+            state[1, nodes] = wf.OPEN
+            hc[1, :ngoals] = h[1, nodes]
+            hn[1, :ngoals] = nodes
+            hsize[1] = ngoals
         run = np.zeros(5, dtype=np.int64)
         run[wf.MEETING] = -1
         best_cost = np.array([np.inf])
@@ -654,11 +664,12 @@ def _goal_rows(problem: PlanningProblem, d: int) -> NDArray[np.float64]:
     """The problem's goal states ``(g, d)``: its ``goals`` array if it has one, else ``goal``.
 
     Raises:
-        InvalidInputError: ``goals`` is not a non-empty ``(g, d)`` array.
+        InvalidInputError: ``goals`` is not a non-empty ``(g, d)`` array
+            (without ``goals``: ``goal`` is not a ``(d,)`` state).
     """
     goals = getattr(problem, "goals", None)
     if goals is None:
-        return np.asarray(problem.goal, dtype=float).reshape(1, d)
+        return as_states("problem.goal", problem.goal, d, single=True)
     rows = as_states("problem.goals", goals, d)
     if rows.shape[0] == 0:
         raise InvalidInputError(f"problem.goals must hold at least one ({d},) goal state, got none")
