@@ -3,9 +3,10 @@
 :func:`setup_for` wraps a :class:`~detumbler.protocol.PlanningProblem` in an
 ``og.SimpleSetup`` (real vector space with the problem's bounds, the
 problem's batch validity as a :class:`BatchStateValidityChecker`, its start
-and goal, an objective); :func:`solve` runs one planner on it and returns
-detumbler's :class:`~detumbler.protocol.PlanResult`. ``detumbler plan
---planner NAME`` calls :func:`solve`.
+and goal (an ``ob.GoalStates`` of its ``goals`` if it has them), an
+objective); :func:`solve` runs one planner on it and returns detumbler's
+:class:`~detumbler.protocol.PlanResult`. ``detumbler plan --planner NAME``
+calls :func:`solve`.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
 
-from detumbler._checks import as_vector, positive
+from detumbler._checks import as_states, as_vector, positive
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
 from detumbler_ompl._states import new_state, path_to_array
@@ -60,7 +61,13 @@ def setup_for(
         its ``getStateValidityChecker()`` is a
         :class:`BatchStateValidityChecker` around ``problem.is_valid`` (and
         ``problem.is_valid_state(q) -> bool``, a scalar twin for OMPL's
-        per-state calls, when the problem has one).
+        per-state calls, when the problem has one). Its goal is an
+        ``ob.GoalStates`` of ``problem.goals`` ``(g, d)`` when the problem
+        has that attribute, else the ``ob.GoalState`` of ``problem.goal``.
+
+    Raises:
+        InvalidInputError: a start, goal or bounds of the wrong shape, or
+            ``problem.goals`` not a non-empty ``(g, d)`` array.
     """
     lower = as_vector("problem.lower", problem.lower)
     upper = as_vector("problem.upper", problem.upper, lower.shape[0])
@@ -81,8 +88,22 @@ def setup_for(
         extent = float(np.linalg.norm(upper - lower))
         si.setStateValidityCheckingResolution(positive("resolution", resolution) / extent)
     start = new_state(space, as_vector("problem.start", problem.start, dim))
-    goal = new_state(space, as_vector("problem.goal", problem.goal, dim))
-    ss.setStartAndGoalStates(start, goal)
+    goals = getattr(problem, "goals", None)
+    if goals is None:
+        goal = new_state(space, as_vector("problem.goal", problem.goal, dim))
+        ss.setStartAndGoalStates(start, goal)
+        kept: tuple[Any, ...] = (goal,)
+    else:
+        rows = as_states("problem.goals", goals, dim)
+        if rows.shape[0] == 0:
+            raise InvalidInputError(f"problem.goals must hold at least one ({dim},) state")
+        goal_set = ob.GoalStates(si)
+        kept = tuple(new_state(space, row) for row in rows)
+        for state in kept:
+            goal_set.addState(state)
+        ss.setStartState(start)
+        ss.setGoal(goal_set)
+        kept += (goal_set,)
     if objective is None:
         objective = str(getattr(problem, "objective", "length"))
         if objective_options is None:
@@ -91,7 +112,7 @@ def setup_for(
     ss.setOptimizationObjective(ompl_objective(si, objective, problem, **options))
     si.setup()
     # The space frees these states; keep them alive with the setup.
-    ss._detumbler_keep = (space, start, goal)
+    ss._detumbler_keep = (space, start, *kept)
     return ss
 
 

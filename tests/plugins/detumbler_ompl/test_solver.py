@@ -85,3 +85,21 @@ def test_problem_resolution_sets_the_motion_check_resolution(disc_problem) -> No
     problem.resolution = 0.01
     si = setup_for(problem).getSpaceInformation()
     assert si.getStateSpace().getLongestValidSegmentLength() == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize("name", ["BiFMTstar", "FMTstar", "FMT"])
+def test_a_problem_with_goals_gives_goal_states(name: str, disc_problem) -> None:
+    """``problem.goals`` becomes an ``ob.GoalStates``: behind a disc of radius
+    0.5, (0.6, 0) is the nearest goal state but (0.3, 0.98) the cheapest to reach.
+    """
+    problem = disc_problem(r=0.5)
+    problem.goals = np.array([[0.6, 0.0], [0.3, 0.98], [0.9, -0.9]])
+    ss = setup_for(problem)
+    goal = ss.getProblemDefinition().getGoal()
+    assert goal.getStateCount() == 3
+    result = solve(problem, planner=name, samples=1000, seed=1, time_limit=10.0)
+    assert result.status is PlanStatus.EXACT_SOLUTION
+    np.testing.assert_allclose(result.path[-1], [0.3, 0.98])
+    problem.goals = np.zeros((0, 2))
+    with pytest.raises(InvalidInputError, match="goals"):
+        setup_for(problem)
