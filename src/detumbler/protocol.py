@@ -88,7 +88,7 @@ class PlannerTrees:
 
     Attributes:
         samples: ``(n, d)`` graph nodes [rad]: start (node 0), the goal
-            states (nodes ``1 .. goals``), then the samples.
+            states (nodes ``1 .. goal_count``), then the samples.
         parents: ``(trees, n)`` parent of each node in each tree (tree 0 from
             the start, tree 1 to the goal states, each a root), -1 for none;
             ``None`` when the run was stopped (TIMEOUT) and its trees are not final.
@@ -105,7 +105,7 @@ class PlannerTrees:
         free_volume_source: where it came from: ``"exact"`` (the problem's
             ``free_volume()``), ``"estimate"`` (valid fraction of the samples)
             or ``"given"``; ``None`` with no volume.
-        goals: how many goal nodes follow the start (the problem's valid
+        goal_count: how many goal nodes follow the start (the problem's valid
             goal states).
     """
 
@@ -118,7 +118,7 @@ class PlannerTrees:
     radius: float | None = None
     free_volume: float | None = None
     free_volume_source: str | None = None
-    goals: int = 1
+    goal_count: int = 1
 
 
 @dataclass(frozen=True)

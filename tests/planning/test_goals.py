@@ -56,7 +56,7 @@ def graph_optimum(problem: WallProblem, result: PlanResult) -> np.ndarray:
     w = np.linalg.norm(X[src] - X[dst], axis=1)
     graph = csr_matrix((w[ok], (src[ok], dst[ok])), shape=(n, n))
     dist: np.ndarray = dijkstra(graph.maximum(graph.T), indices=0)
-    return dist[1 : result.trees.goals + 1]
+    return dist[1 : result.trees.goal_count + 1]
 
 
 @pytest.mark.parametrize("cls", [BiFMTStar, FMTStar])
@@ -70,7 +70,7 @@ def test_path_ends_at_the_cheapest_goal_not_the_nearest(cls: type[BiFMTStar], or
     np.testing.assert_array_equal(result.path[-1], BEST)
     assert segments_valid(problem.is_valid, result.path[:-1], result.path[1:], FINE).all()
     trees = result.trees
-    assert trees is not None and trees.parents is not None and trees.goals == 3
+    assert trees is not None and trees.parents is not None and trees.goal_count == 3
     np.testing.assert_array_equal(trees.samples[1:4], goals)
     if cls is BiFMTStar:  # every goal node is a root of the goal tree
         assert (trees.parents[1, 1:4] == -1).all()
@@ -102,7 +102,7 @@ def test_invalid_goal_states_are_dropped(cls: type[BiFMTStar]) -> None:
     result = cls(samples=300, seed=3).plan(WallProblem([IN_WALL, NEAR, (1.5, 0.5), BEST]))
     assert result.solved
     np.testing.assert_array_equal(result.path[-1], BEST)
-    assert result.trees is not None and result.trees.goals == 2
+    assert result.trees is not None and result.trees.goal_count == 2
     assert result.stats.state_checks >= 5  # start and all four goal states checked
     none_valid = cls(samples=300, seed=3).plan(WallProblem([IN_WALL, (1.5, 0.5)]))
     assert none_valid.status is PlanStatus.INVALID_GOAL

@@ -316,7 +316,7 @@ class BiFMTStar:
                 math.inf,
                 PlanStatus.TIMEOUT,
                 stats,
-                PlannerTrees(X, goals=ngoals),
+                PlannerTrees(X, goal_count=ngoals),
                 t0,
             )
         n = X.shape[0]
@@ -335,7 +335,7 @@ class BiFMTStar:
                 math.inf,
                 PlanStatus.TIMEOUT,
                 stats,
-                PlannerTrees(X, goals=ngoals),
+                PlannerTrees(X, goal_count=ngoals),
                 t0,
             )
         indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
@@ -393,7 +393,7 @@ class BiFMTStar:
             radius=graph.radius,
             free_volume=mu_free,
             free_volume_source=volume_source,
-            goals=ngoals,
+            goal_count=ngoals,
         )
         if not solved:
             status = PlanStatus.TIMEOUT if timed_out else PlanStatus.FAILURE

@@ -146,7 +146,7 @@ def test_goal_states_under_the_space_metric_end_at_the_best(cls: Any) -> None:
     path = ss.getSolutionPath()
     assert path.getState(path.getStateCount() - 1).value == pytest.approx(3.0, abs=1e-12)
     assert path.length() == pytest.approx(2.0, rel=1e-9)
-    assert planner.last_result.trees.goals == 3
+    assert planner.last_result.trees.goal_count == 3
 
 
 # --- objectives -------------------------------------------------------------
