@@ -24,6 +24,11 @@ BatchValidity = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
 class PlanningProblem(Protocol):
     """A single-query planning problem on a box in R^d.
 
+    A problem may also have ``goals``, a ``(g, d)`` array of several goal
+    states (not part of the protocol: ``goal`` stays required, one of them).
+    :class:`~detumbler.planning.bifmt.BiFMTStar` and ``FMTStar`` then plan
+    to all of them (each a root of the goal tree) and end at the best.
+
     Attributes:
         start: start configuration, ``(d,)`` array [rad].
         goal: goal configuration, ``(d,)`` array [rad].
