@@ -24,6 +24,11 @@ BatchValidity = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
 class PlanningProblem(Protocol):
     """A single-query planning problem on a box in R^d.
 
+    A problem may also have ``goals``, a ``(g, d)`` array of several goal
+    states (not part of the protocol: ``goal`` stays required, one of them).
+    :class:`~detumbler.planning.bifmt.BiFMTStar` and ``FMTStar`` then plan
+    to all of them (each a root of the goal tree) and end at the best.
+
     Attributes:
         start: start configuration, ``(d,)`` array [rad].
         goal: goal configuration, ``(d,)`` array [rad].
@@ -87,13 +92,14 @@ class PlannerTrees:
     """The graph a sampling-based planner grew, for viewers and tests.
 
     Attributes:
-        samples: ``(n, d)`` graph nodes [rad]: start (node 0), goal (node 1),
-            then the samples.
+        samples: ``(n, d)`` graph nodes [rad]: start (node 0), the goal
+            states (nodes ``1 .. goal_count``), then the samples.
         parents: ``(trees, n)`` parent of each node in each tree (tree 0 from
-            the start, tree 1 to the goal), -1 for none; ``None`` when the run
-            was stopped (TIMEOUT) and its trees are not final.
+            the start, tree 1 to the goal states, each a root), -1 for none;
+            ``None`` when the run was stopped (TIMEOUT) and its trees are not final.
         meeting: the node joining the start tree to the goal tree on the
-            solution path (the goal for a single tree); ``None`` when unsolved.
+            solution path (the goal node reached, for a single tree); ``None``
+            when unsolved.
         tree_cost: cost of the solution path summed along the tree edges;
             ``None`` when unsolved.
         rounds: how many times the trees were grown (rounds of speculative
@@ -104,6 +110,8 @@ class PlannerTrees:
         free_volume_source: where it came from: ``"exact"`` (the problem's
             ``free_volume()``), ``"estimate"`` (valid fraction of the samples)
             or ``"given"``; ``None`` with no volume.
+        goal_count: how many goal nodes follow the start (the problem's valid
+            goal states).
     """
 
     samples: NDArray[np.float64]
@@ -115,6 +123,7 @@ class PlannerTrees:
     radius: float | None = None
     free_volume: float | None = None
     free_volume_source: str | None = None
+    goal_count: int = 1
 
 
 @dataclass(frozen=True)
