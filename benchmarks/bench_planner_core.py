@@ -4,11 +4,17 @@ Usage::
 
     python benchmarks/bench_planner_core.py [--seeds 50] [--max-n 100000] [--no-ompl]
 
-Prints Markdown tables: per planner at N = 1000 over the seeds (success,
+Prints Markdown tables: each planner's settings (neighbour count k, motion
+resolution, termination), per planner at N = 1000 over the seeds (success,
 median and quartile planning time, median and worst cost), then BiFMTStar's
 median time against N. All planners use the same analytic validity
 (eqs. 27-29, tolerance 1e-9); OMPL's BFMT calls it per state from C++, ours
-in batches. OMPL runs through ``planner.solve(timedPlannerTerminationCondition)``
+in batches. All check motions at the problem's resolution (0.05 rad), set
+explicitly on OMPL's space. OMPL's BFMT runs at radius multiplier 1.1, the k
+of our default ``eta = 0.2``, and as a reference at its default 1.0 (fewer
+neighbours); its termination is OMPL's default ``OPTIMALITY``, which OMPL
+2.0.1's Python bindings cannot switch to ``FEASIBILITY`` (first meeting).
+OMPL runs through ``planner.solve(timedPlannerTerminationCondition)``
 (see DESIGN.md on timing in the millisecond range).
 """
 
@@ -22,11 +28,19 @@ from collections.abc import Callable
 
 import numpy as np
 
-from detumbler.planning.bifmt import BiFMTStar, FMTStar
+from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count
+from detumbler.planning.options import BiFMTOptions
 from detumbler.planning.problem import DeploymentProblem
 
 OPTIMUM = math.pi * math.sqrt(21) / 4
 PAPER_MATLAB_S = 0.567
+#: OMPL BFMT radius multipliers compared: ours (eta = 2 (rm - 1) = 0.2) and OMPL's default.
+RADIUS_MULTIPLIERS = {"OMPL BFMT": 1.1, "OMPL BFMT rm 1.0": 1.0}
+
+
+def ompl_k(n: int, d: int, rm: float) -> int:
+    """OMPL FMT/BFMT's ``k = ceil((2 rm)^d e / d ln n)`` (``BFMT.cpp``, ``solve()``)."""
+    return math.ceil((2.0 * rm) ** d * (math.e / d) * math.log(n))
 
 
 def run_ours(cls: type[BiFMTStar], n: int, seeds: range) -> list[tuple[bool, float, float]]:
@@ -52,15 +66,21 @@ def run_ours(cls: type[BiFMTStar], n: int, seeds: range) -> list[tuple[bool, flo
     return out
 
 
-def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
+def make_ompl_bfmt(
+    n: int, radius_multiplier: float, seed_rng: bool = True
+) -> Callable[[int], tuple[bool, float, float]] | None:
     """Build a runner of OMPL's BFMT on the paper query, if OMPL is installed.
 
     The state space is the paper problem's box; validity is a plain-Python
     per-state function for the same set as ``DeploymentProblem.is_valid``
-    (eqs. 27-29, with the problem's tolerance). OMPL's RNG is seeded once, with 1.
+    (eqs. 27-29, with the problem's tolerance); motions are checked at the
+    problem's resolution [rad] (OMPL takes it as a fraction of the space's
+    maximum extent). OMPL's RNG is seeded with 1 by the first runner built.
 
     Args:
         n: sample count N.
+        radius_multiplier: BFMT's ``setRadiusMultiplier``.
+        seed_rng: seed OMPL's RNG (only before its first draw in the process).
 
     Returns:
         ``solve(seed) -> (solved, seconds, cost)``, which plans once with a
@@ -75,7 +95,8 @@ def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
         from ompl import util as ou
     except ImportError:
         return None
-    ou.RNG.setSeed(1)  # once, before OMPL draws: later calls are refused
+    if seed_rng:
+        ou.RNG.setSeed(1)  # once, before OMPL draws: later calls are refused
     problem = DeploymentProblem.paper()
     lo, hi, tol = problem.lower, problem.upper, problem.tolerance
     pi = math.pi
@@ -97,6 +118,7 @@ def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
         )
 
     si.setStateValidityChecker(valid)
+    si.setStateValidityCheckingResolution(problem.resolution / space.getMaximumExtent())
     si.setup()
     ou.setLogLevel(ou.LOG_WARN)
 
@@ -111,6 +133,7 @@ def make_ompl_bfmt(n: int) -> Callable[[int], tuple[bool, float, float]] | None:
         pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
         planner = og.BFMT(si)
         planner.setNumSamples(n)
+        planner.setRadiusMultiplier(radius_multiplier)
         planner.setProblemDefinition(pdef)
         planner.setup()
         ptc = ob.timedPlannerTerminationCondition(10.0)
@@ -147,13 +170,36 @@ def row(name: str, runs: list[tuple[bool, float, float]]) -> str:
     )
 
 
+def print_settings(n: int, resolution: float, ompl_labels: list[str]) -> None:
+    """Print each planner's neighbour count k, motion resolution and termination.
+
+    ``k`` at ``n`` samples plus start and goal, as both OMPL's and our graphs
+    count their nodes (3-D).
+    """
+    eta = BiFMTOptions().eta
+    ours = nearest_count(n + 2, 3, eta)
+    print(f"## Planner settings (N = {n}, d = 3)\n")
+    print("| planner | k | neighbourhood | motion resolution [rad] | termination |")
+    print("|---|---|---|---|---|")
+    print(f"| BiFMTStar | {ours} | eta {eta:g} | {resolution:g} | optimal (core default) |")
+    print(f"| FMTStar | {ours} | eta {eta:g} | {resolution:g} | goal reached (single tree) |")
+    for label in ompl_labels:
+        rm = RADIUS_MULTIPLIERS[label]
+        k = ompl_k(n + 2, 3, rm)
+        print(
+            f"| {label} | {k} | rm {rm:g} | {resolution:g} | OPTIMALITY "
+            "(OMPL's default; the bindings cannot set FEASIBILITY) |"
+        )
+    print()
+
+
 def main() -> None:
     """Parse the options, run the benchmark and print both Markdown tables.
 
     At N = 1000, after one warm-up run of each of our planners, every seed runs
     BiFMTStar, FMTStar and (unless ``--no-ompl`` or OMPL is missing) OMPL's BFMT
-    in turn; then BiFMTStar alone with :func:`run_ours` over 5 seeds for each N
-    up to ``--max-n``.
+    at both radius multipliers in turn; then BiFMTStar alone with
+    :func:`run_ours` over 5 seeds for each N up to ``--max-n``.
     """
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=50)
@@ -163,7 +209,12 @@ def main() -> None:
     seeds = range(args.seeds)
     n = 1000
     results: dict[str, list[tuple[bool, float, float]]] = {}
-    bfmt = None if args.no_ompl else make_ompl_bfmt(n)
+    bfmts = {}
+    if not args.no_ompl:
+        for label, rm in RADIUS_MULTIPLIERS.items():
+            made = make_ompl_bfmt(n, rm, seed_rng=not bfmts)
+            if made is not None:
+                bfmts[label] = made
     # interleave per seed so that machine load hits all planners alike
     ours = {"BiFMTStar": BiFMTStar, "FMTStar": FMTStar}
     for cls in ours.values():
@@ -173,18 +224,18 @@ def main() -> None:
         for name, cls in ours.items():
             r = cls(samples=n, seed=seed).plan(problem)
             results.setdefault(name, []).append((r.solved, r.stats.seconds, r.cost))
-        if bfmt is not None:
-            results.setdefault("OMPL BFMT", []).append(bfmt(seed))
+        for label, bfmt in bfmts.items():
+            results.setdefault(label, []).append(bfmt(seed))
+    print_settings(n, problem.resolution, list(bfmts))
     print(f"## Paper query, N = {n}, {args.seeds} seeds (optimum {OPTIMUM:.4f})\n")
     print("| planner | success | median ms | IQR ms | median cost | worst cost |")
     print("|---|---|---|---|---|---|")
     for name, runs in results.items():
         print(row(name, runs))
-    if "OMPL BFMT" in results:
-        ratio = statistics.median(r[1] for r in results["BiFMTStar"]) / statistics.median(
-            r[1] for r in results["OMPL BFMT"]
-        )
-        print(f"\nBiFMTStar / OMPL BFMT median time ratio: {ratio:.2f}")
+    ours_t = statistics.median(r[1] for r in results["BiFMTStar"])
+    for label in bfmts:
+        ratio = ours_t / statistics.median(r[1] for r in results[label])
+        print(f"\nBiFMTStar / {label} median time ratio: {ratio:.2f} ({args.seeds} runs each)")
     print(f"\nPaper (MATLAB, i7-4720HQ): {PAPER_MATLAB_S * 1e3:.0f} ms at N = 1000.\n")
     print("## BiFMTStar time against N (5 seeds each)\n")
     print("| N | median ms | median cost | success |")

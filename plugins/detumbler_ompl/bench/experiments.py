@@ -21,8 +21,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from detumbler._checks import choice
-from detumbler.errors import PlanningError
+from detumbler.errors import InvalidInputError, PlanningError
 from detumbler.params import LOCKED_WRIST
+
+#: OMPL FMT/BFMT radius multiplier matching our default ``eta = 0.2`` (``eta = 2 (rm - 1)``).
+OMPL_RADIUS_MULTIPLIER = 1.1
 
 #: Planner configurations run by default: (name in logs, registry name, settings).
 #: FMT runs with BFMT's default heuristics on, so the two differ only by the
@@ -32,6 +35,11 @@ from detumbler.params import LOCKED_WRIST
 #: length, as every planner here): the eq. (20) ball, cost order and the first-meeting
 #: stop; its ``free_volume="exact"`` falls back to the estimate, as the OMPL problem
 #: adapter knows no exact volume.
+#: OMPL's FMT and BFMT run at radius multiplier 1.1 (BFMT's default is 1.0), which
+#: gives the k of our planners' default ``eta = 0.2 = 2 (rm - 1)``: every k-nearest
+#: FMT-family planner here sees the same neighbour count
+#: (:func:`detumbler_ompl.bench.settings.neighbour_count`). Every planner checks
+#: motions at the query's ``resolution`` (set on the space by ``setup_for``).
 PLANNERS: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("BiFMTstar", "BiFMTstar", {"heuristic": True}),
     (
@@ -40,8 +48,8 @@ PLANNERS: tuple[tuple[str, str, dict[str, Any]], ...] = (
         {"k_nearest": False, "heuristic": False, "termination": "first-meeting"},
     ),
     ("FMTstar", "FMTstar", {"heuristic": True}),
-    ("FMT", "FMT", {"heuristics": True}),
-    ("BFMT", "BFMT", {}),
+    ("FMT", "FMT", {"heuristics": True, "radius_multiplier": OMPL_RADIUS_MULTIPLIER}),
+    ("BFMT", "BFMT", {"radius_multiplier": OMPL_RADIUS_MULTIPLIER}),
     ("RRTstar", "RRTstar", {}),
     ("RRTConnect", "RRTConnect", {}),
     ("BITstar", "BITstar", {}),
@@ -78,8 +86,14 @@ class Query:
         self.optimum = optimum
         #: ``"kernel"`` or ``"coal"`` for collision validity, else ``None``.
         self.collision_backend: str | None = getattr(base, "collision_backend", None)
-        if hasattr(base, "resolution"):
-            self.resolution = float(base.resolution)
+        if getattr(base, "resolution", None) is None:
+            raise InvalidInputError(
+                f"benchmark query base {type(base).__name__} has no motion-check resolution;"
+                " give a problem with a positive `resolution` [rad], so every planner checks"
+                " motions at the same, explicit step"
+            )
+        #: motion-check step [rad], set on every planner's space by ``setup_for``.
+        self.resolution = float(base.resolution)
         if state_valid is None and getattr(base, "validity", None) == "analytic":
             state_valid = _analytic_state_check(base)
         if state_valid is None:

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from detumbler_ompl.bench import settings
+
 
 def load_runs(database: Path) -> list[dict[str, Any]]:
     """Every run as a dict: experiment, planner, solved, time, length, status."""
@@ -91,11 +93,15 @@ def write(
 ) -> list[Path]:
     """Write ``results.md`` (a table per variant) and the PNG plots into ``root``.
 
+    Each variant's results table is followed by its planners' settings
+    (:mod:`detumbler_ompl.bench.settings`): neighbour count k at the
+    variant's N and the setting giving it, motion resolution, termination.
+
     Args:
         database: the benchmark database.
         root: the folder to write into.
         variants: the :class:`~detumbler_ompl.bench.runner.Variant` objects
-            the database holds (``name``, ``experiment``).
+            the database holds (``name``, ``experiment``, ``planners``).
         crashes: crashed runs per planner label (unused: the table counts
             the runs with status Crash).
 
@@ -117,6 +123,13 @@ def write(
             f" N = {exp.samples}, time limit {exp.time_limit} s)"
         )
         sections.append(markdown(summary, title))
+        planners = getattr(v, "planners", None)
+        if planners and queries:
+            q0 = queries[0]
+            table_rows = settings.rows(
+                planners, int(np.size(q0.start)), exp.samples, float(q0.resolution)
+            )
+            sections.append(settings.markdown(table_rows, f"{v.name}: planner settings"))
     table = root / "results.md"
     table.write_text("\n".join(sections))
     if len(variants) != 1:
