@@ -35,12 +35,15 @@ from detumbler_ompl.solver import solve
 
 from detumbler.model.collision import CollisionChecker
 
+#: OMPL FMT/BFMT radius multiplier: the k of our eta = 0.2 (BFMT's default is 1.0).
+RM = experiments.OMPL_RADIUS_MULTIPLIER
+
 #: (label, registry name, settings, anytime): anytime planners run to the time limit.
 PLANNERS: tuple[tuple[str, str, dict[str, Any], bool], ...] = (
     ("BiFMTstar", "BiFMTstar", {"heuristic": True}, False),
     ("FMTstar", "FMTstar", {"heuristic": True}, False),
-    ("FMT", "FMT", {"heuristics": True}, False),
-    ("BFMT", "BFMT", {}, False),
+    ("FMT", "FMT", {"heuristics": True, "radius_multiplier": RM}, False),
+    ("BFMT", "BFMT", {"radius_multiplier": RM}, False),
     ("RRTConnect", "RRTConnect", {}, False),
     ("RRTstar", "RRTstar", {}, True),
     ("BITstar", "BITstar", {}, True),

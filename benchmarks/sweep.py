@@ -14,7 +14,8 @@ Two problems, both with analytic validity so that 64000 samples finish here:
 For each N: our BiFMTStar against our FMTStar on identical samples (same
 seed, same Halton set, same k-nearest graph), and OMPL's BFMT against FMT
 (FMT with ``heuristics`` on, BFMT's default, so that the two differ by the
-second tree only; both k-nearest, OMPL's default). OMPL's planners call a
+second tree only; both k-nearest, OMPL's default, at radius multiplier 1.1,
+the k of our eta = 0.2; BFMT's own default is 1.0). OMPL's planners call a
 plain-Python per-state validity function, ours the numpy batch one; both
 check the same set. OMPL runs through ``planner.solve(timedPlannerTerminationCondition)``.
 Writes ``results.md``, ``sweep.json`` and ``time.png``, ``cost.png``, ``ratio.png``.
@@ -137,6 +138,8 @@ def ompl_runner(problem: Any) -> Any:
         pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
         planner = og.FMT(si) if name == "FMT" else og.BFMT(si)
         planner.setNumSamples(n)
+        # rm 1.1 for both (BFMT's default is 1.0): the k of our eta = 0.2
+        planner.setRadiusMultiplier(1.1)
         if name == "FMT":
             planner.setHeuristics(True)
         planner.setProblemDefinition(pdef)

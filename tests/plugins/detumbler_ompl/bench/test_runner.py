@@ -11,6 +11,7 @@ from detumbler_ompl.bench import logs
 from detumbler_ompl.bench.runner import run_experiment
 
 from detumbler.errors import InvalidInputError
+from detumbler.planning.bifmt import nearest_count
 
 pytestmark = pytest.mark.slow  # Dask clusters of worker processes
 
@@ -45,6 +46,10 @@ def test_quick_ur5_builds_database_with_crash_recorded(tmp_path: Path) -> None:
     assert outcome.crashes == {"BFMT": 1}
     table = (outcome.database.parent / "results.md").read_text()
     assert "| BFMT | 2 |" in table
+    # the settings table: BFMT at our k (6-D, quick N = 200 plus start and goal)
+    k = nearest_count(202, 6, 0.2)
+    assert f"| BFMT | {k} | rm 1.1 |" in table and "| OPTIMALITY" in table
+    assert "| RRTConnect | - | - |" in table
     for png in ("time.png", "cost.png", "success.png", "progress.png"):
         assert (outcome.database.parent / png).stat().st_size > 0
     merged = logs.parse(outcome.logs[0])
