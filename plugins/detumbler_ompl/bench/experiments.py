@@ -62,12 +62,17 @@ class Query:
     """A problem with another start and goal (PlanningProblem).
 
     Args:
-        base: the problem giving validity, bounds and resolution.
+        base: the problem giving validity, bounds and resolution (its
+            ``resolution`` [rad] is required: every planner of the
+            benchmark checks motions at it).
         start, goal: ``(d,)`` configurations [rad].
         optimum: best known cost of this query (``None`` if unknown).
         state_valid: scalar twin of ``base.is_valid`` for OMPL's per-state
             calls (``is_valid_state``); by default the analytic one for
             analytic validity, else ``base.is_valid_state`` if it exists.
+
+    Raises:
+        InvalidInputError: ``base`` has no ``resolution``.
     """
 
     def __init__(
