@@ -218,7 +218,20 @@ class SpaceLayout:
 
     def fill(self, state: Any, x: NDArray[np.float64]) -> Any:
         """Write the row ``x`` into an allocated state of the space; returns the state."""
-        values = [float(v) for v in x]
+        return self.fill_list(state, np.asarray(x, dtype=float).tolist())
+
+    def fill_list(self, state: Any, values: list[float]) -> Any:
+        """Write ``columns`` Python floats into an allocated state; returns the state.
+
+        Cheaper than :meth:`fill` per state: convert a whole ``(n, columns)``
+        array once with ``.tolist()`` and fill from its rows (no numpy scalar
+        per element; element assignment is the fastest write OMPL 2.0.1's
+        bindings offer, faster than a slice assignment).
+        """
+        if self.euclidean:
+            for i, v in enumerate(values):
+                state[i] = v
+            return state
         c = 0
         for path, width, _, write in self._leaves:
             sub = state

@@ -7,12 +7,18 @@ OMPL (``si.isValid``, ``si.checkMotion``) one state at a time, or, when the
 batch function on whole arrays: the same states are checked (OMPL's
 ``DiscreteMotionValidator`` discretisation is reproduced exactly), with one
 Python call per batch instead of one C++ -> Python callback per state.
+
+Per-state mode checks no state twice: states found valid (the start and goals,
+checked by OMPL's ``PlannerInputStates``, and every valid sample) are
+remembered, so a motion's known end state is not checked again, and a motion
+checked once (either direction) is answered from memory.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -132,9 +138,17 @@ class OMPLProblem:
         # a user's own ob.MotionValidator (a Python subclass; OMPL's default
         # DiscreteMotionValidator comes back as the base class) sees every motion
         own_validator = type(motions) is not ob.MotionValidator
+        self._own_validator = own_validator
         self.fast_motions = self._batch_motions is not None or (self.fast and not own_validator)
         self._a = space.allocState()
         self._b = space.allocState()
+        self._c = space.allocState()
+        # Per-state mode: states known valid (the start and goals were checked
+        # by OMPL's PlannerInputStates) and motions already checked (either
+        # direction), so no state or edge goes to OMPL twice.
+        self._known: set[tuple[float, ...]] = {tuple(self.start.tolist())}
+        self._known.update(tuple(g) for g in self.goals.tolist())
+        self._edges: dict[tuple[tuple[float, ...], tuple[float, ...]], bool] = {}
 
     def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each state; a state outside the bounds is invalid, as for OMPL's samplers.
@@ -161,17 +175,37 @@ class OMPLProblem:
         if self._batch is not None:
             out[idx] = self._batch.is_valid_batch(Q[idx])
             return out
-        state, si, fill = self._a, self.si, self.layout.fill
-        for i in idx:
-            self._poll()
-            out[i] = si.isValid(fill(state, Q[i]))
+        state, si, known = self._a, self.si, self._known
+        fill = None if self.layout.euclidean else self.layout.fill_list
+        poll = self.should_stop is not None
+        clock = time.perf_counter
+        result: list[bool] = []
+        for row in Q[idx].tolist():
+            key = tuple(row)
+            if key in known:
+                result.append(True)
+                continue
+            if poll and clock() >= self._next_poll:
+                self._poll()
+            if fill is None:
+                for i, v in enumerate(row):
+                    state[i] = v
+            else:
+                fill(state, row)
+            ok = bool(si.isValid(state))
+            if ok:
+                known.add(key)
+            result.append(ok)
+        out[idx] = result
         return out
 
     def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of the motions ``A[i] -> B[i]``; returns ``(m,)`` bools.
 
-        Per-state mode (and with a user's own ``ob.MotionValidator``): one
-        ``si.checkMotion`` per motion. A :class:`BatchMotionValidator`: its
+        Per-state mode with OMPL's default motion validator: the states
+        ``si.checkMotion`` would check, one ``si.isValid`` each, less those
+        already known (:meth:`_motions_per_state`). A user's own
+        ``ob.MotionValidator``: one ``si.checkMotion`` per motion. A :class:`BatchMotionValidator`: its
         batch function. Otherwise, what ``ob.DiscreteMotionValidator`` checks:
         the end state and the ``nd - 1`` interior states at ``j/nd`` along the
         motion (the space's ``interpolate``: straight in a real vector space,
@@ -193,6 +227,8 @@ class OMPLProblem:
         A, B = self._segments(A, B)
         if self._batch_motions is not None:
             return self._batch_motions.motions_valid_batch(A, B, self._poll)
+        if self._batch is None and not self._own_validator:
+            return self._motions_per_state(A, B)
         if self._batch is None or not self.fast_motions:
             si, sa, sb, fill = self.si, self._a, self._b, self.layout.fill
             valid = np.zeros(A.shape[0], dtype=bool)
@@ -225,6 +261,55 @@ class OMPLProblem:
             bad = np.unique(e[~ok])
             out[bad] = False
         return out
+
+    def _motions_per_state(
+        self, A: NDArray[np.float64], B: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        """Per-state motion checks as OMPL's ``DiscreteMotionValidator``, without repeats.
+
+        The same states as ``si.checkMotion`` with OMPL's default motion
+        validator: the end state, then the ``nd - 1`` interior states
+        (``space.interpolate`` at ``j / nd``, ``nd`` as OMPL's
+        ``validSegmentCount``: :meth:`segment_counts`) in its bisection
+        order, each through ``si.isValid``; but an end state already known
+        valid (a sample, the start, a goal) is not checked again, and a motion
+        already checked (in either direction) is answered from memory. A
+        motion of one segment between known states needs no OMPL call.
+        """
+        si, space, fill = self.si, self.space, self.layout.fill_list
+        sa, sb, st = self._a, self._b, self._c
+        known, memo = self._known, self._edges
+        poll = self.should_stop is not None
+        clock = time.perf_counter
+        out: list[bool] = []
+        filled_a: tuple[float, ...] | None = None
+        counts = self.segment_counts(A, B).tolist()
+        for a, b, nd in zip(A.tolist(), B.tolist(), counts, strict=True):
+            ka, kb = tuple(a), tuple(b)
+            key = (ka, kb) if ka <= kb else (kb, ka)
+            ok = memo.get(key)
+            if ok is None:
+                if poll and clock() >= self._next_poll:
+                    self._poll()
+                ok = True
+                if kb not in known:
+                    ok = bool(si.isValid(fill(sb, b)))
+                    if ok:
+                        known.add(kb)
+                elif nd > 1:
+                    fill(sb, b)
+                if ok and nd > 1:
+                    if ka != filled_a:
+                        fill(sa, a)
+                        filled_a = ka
+                    for j in _bisection_order(nd):
+                        space.interpolate(sa, sb, j / nd, st)
+                        if not si.isValid(st):
+                            ok = False
+                            break
+                memo[key] = ok
+            out.append(ok)
+        return np.array(out, dtype=bool)
 
     def segment_counts(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.int64]:
         """OMPL's ``validSegmentCount`` for each segment, at least 1.
@@ -278,6 +363,28 @@ class OMPLProblem:
                 f"A and B must have equal shapes (m, {self.dim}), got {Am.shape} and {Bm.shape}"
             )
         return Am, Bm
+
+
+@lru_cache(maxsize=256)
+def _bisection_order(nd: int) -> tuple[int, ...]:
+    """The interior indices ``1 .. nd - 1`` in ``DiscreteMotionValidator``'s order.
+
+    OMPL checks the middle of the queue's front range ``(lo, hi)`` first and
+    queues its two halves, breadth first.
+    """
+    order: list[int] = []
+    ranges = [(1, nd - 1)] if nd >= 2 else []
+    head = 0
+    while head < len(ranges):
+        lo, hi = ranges[head]
+        head += 1
+        mid = (lo + hi) // 2
+        order.append(mid)
+        if lo < mid:
+            ranges.append((lo, mid - 1))
+        if hi > mid:
+            ranges.append((mid + 1, hi))
+    return tuple(order)
 
 
 def _goal_arrays(pdef: Any, read: Callable[[Any], NDArray[np.float64]]) -> NDArray[np.float64]:
