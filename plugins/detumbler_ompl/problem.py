@@ -146,9 +146,11 @@ class OMPLProblem:
         # Per-state mode: states known valid (the start and goals were checked
         # by OMPL's PlannerInputStates) and motions already checked (either
         # direction), so no state or edge goes to OMPL twice.
-        self._known: set[tuple[float, ...]] = {tuple(self.start.tolist())}
-        self._known.update(tuple(g) for g in self.goals.tolist())
-        self._edges: dict[tuple[tuple[float, ...], tuple[float, ...]], bool] = {}
+        # Keys are the rows' bytes: not tracked by Python's garbage collector
+        # (tuples of floats are, and made full collections slow at N = 1e4).
+        self._known: set[bytes] = {_row_keys(self.start[None, :])[0]}
+        self._known.update(_row_keys(self.goals))
+        self._edges: dict[bytes, bool] = {}
 
     def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each state; a state outside the bounds is invalid, as for OMPL's samplers.
@@ -180,8 +182,8 @@ class OMPLProblem:
         poll = self.should_stop is not None
         clock = time.perf_counter
         result: list[bool] = []
-        for row in Q[idx].tolist():
-            key = tuple(row)
+        rows = Q[idx]
+        for row, key in zip(rows.tolist(), _row_keys(rows), strict=True):
             if key in known:
                 result.append(True)
                 continue
@@ -205,8 +207,9 @@ class OMPLProblem:
         Per-state mode with OMPL's default motion validator: the states
         ``si.checkMotion`` would check, one ``si.isValid`` each, less those
         already known (:meth:`_motions_per_state`). A user's own
-        ``ob.MotionValidator``: one ``si.checkMotion`` per motion. A :class:`BatchMotionValidator`: its
-        batch function. Otherwise, what ``ob.DiscreteMotionValidator`` checks:
+        ``ob.MotionValidator``: one ``si.checkMotion`` per motion. A
+        :class:`BatchMotionValidator`: its batch function. Otherwise, what
+        ``ob.DiscreteMotionValidator`` checks:
         the end state and the ``nd - 1`` interior states at ``j/nd`` along the
         motion (the space's ``interpolate``: straight in a real vector space,
         the shorter arc for SO2, slerp for SO3), with
@@ -282,11 +285,11 @@ class OMPLProblem:
         poll = self.should_stop is not None
         clock = time.perf_counter
         out: list[bool] = []
-        filled_a: tuple[float, ...] | None = None
+        filled_a: bytes | None = None
         counts = self.segment_counts(A, B).tolist()
-        for a, b, nd in zip(A.tolist(), B.tolist(), counts, strict=True):
-            ka, kb = tuple(a), tuple(b)
-            key = (ka, kb) if ka <= kb else (kb, ka)
+        rows = zip(A.tolist(), B.tolist(), _row_keys(A), _row_keys(B), counts, strict=True)
+        for a, b, ka, kb, nd in rows:
+            key = ka + kb if ka <= kb else kb + ka
             ok = memo.get(key)
             if ok is None:
                 if poll and clock() >= self._next_poll:
@@ -363,6 +366,13 @@ class OMPLProblem:
                 f"A and B must have equal shapes (m, {self.dim}), got {Am.shape} and {Bm.shape}"
             )
         return Am, Bm
+
+
+def _row_keys(Q: NDArray[np.float64]) -> list[bytes]:
+    """Each row's 8-byte floats as one ``bytes`` key (equal rows, equal keys)."""
+    raw = np.ascontiguousarray(Q, dtype=np.float64).tobytes()
+    width = 8 * Q.shape[1]
+    return [raw[i : i + width] for i in range(0, len(raw), width)]
 
 
 @lru_cache(maxsize=256)
