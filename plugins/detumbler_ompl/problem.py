@@ -183,17 +183,20 @@ class OMPLProblem:
         clock = time.perf_counter
         result: list[bool] = []
         rows = Q[idx]
-        for row, key in zip(rows.tolist(), _row_keys(rows), strict=True):
+        # one flat list, not a list per row: many live lists slow Python's GC
+        flat, w = rows.ravel().tolist(), self.dim
+        for j, key in enumerate(_row_keys(rows)):
             if key in known:
                 result.append(True)
                 continue
             if poll and clock() >= self._next_poll:
                 self._poll()
+            base = j * w
             if fill is None:
-                for i, v in enumerate(row):
-                    state[i] = v
+                for i in range(w):
+                    state[i] = flat[base + i]
             else:
-                fill(state, row)
+                fill(state, flat[base : base + w])
             ok = bool(si.isValid(state))
             if ok:
                 known.add(key)
@@ -287,8 +290,9 @@ class OMPLProblem:
         out: list[bool] = []
         filled_a: bytes | None = None
         counts = self.segment_counts(A, B).tolist()
-        rows = zip(A.tolist(), B.tolist(), _row_keys(A), _row_keys(B), counts, strict=True)
-        for a, b, ka, kb, nd in rows:
+        flat_a, flat_b, w = A.ravel().tolist(), B.ravel().tolist(), self.dim
+        rows = zip(_row_keys(A), _row_keys(B), counts, strict=True)
+        for e, (ka, kb, nd) in enumerate(rows):
             key = ka + kb if ka <= kb else kb + ka
             ok = memo.get(key)
             if ok is None:
@@ -296,14 +300,14 @@ class OMPLProblem:
                     self._poll()
                 ok = True
                 if kb not in known:
-                    ok = bool(si.isValid(fill(sb, b)))
+                    ok = bool(si.isValid(fill(sb, flat_b[e * w : e * w + w])))
                     if ok:
                         known.add(kb)
                 elif nd > 1:
-                    fill(sb, b)
+                    fill(sb, flat_b[e * w : e * w + w])
                 if ok and nd > 1:
                     if ka != filled_a:
-                        fill(sa, a)
+                        fill(sa, flat_a[e * w : e * w + w])
                         filled_a = ka
                     for j in _bisection_order(nd):
                         space.interpolate(sa, sb, j / nd, st)
