@@ -419,11 +419,12 @@ def _remove_leftovers(out: Path) -> None:
         # Name and a dead process make it ours: a run killed while writing its
         # set (tmp) or between its two renames (old, the set it replaced).
         pid = int(match.group(2))
-        if pid != os.getpid() and not _alive(pid):
+        if pid != os.getpid() and not pid_alive(pid):
             shutil.rmtree(sibling, ignore_errors=True)
 
 
-def _alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this host (one we may not signal counts)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

@@ -28,7 +28,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from detumbler._output import MARKER, check_folder_path
+from detumbler._output import MARKER, check_folder_path, pid_alive
 from detumbler.errors import InvalidInputError
 
 #: The lock file of the run writing into the folder (names its holder).
@@ -139,16 +139,6 @@ def _holder() -> dict[str, Any]:
     }
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError):
-        return True
-    return True
-
-
 def _refuse_if_locked(folder: Path, flag: str) -> None:
     """Raise naming the holder when a live run holds the folder's lock."""
     try:
@@ -159,7 +149,7 @@ def _refuse_if_locked(folder: Path, flag: str) -> None:
         holder = {}
     pid, host = holder.get("pid"), holder.get("host")
     if host == socket.gethostname() and isinstance(pid, int):
-        if pid == os.getpid() or not _alive(pid):
+        if pid == os.getpid() or not pid_alive(pid):
             return  # ours, or its holder was killed (a stale lock)
     raise InvalidInputError(
         f"{flag} {folder}: in use by another detumbler run (pid {pid} on {host}, "

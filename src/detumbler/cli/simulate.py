@@ -61,34 +61,26 @@ MAX_SAMPLES = 10_000_000
 """Most output samples ``--samples`` accepts (each is 12 floats per model)."""
 
 
-def sample_count(text: str) -> int:
-    """Argument type: an integer in [2, :data:`MAX_SAMPLES`] (argparse names the flag).
+def _bounded_int(lo: int, hi: int | None = None) -> Callable[[str], int]:
+    """Argument type: an integer in [lo, hi] (argparse names the flag in its error)."""
+    wanted = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
 
-    Raises:
-        argparse.ArgumentTypeError: ``text`` is not such an integer.
-    """
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if not 2 <= value <= MAX_SAMPLES:
-        raise argparse.ArgumentTypeError(f"expected an integer in [2, {MAX_SAMPLES}], got {text!r}")
-    return value
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from exc
+        if value < lo or (hi is not None and value > hi):
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
+        return value
+
+    return parse
 
 
-def step_count(text: str) -> int:
-    """Argument type: an integer >= 1 (argparse names the flag in its error).
-
-    Raises:
-        argparse.ArgumentTypeError: ``text`` is not such an integer.
-    """
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
+sample_count = _bounded_int(2, MAX_SAMPLES)
+"""Argument type of ``--samples``: an integer in [2, :data:`MAX_SAMPLES`]."""
+step_count = _bounded_int(1)
+"""Argument type of ``--max-steps``: an integer >= 1."""
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

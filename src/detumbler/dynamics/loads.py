@@ -152,16 +152,30 @@ def trajectory_loads(
     return Loads(t, tau, wrench, tau_ff, vb)
 
 
-def _robot_loads(traj: Trajectory, problem: Any, times: ArrayLike | None) -> Loads:
-    """:func:`trajectory_loads` of a ``RobotProblem`` (same formulas, any joint count)."""
-    import pinocchio as pin
+def _sampled(
+    traj: Trajectory, problem: Any, times: ArrayLike | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``(t, q, v, a)`` of ``traj`` at ``times`` (default: 20 per step).
 
+    The trajectory must have the problem's joint count.
+
+    Raises:
+        InvalidInputError: the trajectory's dimension is not the problem's.
+    """
     t = traj.grid(20) if times is None else np.asarray(times, dtype=float)
     q, v, a = traj.sample(t)
     if q.shape[1] != problem.dim:
         raise InvalidInputError(
             f"the trajectory has {q.shape[1]} joints, the problem {problem.dim}"
         )
+    return t, q, v, a
+
+
+def _robot_loads(traj: Trajectory, problem: Any, times: ArrayLike | None) -> Loads:
+    """:func:`trajectory_loads` of a ``RobotProblem`` (same formulas, any joint count)."""
+    import pinocchio as pin
+
+    t, q, v, a = _sampled(traj, problem, times)
     fm = problem.model
     fd = fm.createData()
     gm = problem.floating_model()
@@ -245,12 +259,7 @@ def joint_torques(traj: Trajectory, problem: Any, *, times: ArrayLike | None = N
     """
     import pinocchio as pin
 
-    t = traj.grid(20) if times is None else np.asarray(times, dtype=float)
-    q, v, a = traj.sample(t)
-    if q.shape[1] != problem.dim:
-        raise InvalidInputError(
-            f"the trajectory has {q.shape[1]} joints, the problem {problem.dim}"
-        )
+    t, q, v, a = _sampled(traj, problem, times)
     model = problem.model
     data = model.createData()
     Q, V, A = problem.to_full(q), problem.to_velocity(v), problem.to_velocity(a)
