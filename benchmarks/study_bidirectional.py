@@ -50,6 +50,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from sweep import real_vector_si, solve_fmt
 
 from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, warm_up
 from detumbler.planning.problem import segments_valid
@@ -122,43 +123,14 @@ def ours(cls: type[BiFMTStar], problem: StudyProblem, n: int, seed: int, orderin
 
 def ompl_runner(problem: StudyProblem) -> Any:
     """A runner ``run(name, n, seed, ordering, limit) -> dict`` of OMPL's FMT or BFMT."""
-    import ompl.base as ob
-    import ompl.geometric as og
     import ompl.util as ou
 
     ou.setLogLevel(ou.LOG_NONE)
-    d = problem.lower.shape[0]
-    space = ob.RealVectorStateSpace(d)
-    bounds = ob.RealVectorBounds(d)
-    for i in range(d):
-        bounds.setLow(i, float(problem.lower[i]))
-        bounds.setHigh(i, float(problem.upper[i]))
-    space.setBounds(bounds)
-    si = ob.SpaceInformation(space)
-    check = problem.is_valid_state
-    si.setStateValidityChecker(lambda s: check([s[i] for i in range(d)]))
-    si.setStateValidityCheckingResolution(RESOLUTION / space.getMaximumExtent())
-    si.setup()
+    si = real_vector_si(problem, RESOLUTION / float(np.linalg.norm(problem.upper - problem.lower)))
 
     def run(name: str, n: int, seed: int, ordering: str, limit: float) -> dict[str, Any]:
-        ou.RNG.setSeed(seed + 1)
-        pdef = ob.ProblemDefinition(si)
-        start, goal = space.allocState(), space.allocState()
-        for i in range(d):
-            start[i], goal[i] = float(problem.start[i]), float(problem.goal[i])
-        pdef.setStartAndGoalStates(start, goal)
-        pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-        planner = og.FMT(si) if name == "FMT" else og.BFMT(si)
-        planner.setNumSamples(n)
-        planner.setRadiusMultiplier(1.1)
-        planner.setHeuristics(ordering == "cost-to-go")
-        planner.setProblemDefinition(pdef)
-        planner.setup()
-        t0 = time.perf_counter()
-        status = planner.solve(ob.timedPlannerTerminationCondition(limit))
-        seconds = time.perf_counter() - t0
-        solved = pdef.hasExactSolution() and status == ob.PlannerStatus.EXACT_SOLUTION
-        cost = pdef.getSolutionPath().length() if solved else math.nan
+        heuristics = ordering == "cost-to-go"
+        solved, seconds, cost = solve_fmt(si, problem, name, n, seed, limit, heuristics)
         return {"solved": solved, "seconds": seconds, "cost": cost}
 
     return run

@@ -109,11 +109,27 @@ def ompl_runner(problem: Any) -> Any:
         gives ``solved``, ``time`` (``planner.solve`` alone) [s] and ``cost``
         (path length, ``None`` when unsolved).
     """
-    import ompl.base as ob
-    import ompl.geometric as og
     import ompl.util as ou
 
     ou.setLogLevel(ou.LOG_NONE)
+    extent = float(np.linalg.norm(problem.upper - problem.lower))
+    si = real_vector_si(problem, problem.resolution / extent)
+
+    def run(name: str, n: int, seed: int, limit: float) -> dict[str, Any]:
+        # heuristics on for both: FMT set to BFMT's default
+        solved, seconds, cost = solve_fmt(si, problem, name, n, seed, limit, True)
+        return {"solved": solved, "time": seconds, "cost": cost if solved else None}
+
+    return run
+
+
+def real_vector_si(problem: Any, resolution: float) -> Any:
+    """OMPL's ``SpaceInformation`` of a box problem with a plain Python per-state checker.
+
+    ``resolution`` is the motion-check step as a fraction of the space's extent.
+    """
+    import ompl.base as ob
+
     d = problem.lower.shape[0]
     space = ob.RealVectorStateSpace(d)
     bounds = ob.RealVectorBounds(d)
@@ -124,34 +140,44 @@ def ompl_runner(problem: Any) -> Any:
     si = ob.SpaceInformation(space)
     check = problem.is_valid_state
     si.setStateValidityChecker(lambda s: check([s[i] for i in range(d)]))
-    extent = float(np.linalg.norm(problem.upper - problem.lower))
-    si.setStateValidityCheckingResolution(problem.resolution / extent)
+    si.setStateValidityCheckingResolution(resolution)
     si.setup()
+    return si
 
-    def run(name: str, n: int, seed: int, limit: float) -> dict[str, Any]:
-        ou.RNG.setSeed(seed + 1)
-        pdef = ob.ProblemDefinition(si)
-        start, goal = space.allocState(), space.allocState()
-        for i in range(d):
-            start[i], goal[i] = float(problem.start[i]), float(problem.goal[i])
-        pdef.setStartAndGoalStates(start, goal)
-        pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-        planner = og.FMT(si) if name == "FMT" else og.BFMT(si)
-        planner.setNumSamples(n)
-        # rm 1.1 for both (BFMT's default is 1.0): the k of our eta = 0.2
-        planner.setRadiusMultiplier(1.1)
-        if name == "FMT":
-            planner.setHeuristics(True)
-        planner.setProblemDefinition(pdef)
-        planner.setup()
-        t0 = time.perf_counter()
-        status = planner.solve(ob.timedPlannerTerminationCondition(limit))
-        dt = time.perf_counter() - t0
-        solved = pdef.hasExactSolution() and status == ob.PlannerStatus.EXACT_SOLUTION
-        cost = pdef.getSolutionPath().length() if solved else None
-        return {"solved": solved, "time": dt, "cost": cost}
 
-    return run
+def solve_fmt(
+    si: Any, problem: Any, name: str, n: int, seed: int, limit: float, heuristics: bool
+) -> tuple[bool, float, float]:
+    """One timed run of OMPL's FMT or BFMT on ``si``: ``(solved, seconds, cost)``.
+
+    N = ``n`` samples, radius multiplier 1.1 for both (BFMT's default is 1.0):
+    the k of our eta = 0.2; ``seconds`` is ``planner.solve`` alone; ``cost``
+    is the path length (``nan`` when unsolved).
+    """
+    import ompl.base as ob
+    import ompl.geometric as og
+    import ompl.util as ou
+
+    ou.RNG.setSeed(seed + 1)
+    space = si.getStateSpace()
+    d = problem.lower.shape[0]
+    pdef = ob.ProblemDefinition(si)
+    start, goal = space.allocState(), space.allocState()
+    for i in range(d):
+        start[i], goal[i] = float(problem.start[i]), float(problem.goal[i])
+    pdef.setStartAndGoalStates(start, goal)
+    pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    planner = og.FMT(si) if name == "FMT" else og.BFMT(si)
+    planner.setNumSamples(n)
+    planner.setRadiusMultiplier(1.1)
+    planner.setHeuristics(heuristics)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    t0 = time.perf_counter()
+    status = planner.solve(ob.timedPlannerTerminationCondition(limit))
+    seconds = time.perf_counter() - t0
+    solved = pdef.hasExactSolution() and status == ob.PlannerStatus.EXACT_SOLUTION
+    return solved, seconds, pdef.getSolutionPath().length() if solved else math.nan
 
 
 def sweep(problem: Any, sizes: list[int], seeds: int, limit: float, log: Any) -> dict[str, Any]:
