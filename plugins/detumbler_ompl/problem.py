@@ -96,6 +96,9 @@ class OMPLProblem:
         InvalidGoalError: the goal gave no valid state within the bounds.
     """
 
+    #: Set (to :meth:`_first_invalid_motion`) only when motions are checked one at a time.
+    first_invalid_motion: Callable[[NDArray[np.float64], NDArray[np.float64]], int]
+
     def __init__(
         self,
         si: Any,
@@ -140,6 +143,8 @@ class OMPLProblem:
         own_validator = type(motions) is not ob.MotionValidator
         self._own_validator = own_validator
         self.fast_motions = self._batch_motions is not None or (self.fast and not own_validator)
+        if not self.fast_motions:  # motions one at a time: the core may stop at an invalid one
+            self.first_invalid_motion = self._first_invalid_motion
         self._a = space.allocState()
         self._b = space.allocState()
         self._c = space.allocState()
@@ -268,8 +273,34 @@ class OMPLProblem:
             out[bad] = False
         return out
 
+    def _first_invalid_motion(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> int:
+        """Index of the first invalid motion ``A[i] -> B[i]``, checked in order (``m``: none).
+
+        The planner core's in-order edge check (lazy FMT*'s order): the
+        motions after the first invalid one are not checked. Set as
+        ``first_invalid_motion`` when motions go to OMPL one at a time
+        (per-state mode, or a user's ``ob.MotionValidator``).
+
+        Raises:
+            PlanningInterrupted: ``should_stop`` fired.
+        """
+        A, B = self._segments(A, B)
+        if self._batch is None and not self._own_validator:
+            ok = self._motions_per_state(A, B, stop_at_invalid=True)
+        else:
+            si, sa, sb, fill = self.si, self._a, self._b, self.layout.fill
+            ok = np.ones(0, dtype=bool)
+            for i in range(A.shape[0]):
+                self._poll()
+                if not si.checkMotion(fill(sa, A[i]), fill(sb, B[i])):
+                    ok = np.r_[np.ones(i, dtype=bool), False]
+                    break
+            else:
+                ok = np.ones(A.shape[0], dtype=bool)
+        return A.shape[0] if ok.all() else int(np.argmin(ok))
+
     def _motions_per_state(
-        self, A: NDArray[np.float64], B: NDArray[np.float64]
+        self, A: NDArray[np.float64], B: NDArray[np.float64], stop_at_invalid: bool = False
     ) -> NDArray[np.bool_]:
         """Per-state motion checks as OMPL's ``DiscreteMotionValidator``, without repeats.
 
@@ -281,6 +312,7 @@ class OMPLProblem:
         valid (a sample, the start, a goal) is not checked again, and a motion
         already checked (in either direction) is answered from memory. A
         motion of one segment between known states needs no OMPL call.
+        With ``stop_at_invalid`` the answers end at the first invalid motion.
         """
         si, space, fill = self.si, self.space, self.layout.fill_list
         sa, sb, st = self._a, self._b, self._c
@@ -316,6 +348,8 @@ class OMPLProblem:
                             break
                 memo[key] = ok
             out.append(ok)
+            if stop_at_invalid and not ok:
+                break
         return np.array(out, dtype=bool)
 
     def segment_counts(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.int64]:

@@ -73,7 +73,8 @@ class PlanStats:
         samples: number of samples drawn (start and goal excluded).
         collision_checks: number of edge (motion) checks.
         state_checks: number of state validity checks.
-        iterations: wavefront expansions performed.
+        iterations: wavefront expansions performed (for the FMT* family the
+            expansions kept, those of lazy FMT*; see ``PlannerTrees.discarded``).
         seconds: wall time of the run [s].
         edge_evaluations: neighbour edges priced while choosing parents (the
             search's edge work, checked or not); 0 where a planner does not count.
@@ -102,8 +103,10 @@ class PlannerTrees:
             when unsolved.
         tree_cost: cost of the solution path summed along the tree edges;
             ``None`` when unsolved.
-        rounds: how many times the trees were grown (rounds of speculative
-            edge checking).
+        rounds: how many windows of edges assumed valid were checked (the
+            FMT* family checks edges in windows, lazy FMT*'s order).
+        discarded: expansions undone because an edge they assumed valid was
+            not (work beyond lazy FMT*'s, which ``iterations`` counts).
         neighbours: neighbours per node (k-nearest graph), or ``None``.
         radius: neighbourhood radius of the ball graph, eq. (20) [rad], or ``None``.
         free_volume: mu(X_free) used in eq. (20) [rad^d], or ``None``.
@@ -119,6 +122,7 @@ class PlannerTrees:
     meeting: int | None = None
     tree_cost: float | None = None
     rounds: int = 0
+    discarded: int = 0
     neighbours: int | None = None
     radius: float | None = None
     free_volume: float | None = None

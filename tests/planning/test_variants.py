@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from detumbler.errors import InvalidInputError
-from detumbler.planning import _neighbours as nb
+from detumbler.planning._lazy import Wavefront
 from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, radius
 from detumbler.planning.objectives import OBJECTIVES, JacobianTrace, PathLength, make_objective
 from detumbler.planning.options import VARIANTS, BiFMTOptions
@@ -135,10 +135,7 @@ def _graph_rows(
         lift=lambda Q: np.zeros((Q.shape[0], 6)),
     )
     graph = planner._graph(X, problem.lower, problem.upper, 1.0, objective)
-    rows = [
-        set(graph.indices[graph.indptr[p] : graph.indptr[p + 1]].tolist())
-        for p in range(X.shape[0])
-    ]
+    rows = [set(graph.row(p).tolist()) for p in range(X.shape[0])]
     return X, rows, graph.radius
 
 
@@ -171,19 +168,23 @@ def test_knn_neighbours_are_the_k_nearest(d: int) -> None:
 
 
 def test_knn_rows_filled_on_demand_match_the_full_fill() -> None:
-    """The wavefront's lazy rows (path length) are the rows filled up front."""
+    """The wavefront's lazy rows (path length, pooled as reached) are the k nearest."""
     problem = BoxProblem(np.full(3, 0.2), np.full(3, 0.8))
     samples, _ = sample_free(problem, 500, 0)
     X = np.vstack([problem.start, problem.goal, samples])
     lazy = BiFMTStar()._graph(X, problem.lower, problem.upper, 1.0, PathLength())
-    k = lazy.k
-    for p in (0, 1, 17, 300):
-        nb.knn_row(p, k, X, problem.lower, lazy.grid, lazy.indices, lazy.w)
-    full = BiFMTStar()._graph(X, problem.lower, problem.upper, 1.0, PathLength())
-    nb.knn_all(k, X, problem.lower, full.grid, full.indices, full.w)
-    for p in (0, 1, 17, 300):
-        row = slice(p * k, (p + 1) * k)
-        assert set(lazy.indices[row]) == set(full.indices[row])
+    assert lazy.lazy_k == lazy.k > 0 and (lazy.row_lo == -1).all()
+    h = np.zeros((2, X.shape[0]))
+    front = Wavefront(lazy, X, problem.lower, h, 1)
+    front.grow(problem, lambda: False, bidirectional=True, balanced=False, astar=False,
+               first_meeting=False)  # fmt: skip
+    reached = np.flatnonzero(lazy.row_lo >= 0)
+    assert 0 < reached.size < X.shape[0]  # rows only for the nodes the wavefront touched
+    D = np.linalg.norm(X[:, None, :] - X[None, :, :], axis=2)
+    np.fill_diagonal(D, np.inf)
+    for p in reached:
+        assert set(lazy.row(p).tolist()) == set(np.argsort(D[p], kind="stable")[: lazy.k].tolist())
+        np.testing.assert_allclose(lazy.w[lazy.row_lo[p] : lazy.row_hi[p]], D[p, lazy.row(p)])
 
 
 def test_exact_free_volume_matches_monte_carlo() -> None:

@@ -10,8 +10,10 @@ starts at ``R0``, a little above the expected k-nearest distance; cells
 farther than ``R`` from the query are skipped. A cell side of ``R0 / 2``
 measured fastest (about 6 us per query at k = 54-67 in 3-D here).
 
-Rows are stored CSR-style with a fixed ``k`` per node:
-``indices[p*k:(p+1)*k]`` and Euclidean distances ``dist[p*k:(p+1)*k]``.
+A row is ``k`` slots from an offset ``base`` the caller chooses:
+``indices[base:base+k]`` and Euclidean distances ``dist[base:base+k]``
+(the wavefront hands out rows from a pool, in the order nodes are reached;
+:func:`knn_all` fills row ``p`` at ``p*k``).
 A grid is the tuple ``(m, h, order, start, R0, cand_d, cand_i)``: cells per
 dimension, cell sizes, point indices sorted by cell, CSR offsets of each cell
 into ``order``, the first search radius and two scratch buffers.
@@ -70,8 +72,8 @@ def _cell_id(x, lower, m, h):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def knn_row(p, k, X, lower, grid, indices, dist):  # type: ignore[no-untyped-def]
-    """Write the ``k`` nearest neighbours of node ``p`` (itself excluded) into row ``p``.
+def knn_row(p, k, X, lower, grid, indices, dist, base):  # type: ignore[no-untyped-def]
+    """Write the ``k`` nearest neighbours of node ``p`` (itself excluded) from slot ``base``.
 
     Cells along the last dimension are contiguous in ``order``, so each
     "pencil" of cells (fixed cell index in the other dimensions) is scanned
@@ -130,7 +132,6 @@ def knn_row(p, k, X, lower, grid, indices, dist):  # type: ignore[no-untyped-def
             break
         # grow R to where k points are expected at the density just seen
         R *= min(max(1.1 * (k / max(cnt, 1)) ** (1.0 / d), 1.1), 2.0)
-    base = p * k
     # keep the k smallest candidates: in-place selection, no allocation
     _select(cand_d, cand_i, cnt, k)
     for j in range(k):
@@ -170,4 +171,4 @@ def _select(vd, vi, n, k):  # type: ignore[no-untyped-def]
 def knn_all(k, X, lower, grid, indices, dist):  # type: ignore[no-untyped-def]
     """Fill every row (for objectives that price all edges up front)."""
     for p in range(X.shape[0]):
-        knn_row(p, k, X, lower, grid, indices, dist)
+        knn_row(p, k, X, lower, grid, indices, dist, p * k)

@@ -1,33 +1,48 @@
 """Compiled FMT* wavefront loop shared by :class:`~detumbler.planning.bifmt.BiFMTStar` and FMTStar.
 
-The graph is a CSR neighbour list (``indptr``, ``indices``, edge costs ``w``).
 Nodes are ``[start, goal_1 .. goal_g, samples...]``: node 0 is the start,
 nodes ``1 .. ngoals`` are the goal states. Per tree ``t`` (0: from the start,
 rooted at node 0; 1: to the goal, rooted at every goal node) the arrays
 ``cost[t]``, ``parent[t]`` and ``state[t]`` hold the paper's sets: state 0 is
 S_check (unvisited), 1 is S_tree (open), 2 is S_cut (closed). Open nodes sit
-in a binary min-heap keyed on ``cost[t, x] + h[t, x]``: ``h`` is zero
-(Dijkstra order) or a consistent estimate of the cost still to go from ``x``
-to tree ``t``'s target (A* order, OMPL FMT/BFMT's ``heuristics``).
+in a binary min-heap keyed on ``cost[t, x] + h[t, x]``, ties broken by the
+node index, so the order of expansions depends on the keys alone: ``h`` is
+zero (Dijkstra order) or a consistent estimate of the cost still to go from
+``x`` to tree ``t``'s target (A* order, OMPL FMT/BFMT's ``heuristics``). The
+heap deletes lazily: an entry whose node is no longer open at that key is
+skipped when it comes to the top.
 
-Rows not yet ``filled`` are computed on first use by the grid k-nearest
-search of :mod:`detumbler.planning._neighbours`, with ``w`` the Euclidean distance
-(only used with the path-length objective); other objectives fill all rows
-and price them before the loop.
+Graph. Node ``p``'s neighbour row is the slots ``row_lo[p] .. row_hi[p]`` of
+the pool arrays ``indices`` (neighbour node), ``w`` (edge cost) and ``edge``
+(edge state). Rows are either all given (a CSR graph) or, for the k-nearest
+graph under path length, computed on first use by the grid search of
+:mod:`detumbler.planning._neighbours` (``row_lo[p] == -1`` until then) and
+appended to the pool at ``run[POOL]``: memory grows with the nodes the
+wavefront reaches, not with n k. The loop returns ROOM before an expansion
+that might not fit; the caller enlarges the pool and calls again.
 
-Edge validity is resolved lazily and speculatively: ``edge[s]`` is
-``EDGE_UNKNOWN``, ``EDGE_VALID``, ``EDGE_INVALID`` or ``EDGE_ASSUMED`` (valid
-in this round, unchecked). The loop never calls back into Python; the caller
-checks every assumed edge in one batch after a round and reruns from scratch
-when one of them was invalid (see :mod:`detumbler.planning.bifmt`).
+Edge validity is lazy FMT*'s (Janson et al. 2015): only the edge from a node's
+locally best open neighbour is checked, once (``edge[s]`` is ``EDGE_UNKNOWN``,
+``EDGE_VALID``, ``EDGE_INVALID`` or ``EDGE_ASSUMED``; a slot whose reverse
+slot is known takes its answer). The loop never calls back into Python: it
+assumes unknown edges valid and lists them in ``assumed`` (slot, node,
+expansion) in the order lazy FMT* would check them, and logs each expansion
+in ``log``/``log_best``/``log_new`` (what it changed). After a window of
+expansions (CHECK) the caller checks the assumed edges in that order up to
+the first invalid one, and :func:`rollback` undoes the expansions from the
+one that assumed it; the wavefront then resumes from there, with the edge
+known. The expansions kept and the edges checked are those of lazy FMT*; the
+wavefront never restarts.
 
-A round's own state lives in two small arrays that persist across calls of
-:func:`expand`: ``run`` (int64) with the slots ``NEXT_TREE`` (the tree that
-expands next when alternating), ``ITERATIONS`` (expansions so far),
-``MEETING`` (the best meeting node, -1 before one exists), ``ASSUMED``
-(how many edge slots ``assumed`` holds) and ``EXAMINED`` (neighbour edges
-priced while choosing parents, the search's edge evaluations), and ``best_cost`` (one float: the
-best meeting point's total cost, inf before one exists).
+The integer state ``run`` has the slots ``NEXT_TREE`` (the tree that expands
+next when alternating), ``ITERATIONS`` (expansions kept), ``MEETING`` (the
+best meeting node, -1 before one exists), ``ASSUMED`` (entries in
+``assumed``), ``EXAMINED`` (neighbour edges priced while choosing parents),
+``LOG`` (expansions in the window's log), ``NEWUSED`` (entries in
+``log_new``), ``POOL`` (pool slots in use), ``DISCARDED`` (expansions undone)
+and ``HORIZON`` (assumed edges after which the loop returns CHECK);
+``best_cost`` (one float) is the best meeting point's total cost, inf before
+one exists.
 
 One expansion follows table 3 and OMPL's BFMT: choose the tree and its
 cheapest open node z (:func:`_choose_tree_and_node`, step 11); expand the
@@ -35,12 +50,8 @@ tree from z (:func:`_expand_from_node`: connect each unvisited neighbour to
 its locally best open neighbour, checking only that edge, lazily); close z
 and open the new nodes, recording meeting points (:func:`_close_and_open`,
 steps 5-8); stop when no later meeting point can be cheaper
-(:func:`_terminated`).
-
-The steps are inlined into :func:`expand` (``inline="always"``), so it
-compiles to the one loop the steps describe. (numba's private ``_nrt=False``
-option, which skips reference counting, cannot be used: the neighbour search
-:func:`~detumbler.planning._neighbours.knn_row` allocates.)
+(:func:`_terminated`). The steps are inlined into :func:`expand`
+(``inline="always"``), so it compiles to the one loop the steps describe.
 """
 
 from __future__ import annotations
@@ -52,16 +63,30 @@ from detumbler.planning._neighbours import knn_row
 
 #: Node states, ``state[t, x]``: S_check, S_tree and S_cut of table 3.
 UNVISITED, OPEN, CLOSED = 0, 1, 2
-#: Return codes of :func:`expand`.
-PAUSED, SOLVED, EXHAUSTED = 0, 1, 2
+#: Return codes of :func:`expand`: stopped after ``max_iter`` expansions, solved,
+#: no tree can grow, the window is full (check ``assumed``), the pool needs room.
+PAUSED, SOLVED, EXHAUSTED, CHECK, ROOM = 0, 1, 2, 3, 4
 #: Edge states, ``edge[s]``.
 EDGE_UNKNOWN, EDGE_VALID, EDGE_INVALID, EDGE_ASSUMED = 0, 1, -1, 2
 #: Slots of the integer run state ``run``.
-NEXT_TREE, ITERATIONS, MEETING, ASSUMED, EXAMINED = 0, 1, 2, 3, 4
+NEXT_TREE, ITERATIONS, MEETING, ASSUMED, EXAMINED, LOG, NEWUSED, POOL, DISCARDED, HORIZON = range(
+    10
+)
+#: Columns of ``log``: tree, node, first entry in ``log_new``, nodes connected,
+#: and ``run[NEXT_TREE]``, ``run[MEETING]``, ``run[EXAMINED]`` before the expansion.
+LOG_TREE, LOG_NODE, LOG_NEW, LOG_COUNT, LOG_NEXT, LOG_MEETING, LOG_EXAMINED = range(7)
+#: Columns of ``assumed``: edge slot, the node it connects, the expansion (log row).
+AS_SLOT, AS_NODE, AS_EXPANSION = range(3)
 
 # Decorators of the loop and of its steps (module docstring).
 _loop = njit(cache=True)
 _step = njit(cache=True, inline="always")
+
+
+@_step
+def _before(c1, v1, c2, v2):  # type: ignore[no-untyped-def]
+    """Heap order: key, then node index."""
+    return c1 < c2 or (c1 == c2 and v1 < v2)
 
 
 @njit(cache=True)
@@ -70,7 +95,7 @@ def _push(hc, hn, hsize, t, c, v):  # type: ignore[no-untyped-def]
     hsize[t] = i + 1
     while i > 0:
         p = (i - 1) >> 1
-        if hc[t, p] <= c:
+        if not _before(c, v, hc[t, p], hn[t, p]):
             break
         hc[t, i] = hc[t, p]
         hn[t, i] = hn[t, p]
@@ -90,9 +115,10 @@ def _pop(hc, hn, hsize, t):  # type: ignore[no-untyped-def]
         child = 2 * i + 1
         if child >= size:
             break
-        if child + 1 < size and hc[t, child + 1] < hc[t, child]:
-            child += 1
-        if hc[t, child] >= c:
+        right = child + 1
+        if right < size and _before(hc[t, right], hn[t, right], hc[t, child], hn[t, child]):
+            child = right
+        if not _before(hc[t, child], hn[t, child], c, v):
             break
         hc[t, i] = hc[t, child]
         hn[t, i] = hn[t, child]
@@ -101,17 +127,47 @@ def _pop(hc, hn, hsize, t):  # type: ignore[no-untyped-def]
     hn[t, i] = v
 
 
+@njit(cache=True)
+def _compact(hc, hn, hsize, t, cost, h, state):  # type: ignore[no-untyped-def]
+    """Rebuild tree ``t``'s heap from its live entries (each open node once)."""
+    m = hsize[t]
+    live_c = np.empty(m)
+    live_n = np.empty(m, dtype=np.int64)
+    count = 0
+    for i in range(m):
+        v = hn[t, i]
+        if state[t, v] == OPEN and hc[t, i] == cost[t, v] + h[t, v]:
+            state[t, v] = -1  # marks v as kept, restored below
+            live_c[count] = hc[t, i]
+            live_n[count] = v
+            count += 1
+    hsize[t] = 0
+    for i in range(count):
+        state[t, live_n[i]] = OPEN
+        _push(hc, hn, hsize, t, live_c[i], live_n[i])
+
+
+@_step
+def _clean_top(hc, hn, hsize, t, cost, h, state):  # type: ignore[no-untyped-def]
+    """Drop stale entries (node not open at that key) from the top of tree ``t``'s heap."""
+    while hsize[t] > 0:
+        v = hn[t, 0]
+        if state[t, v] == OPEN and hc[t, 0] == cost[t, v] + h[t, v]:
+            return
+        _pop(hc, hn, hsize, t)
+
+
 @_loop
 def expand(  # type: ignore[no-untyped-def]
-    indptr,
+    row_lo,
+    row_hi,
     indices,
     w,
-    filled,
+    edge,
     grid_k,
     X,
     lower,
     grid,
-    edge,
     cost,
     parent,
     state,
@@ -120,7 +176,9 @@ def expand(  # type: ignore[no-untyped-def]
     hsize,
     h,
     assumed,
-    newbuf,
+    log,
+    log_best,
+    log_new,
     run,
     best_cost,
     bidirectional,
@@ -129,36 +187,98 @@ def expand(  # type: ignore[no-untyped-def]
     first_meeting,
     max_iter,
     ngoals,
+    max_row,
 ):
     """Run up to ``max_iter`` expansions (table 3, steps 5-11).
 
-    ``run`` and ``best_cost`` are the round's state (module docstring);
-    ``h`` ``(trees, n)`` is the heap keys' cost-to-go part; ``newbuf`` is
-    scratch of length n; ``first_meeting`` selects table 3's stop (see
-    :func:`_terminated`); ``ngoals`` is the number of goal nodes (nodes
-    ``1 .. ngoals``), FMT*'s targets. Returns SOLVED when :func:`_terminated` holds,
-    EXHAUSTED when no tree can grow, PAUSED after ``max_iter`` expansions.
+    ``run`` and ``best_cost`` are the wavefront's state (module docstring);
+    ``h`` ``(trees, n)`` is the heap keys' cost-to-go part; ``first_meeting``
+    selects table 3's stop (see :func:`_terminated`); ``ngoals`` is the number
+    of goal nodes (nodes ``1 .. ngoals``), FMT*'s targets; ``max_row`` the
+    longest neighbour row. Returns SOLVED when :func:`_terminated` holds,
+    EXHAUSTED when no tree can grow, CHECK when the window is full (at least
+    ``run[HORIZON]`` edges assumed, or the log full), ROOM when the next
+    expansion might not fit in the pool, PAUSED after ``max_iter`` expansions.
+    Before SOLVED or EXHAUSTED is final, the assumed edges must be checked.
     """
+    ntrees = hsize.shape[0]
+    lazy_rows = grid_k > 0
     it = 0
     while it < max_iter:
+        if run[ASSUMED] + max_row > assumed.shape[0] or run[ASSUMED] >= run[HORIZON]:
+            return CHECK
+        if run[LOG] >= log.shape[0] or run[NEWUSED] + max_row > log_new.shape[0]:
+            return CHECK
+        if lazy_rows and run[POOL] + (max_row + 1) * grid_k > indices.shape[0]:
+            return ROOM
+        for t in range(ntrees):
+            if hsize[t] + max_row + 1 > hc.shape[1]:
+                _compact(hc, hn, hsize, t, cost, h, state)
+            _clean_top(hc, hn, hsize, t, cost, h, state)
         m0 = _smallest_key(hc, hsize, 0)
         m1 = _smallest_key(hc, hsize, 1) if bidirectional else 0.0
         if _terminated(m0, m1, best_cost[0], astar, first_meeting, run, hsize, bidirectional):
             return SOLVED
         if hsize[0] == 0 and (not bidirectional or hsize[1] == 0):
             return EXHAUSTED
+        e = run[LOG]
+        log[e, LOG_NEXT] = run[NEXT_TREE]
+        log[e, LOG_MEETING] = run[MEETING]
+        log[e, LOG_EXAMINED] = run[EXAMINED]
+        log_best[e] = best_cost[0]
         t, z = _choose_tree_and_node(hn, hsize, m0, m1, run, bidirectional, balanced)
         nnew = _expand_from_node(
-            t, z, indptr, indices, w, filled, grid_k, X, lower, grid,
-            edge, cost, parent, state, assumed, newbuf, run,
+            t, z, e, row_lo, row_hi, indices, w, edge, grid_k, X, lower, grid,
+            cost, parent, state, assumed, log_new, run,
         )  # fmt: skip
+        log[e, LOG_TREE] = t
+        log[e, LOG_NODE] = z
+        log[e, LOG_NEW] = run[NEWUSED]
+        log[e, LOG_COUNT] = nnew
         _close_and_open(
-            t, z, nnew, newbuf, cost, state, hc, hn, hsize, h, run, best_cost, bidirectional,
+            t, z, nnew, log_new, cost, state, hc, hn, hsize, h, run, best_cost, bidirectional,
             ngoals,
         )  # fmt: skip
+        run[NEWUSED] += nnew
+        run[LOG] += 1
         it += 1
         run[ITERATIONS] += 1
     return PAUSED
+
+
+@njit(cache=True)
+def rollback(e0, cost, parent, state, hc, hn, hsize, h, log, log_best, log_new, run, best_cost):  # type: ignore[no-untyped-def]
+    """Undo the logged expansions ``e0 ..`` (newest first) and empty the log.
+
+    Each undone expansion's new nodes become unvisited again and its node
+    open again (pushed back on its heap); the run's counters and best
+    meeting point return to their values before expansion ``e0``. The
+    expansions before ``e0`` stay: the caller has checked their edges.
+    """
+    for e in range(run[LOG] - 1, e0 - 1, -1):
+        t = log[e, LOG_TREE]
+        z = log[e, LOG_NODE]
+        lo = log[e, LOG_NEW]
+        for i in range(lo, lo + log[e, LOG_COUNT]):
+            x = log_new[i]
+            state[t, x] = UNVISITED
+            cost[t, x] = np.inf
+            parent[t, x] = -1
+        state[t, z] = OPEN
+        if hsize[t] + 1 > hc.shape[1]:
+            _compact(hc, hn, hsize, t, cost, h, state)
+        _push(hc, hn, hsize, t, cost[t, z] + h[t, z], z)
+    undone = run[LOG] - e0
+    if undone > 0:
+        run[NEXT_TREE] = log[e0, LOG_NEXT]
+        run[MEETING] = log[e0, LOG_MEETING]
+        run[EXAMINED] = log[e0, LOG_EXAMINED]
+        best_cost[0] = log_best[e0]
+    run[ITERATIONS] -= undone
+    run[DISCARDED] += undone
+    run[LOG] = 0
+    run[NEWUSED] = 0
+    run[ASSUMED] = 0
 
 
 @_step
@@ -214,90 +334,118 @@ def _choose_tree_and_node(hn, hsize, m0, m1, run, bidirectional, balanced):  # t
 
 @_step
 def _expand_from_node(  # type: ignore[no-untyped-def]
-    t, z, indptr, indices, w, filled, grid_k, X, lower, grid,
-    edge, cost, parent, state, assumed, newbuf, run,
+    t, z, e, row_lo, row_hi, indices, w, edge, grid_k, X, lower, grid,
+    cost, parent, state, assumed, log_new, run,
 ):  # fmt: skip
-    """One FMT* step from open node ``z`` of tree ``t``; returns how many nodes it connected.
+    """One FMT* step from open node ``z`` of tree ``t`` (expansion ``e``); returns the count.
 
     Each unvisited neighbour x of z joins the tree through its locally best
     open neighbour, the only edge checked (lazily, :func:`_lazy_edge_valid`);
     an x whose best edge is invalid stays unvisited. The connected nodes go
-    to ``newbuf[:count]``; they open only after the whole neighbourhood is
-    done (:func:`_close_and_open`), as in FMT*.
+    to ``log_new`` from ``run[NEWUSED]``; they open only after the whole
+    neighbourhood is done (:func:`_close_and_open`), as in FMT*.
     """
-    _fill_row(z, filled, grid_k, X, lower, grid, indices, w)
+    _fill_row(z, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run)
+    base = run[NEWUSED]
     nnew = 0
-    for s in range(indptr[z], indptr[z + 1]):
+    for s in range(row_lo[z], row_hi[z]):
         x = indices[s]
         if state[t, x] != UNVISITED:
             continue
-        _fill_row(x, filled, grid_k, X, lower, grid, indices, w)
-        bs, c = _best_open_neighbour(t, x, indptr, indices, w, cost, state, run)
-        if bs < 0 or not _lazy_edge_valid(bs, edge, assumed, run):
+        _fill_row(x, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run)
+        bs, c = _best_open_neighbour(t, x, row_lo, row_hi, indices, w, cost, state, run)
+        if bs < 0 or not _lazy_edge_valid(bs, x, e, row_lo, row_hi, indices, edge, assumed, run):
             continue
         parent[t, x] = indices[bs]
         cost[t, x] = c
-        newbuf[nnew] = x
+        log_new[base + nnew] = x
         nnew += 1
     return nnew
 
 
 @_step
-def _fill_row(p, filled, grid_k, X, lower, grid, indices, w):  # type: ignore[no-untyped-def]
-    """Compute node ``p``'s neighbour row (k nearest on the grid) on its first use."""
-    if not filled[p]:
-        knn_row(p, grid_k, X, lower, grid, indices, w)
-        filled[p] = 1
+def _fill_row(p, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run):  # type: ignore[no-untyped-def]
+    """Compute node ``p``'s neighbour row (k nearest on the grid) on its first use, in the pool."""
+    if row_lo[p] < 0:
+        base = run[POOL]
+        knn_row(p, grid_k, X, lower, grid, indices, w, base)
+        row_lo[p] = base
+        row_hi[p] = base + grid_k
+        run[POOL] = base + grid_k
 
 
 @_step
-def _best_open_neighbour(t, x, indptr, indices, w, cost, state, run):  # type: ignore[no-untyped-def]
+def _best_open_neighbour(t, x, row_lo, row_hi, indices, w, cost, state, run):  # type: ignore[no-untyped-def]
     """Edge slot from ``x``'s open neighbour of least cost-to-come in tree ``t``, and that cost.
 
-    Returns ``(slot, cost[t, y] + w[slot])``; slot -1 when x has no open neighbour.
+    Returns ``(slot, cost[t, y] + w[slot])``; slot -1 when x has no open
+    neighbour. Of equal costs the smaller node index wins, so the choice does
+    not depend on the order of the row.
     """
     best = np.inf
     bs = -1
-    run[EXAMINED] += indptr[x + 1] - indptr[x]
-    for s2 in range(indptr[x], indptr[x + 1]):
+    by = -1
+    run[EXAMINED] += row_hi[x] - row_lo[x]
+    for s2 in range(row_lo[x], row_hi[x]):
         y = indices[s2]
         if state[t, y] == OPEN:
             c = cost[t, y] + w[s2]
-            if c < best:
+            if c < best or (c == best and y < by):
                 best = c
                 bs = s2
+                by = y
     return bs, best
 
 
 @_step
-def _lazy_edge_valid(s, edge, assumed, run):  # type: ignore[no-untyped-def]
-    """Lazy edge check of slot ``s``: False if known invalid; an unknown edge is assumed valid.
+def _lazy_edge_valid(s, x, e, row_lo, row_hi, indices, edge, assumed, run):  # type: ignore[no-untyped-def]
+    """Lazy edge check of slot ``s`` (``x`` to ``indices[s]``), in expansion ``e``.
 
-    Assumed edges are listed in ``assumed[:run[ASSUMED]]`` for the caller to
-    check after the round.
+    False if the edge is known invalid. An unknown edge takes the answer of
+    its reverse slot (in the other node's row) when that is known or
+    assumed; otherwise it is assumed valid and listed in ``assumed`` for the
+    caller to check.
     """
-    if edge[s] == EDGE_INVALID:
+    state = edge[s]
+    if state == EDGE_INVALID:
         return False
-    if edge[s] == EDGE_UNKNOWN:
-        edge[s] = EDGE_ASSUMED
-        assumed[run[ASSUMED]] = s
-        run[ASSUMED] += 1
+    if state != EDGE_UNKNOWN:
+        return True
+    y = indices[s]
+    if row_lo[y] >= 0:
+        for r in range(row_lo[y], row_hi[y]):
+            if indices[r] == x:
+                other = edge[r]
+                if other == EDGE_ASSUMED:
+                    return True  # listed already, in an earlier expansion
+                if other != EDGE_UNKNOWN:
+                    edge[s] = other
+                    return other == EDGE_VALID
+                break
+    edge[s] = EDGE_ASSUMED
+    i = run[ASSUMED]
+    assumed[i, AS_SLOT] = s
+    assumed[i, AS_NODE] = x
+    assumed[i, AS_EXPANSION] = e
+    run[ASSUMED] = i + 1
     return True
 
 
 @_step
 def _close_and_open(  # type: ignore[no-untyped-def]
-    t, z, nnew, newbuf, cost, state, hc, hn, hsize, h, run, best_cost, bidirectional, ngoals
+    t, z, nnew, log_new, cost, state, hc, hn, hsize, h, run, best_cost, bidirectional, ngoals
 ):
-    """Move ``z`` from S_tree to S_cut and the new nodes ``newbuf[:nnew]`` into S_tree.
+    """Move ``z`` from S_tree to S_cut and the new nodes into S_tree.
 
-    Each new node is pushed on tree ``t``'s heap with key ``cost + h`` and
-    checked for a meeting point (:func:`_record_meeting`).
+    The new nodes are ``log_new[run[NEWUSED]:][:nnew]``. Each is pushed on
+    tree ``t``'s heap with key ``cost + h`` and checked for a meeting point
+    (:func:`_record_meeting`).
     """
     _pop(hc, hn, hsize, t)
     state[t, z] = CLOSED
+    base = run[NEWUSED]
     for i in range(nnew):
-        x = newbuf[i]
+        x = log_new[base + i]
         state[t, x] = OPEN
         _push(hc, hn, hsize, t, cost[t, x] + h[t, x], x)
         _record_meeting(t, x, cost, state, run, best_cost, bidirectional, ngoals)
@@ -314,13 +462,15 @@ def _record_meeting(t, x, cost, state, run, best_cost, bidirectional, ngoals):  
     FMT*: the goal nodes (``1 .. ngoals``) are the meeting points; the
     cheapest reached so far is kept, and the stop rule (:func:`_terminated`)
     waits until no open node is cheaper, so the one kept is the best goal.
+    Of equal costs the smaller node index is kept.
     """
     if bidirectional:
         if state[1 - t, x] != UNVISITED:
             total = cost[0, x] + cost[1, x]
-            if total < best_cost[0]:
+            if total < best_cost[0] or (total == best_cost[0] and x < run[MEETING]):
                 best_cost[0] = total
                 run[MEETING] = x
-    elif 0 < x <= ngoals and cost[0, x] < best_cost[0]:
-        best_cost[0] = cost[0, x]
-        run[MEETING] = x
+    elif 0 < x <= ngoals:
+        if cost[0, x] < best_cost[0] or (cost[0, x] == best_cost[0] and x < run[MEETING]):
+            best_cost[0] = cost[0, x]
+            run[MEETING] = x

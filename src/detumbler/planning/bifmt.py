@@ -34,12 +34,16 @@ start tree only. The steps of table 3:
    its locally best open neighbour, checking only that edge (lazy collision
    checking); a blocked x stays unvisited.
 
-The wavefront runs compiled (:mod:`detumbler.planning._wavefront`) and resolves edge
-validity speculatively: a round assumes unknown edges valid, then checks all
-edges it assumed in one ``motions_valid`` call; if any was invalid it is
-marked so and the round is rerun from scratch. The round that meets no
-invalid assumption made exactly the decisions lazy FMT* makes, so the answer
-is that of the lazy algorithm; failed rounds only cost extra edge checks.
+The wavefront runs compiled (:mod:`detumbler.planning._wavefront`) and checks
+edges as lazy FMT* does, in windows (:mod:`detumbler.planning._lazy`): it
+assumes unknown edges valid for a window of expansions, the edges are
+checked in lazy FMT*'s order up to the first invalid one, and the
+expansions from the one that assumed it are undone; the wavefront resumes
+there, never from scratch. Its expansions, trees and edge checks are lazy
+FMT*'s (``tests/planning/test_lazy_reference.py`` cross-checks them against a
+plain Python lazy FMT*). Neighbour rows are computed as the wavefront reaches
+nodes and stored in a pool, so memory grows with the nodes reached, not
+with n k.
 """
 
 from __future__ import annotations
@@ -48,7 +52,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any, ClassVar, Generic, TypeVar, overload
 
 import numpy as np
@@ -59,6 +63,7 @@ from detumbler._checks import as_states
 from detumbler.errors import InvalidInputError, PlanningInterrupted
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
+from detumbler.planning._lazy import Graph, Wavefront
 from detumbler.planning.budget import check_memory
 from detumbler.planning.metric import MetricLength, SpaceMetric
 from detumbler.planning.objectives import Objective, PathLength, make_objective
@@ -68,8 +73,6 @@ from detumbler.protocol import PlannerTrees, PlanningProblem, PlanResult, PlanSt
 
 logger = logging.getLogger(__name__)
 
-#: Expansions between two polls of ``should_stop``.
-CHUNK = 1024
 #: Heuristic targets (goal nodes, start) whose distances are computed at once.
 _TARGET_CHUNK = 64
 
@@ -338,41 +341,21 @@ class BiFMTStar:
                 PlannerTrees(X, goal_count=ngoals),
                 t0,
             )
-        indptr, indices, w, filled = graph.indptr, graph.indices, graph.w, graph.filled
-        edge = np.zeros(indices.shape[0], dtype=np.int8)
-        assumed = np.empty(indices.shape[0], dtype=np.int64)
-        newbuf = np.empty(n, dtype=np.int64)
-        checks = rounds = iterations = examined = 0
-        code = wf.PAUSED
         h, astar = self._cost_to_go(X, ntrees, objective, metric, ngoals)
-        first_meeting = self.termination == "first-meeting"
-        front = _Wavefront.fresh(n, ntrees, h, ngoals)
+        front = Wavefront(graph, X, lower, h, ngoals)
         timed_out = stop()
-        while not timed_out:
-            if rounds > 0:
-                front = _Wavefront.fresh(n, ntrees, h, ngoals)
-            rounds += 1
-            code = wf.PAUSED
-            while code == wf.PAUSED and not timed_out:
-                code = wf.expand(
-                    indptr, indices, w, filled, graph.k, X, lower, graph.grid, edge,
-                    front.cost, front.parent, front.state, front.hc, front.hn, front.hsize, h,
-                    assumed, newbuf, front.run, front.best_cost,
-                    self.bidirectional, self.balanced, astar, first_meeting, CHUNK, ngoals,
-                )  # fmt: skip
-                timed_out = code == wf.PAUSED and stop()
-            iterations += int(front.run[wf.ITERATIONS])
-            examined += int(front.run[wf.EXAMINED])
-            # the round's speculation: check every edge it assumed valid, in one batch
-            slots = assumed[: front.run[wf.ASSUMED]]
-            checks += slots.shape[0]
-            src = np.searchsorted(indptr, slots, side="right") - 1
-            ok = np.asarray(problem.motions_valid(X[src], X[indices[slots]]), dtype=bool)
-            edge[slots] = np.where(ok, wf.EDGE_VALID, wf.EDGE_INVALID)
-            if ok.all():
-                break
-            timed_out = timed_out or stop()
-
+        code = wf.PAUSED
+        if not timed_out:
+            code, timed_out = front.grow(
+                problem,
+                stop,
+                bidirectional=self.bidirectional,
+                balanced=self.balanced,
+                astar=astar,
+                first_meeting=self.termination == "first-meeting",
+            )
+        checks, iterations = front.checks, int(front.run[wf.ITERATIONS])
+        examined = int(front.run[wf.EXAMINED])
         stats = PlanStats(
             samples=samples.shape[0],
             collision_checks=checks,
@@ -388,7 +371,8 @@ class BiFMTStar:
             parents=None if timed_out else front.parent.copy(),
             meeting=int(front.run[wf.MEETING]) if solved else None,
             tree_cost=float(front.best_cost[0]) if solved else None,
-            rounds=rounds,
+            rounds=front.windows,
+            discarded=int(front.run[wf.DISCARDED]),
             neighbours=graph.k if self.k_nearest else None,
             radius=graph.radius,
             free_volume=mu_free,
@@ -401,8 +385,9 @@ class BiFMTStar:
         path = _trace_path(X, front.parent, int(front.run[wf.MEETING]))
         cost_value = float(objective.path_cost(path))
         logger.debug(
-            "%s: n=%d, cost=%.6g, rounds=%d, checks=%d", self.name, n, cost_value, rounds, checks
-        )
+            "%s: n=%d, cost=%.6g, windows=%d, checks=%d", self.name, n, cost_value,
+            front.windows, checks,
+        )  # fmt: skip
         return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, grown, t0)
 
     def _neighbour_count(self, d: int) -> Callable[[int], int]:
@@ -491,7 +476,7 @@ class BiFMTStar:
         objective: Objective,
         metric: SpaceMetric | None = None,
         stop: Callable[[], bool] | None = None,
-    ) -> _Graph:
+    ) -> Graph:
         """Neighbour lists (table 3, step 4): k nearest or the eq. (20) ball.
 
         With k nearest and the path-length objective, rows are left for the
@@ -513,13 +498,13 @@ class BiFMTStar:
             if dist is None or not (isinstance(obj, MetricLength) and obj.metric == metric):
                 src = np.repeat(np.arange(n), np.diff(indptr))
                 dist = np.ascontiguousarray(obj.edge_costs(X[src], X[indices]), dtype=float)
-            return _Graph(indptr, indices, dist, np.ones(n, np.uint8), k, grid, r_ball)
+            return Graph.from_csr(indptr, indices, dist, k, grid, r_ball)
         if self.k_nearest:
+            if type(objective) is PathLength:
+                return Graph.lazy(n, k, grid)
             indptr = np.arange(0, n * k + 1, k, dtype=np.int64)
             indices = np.empty(n * k, dtype=np.int64)
             w = np.empty(n * k)
-            if type(objective) is PathLength:
-                return _Graph(indptr, indices, w, np.zeros(n, np.uint8), k, grid, None)
             nb.knn_all(k, X, lower, grid, indices, w)
             r = None
         else:
@@ -533,7 +518,7 @@ class BiFMTStar:
             np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
         src = np.repeat(np.arange(n), np.diff(indptr))
         w = np.ascontiguousarray(objective.edge_costs(X[src], X[indices]), dtype=float)
-        return _Graph(indptr, indices, w, np.ones(n, np.uint8), k, grid, r)
+        return Graph.from_csr(indptr, indices, w, k, grid, r)
 
     def __repr__(self) -> str:
         return (
@@ -552,79 +537,6 @@ class FMTStar(BiFMTStar):
 
     bidirectional: ClassVar[bool] = False
     name: ClassVar[str] = "FMTstar"
-
-
-@dataclass(frozen=True)
-class _Graph:
-    """CSR neighbour lists; rows with ``filled[p] == 0`` are computed on demand.
-
-    ``k``: neighbours per row of the k-nearest graph (0 for the ball graph);
-    ``radius``: the ball graph's eq. (20) radius (``None`` for k nearest).
-    """
-
-    indptr: NDArray[np.int64]
-    indices: NDArray[np.int64]
-    w: NDArray[np.float64]
-    filled: NDArray[np.uint8]
-    k: int
-    grid: tuple[NDArray[Any], ...]
-    radius: float | None
-
-
-@dataclass(frozen=True)
-class _Wavefront:
-    """One round's wavefront: the trees (table 3, step 4) and the loop's state.
-
-    Attributes:
-        cost: ``(trees, n)`` cost-to-come in each tree; inf off the tree.
-        parent: ``(trees, n)`` parent node in each tree; -1 for none.
-        state: ``(trees, n)`` UNVISITED (S_check), OPEN (S_tree), CLOSED (S_cut).
-        hc, hn: ``(trees, n)`` keys and nodes of each tree's open-set heap.
-        hsize: ``(trees,)`` heap sizes.
-        run: the wavefront's integer state, slots
-            :data:`~detumbler.planning._wavefront.NEXT_TREE`, ``ITERATIONS``,
-            ``MEETING``, ``ASSUMED`` and ``EXAMINED``.
-        best_cost: ``(1,)`` total cost of the best meeting point; inf for none.
-    """
-
-    cost: NDArray[np.float64]
-    parent: NDArray[np.int64]
-    state: NDArray[np.int8]
-    hc: NDArray[np.float64]
-    hn: NDArray[np.int64]
-    hsize: NDArray[np.int64]
-    run: NDArray[np.int64]
-    best_cost: NDArray[np.float64]
-
-    @classmethod
-    def fresh(cls, n: int, trees: int, h: NDArray[np.float64], ngoals: int = 1) -> _Wavefront:
-        """Empty trees: start (node 0) open in tree 0, the goal nodes (``1 .. ngoals``) in tree 1.
-
-        ``h`` ``(trees, n)``: the cost-to-go part of the heap keys.
-        """
-        cost = np.full((trees, n), np.inf)
-        parent = np.full((trees, n), -1, dtype=np.int64)
-        state = np.zeros((trees, n), dtype=np.int8)
-        hc = np.empty((trees, n))
-        hn = np.empty((trees, n), dtype=np.int64)
-        hsize = np.ones(trees, dtype=np.int64)
-        for t in range(trees):
-            cost[t, t] = 0.0
-            state[t, t] = wf.OPEN
-            hc[t, 0] = h[t, t]
-            hn[t, 0] = t
-        if trees > 1 and ngoals > 1:
-            # all goal nodes by key: a sorted array is a valid binary min-heap
-            nodes = np.arange(1, ngoals + 1)[np.argsort(h[1, 1 : ngoals + 1], kind="stable")]
-            cost[1, nodes] = 0.0
-            state[1, nodes] = wf.OPEN
-            hc[1, :ngoals] = h[1, nodes]
-            hn[1, :ngoals] = nodes
-            hsize[1] = ngoals
-        run = np.zeros(5, dtype=np.int64)
-        run[wf.MEETING] = -1
-        best_cost = np.array([np.inf])
-        return cls(cost, parent, state, hc, hn, hsize, run, best_cost)
 
 
 def warm_up() -> None:

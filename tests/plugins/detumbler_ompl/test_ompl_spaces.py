@@ -287,10 +287,13 @@ def test_users_motion_validator_sees_every_motion_check(batch: bool) -> None:
 def test_batch_motion_validator_on_the_fast_path_and_for_ompl() -> None:
     p = PROBLEMS["se2"]
     calls: list[int] = []
+    failing: list[int] = []
 
     def motions_valid(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         calls.append(A.shape[0])
-        return _short(A, B) & p.valid_rows(B)
+        ok = _short(A, B) & p.valid_rows(B)
+        failing.append(int(not ok.all()))
+        return ok
 
     for planner_class in ("ours", "BFMT"):
         calls.clear()
@@ -306,9 +309,15 @@ def test_batch_motion_validator_on_the_fast_path_and_for_ompl() -> None:
         assert ss.solve(30.0)
         assert np.all(_steps(ss) <= _LONGEST)
         assert validator.motion_checks == sum(calls) > 0
-        if planner_class == "ours":  # whole rounds at once, not one motion per call
+        if planner_class == "ours":
+            trees = planner.last_result.trees
             assert validator.motion_checks == planner.last_result.stats.collision_checks
-            assert len(calls) < validator.motion_checks / 10
+            # batches, not one motion per call: a check goes in lazy FMT*'s order in
+            # chunks that double while they pass (at most 13 per window, 8 .. 2^15
+            # motions), and a chunk with an invalid motion ends its window
+            passing = len(calls) - sum(failing)
+            assert sum(failing) <= trees.rounds and passing <= 13 * trees.rounds
+            assert len(calls) < validator.motion_checks / 4
         else:
             assert max(calls) == 1
 

@@ -1,0 +1,300 @@
+"""The wavefront's Python side: its arrays, and lazy FMT*'s edge checks in windows.
+
+:mod:`detumbler.planning._wavefront` runs expansions compiled and assumes the
+edges it needs valid; :class:`Wavefront` holds its arrays and drives it. After
+each window of expansions the edges assumed are checked in the order lazy
+FMT* would have checked them, up to the first invalid one
+(:meth:`Wavefront.check_window`): in one call of the problem's
+``first_invalid_motion(A, B)`` when it has one (it stops at the first
+invalid motion itself), else in chunks of ``motions_valid`` that double
+while they pass, each ending with the last edge of an expansion. The
+expansions from the one that assumed the invalid edge are undone
+(:func:`~detumbler.planning._wavefront.rollback`) and the wavefront
+resumes there. So the expansions kept and the edges checked are
+lazy FMT*'s; what speculation costs is the undone expansions (compiled,
+cheap) and, with chunks, the motions of a failing chunk's expansions after
+the one with the first invalid edge.
+
+The window (how many edges are assumed before a check) adapts: it doubles
+after a window whose edges all passed and shrinks to twice the run of
+valid edges before a failure, so open problems check in few large batches
+and cluttered ones waste few expansions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from detumbler.planning import _wavefront as wf
+from detumbler.protocol import PlanningProblem
+
+#: Expansions between two polls of ``should_stop``.
+CHUNK = 1024
+#: Window sizes (assumed edges before a check): first, smallest, largest.
+WINDOW_FIRST, WINDOW_MIN, WINDOW_MAX = 64, 16, 1 << 15
+#: First chunk of an in-order check with ``motions_valid``.
+CHECK_CHUNK_FIRST = 8
+#: Rows of the expansion log, and entries of its list of new nodes.
+LOG_ROWS, LOG_NEW_ENTRIES = 1 << 14, 1 << 17
+
+
+@dataclass
+class Graph:
+    """Neighbour rows in a pool: node ``p``'s row is slots ``row_lo[p] .. row_hi[p]``.
+
+    Attributes:
+        row_lo, row_hi: ``(n,)`` row bounds; ``row_lo[p] == -1`` for a row not
+            yet computed (only when ``lazy_k > 0``).
+        indices: pool of neighbour nodes.
+        w: pool of edge costs.
+        edge: pool of edge states (``wf.EDGE_*``).
+        k: neighbours per row of the k-nearest graph (0 for the ball graph).
+        lazy_k: ``k`` when rows are computed on first use, else 0.
+        grid: the neighbour grid (:func:`~detumbler.planning._neighbours.build_grid`).
+        radius: the ball graph's eq. (20) radius (``None`` for k nearest).
+        max_row: the longest row.
+    """
+
+    row_lo: NDArray[np.int64]
+    row_hi: NDArray[np.int64]
+    indices: NDArray[np.int64]
+    w: NDArray[np.float64]
+    edge: NDArray[np.int8]
+    k: int
+    lazy_k: int
+    grid: tuple[NDArray[Any], ...]
+    radius: float | None
+    max_row: int
+
+    @classmethod
+    def from_csr(
+        cls,
+        indptr: NDArray[np.int64],
+        indices: NDArray[np.int64],
+        w: NDArray[np.float64],
+        k: int,
+        grid: tuple[NDArray[Any], ...],
+        radius: float | None,
+    ) -> Graph:
+        """Every row given, CSR style (row ``p`` is ``indptr[p] .. indptr[p + 1]``)."""
+        lengths = np.diff(indptr)
+        return cls(
+            np.ascontiguousarray(indptr[:-1]), np.ascontiguousarray(indptr[1:]),
+            indices, w, np.zeros(indices.shape[0], dtype=np.int8), k, 0, grid, radius,
+            int(lengths.max()) if lengths.size else 0,
+        )  # fmt: skip
+
+    @classmethod
+    def lazy(cls, n: int, k: int, grid: tuple[NDArray[Any], ...]) -> Graph:
+        """k-nearest rows computed on first use, in a pool that grows (about n / 32 rows first)."""
+        slots = max(64, n // 32 + 1) * k
+        return cls(
+            np.full(n, -1, dtype=np.int64), np.full(n, -1, dtype=np.int64),
+            np.empty(slots, dtype=np.int64), np.empty(slots), np.zeros(slots, dtype=np.int8),
+            k, k, grid, None, k,
+        )  # fmt: skip
+
+    def row(self, p: int) -> NDArray[np.int64]:
+        """Node ``p``'s neighbours (empty while its row is not computed)."""
+        lo = int(self.row_lo[p])
+        return self.indices[lo : int(self.row_hi[p])] if lo >= 0 else self.indices[:0]
+
+    def grow(self, used: int) -> None:
+        """Double the pool (at least room for one more expansion), keeping ``used`` slots."""
+        size = max(2 * self.indices.shape[0], used + (self.max_row + 1) * self.lazy_k)
+        indices, w = np.empty(size, dtype=np.int64), np.empty(size)
+        edge = np.zeros(size, dtype=np.int8)
+        indices[:used] = self.indices[:used]
+        w[:used] = self.w[:used]
+        edge[:used] = self.edge[:used]
+        self.indices, self.w, self.edge = indices, w, edge
+
+
+class Wavefront:
+    """The trees and the loop's state (table 3, step 4), grown by :meth:`grow`.
+
+    Attributes:
+        cost: ``(trees, n)`` cost-to-come in each tree; inf off the tree.
+        parent: ``(trees, n)`` parent node in each tree; -1 for none.
+        state: ``(trees, n)`` UNVISITED (S_check), OPEN (S_tree), CLOSED (S_cut).
+        hc, hn: keys and nodes of each tree's open-set heap (lazy deletion).
+        hsize: ``(trees,)`` heap sizes.
+        run: the wavefront's integer state (:mod:`~detumbler.planning._wavefront`).
+        best_cost: ``(1,)`` total cost of the best meeting point; inf for none.
+        checks: motions checked so far.
+        windows: checks of a window of assumed edges so far.
+    """
+
+    def __init__(
+        self,
+        graph: Graph,
+        X: NDArray[np.float64],
+        lower: NDArray[np.float64],
+        h: NDArray[np.float64],
+        ngoals: int,
+    ) -> None:
+        """Empty trees: start (node 0) open in tree 0, the goal nodes (``1 .. ngoals``) in tree 1.
+
+        Args:
+            graph: the neighbour rows.
+            X: ``(n, d)`` nodes.
+            lower: ``(d,)`` lower corner of the grid's box.
+            h: ``(trees, n)`` the cost-to-go part of the heap keys.
+            ngoals: goal nodes.
+        """
+        trees, n = h.shape
+        self.graph, self.X, self.lower, self.h, self.ngoals = graph, X, lower, h, ngoals
+        self.cost = np.full((trees, n), np.inf)
+        self.parent = np.full((trees, n), -1, dtype=np.int64)
+        self.state = np.zeros((trees, n), dtype=np.int8)
+        cap = n + n // 4 + 2 * graph.max_row + 64
+        self.hc = np.empty((trees, cap))
+        self.hn = np.empty((trees, cap), dtype=np.int64)
+        self.hsize = np.ones(trees, dtype=np.int64)
+        for t in range(trees):
+            self.cost[t, t] = 0.0
+            self.state[t, t] = wf.OPEN
+            self.hc[t, 0] = h[t, t]
+            self.hn[t, 0] = t
+        if trees > 1 and ngoals > 1:
+            # all goal nodes by (key, node): a sorted array is a valid binary min-heap
+            goals = np.arange(1, ngoals + 1)
+            nodes = goals[np.lexsort((goals, h[1, goals]))]
+            self.cost[1, nodes] = 0.0
+            self.state[1, nodes] = wf.OPEN
+            self.hc[1, :ngoals] = h[1, nodes]
+            self.hn[1, :ngoals] = nodes
+            self.hsize[1] = ngoals
+        self.run = np.zeros(10, dtype=np.int64)
+        self.run[wf.MEETING] = -1
+        self.run[wf.HORIZON] = WINDOW_FIRST
+        self.best_cost = np.array([np.inf])
+        self.assumed = np.empty((WINDOW_MAX + graph.max_row + 1, 3), dtype=np.int64)
+        self.log = np.empty((LOG_ROWS, 7), dtype=np.int64)
+        self.log_best = np.empty(LOG_ROWS)
+        self.log_new = np.empty(max(LOG_NEW_ENTRIES, 4 * (graph.max_row + 1)), dtype=np.int64)
+        self.checks = 0
+        self.windows = 0
+
+    def grow(
+        self,
+        problem: PlanningProblem,
+        stop: Callable[[], bool],
+        *,
+        bidirectional: bool,
+        balanced: bool,
+        astar: bool,
+        first_meeting: bool,
+    ) -> tuple[int, bool]:
+        """Expand until solved, exhausted or stopped, every edge of the trees checked.
+
+        Args:
+            problem: its ``motions_valid`` (or ``first_invalid_motion``) checks edges.
+            stop: polled every :data:`CHUNK` expansions and after each window.
+            bidirectional: two trees (Bi-FMT*) or one (FMT*).
+            balanced: expand the tree of smaller key instead of alternating.
+            astar: the keys hold a cost-to-go (A* order and its stop rule).
+            first_meeting: table 3's stop at the first meeting.
+
+        Returns:
+            ``(code, timed_out)``: the loop's last code (SOLVED, EXHAUSTED or
+            PAUSED) and whether ``stop`` ended it.
+        """
+        g = self.graph
+        while True:
+            code = wf.expand(
+                g.row_lo, g.row_hi, g.indices, g.w, g.edge, g.lazy_k, self.X,
+                self.lower, g.grid,
+                self.cost, self.parent, self.state, self.hc, self.hn, self.hsize, self.h,
+                self.assumed, self.log, self.log_best, self.log_new, self.run, self.best_cost,
+                bidirectional, balanced, astar, first_meeting, CHUNK, self.ngoals, g.max_row,
+            )  # fmt: skip
+            if code == wf.ROOM:
+                g.grow(int(self.run[wf.POOL]))
+                continue
+            if code == wf.PAUSED:
+                if stop():
+                    return code, True
+                continue
+            if not self.check_window(problem):
+                if stop():
+                    return wf.PAUSED, True
+                continue
+            if code in (wf.SOLVED, wf.EXHAUSTED):
+                return code, False
+            if stop():
+                return wf.PAUSED, True
+
+    def check_window(self, problem: PlanningProblem) -> bool:
+        """Check the window's assumed edges in order up to the first invalid one.
+
+        All valid: the window is kept (its log emptied) and the next one is
+        twice as long. Otherwise the edges checked keep their answers, the
+        rest become unknown again, the expansions from the one that assumed
+        the invalid edge are undone, and the next window is twice the run
+        of valid edges before it.
+
+        Returns:
+            True when every assumed edge was valid.
+        """
+        run, g = self.run, self.graph
+        count = int(run[wf.ASSUMED])
+        self.windows += 1
+        slots = self.assumed[:count, wf.AS_SLOT]
+        A = self.X[self.assumed[:count, wf.AS_NODE]]
+        B = self.X[g.indices[slots]]
+        bad = self._first_invalid(problem, A, B, slots)
+        if bad < 0:
+            run[wf.LOG] = run[wf.NEWUSED] = run[wf.ASSUMED] = 0
+            run[wf.HORIZON] = min(2 * int(run[wf.HORIZON]), WINDOW_MAX)
+            return True
+        wf.rollback(
+            int(self.assumed[bad, wf.AS_EXPANSION]), self.cost, self.parent, self.state,
+            self.hc, self.hn, self.hsize, self.h, self.log, self.log_best, self.log_new,
+            run, self.best_cost,
+        )  # fmt: skip
+        run[wf.HORIZON] = min(max(2 * (bad + 1), WINDOW_MIN), WINDOW_MAX)
+        return False
+
+    def _first_invalid(
+        self,
+        problem: PlanningProblem,
+        A: NDArray[np.float64],
+        B: NDArray[np.float64],
+        slots: NDArray[np.int64],
+    ) -> int:
+        """Index of the first invalid motion ``A[i] -> B[i]`` (-1: none), answers stored.
+
+        Edges checked get VALID or INVALID in ``edge``; those after the
+        checked ones become unknown again.
+        """
+        edge, m = self.graph.edge, slots.shape[0]
+        first_invalid = getattr(problem, "first_invalid_motion", None)
+        if callable(first_invalid):
+            f = int(first_invalid(A, B)) if m else 0
+            edge[slots[:f]] = wf.EDGE_VALID
+            self.checks += min(f + 1, m)
+            if f >= m:
+                return -1
+            edge[slots[f]] = wf.EDGE_INVALID
+            edge[slots[f + 1 :]] = wf.EDGE_UNKNOWN
+            return f
+        expansion = self.assumed[:m, wf.AS_EXPANSION]
+        lo, size = 0, CHECK_CHUNK_FIRST
+        while lo < m:
+            # a chunk ends with an expansion: its edges are all checked by lazy FMT*
+            # if the edges before them are valid (one expansion's edges are independent)
+            hi = int(np.searchsorted(expansion, expansion[min(m, lo + size) - 1], side="right"))
+            ok = np.asarray(problem.motions_valid(A[lo:hi], B[lo:hi]), dtype=bool)
+            edge[slots[lo:hi]] = np.where(ok, wf.EDGE_VALID, wf.EDGE_INVALID)
+            self.checks += hi - lo
+            if not ok.all():
+                edge[slots[hi:]] = wf.EDGE_UNKNOWN
+                return lo + int(np.argmin(ok))
+            lo, size = hi, 2 * size
+        return -1
