@@ -58,19 +58,25 @@ def test_only_start_and_goal_valid_is_a_failure() -> None:
         assert result.stats.samples == 0
 
 
-def test_memory_is_checked_before_allocating(monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("objective", ["length", "jacobian-trace"])
+def test_memory_is_checked_before_allocating(
+    monkeypatch: pytest.MonkeyPatch, objective: str
+) -> None:
+    """Path length pools its rows (1/32 of n k up front); other objectives price all n k."""
     gib = 2**30
     monkeypatch.setattr(budget, "available_bytes", lambda: gib)
     with pytest.raises(InvalidInputError, match="largest sample count that fits is about") as err:
-        BiFMTStar(samples=10**7).plan(DeploymentProblem.paper())
+        BiFMTStar(samples=10**8, objective=objective).plan(DeploymentProblem.paper())
     largest = int(str(err.value).split("about ")[-1].split()[0])
+    share = 32 if objective == "length" else 1
 
     def need(m: int) -> int:
         n = m + 2
-        return budget.planner_bytes(n, 3, min(nearest_count(n, 3, 0.2), n - 1), 2)
+        k = min(nearest_count(n, 3, 0.2), n - 1)
+        return budget.planner_bytes(n, 3, -(-k // share), 2)
 
     assert need(largest) <= gib < need(largest + 1)
-    assert 10**5 < largest < 10**7
+    assert (10**6 if share == 32 else 10**5) < largest < 10**7
 
 
 def test_cli_refuses_a_sample_count_that_cannot_fit(

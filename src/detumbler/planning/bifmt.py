@@ -309,7 +309,9 @@ class BiFMTStar:
         # a non-Euclidean space's metric (detumbler.planning.metric.SpaceMetric), if any
         metric = getattr(problem, "metric", None)
         dim = d if metric is None else metric.dimension
-        check_memory(self.samples, d, self._neighbour_count(dim), ntrees)
+        objective = make_objective(self.objective, problem)
+        pooled = self.k_nearest and metric is None and type(objective) is PathLength
+        check_memory(self.samples, d, self._neighbour_count(dim, pooled), ntrees)
         samples, drawn = sample_free(problem, self.samples, self.seed, should_stop=stop)
         X = np.vstack([start, goals, samples])
         if samples.shape[0] < self.samples and stop():  # stopped while sampling
@@ -325,7 +327,6 @@ class BiFMTStar:
         n = X.shape[0]
         lower = np.asarray(problem.lower, dtype=float)
         upper = np.asarray(problem.upper, dtype=float)
-        objective = make_objective(self.objective, problem)
         mu_free, volume_source = self._free_volume(
             problem, lower, upper, samples.shape[0], drawn, metric
         )
@@ -390,9 +391,16 @@ class BiFMTStar:
         )  # fmt: skip
         return _result(path, cost_value, PlanStatus.EXACT_SOLUTION, stats, grown, t0)
 
-    def _neighbour_count(self, d: int) -> Callable[[int], int]:
-        """``n -> k``: neighbours per node for ``n`` nodes (an upper bound in ball mode)."""
+    def _neighbour_count(self, d: int, pooled: bool = False) -> Callable[[int], int]:
+        """``n -> k``: neighbour slots per node allocated up front, for ``n`` nodes.
+
+        ``k`` for a graph built whole (an estimate in ball mode); a ``pooled``
+        graph (rows computed as reached, :meth:`Graph.lazy`) starts with one
+        row per 32 nodes and grows with the nodes the wavefront reaches.
+        """
         if self.k_nearest:
+            if pooled:
+                return lambda n: -(-min(nearest_count(n, d, self.eta), n - 1) // 32)
             return lambda n: min(nearest_count(n, d, self.eta), n - 1)
         return lambda n: nearest_count(n, d, self.eta)
 

@@ -1,10 +1,12 @@
 """Memory the FMT* family needs, checked against the machine before anything is allocated.
 
 The planners hold, per graph node, its coordinates, the trees' costs, parents,
-states and heap entries and the neighbour grid, and per neighbour slot (``n k``
-of them) an index, an edge cost, an edge state and a speculation slot
-(:mod:`detumbler.planning.bifmt`). :func:`planner_bytes` adds these up; the
-count is an upper bound, since neighbour rows are filled lazily.
+states and heap entries, its row bounds and the neighbour grid, and per
+neighbour slot an index, an edge cost and an edge state
+(:mod:`detumbler.planning._lazy`). :func:`planner_bytes` adds these up for the
+slots allocated up front: all ``n k`` for a graph built whole, a share of them
+for the k-nearest graph under path length, whose rows are pooled as the
+wavefront reaches nodes (the pool then grows with them).
 """
 
 from __future__ import annotations
@@ -14,12 +16,13 @@ from collections.abc import Callable
 
 from detumbler.errors import InvalidInputError
 
-#: Bytes per neighbour slot: int64 index, float64 cost, int8 edge state, int64 speculation.
-SLOT_BYTES = 8 + 8 + 1 + 8
+#: Bytes per neighbour slot: int64 index, float64 cost, int8 edge state.
+SLOT_BYTES = 8 + 8 + 1
 #: Bytes per node besides its coordinates: per tree cost, parent, state, heap key and
-#: entry, cost-to-go (8 + 8 + 1 + 8 + 8 + 8); per node the grid, buffers and flags.
-TREE_NODE_BYTES = 41
-NODE_BYTES = 96
+#: entry (1.25 per node), cost-to-go (8 + 8 + 1 + 10 + 10 + 8); per node the grid,
+#: row bounds and buffers.
+TREE_NODE_BYTES = 45
+NODE_BYTES = 112
 
 
 def planner_bytes(n: int, d: int, k: int, trees: int) -> int:
