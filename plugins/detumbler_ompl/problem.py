@@ -96,8 +96,8 @@ class OMPLProblem:
         InvalidGoalError: the goal gave no valid state within the bounds.
     """
 
-    #: Set (to :meth:`_first_invalid_motion`) only when motions are checked one at a time.
-    first_invalid_motion: Callable[[NDArray[np.float64], NDArray[np.float64]], int]
+    #: Set (to :meth:`_check_motion`) only when motions are checked one at a time.
+    check_motion: Callable[[NDArray[np.float64], NDArray[np.float64]], bool]
 
     def __init__(
         self,
@@ -143,8 +143,8 @@ class OMPLProblem:
         own_validator = type(motions) is not ob.MotionValidator
         self._own_validator = own_validator
         self.fast_motions = self._batch_motions is not None or (self.fast and not own_validator)
-        if not self.fast_motions:  # motions one at a time: the core may stop at an invalid one
-            self.first_invalid_motion = self._first_invalid_motion
+        if not self.fast_motions:  # motions one at a time: the core checks each when needed
+            self.check_motion = self._check_motion
         self._a = space.allocState()
         self._b = space.allocState()
         self._c = space.allocState()
@@ -273,34 +273,57 @@ class OMPLProblem:
             out[bad] = False
         return out
 
-    def _first_invalid_motion(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> int:
-        """Index of the first invalid motion ``A[i] -> B[i]``, checked in order (``m``: none).
+    def _check_motion(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
+        """Validity of one motion ``a -> b``, as ``si.checkMotion`` with OMPL's validator.
 
-        The planner core's in-order edge check (lazy FMT*'s order): the
-        motions after the first invalid one are not checked. Set as
-        ``first_invalid_motion`` when motions go to OMPL one at a time
-        (per-state mode, or a user's ``ob.MotionValidator``).
+        The planner core's per-edge check (lazy FMT*'s, from its compiled
+        loop), set as ``check_motion`` when motions go to OMPL one at a time.
+        A user's ``ob.MotionValidator``: one ``si.checkMotion``. Per-state
+        mode: the end state, then the interior states (``space.interpolate``
+        at ``j / nd``, ``nd`` OMPL's ``validSegmentCount``) in bisection
+        order, each through ``si.isValid``, less what is known: an end state
+        known valid is not checked again, a motion checked before (either
+        direction) is answered from memory.
+
+        Args:
+            a: ``(d,)`` motion start (a row of the core's nodes, not validated).
+            b: ``(d,)`` motion end.
 
         Raises:
             PlanningInterrupted: ``should_stop`` fired.
         """
-        A, B = self._segments(A, B)
-        if self._batch is None and not self._own_validator:
-            ok = self._motions_per_state(A, B, stop_at_invalid=True)
-        else:
-            si, sa, sb, fill = self.si, self._a, self._b, self.layout.fill
-            ok = np.ones(0, dtype=bool)
-            for i in range(A.shape[0]):
-                self._poll()
-                if not si.checkMotion(fill(sa, A[i]), fill(sb, B[i])):
-                    ok = np.r_[np.ones(i, dtype=bool), False]
-                    break
-            else:
-                ok = np.ones(A.shape[0], dtype=bool)
-        return A.shape[0] if ok.all() else int(np.argmin(ok))
+        if self.should_stop is not None and time.perf_counter() >= self._next_poll:
+            self._poll()
+        si, fill = self.si, self.layout.fill_list
+        sa, sb = self._a, self._b
+        if self._own_validator:
+            return bool(si.checkMotion(fill(sa, a.tolist()), fill(sb, b.tolist())))
+        ka, kb = a.tobytes(), b.tobytes()
+        key = ka + kb if ka <= kb else kb + ka
+        ok = self._edges.get(key)
+        if ok is not None:
+            return ok
+        fill(sb, b.tolist())
+        ok = True
+        if kb not in self._known:
+            ok = bool(si.isValid(sb))
+            if ok:
+                self._known.add(kb)
+        if ok:
+            fill(sa, a.tolist())
+            nd = self.space.validSegmentCount(sa, sb)  # the factor included, as OMPL
+            if nd > 1:
+                space, st = self.space, self._c
+                for j in _bisection_order(nd):
+                    space.interpolate(sa, sb, j / nd, st)
+                    if not si.isValid(st):
+                        ok = False
+                        break
+        self._edges[key] = ok
+        return ok
 
     def _motions_per_state(
-        self, A: NDArray[np.float64], B: NDArray[np.float64], stop_at_invalid: bool = False
+        self, A: NDArray[np.float64], B: NDArray[np.float64]
     ) -> NDArray[np.bool_]:
         """Per-state motion checks as OMPL's ``DiscreteMotionValidator``, without repeats.
 
@@ -312,7 +335,6 @@ class OMPLProblem:
         valid (a sample, the start, a goal) is not checked again, and a motion
         already checked (in either direction) is answered from memory. A
         motion of one segment between known states needs no OMPL call.
-        With ``stop_at_invalid`` the answers end at the first invalid motion.
         """
         si, space, fill = self.si, self.space, self.layout.fill_list
         sa, sb, st = self._a, self._b, self._c
@@ -348,8 +370,6 @@ class OMPLProblem:
                             break
                 memo[key] = ok
             out.append(ok)
-            if stop_at_invalid and not ok:
-                break
         return np.array(out, dtype=bool)
 
     def segment_counts(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.int64]:

@@ -161,8 +161,8 @@ def poll(condition: Callable[[], bool], what: str) -> None:
     ("argv", "busy"),
     [
         # Start-up (imports, loading the compiled planner) takes about 1.2 s of CPU
-        # and this plan about 2 more; 1.8 s lands in the planner.
-        (["plan", "--samples", "300000", "--out", "{tmp}/out", "--html", "{tmp}/p.html"], 1.8),
+        # and this plan (sampling, wavefront) about 1.5 more; 1.8 s lands in the planner.
+        (["plan", "--samples", "1000000", "--out", "{tmp}/out", "--html", "{tmp}/p.html"], 1.8),
         # Start-up about 0.6 s; the simulation about 20 s.
         (["simulate", "--duration", "1000", "--out", "{tmp}/out"], 1.5),
     ],
@@ -189,7 +189,7 @@ def test_ctrl_c_while_working(tmp_path: Path, argv: list[str], busy: float) -> N
         assert proc.poll() is None, "finished before it could be interrupted"
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=TIMEOUT)
-        assert proc.returncode == 130
+        assert proc.returncode == 130, err.decode()[-2000:]
         assert err.decode().splitlines() == [f"detumbler {argv[0]}: interrupted"]
         assert [p.name for p in tmp_path.iterdir()] == ["cwd"]
         assert list(cwd.iterdir()) == []

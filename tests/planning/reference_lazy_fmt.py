@@ -56,7 +56,8 @@ def lazy_fmt(
     *,
     bidirectional: bool,
     astar: bool,
-    first_meeting: bool = False,
+    termination: str = "optimal",
+    epsilon: float = 0.0,
     balanced: bool = False,
 ) -> Reference:
     """Run lazy FMT* (one tree) or Bi-FMT* (two) on a given neighbour graph.
@@ -69,7 +70,9 @@ def lazy_fmt(
         motion_valid: ``(x, y) -> bool``, the edge check.
         bidirectional: two trees (Bi-FMT*) or one (FMT*).
         astar: the keys hold a cost-to-go (its stop rule).
-        first_meeting: table 3's stop at the first meeting.
+        termination: ``"optimal"`` (within ``1 + epsilon``), ``"first-meeting"``
+            or ``"starek"`` (stop after expanding a node the other tree closed).
+        epsilon: the optimal stop's tolerance.
         balanced: the tree of smaller key expands instead of alternating.
 
     Returns:
@@ -89,14 +92,18 @@ def lazy_fmt(
     known: dict[frozenset[int], bool] = {}
     out = Reference(parent, -1, math.inf)
     next_tree = 0
+    closed_in_both = False
     while True:
         m0 = heaps[0][0][0] if heaps[0] else math.inf
         m1 = (heaps[1][0][0] if heaps[1] else math.inf) if bidirectional else 0.0
         if out.best < math.inf:
-            if first_meeting:
+            if termination == "first-meeting":
                 if next_tree == 0 or not bidirectional or not heaps[0] or not heaps[1]:
                     return out
-            elif (max(m0, m1) if astar else m0 + m1) >= out.best:
+            elif termination == "starek" and bidirectional:
+                if closed_in_both:
+                    return out
+            elif (1.0 + epsilon) * (max(m0, m1) if astar else m0 + m1) >= out.best:
                 return out
         if not heaps[0] and (not bidirectional or not heaps[1]):
             out.meeting, out.best = -1, math.inf
@@ -140,3 +147,4 @@ def lazy_fmt(
             if meets and (total, x) < (out.best, out.meeting if out.meeting >= 0 else n):
                 out.best, out.meeting = total, x
         out.expansions += 1
+        closed_in_both = bidirectional and state[1 - t][z] == CLOSED

@@ -4,9 +4,9 @@ The reference (:mod:`reference_lazy_fmt`, plain Python, one edge check when
 the algorithm asks for it) runs on the planner's own nodes with a
 brute-force neighbour graph and the same heuristic. Trees, meeting node,
 cost, expansions and priced edges must be equal; the edges checked equal
-the reference's when the problem stops at the first invalid motion itself
-(``first_invalid_motion``), and include them (a failing chunk's tail) when
-it only has ``motions_valid``.
+the reference's when the problem checks one motion at a time
+(``check_motion``, the immediate mode), and include them (a failing chunk's
+later expansions) when it has ``motions_valid`` only (windows).
 """
 
 from __future__ import annotations
@@ -61,15 +61,12 @@ class Clutter:
                 self.checked.append(frozenset((self.ids[a.tobytes()], self.ids[b.tobytes()])))
 
 
-class StopsAtFirstInvalid(Clutter):
-    """The problem with ``first_invalid_motion``: motions in order, stopping at a bad one."""
+class OneAtATime(Clutter):
+    """The problem with ``check_motion``: the planner checks each edge when it needs it."""
 
-    def first_invalid_motion(self, A: np.ndarray, B: np.ndarray) -> int:
-        for i in range(A.shape[0]):
-            self._record(A[i : i + 1], B[i : i + 1])
-            if not segments_valid(self.is_valid, A[i : i + 1], B[i : i + 1], RESOLUTION)[0]:
-                return i
-        return A.shape[0]
+    def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
+        self._record(a[None, :], b[None, :])
+        return bool(segments_valid(self.is_valid, a[None, :], b[None, :], RESOLUTION)[0])
 
 
 def floor_plan(cls: type[Clutter]) -> Clutter:
@@ -106,6 +103,9 @@ CASES = [
     ("floor-plan", BiFMTStar, 500, {"ordering": "cost", "termination": "first-meeting"}),
     ("clutter-2d", BiFMTStar, 600, {"balanced": True}),
     ("clutter-2d", BiFMTStar, 500, {"neighbourhood": "ball"}),
+    ("floor-plan", BiFMTStar, 700, {"termination": "starek"}),
+    ("clutter-2d", BiFMTStar, 600, {"termination": "starek", "ordering": "cost"}),
+    ("clutter-3d", BiFMTStar, 600, {"epsilon": 0.1}),
     ("clutter-3d", BiFMTStar, 600, {}),
     ("clutter-3d", FMTStar, 600, {"ordering": "cost"}),
     ("clutter-2d-goals", BiFMTStar, 500, {}),
@@ -135,7 +135,7 @@ def _reference(planner: BiFMTStar, problem: Clutter, result: Any) -> Any:
     return lazy_fmt(
         rows, wrows, h, ngoals, motion_valid,
         bidirectional=planner.bidirectional, astar=astar,
-        first_meeting=planner.termination == "first-meeting", balanced=planner.balanced,
+        termination=planner.termination, epsilon=planner.epsilon, balanced=planner.balanced,
     )  # fmt: skip
 
 
@@ -154,7 +154,7 @@ def test_compiled_wavefront_is_lazy_fmt(
     name: str, cls: type[BiFMTStar], n: int, settings: dict[str, Any]
 ) -> None:
     """Same trees, answer, expansions and edge checks as the reference; no edge checked twice."""
-    planner, problem, result = _plan(name, cls, n, settings, StopsAtFirstInvalid)
+    planner, problem, result = _plan(name, cls, n, settings, OneAtATime)
     ref = _reference(planner, problem, result)
     assert result.solved and ref.meeting >= 0
     assert result.trees.meeting == ref.meeting
@@ -164,6 +164,7 @@ def test_compiled_wavefront_is_lazy_fmt(
     assert result.stats.edge_evaluations == ref.examined
     assert len(problem.checked) == len(set(problem.checked)) == result.stats.collision_checks
     assert set(problem.checked) == set(ref.checked)
+    assert result.trees.rounds == 0 and result.trees.discarded == 0  # no window, nothing undone
     assert result.cost == pytest.approx(ref.best, rel=1e-12)
 
 
@@ -183,7 +184,7 @@ def test_chunked_checks_include_lazy_fmts(
 
 def test_walls_make_the_wavefront_undo_not_restart() -> None:
     """On the floor plan the windows undo a few expansions each, never all of them."""
-    _, _, result = _plan("floor-plan", BiFMTStar, 700, {}, StopsAtFirstInvalid)
+    _, _, result = _plan("floor-plan", BiFMTStar, 700, {}, Clutter)
     trees = result.trees
     assert trees.rounds > 10 and trees.discarded > 0
     # a restart per invalid edge would redo every kept expansion each time

@@ -116,6 +116,23 @@ def test_first_meeting_waits_for_both_trees_of_an_iteration(free_2d: BoxProblem)
         assert r.solved and r.stats.iterations % 2 == 0
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_epsilon_and_starek_stops_keep_their_guarantees(seed: int) -> None:
+    """Same samples: epsilon's path costs at most 1 + epsilon times the exact stop's,
+    with no more expansions; Starek's rule never beats the exact stop (whose
+    path no later meeting point can beat).
+    """
+    problem = TwoGaps()
+    exact = BiFMTStar(samples=1500, seed=seed).plan(problem)
+    for eps in (0.02, 0.1, 0.5):
+        r = BiFMTStar(samples=1500, seed=seed, epsilon=eps).plan(problem)
+        assert r.solved and r.trees.tree_cost <= (1 + eps) * exact.trees.tree_cost
+        assert r.stats.iterations <= exact.stats.iterations
+    starek = BiFMTStar(samples=1500, seed=seed, termination="starek").plan(problem)
+    assert starek.solved and starek.trees.tree_cost >= exact.trees.tree_cost
+    assert BiFMTStar(epsilon=0.5).variant == "custom"
+
+
 def test_single_tree_first_meeting_is_the_optimal_stop(free_2d: BoxProblem) -> None:
     """FMT* fixes the goal's cost when the goal joins the tree: both stops agree."""
     a = FMTStar(samples=400, seed=0, ordering="cost", termination="first-meeting").plan(free_2d)
@@ -177,7 +194,7 @@ def test_knn_rows_filled_on_demand_match_the_full_fill() -> None:
     h = np.zeros((2, X.shape[0]))
     front = Wavefront(lazy, X, problem.lower, h, 1)
     front.grow(problem, lambda: False, bidirectional=True, balanced=False, astar=False,
-               first_meeting=False)  # fmt: skip
+               termination=0)  # fmt: skip
     reached = np.flatnonzero(lazy.row_lo >= 0)
     assert 0 < reached.size < X.shape[0]  # rows only for the nodes the wavefront touched
     D = np.linalg.norm(X[:, None, :] - X[None, :, :], axis=2)
@@ -263,7 +280,12 @@ def test_paper_variant_is_table_3() -> None:
         ({"variant": "pape"}, "variant must be one of default, paper"),
         ({"neighbourhood": "radius"}, "neighbourhood must be one of knn, ball"),
         ({"ordering": "astar"}, "ordering must be one of"),
-        ({"termination": "first"}, "termination must be one of optimal, first-meeting"),
+        ({"termination": "first"}, "termination must be one of optimal, first-meeting, starek"),
+        ({"epsilon": -0.1}, "epsilon must be a number in"),
+        ({"epsilon": math.nan}, "epsilon must be a number in"),
+        ({"epsilon": "0.1"}, "epsilon must be a number in"),
+        ({"epsilon": 0.1, "termination": "starek"}, "bounds the 'optimal' stop"),
+        ({"variant": "paper", "epsilon": 0.1}, "variant 'paper' uses epsilon=0.0"),
         ({"free_volume": -1.0}, "free_volume"),
         ({"free_volume": "known"}, "free_volume"),
         ({"free_volume": math.nan}, "free_volume"),

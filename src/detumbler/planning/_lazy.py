@@ -4,16 +4,20 @@
 edges it needs valid; :class:`Wavefront` holds its arrays and drives it. After
 each window of expansions the edges assumed are checked in the order lazy
 FMT* would have checked them, up to the first invalid one
-(:meth:`Wavefront.check_window`): in one call of the problem's
-``first_invalid_motion(A, B)`` when it has one (it stops at the first
-invalid motion itself), else in chunks of ``motions_valid`` that double
+(:meth:`Wavefront.check_window`), in chunks of ``motions_valid`` that double
 while they pass, each ending with the last edge of an expansion. The
 expansions from the one that assumed the invalid edge are undone
 (:func:`~detumbler.planning._wavefront.rollback`) and the wavefront
 resumes there. So the expansions kept and the edges checked are
 lazy FMT*'s; what speculation costs is the undone expansions (compiled,
-cheap) and, with chunks, the motions of a failing chunk's expansions after
-the one with the first invalid edge.
+cheap) and the motions of a failing chunk's expansions after the one with
+the first invalid edge.
+
+A problem with ``check_motion(a, b) -> bool`` checks motions one at a time
+(OMPL's per-state path: a Python checker per state); batches gain it
+nothing, so the loop calls it for each edge when lazy FMT* needs it
+(the immediate mode of :func:`~detumbler.planning._wavefront.expand`): no
+windows, no undone expansions, exactly lazy FMT*'s edge checks.
 
 The window (how many edges are assumed before a check) adapts: it doubles
 after a window whose edges all passed and shrinks to twice the run of
@@ -30,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from detumbler.errors import PlanningInterrupted
 from detumbler.planning import _wavefront as wf
 from detumbler.protocol import PlanningProblem
 
@@ -127,7 +132,7 @@ class Wavefront:
         run: the wavefront's integer state (:mod:`~detumbler.planning._wavefront`).
         best_cost: ``(1,)`` total cost of the best meeting point; inf for none.
         checks: motions checked so far.
-        windows: checks of a window of assumed edges so far.
+        windows: windows of assumed edges checked so far.
     """
 
     def __init__(
@@ -170,7 +175,7 @@ class Wavefront:
             self.hc[1, :ngoals] = h[1, nodes]
             self.hn[1, :ngoals] = nodes
             self.hsize[1] = ngoals
-        self.run = np.zeros(10, dtype=np.int64)
+        self.run = np.zeros(wf.RUN_SLOTS, dtype=np.int64)
         self.run[wf.MEETING] = -1
         self.run[wf.HORIZON] = WINDOW_FIRST
         self.best_cost = np.array([np.inf])
@@ -189,22 +194,54 @@ class Wavefront:
         bidirectional: bool,
         balanced: bool,
         astar: bool,
-        first_meeting: bool,
+        termination: int,
+        epsilon: float = 0.0,
     ) -> tuple[int, bool]:
         """Expand until solved, exhausted or stopped, every edge of the trees checked.
 
         Args:
-            problem: its ``motions_valid`` (or ``first_invalid_motion``) checks edges.
+            problem: its ``motions_valid`` (or ``check_motion``) checks edges.
             stop: polled every :data:`CHUNK` expansions and after each window.
             bidirectional: two trees (Bi-FMT*) or one (FMT*).
             balanced: expand the tree of smaller key instead of alternating.
             astar: the keys hold a cost-to-go (A* order and its stop rule).
-            first_meeting: table 3's stop at the first meeting.
+            termination: the stop rule, ``wf.OPTIMAL``, ``FIRST_MEETING`` or ``STAREK``.
+            epsilon: OPTIMAL's tolerance: stop when no later path can be
+                cheaper by more than a factor ``1 + epsilon``.
 
         Returns:
             ``(code, timed_out)``: the loop's last code (SOLVED, EXHAUSTED or
-            PAUSED) and whether ``stop`` ended it.
+            PAUSED) and whether ``stop`` ended it (or the problem raised
+            :class:`~detumbler.errors.PlanningInterrupted` while checking).
         """
+        check_motion = getattr(problem, "check_motion", None)
+        immediate = callable(check_motion)
+        if immediate:
+            X = self.X
+            wf.EDGE_CHECK.check = lambda x, y: check_motion(X[x], X[y])
+        try:
+            return self._grow(problem, stop, immediate, bidirectional, balanced, astar,
+                              termination, epsilon)  # fmt: skip
+        except PlanningInterrupted:
+            return wf.PAUSED, True
+        finally:
+            self.checks += int(self.run[wf.CHECKED])
+            self.run[wf.CHECKED] = 0
+            if immediate:
+                del wf.EDGE_CHECK.check
+
+    def _grow(
+        self,
+        problem: PlanningProblem,
+        stop: Callable[[], bool],
+        immediate: bool,
+        bidirectional: bool,
+        balanced: bool,
+        astar: bool,
+        termination: int,
+        epsilon: float,
+    ) -> tuple[int, bool]:
+        """:meth:`grow`'s loop."""
         g = self.graph
         while True:
             code = wf.expand(
@@ -212,7 +249,9 @@ class Wavefront:
                 self.lower, g.grid,
                 self.cost, self.parent, self.state, self.hc, self.hn, self.hsize, self.h,
                 self.assumed, self.log, self.log_best, self.log_new, self.run, self.best_cost,
-                bidirectional, balanced, astar, first_meeting, CHUNK, self.ngoals, g.max_row,
+                bidirectional, balanced, astar, termination, epsilon, CHUNK, self.ngoals,
+                g.max_row,
+                immediate,
             )  # fmt: skip
             if code == wf.ROOM:
                 g.grow(int(self.run[wf.POOL]))
@@ -244,7 +283,7 @@ class Wavefront:
         """
         run, g = self.run, self.graph
         count = int(run[wf.ASSUMED])
-        self.windows += 1
+        self.windows += count > 0
         slots = self.assumed[:count, wf.AS_SLOT]
         A = self.X[self.assumed[:count, wf.AS_NODE]]
         B = self.X[g.indices[slots]]
@@ -274,16 +313,6 @@ class Wavefront:
         checked ones become unknown again.
         """
         edge, m = self.graph.edge, slots.shape[0]
-        first_invalid = getattr(problem, "first_invalid_motion", None)
-        if callable(first_invalid):
-            f = int(first_invalid(A, B)) if m else 0
-            edge[slots[:f]] = wf.EDGE_VALID
-            self.checks += min(f + 1, m)
-            if f >= m:
-                return -1
-            edge[slots[f]] = wf.EDGE_INVALID
-            edge[slots[f + 1 :]] = wf.EDGE_UNKNOWN
-            return f
         expansion = self.assumed[:m, wf.AS_EXPANSION]
         lo, size = 0, CHECK_CHUNK_FIRST
         while lo < m:

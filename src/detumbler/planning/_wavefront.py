@@ -32,7 +32,10 @@ expansions (CHECK) the caller checks the assumed edges in that order up to
 the first invalid one, and :func:`rollback` undoes the expansions from the
 one that assumed it; the wavefront then resumes from there, with the edge
 known. The expansions kept and the edges checked are those of lazy FMT*; the
-wavefront never restarts.
+wavefront never restarts. A problem that checks motions one at a time (a
+Python checker called per state) gains nothing from batches: in the
+immediate mode the loop leaves compiled code for each edge when lazy FMT*
+needs it (numba's ``objmode``, :data:`EDGE_CHECK`), with no window at all.
 
 The integer state ``run`` has the slots ``NEXT_TREE`` (the tree that expands
 next when alternating), ``ITERATIONS`` (expansions kept), ``MEETING`` (the
@@ -40,7 +43,9 @@ best meeting node, -1 before one exists), ``ASSUMED`` (entries in
 ``assumed``), ``EXAMINED`` (neighbour edges priced while choosing parents),
 ``LOG`` (expansions in the window's log), ``NEWUSED`` (entries in
 ``log_new``), ``POOL`` (pool slots in use), ``DISCARDED`` (expansions undone)
-and ``HORIZON`` (assumed edges after which the loop returns CHECK);
+``HORIZON`` (assumed edges after which the loop returns CHECK),
+``CHECKED`` (edges checked in the immediate mode) and ``CLOSED_IN_BOTH``
+(1 after an expansion of a node the other tree had closed);
 ``best_cost`` (one float) is the best meeting point's total cost, inf before
 one exists.
 
@@ -56,8 +61,10 @@ steps 5-8); stop when no later meeting point can be cheaper
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
-from numba import njit
+from numba import njit, objmode
 
 from detumbler.planning._neighbours import knn_row
 
@@ -69,14 +76,35 @@ PAUSED, SOLVED, EXHAUSTED, CHECK, ROOM = 0, 1, 2, 3, 4
 #: Edge states, ``edge[s]``.
 EDGE_UNKNOWN, EDGE_VALID, EDGE_INVALID, EDGE_ASSUMED = 0, 1, -1, 2
 #: Slots of the integer run state ``run``.
-NEXT_TREE, ITERATIONS, MEETING, ASSUMED, EXAMINED, LOG, NEWUSED, POOL, DISCARDED, HORIZON = range(
-    10
-)
+(NEXT_TREE, ITERATIONS, MEETING, ASSUMED, EXAMINED, LOG, NEWUSED, POOL, DISCARDED, HORIZON,
+ CHECKED, CLOSED_IN_BOTH) = range(12)  # fmt: skip
+#: Length of ``run``.
+RUN_SLOTS = 12
+#: Stop rules, the ``termination`` argument of :func:`expand` (:func:`_terminated`).
+OPTIMAL, FIRST_MEETING, STAREK = 0, 1, 2
 #: Columns of ``log``: tree, node, first entry in ``log_new``, nodes connected,
 #: and ``run[NEXT_TREE]``, ``run[MEETING]``, ``run[EXAMINED]`` before the expansion.
 LOG_TREE, LOG_NODE, LOG_NEW, LOG_COUNT, LOG_NEXT, LOG_MEETING, LOG_EXAMINED = range(7)
 #: Columns of ``assumed``: edge slot, the node it connects, the expansion (log row).
 AS_SLOT, AS_NODE, AS_EXPANSION = range(3)
+
+#: The edge check of the immediate mode: ``EDGE_CHECK.check(x, y) -> bool`` for
+#: the nodes ``x``, ``y``, set by the caller for the thread that runs the loop.
+EDGE_CHECK = threading.local()
+
+
+def _edge_check(x: int, y: int) -> bool:
+    """Check the edge between nodes ``x`` and ``y`` with this thread's ``EDGE_CHECK``."""
+    return bool(EDGE_CHECK.check(x, y))
+
+
+@njit(cache=True)
+def _check_now(x, y):  # type: ignore[no-untyped-def]
+    """Leave the compiled loop to check one edge (about 0.5 us besides the check)."""
+    with objmode(ok="boolean"):
+        ok = _edge_check(x, y)
+    return ok
+
 
 # Decorators of the loop and of its steps (module docstring).
 _loop = njit(cache=True)
@@ -184,18 +212,22 @@ def expand(  # type: ignore[no-untyped-def]
     bidirectional,
     balanced,
     astar,
-    first_meeting,
+    termination,
+    epsilon,
     max_iter,
     ngoals,
     max_row,
+    immediate,
 ):
     """Run up to ``max_iter`` expansions (table 3, steps 5-11).
 
     ``run`` and ``best_cost`` are the wavefront's state (module docstring);
-    ``h`` ``(trees, n)`` is the heap keys' cost-to-go part; ``first_meeting``
-    selects table 3's stop (see :func:`_terminated`); ``ngoals`` is the number
+    ``h`` ``(trees, n)`` is the heap keys' cost-to-go part; ``termination``
+    (OPTIMAL, FIRST_MEETING or STAREK) and ``epsilon`` select the stop rule
+    (:func:`_terminated`); ``ngoals`` is the number
     of goal nodes (nodes ``1 .. ngoals``), FMT*'s targets; ``max_row`` the
-    longest neighbour row. Returns SOLVED when :func:`_terminated` holds,
+    longest neighbour row; ``immediate`` checks each edge when it is needed
+    (:data:`EDGE_CHECK`) instead of assuming it. Returns SOLVED when :func:`_terminated` holds,
     EXHAUSTED when no tree can grow, CHECK when the window is full (at least
     ``run[HORIZON]`` edges assumed, or the log full), ROOM when the next
     expansion might not fit in the pool, PAUSED after ``max_iter`` expansions.
@@ -217,7 +249,8 @@ def expand(  # type: ignore[no-untyped-def]
             _clean_top(hc, hn, hsize, t, cost, h, state)
         m0 = _smallest_key(hc, hsize, 0)
         m1 = _smallest_key(hc, hsize, 1) if bidirectional else 0.0
-        if _terminated(m0, m1, best_cost[0], astar, first_meeting, run, hsize, bidirectional):
+        best = best_cost[0]
+        if _terminated(m0, m1, best, astar, termination, epsilon, run, hsize, bidirectional):
             return SOLVED
         if hsize[0] == 0 and (not bidirectional or hsize[1] == 0):
             return EXHAUSTED
@@ -229,7 +262,7 @@ def expand(  # type: ignore[no-untyped-def]
         t, z = _choose_tree_and_node(hn, hsize, m0, m1, run, bidirectional, balanced)
         nnew = _expand_from_node(
             t, z, e, row_lo, row_hi, indices, w, edge, grid_k, X, lower, grid,
-            cost, parent, state, assumed, log_new, run,
+            cost, parent, state, assumed, log_new, run, immediate,
         )  # fmt: skip
         log[e, LOG_TREE] = t
         log[e, LOG_NODE] = z
@@ -240,6 +273,8 @@ def expand(  # type: ignore[no-untyped-def]
             ngoals,
         )  # fmt: skip
         run[NEWUSED] += nnew
+        if bidirectional and state[1 - t, z] == CLOSED:
+            run[CLOSED_IN_BOTH] = 1
         run[LOG] += 1
         it += 1
         run[ITERATIONS] += 1
@@ -276,6 +311,7 @@ def rollback(e0, cost, parent, state, hc, hn, hsize, h, log, log_best, log_new, 
         best_cost[0] = log_best[e0]
     run[ITERATIONS] -= undone
     run[DISCARDED] += undone
+    run[CLOSED_IN_BOTH] = 0  # an expansion before e0 that set it would have ended the loop
     run[LOG] = 0
     run[NEWUSED] = 0
     run[ASSUMED] = 0
@@ -288,26 +324,38 @@ def _smallest_key(hc, hsize, t):  # type: ignore[no-untyped-def]
 
 
 @_step
-def _terminated(m0, m1, best, astar, first_meeting, run, hsize, bidirectional):  # type: ignore[no-untyped-def]
-    """Termination rule: ``first_meeting`` (table 3) or no later meeting point can beat ``best``.
+def _terminated(m0, m1, best, astar, termination, epsilon, run, hsize, bidirectional):  # type: ignore[no-untyped-def]
+    """The stop rule; all need a meeting point (``best`` finite).
 
-    Both need a meeting point (``best`` finite). ``first_meeting``: stop at
-    the first iteration that made one; an iteration of alternating trees is
-    one expansion of each (table 3, step 11 grows both), so the stop waits
-    for tree 1's turn to end (``run[NEXT_TREE]`` back at 0) unless a tree
-    can no longer grow; ``best`` is then the least total cost among that
-    iteration's meeting nodes (steps 7-8). With ``balanced`` an iteration is
-    one expansion. Otherwise, Dijkstra order (``astar`` False): the two
-    trees' smallest open costs ``m0 + m1`` reach ``best`` (single tree:
-    ``m1`` is 0 and ``best`` the goal's cost). A* order with a consistent
-    heuristic: each tree's smallest key bounds any path through its open set
-    from below, so the larger of ``m0``, ``m1`` reaching ``best`` suffices.
+    OPTIMAL: no later meeting point can beat ``best`` by more than a factor
+    ``1 + epsilon``. In Dijkstra order (``astar`` False) the two trees'
+    smallest open costs ``m0 + m1`` bound every later meeting point from
+    below (single tree: ``m1`` is 0 and ``best`` the goal's cost); in A*
+    order with a consistent heuristic each tree's smallest key bounds any
+    path through its open set, so the larger of ``m0``, ``m1`` does. With
+    ``epsilon`` 0 the answer is the best path through the trees lazy FMT*
+    grows; otherwise it costs at most ``1 + epsilon`` times that.
+
+    FIRST_MEETING (table 3): stop at the first iteration that made one; an
+    iteration of alternating trees is one expansion of each (table 3, step
+    11 grows both), so the stop waits for tree 1's turn to end
+    (``run[NEXT_TREE]`` back at 0) unless a tree can no longer grow;
+    ``best`` is then the least total cost among that iteration's meeting
+    nodes (steps 7-8). With ``balanced`` an iteration is one expansion.
+
+    STAREK (Starek et al. 2015, OMPL BFMT's ``OPTIMALITY``): stop after
+    expanding a node the other tree has closed; the best meeting point so
+    far is the answer (asymptotically optimal, not the best through the
+    trees). A single tree stops as OPTIMAL.
     """
     if not best < np.inf:
         return False
-    if first_meeting:
+    if termination == FIRST_MEETING:
         return run[NEXT_TREE] == 0 or not bidirectional or hsize[0] == 0 or hsize[1] == 0
-    return max(m0, m1) >= best if astar else m0 + m1 >= best
+    if termination == STAREK and bidirectional:
+        return run[CLOSED_IN_BOTH] == 1
+    bound = max(m0, m1) if astar else m0 + m1
+    return (1.0 + epsilon) * bound >= best
 
 
 @_step
@@ -335,7 +383,7 @@ def _choose_tree_and_node(hn, hsize, m0, m1, run, bidirectional, balanced):  # t
 @_step
 def _expand_from_node(  # type: ignore[no-untyped-def]
     t, z, e, row_lo, row_hi, indices, w, edge, grid_k, X, lower, grid,
-    cost, parent, state, assumed, log_new, run,
+    cost, parent, state, assumed, log_new, run, immediate,
 ):  # fmt: skip
     """One FMT* step from open node ``z`` of tree ``t`` (expansion ``e``); returns the count.
 
@@ -354,7 +402,9 @@ def _expand_from_node(  # type: ignore[no-untyped-def]
             continue
         _fill_row(x, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run)
         bs, c = _best_open_neighbour(t, x, row_lo, row_hi, indices, w, cost, state, run)
-        if bs < 0 or not _lazy_edge_valid(bs, x, e, row_lo, row_hi, indices, edge, assumed, run):
+        if bs < 0:
+            continue
+        if not _lazy_edge_valid(bs, x, e, row_lo, row_hi, indices, edge, assumed, run, immediate):
             continue
         parent[t, x] = indices[bs]
         cost[t, x] = c
@@ -398,13 +448,13 @@ def _best_open_neighbour(t, x, row_lo, row_hi, indices, w, cost, state, run):  #
 
 
 @_step
-def _lazy_edge_valid(s, x, e, row_lo, row_hi, indices, edge, assumed, run):  # type: ignore[no-untyped-def]
+def _lazy_edge_valid(s, x, e, row_lo, row_hi, indices, edge, assumed, run, immediate):  # type: ignore[no-untyped-def]
     """Lazy edge check of slot ``s`` (``x`` to ``indices[s]``), in expansion ``e``.
 
     False if the edge is known invalid. An unknown edge takes the answer of
     its reverse slot (in the other node's row) when that is known or
-    assumed; otherwise it is assumed valid and listed in ``assumed`` for the
-    caller to check.
+    assumed; otherwise it is checked now (``immediate``, :func:`_check_now`)
+    or assumed valid and listed in ``assumed`` for the caller to check.
     """
     state = edge[s]
     if state == EDGE_INVALID:
@@ -422,6 +472,11 @@ def _lazy_edge_valid(s, x, e, row_lo, row_hi, indices, edge, assumed, run):  # t
                     edge[s] = other
                     return other == EDGE_VALID
                 break
+    if immediate:
+        ok = _check_now(x, y)
+        edge[s] = EDGE_VALID if ok else EDGE_INVALID
+        run[CHECKED] += 1
+        return ok
     edge[s] = EDGE_ASSUMED
     i = run[ASSUMED]
     assumed[i, AS_SLOT] = s

@@ -110,6 +110,11 @@ def nearest_count(n: int, d: int, eta: float) -> int:
     return math.ceil(math.e * (2.0 + eta) ** d / d * math.log(n))
 
 
+#: The kernel's stop rules by ``termination`` name.
+_TERMINATION_CODES = {
+    "optimal": wf.OPTIMAL, "first-meeting": wf.FIRST_MEETING, "starek": wf.STAREK,
+}  # fmt: skip
+
 _DEFAULT = BiFMTOptions()
 #: ``samples, eta, seed, variant`` when only ``options`` is given.
 _DEFAULT_ARGUMENTS = (_DEFAULT.samples, _DEFAULT.eta, _DEFAULT.seed, "default")
@@ -171,7 +176,7 @@ class BiFMTStar:
     Attributes:
         options: the :class:`BiFMTOptions`.
         samples, eta, seed, neighbourhood, objective, balanced, ordering,
-            termination, free_volume: the fields of ``options``.
+            termination, free_volume, epsilon: the fields of ``options``.
         k_nearest, heuristic: the former switches, read and set through
             ``neighbourhood`` and ``ordering``.
         variant: ``"default"``, ``"paper"`` or ``"custom"``, from the options.
@@ -188,6 +193,7 @@ class BiFMTStar:
     balanced = _Setting[bool]()
     ordering = _Setting[str]()
     termination = _Setting[str]()
+    epsilon = _Setting[float]()
     free_volume = _Setting["float | str"]()
     k_nearest = _Setting[bool]()
     heuristic = _Setting[bool]()
@@ -202,6 +208,7 @@ class BiFMTStar:
         neighbourhood: str = _UNSET,
         ordering: str = _UNSET,
         termination: str = _UNSET,
+        epsilon: float = _UNSET,
         free_volume: float | str = _UNSET,
         objective: Objective | str | None = None,
         balanced: bool = _UNSET,
@@ -221,7 +228,10 @@ class BiFMTStar:
                 variant refuses an ingredient that departs from it.
             neighbourhood: ``"knn"`` or ``"ball"`` (eq. 20).
             ordering: ``"cost-to-go"`` (A*-like) or ``"cost"`` (Dijkstra).
-            termination: ``"optimal"`` or ``"first-meeting"`` (table 3, steps 5-9).
+            termination: ``"optimal"``, ``"first-meeting"`` (table 3, steps
+                5-9) or ``"starek"`` (OMPL BFMT's ``OPTIMALITY``).
+            epsilon: with ``"optimal"``, stop once no later path can be cheaper
+                by more than a factor ``1 + epsilon`` (>= 0; 0: exact).
             free_volume: mu(X_free) of eq. (20): ``"estimate"``, ``"exact"``
                 or a number [rad^d].
             objective: the edge cost, an objective or a name in
@@ -242,6 +252,7 @@ class BiFMTStar:
         given: dict[str, Any] = {
             "neighbourhood": neighbourhood, "objective": objective, "balanced": balanced,
             "ordering": ordering, "termination": termination, "free_volume": free_volume,
+            "epsilon": epsilon,
         }  # fmt: skip
         given = {k: v for k, v in given.items() if v is not _UNSET and v is not None}
         for alias, value in (("k_nearest", k_nearest), ("heuristic", heuristic)):
@@ -353,7 +364,8 @@ class BiFMTStar:
                 bidirectional=self.bidirectional,
                 balanced=self.balanced,
                 astar=astar,
-                first_meeting=self.termination == "first-meeting",
+                termination=_TERMINATION_CODES[self.termination],
+                epsilon=self.epsilon,
             )
         checks, iterations = front.checks, int(front.run[wf.ITERATIONS])
         examined = int(front.run[wf.EXAMINED])
@@ -533,7 +545,8 @@ class BiFMTStar:
             f"{type(self).__name__}(samples={self.samples}, eta={self.eta}, seed={self.seed}, "
             f"neighbourhood={self.neighbourhood!r}, objective={self.objective!r}, "
             f"balanced={self.balanced}, ordering={self.ordering!r}, "
-            f"termination={self.termination!r}, free_volume={self.free_volume!r})"
+            f"termination={self.termination!r}, free_volume={self.free_volume!r}, "
+            f"epsilon={self.epsilon!r})"
         )
 
 

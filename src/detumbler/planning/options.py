@@ -24,9 +24,13 @@ or the eq. (20) ball (:func:`~detumbler.planning.bifmt.radius`)."""
 ORDERINGS = ("cost-to-go", "cost")
 """``ordering`` values: open sets keyed on cost + cost-to-go estimate (A*-like) or on
 cost alone (Dijkstra, the paper's FMT*)."""
-TERMINATIONS = ("optimal", "first-meeting")
-"""``termination`` values: stop when no later meeting point can be cheaper, or at the
-first iteration where the trees meet (table 3, steps 5-9)."""
+TERMINATIONS = ("optimal", "first-meeting", "starek")
+"""``termination`` values: stop when no later meeting point can be cheaper (by more than
+a factor ``1 + epsilon``), at the first iteration where the trees meet (table 3, steps
+5-9), or after expanding a node both trees have closed (Starek et al. 2015, OMPL BFMT's
+``OPTIMALITY``)."""
+#: Largest ``epsilon``.
+MAX_EPSILON = 1e3
 FREE_VOLUMES = ("estimate", "exact")
 """``free_volume`` names (a number is also accepted): mu(X_free) of eq. (20) from the
 valid fraction of the samples, or the problem's exact volume where it knows one."""
@@ -39,6 +43,7 @@ VARIANTS: dict[str, dict[str, object]] = {
         "free_volume": "estimate",
         "objective": "length",
         "balanced": False,
+        "epsilon": 0.0,
     },
     "paper": {
         "neighbourhood": "ball",
@@ -47,6 +52,7 @@ VARIANTS: dict[str, dict[str, object]] = {
         "free_volume": "exact",
         "objective": "jacobian-trace",
         "balanced": False,
+        "epsilon": 0.0,
     },
 }
 """The ingredients of each named variant (:meth:`BiFMTOptions.variant_options`).
@@ -84,10 +90,19 @@ class BiFMTOptions:
             ``cost_per_length`` lower bound (an objective without one gets
             Dijkstra order); ``"cost"``: on cost alone (Dijkstra).
         termination: ``"optimal"``: stop once no later meeting point can be
-            cheaper (bidirectional Dijkstra/A* bound); ``"first-meeting"``:
-            stop after the first iteration (both trees expanded once when
-            alternating) that makes a meeting point, taking the meeting node
-            of least total cost (table 3, steps 5-9).
+            cheaper (bidirectional Dijkstra/A* bound): the best path through
+            the trees lazy FMT* grows (within ``1 + epsilon``);
+            ``"first-meeting"``: stop after the first iteration (both trees
+            expanded once when alternating) that makes a meeting point,
+            taking the meeting node of least total cost (table 3, steps
+            5-9); ``"starek"``: stop after expanding a node the other tree has
+            closed, taking the best meeting point so far (Starek et al. 2015,
+            OMPL BFMT's ``OPTIMALITY``; asymptotically optimal, no bound at a
+            given N). FMT* (one tree) stops as ``"optimal"`` with both.
+        epsilon: with ``"optimal"``, stop once no later path can be cheaper
+            by more than a factor ``1 + epsilon``: the path costs at most
+            ``1 + epsilon`` times the ``epsilon = 0`` one, for fewer
+            expansions; >= 0, 0 (exact) by default.
         free_volume: mu(X_free) of eq. (20) [rad^d]: ``"estimate"`` (box volume
             times the valid fraction of the drawn samples), ``"exact"`` (the
             problem's ``free_volume()`` where it gives one, the estimate
@@ -98,7 +113,9 @@ class BiFMTOptions:
             ``eta`` not a number in (0, ``MAX_ETA``], a seed that is not an integer >= 0
             (or None), an objective without ``edge_costs``/``path_cost`` and not
             a registered name, ``balanced`` not a bool, or a ``neighbourhood``,
-            ``ordering``, ``termination`` or ``free_volume`` not among its values.
+            ``ordering``, ``termination`` or ``free_volume`` not among its
+            values, ``epsilon`` not a number in [0, ``MAX_EPSILON``] or
+            nonzero with a ``termination`` other than ``"optimal"``.
     """
 
     samples: int = 1000
@@ -110,6 +127,7 @@ class BiFMTOptions:
     ordering: str = "cost-to-go"
     termination: str = "optimal"
     free_volume: float | str = "estimate"
+    epsilon: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen to its users, not to its own validation
@@ -134,6 +152,7 @@ class BiFMTOptions:
         _choice("neighbourhood", self.neighbourhood, NEIGHBOURHOODS)
         _choice("ordering", self.ordering, ORDERINGS)
         _choice("termination", self.termination, TERMINATIONS)
+        set_(self, "epsilon", _epsilon(self.epsilon, self.termination))
         fv = self.free_volume
         if isinstance(fv, str):
             _choice("free_volume", fv, FREE_VOLUMES)
@@ -217,6 +236,22 @@ def _choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
     """Refuse ``value`` unless it is one of ``allowed``, naming them."""
     if not isinstance(value, str) or value not in allowed:
         raise InvalidInputError(f"{name} must be one of {', '.join(allowed)}; got {value!r}")
+
+
+def _epsilon(value: object, termination: str) -> float:
+    """``epsilon`` as a float in [0, ``MAX_EPSILON``], nonzero only with ``"optimal"``."""
+    valid = f"epsilon must be a number in [0, {MAX_EPSILON:g}], got {value!r}"
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InvalidInputError(valid)
+    v = float(value)
+    if not (math.isfinite(v) and 0.0 <= v <= MAX_EPSILON):
+        raise InvalidInputError(valid)
+    if v > 0.0 and termination != "optimal":
+        raise InvalidInputError(
+            f"epsilon = {v:g} bounds the 'optimal' stop; termination={termination!r}"
+            " takes epsilon = 0"
+        )
+    return v
 
 
 def _integer(name: str, value: object, lo: int, hi: int) -> int:
