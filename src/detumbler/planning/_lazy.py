@@ -214,11 +214,11 @@ class Wavefront:
             PAUSED) and whether ``stop`` ended it (or the problem raised
             :class:`~detumbler.errors.PlanningInterrupted` while checking).
         """
-        check_motion = getattr(problem, "check_motion", None)
+        check_motion: Callable[..., bool] | None = getattr(problem, "check_motion", None)
         immediate = callable(check_motion)
-        if immediate:
-            X = self.X
-            wf.EDGE_CHECK.check = lambda x, y: check_motion(X[x], X[y])
+        if check_motion is not None and immediate:
+            X, check = self.X, check_motion
+            wf.EDGE_CHECK.check = lambda x, y: check(X[x], X[y])
         try:
             return self._grow(problem, stop, immediate, bidirectional, balanced, astar,
                               termination, epsilon)  # fmt: skip
