@@ -279,11 +279,14 @@ class OMPLProblem:
         The planner core's per-edge check (lazy FMT*'s, from its compiled
         loop), set as ``check_motion`` when motions go to OMPL one at a time.
         A user's ``ob.MotionValidator``: one ``si.checkMotion``. Per-state
-        mode: the end state, then the interior states (``space.interpolate``
-        at ``j / nd``, ``nd`` OMPL's ``validSegmentCount``) in bisection
-        order, each through ``si.isValid``, less what is known: an end state
-        known valid is not checked again, a motion checked before (either
-        direction) is answered from memory.
+        mode: ``si.checkMotion`` too (OMPL's ``DiscreteMotionValidator``:
+        the end state, then the interior states in bisection order, all in
+        C++, the checker called per state), unless it is known: a motion
+        checked before (either direction) is answered from memory, and one
+        of a single segment ending at a known valid state needs no check.
+        (Checking the interior states from Python would skip the end state
+        when it is a known sample, but costs two binding calls per state,
+        more than the check it saves.)
 
         Args:
             a: ``(d,)`` motion start (a row of the core's nodes, not validated).
@@ -303,22 +306,15 @@ class OMPLProblem:
         ok = self._edges.get(key)
         if ok is not None:
             return ok
+        fill(sa, a.tolist())
         fill(sb, b.tolist())
-        ok = True
-        if kb not in self._known:
-            ok = bool(si.isValid(sb))
+        if kb in self._known and self.space.validSegmentCount(sa, sb) <= 1:
+            ok = True  # no state between two known ones
+        else:
+            # OMPL's own motion check, in C++: one call per motion, not two per state
+            ok = bool(si.checkMotion(sa, sb))
             if ok:
                 self._known.add(kb)
-        if ok:
-            fill(sa, a.tolist())
-            nd = self.space.validSegmentCount(sa, sb)  # the factor included, as OMPL
-            if nd > 1:
-                space, st = self.space, self._c
-                for j in _bisection_order(nd):
-                    space.interpolate(sa, sb, j / nd, st)
-                    if not si.isValid(st):
-                        ok = False
-                        break
         self._edges[key] = ok
         return ok
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from typing import Any
 
 import numpy as np
@@ -101,10 +102,13 @@ def test_no_state_or_edge_is_checked_twice() -> None:
 
 
 @pytest.mark.parametrize("planner", [BiFMTstar, FMTstar])
-def test_per_state_plan_is_the_batch_plan_and_checks_each_state_once(
+def test_per_state_plan_is_the_batch_plan_and_checks_as_ompl(
     planner, disc_problem, simple_setup
 ) -> None:
-    """Fixed seed: the per-state path gives the batch path's path; no state is checked twice."""
+    """Fixed seed: the per-state path gives the batch path's path. Its motions go to
+    OMPL's ``checkMotion`` (C++), which checks the end state again: the only repeats
+    are those ends, at most one per motion, and no motion is checked twice.
+    """
     space, read, fill = _real2()
     ss, seen = _recording_setup(space, read, [-0.8, 0.0], [0.8, 0.0], fill)
     si = ss.getSpaceInformation()
@@ -112,8 +116,11 @@ def test_per_state_plan_is_the_batch_plan_and_checks_each_state_once(
     ss.setPlanner(slow)
     ss.setup()
     assert slow.solve(10.0) == ob.PlannerStatus.EXACT_SOLUTION
-    assert len(seen) > 300
-    assert len(set(seen)) == len(seen)
+    assert len(seen) > 300 and slow.last_result is not None
+    sampled = set(map(tuple, slow.last_result.trees.samples.tolist()))
+    repeats = Counter(seen)
+    assert all(q in sampled for q, times in repeats.items() if times > 1)  # ends only
+    assert sum(times - 1 for times in repeats.values()) <= slow.last_result.stats.collision_checks
     fast_ss = simple_setup(disc_problem())
     fast = planner(fast_ss.getSpaceInformation(), samples=300, seed=7)
     fast_ss.setPlanner(fast)
