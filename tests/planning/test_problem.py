@@ -281,3 +281,28 @@ def test_scalar_twin_agrees_with_the_batch(kwargs: dict[str, object]) -> None:
     want = p.is_valid(Q)
     assert 0 < want.sum() < len(want)
     np.testing.assert_array_equal([p.is_valid_state(list(q)) for q in Q], want)
+
+
+def test_long_segments_are_checked_coarse_to_fine() -> None:
+    """Same verdicts as checking every state; blocked segments cost fewer states."""
+    rng = np.random.default_rng(3)
+    walls = rng.uniform(0.0, 1.0, (40, 2))
+    checked = []
+
+    def free(Q: np.ndarray) -> np.ndarray:
+        checked.append(Q.shape[0])
+        hit = np.any(np.linalg.norm(Q[:, None, :] - walls[None, :, :], axis=2) < 0.03, axis=1)
+        return ~hit
+
+    A, B = rng.uniform(0.0, 1.0, (300, 2)), rng.uniform(0.0, 1.0, (300, 2))
+    steps = np.maximum(np.ceil(np.linalg.norm(B - A, axis=1) / 0.005), 1).astype(int)
+    every = np.array(
+        [
+            free(a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a)).all()
+            for a, b, n in zip(A, B, steps, strict=True)
+        ]
+    )
+    assert 0 < every.sum() < every.size  # some blocked, some free
+    checked.clear()
+    np.testing.assert_array_equal(segments_valid(free, A, B, 0.005), every)
+    assert len(checked) == 2 and sum(checked) < (steps + 1).sum()

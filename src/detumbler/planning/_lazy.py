@@ -43,7 +43,7 @@ CHUNK = 1024
 #: Window sizes (assumed edges before a check): first, smallest, largest.
 WINDOW_FIRST, WINDOW_MIN, WINDOW_MAX = 64, 16, 1 << 15
 #: First chunk of an in-order check with ``motions_valid``.
-CHECK_CHUNK_FIRST = 8
+CHECK_CHUNK_FIRST = 1
 #: Rows of the expansion log, and entries of its list of new nodes.
 LOG_ROWS, LOG_NEW_ENTRIES = 1 << 14, 1 << 17
 

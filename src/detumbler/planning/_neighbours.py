@@ -172,3 +172,20 @@ def knn_all(k, X, lower, grid, indices, dist):  # type: ignore[no-untyped-def]
     """Fill every row (for objectives that price all edges up front)."""
     for p in range(X.shape[0]):
         knn_row(p, k, X, lower, grid, indices, dist, p * k)
+
+
+@njit(cache=True)
+def distances_to(X, T):  # type: ignore[no-untyped-def]
+    """Euclidean distances ``(len(T), n)`` from each row of ``T`` to each row of ``X``.
+
+    Summed in coordinate order without temporaries (``(len(T), n, d)`` in numpy).
+    """
+    out = np.empty((T.shape[0], X.shape[0]))
+    for t in range(T.shape[0]):
+        for p in range(X.shape[0]):
+            d2 = 0.0
+            for i in range(X.shape[1]):
+                diff = X[p, i] - T[t, i]
+                d2 += diff * diff
+            out[t, p] = np.sqrt(d2)
+    return out

@@ -468,8 +468,7 @@ class BiFMTStar:
             targets = X[[1, 0][:trees]]
             if metric is not None:
                 return np.ascontiguousarray(float(rate) * metric.to_rows(targets, X)), True
-            h = float(rate) * np.linalg.norm(X[None, :, :] - targets[:, None, :], axis=2)
-            return np.ascontiguousarray(h), True
+            return float(rate) * nb.distances_to(X, targets), True
         # targets: the goal nodes, then (goal tree) the start; in chunks of rows
         targets = np.r_[1 : ngoals + 1, 0][: ngoals + trees - 1]
         dist = np.full((trees, X.shape[0]), np.inf)
@@ -479,7 +478,7 @@ class BiFMTStar:
             if metric is not None:
                 part = metric.to_rows(T, X)
             else:
-                part = np.linalg.norm(X[None, :, :] - T[:, None, :], axis=2)
+                part = nb.distances_to(X, T)
             is_goal = rows > 0
             if is_goal.any():
                 dist[0] = np.minimum(dist[0], part[is_goal].min(axis=0))

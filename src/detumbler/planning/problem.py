@@ -61,6 +61,10 @@ DEFAULT_RESOLUTION = 0.05
 _NAMES = ("q1", "q2", "q3", "q4", "q5", "q6")
 
 
+#: Stride of the coarse pass of :func:`segments_valid` [steps].
+COARSE_STRIDE = 8
+
+
 def segments_valid(
     is_valid: BatchValidity,
     A: ArrayLike,
@@ -70,8 +74,12 @@ def segments_valid(
     """Check straight segments ``A[i] -> B[i]`` by interpolation, in one batch.
 
     Each segment is split into ``ceil(|B - A| / resolution)`` equal steps and
-    every step end (both endpoints included) is checked with one call of
-    ``is_valid``.
+    every step end (both endpoints included) is checked by ``is_valid``. Long
+    segments (:data:`COARSE_STRIDE` steps or more on average) are checked
+    coarse to fine, in two calls: first every :data:`COARSE_STRIDE`-th state
+    and the ends, then the other states of the segments still valid, so a
+    blocked segment costs a fraction of its states. The verdicts are those of
+    checking every state.
 
     Args:
         is_valid: batch state validity, ``(n, d) -> (n,)`` bools.
@@ -97,8 +105,21 @@ def segments_valid(
     offsets = np.zeros(steps.shape[0] + 1, dtype=np.int64)
     np.cumsum(steps + 1, out=offsets[1:])
     P = _interpolate(A, B, steps, offsets)
-    ok = as_flags("is_valid", is_valid(P), P.shape[0])
-    return np.logical_and.reduceat(ok, offsets[:-1])
+    m, total = A.shape[0], P.shape[0]
+    if total < (COARSE_STRIDE + 1) * m:
+        ok = as_flags("is_valid", is_valid(P), total)
+        return np.logical_and.reduceat(ok, offsets[:-1])
+    seg = np.repeat(np.arange(m), steps + 1)
+    j = np.arange(total) - offsets[seg]
+    coarse = (j % COARSE_STRIDE == 0) | (j == steps[seg])
+    first = np.flatnonzero(coarse)
+    ok_first = as_flags("is_valid", is_valid(P[first]), first.size)
+    valid = np.bincount(seg[first[~ok_first]], minlength=m) == 0
+    rest = np.flatnonzero(~coarse & valid[seg])
+    if rest.size:
+        ok_rest = as_flags("is_valid", is_valid(P[rest]), rest.size)
+        valid &= np.bincount(seg[rest[~ok_rest]], minlength=m) == 0
+    return valid
 
 
 def _segments(
