@@ -236,9 +236,7 @@ def report(results: dict[str, dict[int, dict[str, list[dict[str, Any]]]]]) -> No
         print("|---|" + "---|" * (len(names) + 4))
         for n, by_planner in by_n.items():
             rows = by_planner["BiFMTStar"]
-            shares = [
-                statistics.median(r["phases"][p] / r["seconds"] for r in rows) for p in names
-            ]
+            shares = [statistics.median(r["phases"][p] / r["seconds"] for r in rows) for p in names]
             extra = [int(statistics.median(r[k] for r in rows)) for k in
                      ("rows", "k", "expansions", "edges")]  # fmt: skip
             print(f"| {n} | " + " | ".join(f"{100 * s:.0f} %" for s in shares)
