@@ -216,17 +216,20 @@ def report(results: dict[str, dict[int, dict[str, list[dict[str, Any]]]]]) -> No
     for problem, by_n in results.items():
         print(f"\n#### {problem}\n")
         print(
-            "| N | planner | runs | solved | median time [s] | time / BFMT | peak RSS [MB] "
+            "| N | planner | runs | solved | median time [s] | min-max [s] | time / BFMT "
+            "| peak RSS [MB] "
             "| RSS / BFMT | state checks | checks / BFMT | median cost |"
         )
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for n, by_planner in by_n.items():
             ref = by_planner["BFMT"]
             for planner, rows in by_planner.items():
                 t, m, c = (_median(rows, k) for k in ("seconds", "peak_mb", "states"))
                 print(
                     f"| {n} | {planner} | {len(rows)} | {sum(r['solved'] for r in rows)} "
-                    f"| {t:.4g} | {t / _median(ref, 'seconds'):.2f} | {m:.0f} "
+                    f"| {t:.4g} | {min(r['seconds'] for r in rows):.4g}-"
+                    f"{max(r['seconds'] for r in rows):.4g} | {t / _median(ref, 'seconds'):.2f} "
+                    f"| {m:.0f} "
                     f"| {m / max(_median(ref, 'peak_mb'), 1e-9):.2f} | {c:.0f} "
                     f"| {c / _median(ref, 'states'):.2f} | {_median(rows, 'cost'):.5g} |"
                 )
