@@ -129,8 +129,9 @@ class _CorePlanner(ob.Planner):
             default (alternating).
         batch: use the batch validity fast path when ``si`` carries a
             :class:`~detumbler_ompl.validity.BatchStateValidityChecker`.
-        termination: the core's stop, ``"optimal"`` or ``"first-meeting"``
-            (BFMT's ``setTermination``); ``None`` takes the variant's.
+        termination: the core's stop, ``"optimal"``, ``"first-meeting"`` (BFMT's
+            ``setTermination(False)``) or ``"starek"`` (BFMT's OPTIMALITY rule);
+            ``None`` takes the variant's.
         **options: further keywords of the core's constructor (``variant``,
             ``neighbourhood``, ``ordering``, ``free_volume``, ...). With
             ``variant``, the settings left at ``None`` take that variant's
@@ -457,9 +458,12 @@ class BiFMTstar(_CorePlanner):
         """BFMT's termination, the core's ``termination``.
 
         True (OPTIMALITY): ``"optimal"``, stop when no later meeting point can
-        be cheaper (see :mod:`detumbler.planning.bifmt`). False (FEASIBILITY):
-        ``"first-meeting"``, table 3's stop at the first iteration where the
-        trees meet, with the meeting node of least cost.
+        be cheaper (see :mod:`detumbler.planning.bifmt`); BFMT's own
+        OPTIMALITY rule (Starek et al.'s: stop after expanding a node both
+        trees closed) is ``termination="starek"``, set as an attribute or a
+        keyword. False (FEASIBILITY): ``"first-meeting"``, table 3's stop at
+        the first iteration where the trees meet, with the meeting node of
+        least cost.
 
         Raises:
             InvalidInputError: ``optimality`` is not a bool.
@@ -470,8 +474,8 @@ class BiFMTstar(_CorePlanner):
         raise InvalidInputError(f"setTermination takes True or False, got {optimality!r}")
 
     def getTermination(self) -> bool:  # noqa: N802 - OMPL's name
-        """True for the optimal stop (BFMT's OPTIMALITY), False for first meeting (FEASIBILITY)."""
-        return self.termination == "optimal"
+        """False for the first-meeting stop (BFMT's FEASIBILITY), True for the others."""
+        return self.termination != "first-meeting"
 
 
 class FMTstar(_CorePlanner):

@@ -58,6 +58,18 @@ def test_ingredient_flags_reach_the_planner(capsys: pytest.CaptureFixture[str]) 
     assert r["cost"] == pytest.approx(J.path_cost(np.array(r["path"])), rel=1e-12)
 
 
+def test_starek_and_epsilon_stops_reach_the_planner(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["plan", "--samples", "400", "--json"]
+    assert main(argv) == 0
+    exact = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--termination", "starek"]) == 0
+    starek = json.loads(capsys.readouterr().out)
+    assert starek["settings"]["termination"] == "starek" and starek["cost"] >= exact["cost"]
+    assert main([*argv, "--epsilon", "0.2"]) == 0
+    eps = json.loads(capsys.readouterr().out)
+    assert eps["settings"]["epsilon"] == 0.2 and eps["cost"] <= 1.2 * exact["cost"]
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -72,6 +84,10 @@ def test_ingredient_flags_reach_the_planner(capsys: pytest.CaptureFixture[str]) 
         (["--planner", "RRTConnect", "--variant", "paper"], "--variant sets detumbler's own"),
         (["--objective", "time"], "invalid choice: 'time'"),
         (["--termination", "first"], "invalid choice: 'first'"),
+        (["--epsilon", "-0.5"], "epsilon must be a number in [0, 1000]"),
+        (["--epsilon", "nan"], "epsilon must be a number in [0, 1000]"),
+        (["--termination", "starek", "--epsilon", "0.1"], "bounds the 'optimal' stop"),
+        (["--variant", "paper", "--epsilon", "0.1"], "--variant paper uses --epsilon"),
     ],
 )  # fmt: skip
 def test_bad_combinations_are_refused_before_planning(

@@ -147,12 +147,20 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
         ),
         p.add_argument(
             "--termination",
-            choices=("first-meeting", "optimal"),
+            choices=("first-meeting", "optimal", "starek"),
             default=None,
             help="BiFMTstar stop: 'first-meeting' = the first iteration where the trees meet, "
             "keeping the meeting node of least cost (table 3, steps 5-9); 'optimal' = once no "
-            "later meeting can be cheaper (default: the variant's, optimal; paper: "
-            "first-meeting; FMTstar: the two agree)",
+            "later meeting can be cheaper (by more than 1 + --epsilon); 'starek' = after "
+            "expanding a node both trees closed (OMPL BFMT's OPTIMALITY) (default: the "
+            "variant's, optimal; paper: first-meeting; FMTstar: all agree)",
+        ),
+        p.add_argument(
+            "--epsilon",
+            type=float,
+            default=None,
+            help="with --termination optimal: stop once no later path can be cheaper by more "
+            "than a factor 1 + epsilon (>= 0; default 0, exact)",
         ),
         p.add_argument("--validity", choices=("analytic", "collision"), default="analytic"),
         p.add_argument(
@@ -206,6 +214,7 @@ _INGREDIENT_FLAGS = {
     "neighbourhood": "--neighbourhood",
     "ordering": "--ordering",
     "termination": "--termination",
+    "epsilon": "--epsilon",
 }
 
 
@@ -215,7 +224,7 @@ def core_settings(args: argparse.Namespace) -> dict[str, Any]:
     Returns:
         Keywords of :class:`~detumbler.planning.bifmt.BiFMTStar`: ``variant``,
         and each of ``objective``, ``neighbourhood``, ``ordering``,
-        ``termination`` that was given; with ``--objective jacobian-trace``
+        ``termination``, ``epsilon`` that was given; with ``--objective jacobian-trace``
         and no ``--ordering``, ``ordering="cost"`` (J has no cost-to-go bound).
     """
     kwargs: dict[str, Any] = {"variant": getattr(args, "variant", "default")}
@@ -270,6 +279,9 @@ def _check_variant_flags(args: argparse.Namespace) -> None:
             "--ordering cost-to-go needs a lower bound on cost per unit length, which "
             "--objective jacobian-trace does not provide; use --ordering cost"
         )
+    from detumbler.planning.bifmt import BiFMTStar
+
+    BiFMTStar(**core_settings(args))  # the settings' own checks (--epsilon's range, ...)
 
 
 def add_objective_arguments(p: argparse._ActionsContainer) -> list[argparse.Action]:
