@@ -67,8 +67,11 @@ def floor_plan() -> tuple[list[float], list[float], list[float], list[float], Ch
 PROBLEMS = {"paper": paper, "floor-plan": floor_plan}
 
 
-def setup(problem: str) -> tuple[Any, dict[str, Any]]:
-    """A set-up ``SimpleSetup`` with a counting Python checker; returns it and the counter."""
+def setup(problem: str, counting: bool = True) -> tuple[Any, dict[str, Any]]:
+    """A set-up ``SimpleSetup`` with a counting Python checker; returns it and the counter.
+
+    ``counting=False``: a plain checker (reads the state, calls the validity), no counter.
+    """
     lower, upper, start, goal, valid, resolution = PROBLEMS[problem]()
     dim = len(lower)
     space = ob.RealVectorStateSpace(dim)
@@ -89,7 +92,10 @@ def setup(problem: str) -> tuple[Any, dict[str, Any]]:
         counter["seen"].add(key)
         return valid(q)
 
-    ss.setStateValidityChecker(check)
+    def plain(state: Any) -> bool:
+        return valid([state[i] for i in range(dim)])
+
+    ss.setStateValidityChecker(check if counting else plain)
     space.setLongestValidSegmentFraction(resolution / space.getMaximumExtent())
     s, g = space.allocState(), space.allocState()
     for i in range(dim):

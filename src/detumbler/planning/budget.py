@@ -4,7 +4,10 @@ The planners hold, per graph node, its coordinates, the trees' costs, parents,
 states and heap entries and the neighbour grid, and per neighbour slot (``n k``
 of them) an index, an edge cost, an edge state and a speculation slot
 (:mod:`detumbler.planning.bifmt`). :func:`planner_bytes` adds these up; the
-count is an upper bound, since neighbour rows are filled lazily.
+count is an upper bound, since neighbour rows are filled lazily. A plan whose
+estimate is below :data:`ALWAYS_FITS` is not checked: reading the machine's
+free memory (``/proc/meminfo``) cost about 40 us, most of a small plan's fixed
+overhead, and a process that has loaded the planner already uses more than that.
 """
 
 from __future__ import annotations
@@ -20,6 +23,9 @@ SLOT_BYTES = 8 + 8 + 1 + 8
 #: entry, cost-to-go (8 + 8 + 1 + 8 + 8 + 8); per node the grid, buffers and flags.
 TREE_NODE_BYTES = 41
 NODE_BYTES = 96
+#: Estimates up to this are not checked against the machine [bytes]: far below any
+#: memory a Python process with numpy, scipy and numba loaded can run in (about 150 MB).
+ALWAYS_FITS = 64 * 2**20
 
 
 def planner_bytes(n: int, d: int, k: int, trees: int) -> int:
@@ -68,16 +74,17 @@ def check_memory(samples: int, d: int, k_of_n: Callable[[int], int], trees: int)
 
     Raises:
         InvalidInputError: the estimate exceeds the available memory; the
-            message gives both and the largest N that fits.
+            message gives both and the largest N that fits. An estimate up
+            to :data:`ALWAYS_FITS` is accepted without asking the machine.
     """
-    avail = available_bytes()
-    if avail is None:
-        return
 
     def need(m: int) -> int:
         return planner_bytes(m + 2, d, k_of_n(m + 2), trees)
 
-    if need(samples) <= avail:
+    if need(samples) <= ALWAYS_FITS:
+        return
+    avail = available_bytes()
+    if avail is None or need(samples) <= avail:
         return
     lo, hi = 2, samples  # need(lo) fits unless the machine is out of memory altogether
     while hi - lo > 1:

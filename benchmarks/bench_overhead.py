@@ -1,0 +1,251 @@
+"""Fixed per-plan overhead: small N through the core and through ``og.SimpleSetup``.
+
+Usage::
+
+    python benchmarks/bench_overhead.py [--runs 200] [--samples 10 100] [--no-phases]
+
+Times, interleaved (one run of every configuration per round, medians over
+``--runs`` rounds), on the paper query (analytic validity, eqs. 27-29):
+
+- ``core``: ``BiFMTStar(samples=N).plan(problem)`` and the same for
+  ``FMTStar`` (construction included), on ``DeploymentProblem.paper()``
+  (batch validity, resolution 0.05 rad);
+- ``ompl``: an OMPL user's ``og.SimpleSetup`` (``RealVectorStateSpace``, a
+  plain Python validity function, OMPL's default ``DiscreteMotionValidator``
+  at 0.05 rad set explicitly) with our ``BiFMTstar`` / ``FMTstar``
+  (``batch=False``, their default k: OMPL FMT's k at radius multiplier 1.1)
+  against ``og.BFMT`` / ``og.FMT`` at ``setRadiusMultiplier(1.1)`` (BFMT's
+  default termination ``OPTIMALITY``); ``planner.solve(ptc)`` timed alone, a
+  fresh planner per run, as ``bench_per_state.py``. For ours the table also
+  gives the median time inside the core's ``plan`` (``stats.seconds``), so
+  the rest is the adapter's.
+
+Then (unless ``--no-phases``) it splits one configuration's time into
+phases with ``perf_counter`` probes wrapped around the functions a plan
+calls (exclusive times: a probe inside another is not counted twice; the
+probes cost about 0.3 us each, included in the total), medians over
+``--runs`` plans. Prints Markdown tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import detumbler_ompl.planners as op
+import detumbler_ompl.problem as pm
+import ompl.base as ob
+import ompl.util as ou
+from bench_per_state import make, setup
+
+from detumbler.planning import _wavefront as wf
+from detumbler.planning import bifmt
+from detumbler.planning.problem import DeploymentProblem
+
+CORES = {"BiFMTStar": bifmt.BiFMTStar, "FMTStar": bifmt.FMTStar}
+OMPL = ("BFMT", "BiFMTstar", "FMT", "FMTstar")
+
+
+def time_core(name: str, problem: Any, n: int, seed: int) -> tuple[float, float, bool]:
+    """One ``Core(samples=n, seed=seed).plan(problem)``: seconds, seconds in plan, solved."""
+    t0 = time.perf_counter()
+    result = CORES[name](samples=n, seed=seed).plan(problem)
+    seconds = time.perf_counter() - t0
+    return seconds, result.stats.seconds, result.solved
+
+
+def time_ompl(ss: Any, name: str, n: int, seed: int) -> tuple[float, float, bool]:
+    """One ``planner.solve`` through ``SimpleSetup``: seconds, seconds in the core, solved."""
+    ss.clear()
+    planner = make(name, ss.getSpaceInformation(), n, seed)
+    ss.setPlanner(planner)
+    ss.setup()
+    ptc = ob.timedPlannerTerminationCondition(60.0)
+    t0 = time.perf_counter()
+    planner.solve(ptc)
+    seconds = time.perf_counter() - t0
+    last = getattr(planner, "last_result", None)
+    inner = last.stats.seconds if last is not None else float("nan")
+    return seconds, inner, bool(ss.getProblemDefinition().hasExactSolution())
+
+
+class Probes:
+    """Exclusive wall time per probe name, collected by wrapping functions."""
+
+    def __init__(self) -> None:
+        self.totals: dict[str, float] = {}
+        self._stack: list[float] = []  # time spent in children of each open probe
+        self._undo: list[tuple[Any, str, Any]] = []
+
+    def wrap(self, owner: Any, attr: str, label: str) -> None:
+        """Replace ``owner.attr`` by a timed wrapper that records under ``label``."""
+        original = owner.__dict__[attr] if isinstance(owner, type) else getattr(owner, attr)
+        func = original.__func__ if isinstance(original, staticmethod | classmethod) else original
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            self._stack.append(0.0)
+            t0 = time.perf_counter()
+            try:
+                return func(*args, **kwargs)
+            finally:
+                spent = time.perf_counter() - t0
+                children = self._stack.pop()
+                self.totals[label] = self.totals.get(label, 0.0) + spent - children
+                if self._stack:
+                    self._stack[-1] += spent
+
+        wrapped: Any = timed
+        if isinstance(original, classmethod):
+            wrapped = classmethod(timed)
+        elif isinstance(original, staticmethod):
+            wrapped = staticmethod(timed)
+        self._undo.append((owner, attr, original))
+        setattr(owner, attr, wrapped)
+
+    def restore(self) -> None:
+        """Put every wrapped function back."""
+        for owner, attr, original in reversed(self._undo):
+            setattr(owner, attr, original)
+        self._undo.clear()
+
+    @contextmanager
+    def total(self, label: str) -> Iterator[None]:
+        """Time a block as the outermost probe ``label``."""
+        self._stack.append(0.0)
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            spent = time.perf_counter() - t0
+            children = self._stack.pop()
+            self.totals[label] = self.totals.get(label, 0.0) + spent - children
+            self.totals["total"] = self.totals.get("total", 0.0) + spent
+
+
+def core_probes(probes: Probes, problem: Any | None) -> None:
+    """Wrap what ``BiFMTStar.plan`` calls (the core's phases); ``problem``'s validity if given."""
+    probes.wrap(bifmt.BiFMTStar, "__init__", "construct (options)")
+    probes.wrap(bifmt, "_goal_rows", "goal rows")
+    probes.wrap(bifmt, "check_memory", "check_memory")
+    probes.wrap(bifmt, "sample_free", "sampling (sampler, draws)")
+    probes.wrap(bifmt, "make_objective", "objective")
+    probes.wrap(bifmt.BiFMTStar, "_free_volume", "free volume")
+    probes.wrap(bifmt.BiFMTStar, "_graph", "graph")
+    probes.wrap(bifmt.BiFMTStar, "_cost_to_go", "cost-to-go")
+    probes.wrap(bifmt._Wavefront, "fresh", "wavefront arrays")
+    probes.wrap(wf, "expand", "wavefront (compiled)")
+    probes.wrap(bifmt, "_trace_path", "path")
+    probes.wrap(bifmt, "_result", "result")
+    if problem is not None:
+        probes.wrap(problem, "is_valid", "validity: states")
+        probes.wrap(problem, "motions_valid", "validity: motions")
+
+
+def adapter_probes(probes: Probes) -> None:
+    """Wrap what ``_CorePlanner.solve`` calls besides the core (the adapter's phases)."""
+    probes.wrap(pm.OMPLProblem, "is_valid", "validity: states")
+    probes.wrap(pm.OMPLProblem, "motions_valid", "validity: motions")
+    probes.wrap(op, "termination_condition", "adapter: termination")
+    probes.wrap(op, "OMPLProblem", "adapter: OMPLProblem")
+    probes.wrap(op, "core_for_pdef", "adapter: objective")
+    probes.wrap(op._CorePlanner, "make_core", "adapter: make_core")
+    probes.wrap(op._CorePlanner, "_add_path", "adapter: add path")
+
+
+def phases_core(name: str, n: int, runs: int) -> dict[str, float]:
+    """Mean exclusive time per phase over ``runs`` plans [s]."""
+    problem = DeploymentProblem.paper()
+    probes = Probes()
+    core_probes(probes, problem)
+    try:
+        for r in range(runs):
+            with probes.total("plan (own lines)"):
+                CORES[name](samples=n, seed=r).plan(problem)
+    finally:
+        probes.restore()
+    return {k: v / runs for k, v in probes.totals.items()}
+
+
+def phases_ompl(ss: Any, name: str, n: int, runs: int) -> dict[str, float]:
+    """Mean exclusive time per phase of ``planner.solve`` over ``runs`` solves [s]."""
+    probes = Probes()
+    adapter_probes(probes)
+    core_probes(probes, None)
+    try:
+        for r in range(runs):
+            ss.clear()
+            planner = make(name, ss.getSpaceInformation(), n, r)
+            ss.setPlanner(planner)
+            ss.setup()
+            ptc = ob.timedPlannerTerminationCondition(60.0)
+            with probes.total("solve (own lines)"):
+                planner.solve(ptc)
+    finally:
+        probes.restore()
+    return {k: v / runs for k, v in probes.totals.items()}
+
+
+def print_phases(title: str, split: dict[str, float]) -> None:
+    """One Markdown table of a split, largest first."""
+    total = split.pop("total")
+    print(f"\n{title}: {1e6 * total:.1f} us a plan (probes included)\n")
+    print("| phase | us | share |")
+    print("|---|---|---|")
+    for label, seconds in sorted(split.items(), key=lambda kv: -kv[1]):
+        print(f"| {label} | {1e6 * seconds:.1f} | {100 * seconds / total:.0f} % |")
+
+
+def main() -> None:
+    """Parse options, run the configurations interleaved, print the tables."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=200)
+    parser.add_argument("--samples", type=int, nargs="+", default=[10, 100])
+    parser.add_argument("--no-phases", action="store_true")
+    args = parser.parse_args()
+    ou.setLogLevel(ou.LOG_ERROR)
+    bifmt.warm_up()
+    problem = DeploymentProblem.paper()
+    ss, _ = setup("paper", counting=False)
+    configs: list[tuple[str, str, int, Callable[[int], tuple[float, float, bool]]]] = []
+    for n in args.samples:
+        for name in CORES:
+            configs.append(
+                ("core", name, n, lambda s, name=name, n=n: time_core(name, problem, n, s))
+            )
+        for name in OMPL:
+            configs.append(("ompl", name, n, lambda s, name=name, n=n: time_ompl(ss, name, n, s)))
+    for _, _, _, run in configs:  # warm-up
+        run(0)
+    rows: list[list[tuple[float, float, bool]]] = [[] for _ in configs]
+    for r in range(args.runs):
+        for i, (_, _, _, run) in enumerate(configs):
+            rows[i].append(run(r + 1))
+    print(f"{args.runs} interleaved runs per row; medians\n")
+    print("ratio: to OMPL's BFMT (FMT for FMTStar/FMTstar) at the same N through SimpleSetup\n")
+    print("| path | N | planner | solved | median [ms] | ratio | median in core plan [ms] |")
+    print("|---|---|---|---|---|---|---|")
+    med = {
+        (c[0], c[1], c[2]): statistics.median(x[0] for x in v)
+        for c, v in zip(configs, rows, strict=True)
+    }
+    for (path, name, n, _), v in zip(configs, rows, strict=True):
+        ref = "FMT" if name.startswith("FMT") else "BFMT"
+        inner = statistics.median(x[1] for x in v)
+        inner_text = f"{1e3 * inner:.3f}" if name not in ("BFMT", "FMT") else "-"
+        print(
+            f"| {path} | {n} | {name} | {sum(x[2] for x in v)} | {1e3 * med[path, name, n]:.3f} "
+            f"| {med[path, name, n] / med['ompl', ref, n]:.2f} | {inner_text} |"
+        )
+    if args.no_phases:
+        return
+    for n in args.samples:
+        print_phases(f"Core BiFMTStar, N = {n}", phases_core("BiFMTStar", n, args.runs))
+        print_phases(f"SimpleSetup BiFMTstar, N = {n}", phases_ompl(ss, "BiFMTstar", n, args.runs))
+
+
+if __name__ == "__main__":
+    main()
