@@ -87,3 +87,40 @@ def test_odometer_kernel_is_bit_for_bit_the_definition(first: int) -> None:
     got = s.draw(400)
     want = _reference_radical_inverse(first, 400, s._bases, s._perms)
     np.testing.assert_array_equal(got, want)
+
+
+def _reference_permutations(d: int, rng: np.random.Generator, scramble: bool) -> np.ndarray:
+    """The digit permutations as first written: one ``rng.random``, one argsort per base."""
+    bases = primes(d)
+    perms = np.zeros((d, 54, int(bases[-1])), dtype=np.int64)
+    for c, b in enumerate(int(v) for v in bases):
+        if scramble:
+            perms[c, :, :b] = np.argsort(rng.random((54, b)), axis=1)
+        else:
+            perms[c, :, :b] = np.arange(b)
+    return perms
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 6, 9])
+@pytest.mark.parametrize("seed", [0, 1, 12345, np.int64(7)])
+def test_permutations_are_those_of_one_argsort_per_base(d: int, seed: int) -> None:
+    want = _reference_permutations(d, np.random.default_rng(seed), True)
+    for _ in range(2):  # a cached set the second time
+        s = HaltonSampler(np.zeros(d), np.ones(d), seed=seed)
+        np.testing.assert_array_equal(s._perms, want)
+    np.testing.assert_array_equal(
+        HaltonSampler(np.zeros(d), np.ones(d), seed=np.random.default_rng(seed))._perms, want
+    )
+    plain = HaltonSampler(np.zeros(d), np.ones(d), seed=seed, scramble=False)
+    np.testing.assert_array_equal(
+        plain._perms, _reference_permutations(d, np.random.default_rng(), False)
+    )
+
+
+def test_cached_permutations_are_read_only_and_none_draws_afresh() -> None:
+    s = HaltonSampler(np.zeros(3), np.ones(3), seed=5)
+    with pytest.raises(ValueError, match="read-only"):
+        s._perms[0, 0, 0] = 1
+    a = HaltonSampler(np.zeros(3), np.ones(3), seed=None).draw(50)
+    b = HaltonSampler(np.zeros(3), np.ones(3), seed=None).draw(50)
+    assert not np.array_equal(a, b)

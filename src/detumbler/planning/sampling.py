@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -30,13 +31,60 @@ _DIGITS = 54
 
 def primes(d: int) -> NDArray[np.int64]:
     """The first ``d`` primes, the Halton bases."""
+    return np.array(_bases_of(d), dtype=np.int64)
+
+
+@lru_cache(maxsize=64)
+def _bases_of(d: int) -> tuple[int, ...]:
+    """The first ``d`` primes, as a tuple (cached: every sampler asks)."""
     found: list[int] = []
     c = 2
     while len(found) < d:
         if all(c % p for p in found if p * p <= c):
             found.append(c)
         c += 1
-    return np.array(found, dtype=np.int64)
+    return tuple(found)
+
+
+def _permutations(
+    bases: tuple[int, ...], rng: np.random.Generator, scramble: bool
+) -> NDArray[np.int64]:
+    """The digit permutations ``(d, _DIGITS, max base)``: ``[c, j, :b]`` permutes ``0..b-1``.
+
+    Base ``c``'s permutations are the argsorts of the rows of
+    ``rng.random((_DIGITS, b))``, drawn base after base; here drawn as one
+    call (the same doubles in the same order) and sorted in one call, each
+    row padded with 2.0 (above every draw, so the padding sorts last and is
+    then zeroed). Entries past ``b`` are 0.
+    """
+    d, bmax = len(bases), bases[-1]
+    if not scramble:
+        perms = np.zeros((d, _DIGITS, bmax), dtype=np.int64)
+        for c, b in enumerate(bases):
+            perms[c, :, :b] = np.arange(b)
+        return perms
+    u = rng.random(_DIGITS * sum(bases))
+    keys = np.full((d, _DIGITS, bmax), 2.0)
+    lo = 0
+    for c, b in enumerate(bases):
+        keys[c, :, :b] = u[lo : lo + _DIGITS * b].reshape(_DIGITS, b)
+        lo += _DIGITS * b
+    perms = np.argsort(keys, axis=2, kind="stable")
+    for c, b in enumerate(bases):
+        perms[c, :, b:] = 0
+    return perms
+
+
+@lru_cache(maxsize=64)
+def _seeded_permutations(bases: tuple[int, ...], seed: int, scramble: bool) -> NDArray[np.int64]:
+    """:func:`_permutations` from ``numpy.random.default_rng(seed)``, read-only.
+
+    Cached: an integer seed always gives the same permutations (a seed of
+    ``None`` draws fresh entropy, and is never passed here).
+    """
+    perms = _permutations(bases, np.random.default_rng(seed), scramble)
+    perms.flags.writeable = False
+    return perms
 
 
 @njit(cache=True)
@@ -127,15 +175,11 @@ class HaltonSampler:
             )
         d = self.lower.shape[0]
         self._bases = primes(d)
-        bmax = int(self._bases[-1])
-        perms = np.zeros((d, _DIGITS, bmax), dtype=np.int64)
-        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-        for c, b in enumerate(self._bases):
-            if scramble:  # one random permutation of 0..b-1 per digit
-                perms[c, :, :b] = np.argsort(rng.random((_DIGITS, int(b))), axis=1)
-            else:
-                perms[c, :, :b] = np.arange(b)
-        self._perms = perms
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            self._perms = _seeded_permutations(_bases_of(d), int(seed), scramble)
+        else:  # a generator, None (fresh entropy) or another seed numpy accepts
+            rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+            self._perms = _permutations(_bases_of(d), rng, scramble)
         self.drawn = 0
 
     def draw(self, n: int) -> NDArray[np.float64]:
