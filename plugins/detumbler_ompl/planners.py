@@ -276,8 +276,8 @@ class _CorePlanner(ob.Planner):
                 return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
             self._solved = None
         try:
-            if not problem.is_valid(problem.start)[0]:
-                return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
+            # the start is valid (OMPLProblem reads valid starts only) and the core
+            # checks it again with the goals: INVALID_START comes from there
             core = self.make_core(objective)
             result = core.plan(problem, should_stop=lambda: bool(stop()))
         except PlanningInterrupted:
@@ -299,20 +299,22 @@ class _CorePlanner(ob.Planner):
         """
         path = og.PathGeometric(si)
         state = si.allocState()
-        for q in result.path:
-            path.append(layout.fill(state, q))
+        fill = layout.fill_list
+        for q in result.path.tolist():  # Python floats: no numpy scalar per element
+            path.append(fill(state, q))
         pdef.addSolutionPath(path, False, 0.0, self.getName())
         if pdef.hasOptimizationObjective():
             opt = pdef.getOptimizationObjective()
             cost = path.cost(opt)
             self.cost_threshold_met = bool(opt.isSatisfied(cost))
-            logger.info(
-                "%s: solution cost %.6g %s the objective's cost threshold %.6g",
-                self.getName(),
-                cost.value(),
-                "meets" if self.cost_threshold_met else "does not meet",
-                opt.getCostThreshold().value(),
-            )
+            if logger.isEnabledFor(logging.INFO):
+                logger.info(
+                    "%s: solution cost %.6g %s the objective's cost threshold %.6g",
+                    self.getName(),
+                    cost.value(),
+                    "meets" if self.cost_threshold_met else "does not meet",
+                    opt.getCostThreshold().value(),
+                )
 
     def clear(self) -> None:
         """Forget the last result and solution (OMPL calls this between benchmark runs)."""

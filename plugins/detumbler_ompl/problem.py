@@ -2,7 +2,7 @@
 
 :class:`OMPLProblem` implements :class:`detumbler.protocol.PlanningProblem`, so
 detumbler's planner core plans OMPL problems unchanged. Validity goes through
-OMPL (``si.isValid``, ``si.checkMotion``) one state at a time, or, when the
+OMPL (the validity checker's ``isValid``, ``si.checkMotion``) one state at a time, or, when the
 ``SpaceInformation`` carries a :class:`BatchStateValidityChecker`, through its
 batch function on whole arrays: the same states are checked (OMPL's
 ``DiscreteMotionValidator`` discretisation is reproduced exactly), with one
@@ -123,13 +123,21 @@ class OMPLProblem:
             )
         self.start = starts[0]
         self.goals = _goal_arrays(pdef, layout.to_array)
-        self.goal = self.goals[np.argmin(self._distances(self.goals, self.start[None, :]))]
+        if self.goals.shape[0] == 1:
+            self.goal = self.goals[0]
+        else:
+            self.goal = self.goals[np.argmin(self._distances(self.goals, self.start[None, :]))]
         self.should_stop = should_stop
         self._next_poll = 0.0
         self.resolution = float(space.getLongestValidSegmentLength())
         self._segment_factor = int(space.getValidSegmentCountFactor())
         checker = si.getStateValidityChecker()
         self._batch = checker if isinstance(checker, BatchStateValidityChecker) else None
+        # what si.isValid(state) calls (OMPL: stateValidityChecker_->isValid), called
+        # directly: one binding crossing less per state, none for a Python checker
+        self._is_valid_state: Callable[[Any], bool] = (
+            si.isValid if checker is None else checker.isValid
+        )
         motions = si.getMotionValidator()
         self._batch_motions = motions if isinstance(motions, BatchMotionValidator) else None
         if not batch:
@@ -177,7 +185,7 @@ class OMPLProblem:
         if self._batch is not None:
             out[idx] = self._batch.is_valid_batch(Q[idx])
             return out
-        state, si, known = self._a, self.si, self._known
+        state, valid, known = self._a, self._is_valid_state, self._known
         fill = None if self.layout.euclidean else self.layout.fill_list
         poll = self.should_stop is not None
         clock = time.perf_counter
@@ -197,7 +205,7 @@ class OMPLProblem:
                     state[i] = flat[base + i]
             else:
                 fill(state, flat[base : base + w])
-            ok = bool(si.isValid(state))
+            ok = bool(valid(state))
             if ok:
                 known.add(key)
             result.append(ok)
@@ -277,12 +285,12 @@ class OMPLProblem:
         validator: the end state, then the ``nd - 1`` interior states
         (``space.interpolate`` at ``j / nd``, ``nd`` as OMPL's
         ``validSegmentCount``: :meth:`segment_counts`) in its bisection
-        order, each through ``si.isValid``; but an end state already known
+        order, each through the checker's ``isValid``; but an end state already known
         valid (a sample, the start, a goal) is not checked again, and a motion
         already checked (in either direction) is answered from memory. A
         motion of one segment between known states needs no OMPL call.
         """
-        si, space, fill = self.si, self.space, self.layout.fill_list
+        valid, space, fill = self._is_valid_state, self.space, self.layout.fill_list
         sa, sb, st = self._a, self._b, self._c
         known, memo = self._known, self._edges
         poll = self.should_stop is not None
@@ -300,7 +308,7 @@ class OMPLProblem:
                     self._poll()
                 ok = True
                 if kb not in known:
-                    ok = bool(si.isValid(fill(sb, flat_b[e * w : e * w + w])))
+                    ok = bool(valid(fill(sb, flat_b[e * w : e * w + w])))
                     if ok:
                         known.add(kb)
                 elif nd > 1:
@@ -311,7 +319,7 @@ class OMPLProblem:
                         filled_a = ka
                     for j in _bisection_order(nd):
                         space.interpolate(sa, sb, j / nd, st)
-                        if not si.isValid(st):
+                        if not valid(st):
                             ok = False
                             break
                 memo[key] = ok

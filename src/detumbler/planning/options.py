@@ -8,7 +8,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from detumbler.errors import InvalidInputError
-from detumbler.planning.objectives import OBJECTIVES, JacobianTrace, Objective, PathLength
+from detumbler.planning.objectives import (
+    OBJECTIVES,
+    AdditiveObjective,
+    JacobianTrace,
+    Objective,
+    PathLength,
+)
 
 MAX_SAMPLES = 10**9
 """Largest sample count accepted; the memory check (:mod:`detumbler.planning.budget`)
@@ -123,7 +129,8 @@ class BiFMTOptions:
                     f"objective must be one of {sorted(OBJECTIVES)} or have"
                     f" edge_costs(A, B) and path_cost(path), got {self.objective!r}"
                 )
-        elif not isinstance(self.objective, Objective):
+        # the ABC first: a runtime Protocol check costs about 10 us a call
+        elif not isinstance(self.objective, AdditiveObjective | Objective):
             raise InvalidInputError(
                 f"objective must have edge_costs(A, B) and path_cost(path) or be one of"
                 f" {sorted(OBJECTIVES)}, got {self.objective!r}"

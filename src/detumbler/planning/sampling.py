@@ -53,26 +53,42 @@ def _permutations(
 
     Base ``c``'s permutations are the argsorts of the rows of
     ``rng.random((_DIGITS, b))``, drawn base after base; here drawn as one
-    call (the same doubles in the same order) and sorted in one call, each
-    row padded with 2.0 (above every draw, so the padding sorts last and is
-    then zeroed). Entries past ``b`` are 0.
+    call (the same doubles in the same order) and sorted by a compiled stable
+    insertion sort (:func:`_argsort_rows`; ``numpy.argsort`` per base gives
+    the same unless two draws of a row are equal). Entries past ``b`` are 0.
     """
     d, bmax = len(bases), bases[-1]
+    perms = np.zeros((d, _DIGITS, bmax), dtype=np.int64)
+    b_arr = np.array(bases, dtype=np.int64)
     if not scramble:
-        perms = np.zeros((d, _DIGITS, bmax), dtype=np.int64)
         for c, b in enumerate(bases):
             perms[c, :, :b] = np.arange(b)
         return perms
-    u = rng.random(_DIGITS * sum(bases))
-    keys = np.full((d, _DIGITS, bmax), 2.0)
-    lo = 0
-    for c, b in enumerate(bases):
-        keys[c, :, :b] = u[lo : lo + _DIGITS * b].reshape(_DIGITS, b)
-        lo += _DIGITS * b
-    perms = np.argsort(keys, axis=2, kind="stable")
-    for c, b in enumerate(bases):
-        perms[c, :, b:] = 0
+    _argsort_rows(rng.random(_DIGITS * sum(bases)), b_arr, perms)
     return perms
+
+
+@njit(cache=True)
+def _argsort_rows(u, bases, out):  # type: ignore[no-untyped-def]
+    """``out[c, j, :b]`` = the stable argsort of the ``j``-th ``b`` values of base ``c``'s block.
+
+    ``u`` holds base 0's ``_DIGITS x b_0`` values row by row, then base 1's, ...
+    """
+    lo = 0
+    for c in range(bases.shape[0]):
+        b = bases[c]
+        for j in range(out.shape[1]):
+            row = u[lo : lo + b]
+            idx = out[c, j]
+            for i in range(b):
+                # insert i after every earlier index whose key is <= its key (stable)
+                k = i
+                while k > 0 and row[idx[k - 1]] > row[i]:
+                    idx[k] = idx[k - 1]
+                    k -= 1
+                idx[k] = i
+            lo += b
+    return out
 
 
 @lru_cache(maxsize=64)
