@@ -2,14 +2,18 @@
 
 Usage::
 
-    python benchmarks/bench_overhead.py [--runs 200] [--samples 10 100] [--no-phases]
+    python benchmarks/bench_overhead.py [--runs 200] [--samples 10 100]
+        [--problems paper open-box] [--no-phases]
 
 Times, interleaved (one run of every configuration per round, medians over
-``--runs`` rounds), on the paper query (analytic validity, eqs. 27-29):
+``--runs`` rounds), on the paper query (analytic validity, eqs. 27-29) and,
+with ``--problems paper open-box``, on an open unit cube where every state is
+valid (``bench_per_state.open_box``; for the core, a problem whose batch
+functions return all True), which leaves only the planners' own cost:
 
 - ``core``: ``BiFMTStar(samples=N).plan(problem)`` and the same for
   ``FMTStar`` (construction included), on ``DeploymentProblem.paper()``
-  (batch validity, resolution 0.05 rad);
+  (batch validity, resolution 0.05 rad) or the open cube;
 - ``ompl``: an OMPL user's ``og.SimpleSetup`` (``RealVectorStateSpace``, a
   plain Python validity function, OMPL's default ``DiscreteMotionValidator``
   at 0.05 rad set explicitly) with our ``BiFMTstar`` / ``FMTstar``
@@ -23,8 +27,8 @@ Times, interleaved (one run of every configuration per round, medians over
 Then (unless ``--no-phases``) it splits one configuration's time into
 phases with ``perf_counter`` probes wrapped around the functions a plan
 calls (exclusive times: a probe inside another is not counted twice; the
-probes cost about 0.3 us each, included in the total), medians over
-``--runs`` plans. Prints Markdown tables.
+probes cost about 0.3 us each, included in the total), the median of each
+phase over ``--runs`` plans. Prints Markdown tables.
 """
 
 from __future__ import annotations
@@ -38,9 +42,11 @@ from typing import Any
 
 import detumbler_ompl.planners as op
 import detumbler_ompl.problem as pm
+import numpy as np
 import ompl.base as ob
 import ompl.util as ou
 from bench_per_state import make, setup
+from numpy.typing import NDArray
 
 from detumbler.planning import _wavefront as wf
 from detumbler.planning import bifmt
@@ -78,6 +84,7 @@ class Probes:
 
     def __init__(self) -> None:
         self.totals: dict[str, float] = {}
+        self.runs: list[dict[str, float]] = []
         self._stack: list[float] = []  # time spent in children of each open probe
         self._undo: list[tuple[Any, str, Any]] = []
 
@@ -124,6 +131,13 @@ class Probes:
             children = self._stack.pop()
             self.totals[label] = self.totals.get(label, 0.0) + spent - children
             self.totals["total"] = self.totals.get("total", 0.0) + spent
+            self.runs.append(self.totals)
+            self.totals = {}
+
+    def medians(self) -> dict[str, float]:
+        """Median over the runs (blocks timed with :meth:`total`) of each probe's time [s]."""
+        labels = {label for run in self.runs for label in run}
+        return {k: statistics.median(run.get(k, 0.0) for run in self.runs) for k in labels}
 
 
 def core_probes(probes: Probes, problem: Any | None) -> None:
@@ -156,9 +170,8 @@ def adapter_probes(probes: Probes) -> None:
     probes.wrap(op._CorePlanner, "_add_path", "adapter: add path")
 
 
-def phases_core(name: str, n: int, runs: int) -> dict[str, float]:
-    """Mean exclusive time per phase over ``runs`` plans [s]."""
-    problem = DeploymentProblem.paper()
+def phases_core(name: str, problem: Any, n: int, runs: int) -> dict[str, float]:
+    """Median exclusive time per phase over ``runs`` plans of ``problem`` [s]."""
     probes = Probes()
     core_probes(probes, problem)
     try:
@@ -167,11 +180,11 @@ def phases_core(name: str, n: int, runs: int) -> dict[str, float]:
                 CORES[name](samples=n, seed=r).plan(problem)
     finally:
         probes.restore()
-    return {k: v / runs for k, v in probes.totals.items()}
+    return probes.medians()
 
 
 def phases_ompl(ss: Any, name: str, n: int, runs: int) -> dict[str, float]:
-    """Mean exclusive time per phase of ``planner.solve`` over ``runs`` solves [s]."""
+    """Median exclusive time per phase of ``planner.solve`` over ``runs`` solves [s]."""
     probes = Probes()
     adapter_probes(probes)
     core_probes(probes, None)
@@ -186,17 +199,43 @@ def phases_ompl(ss: Any, name: str, n: int, runs: int) -> dict[str, float]:
                 planner.solve(ptc)
     finally:
         probes.restore()
-    return {k: v / runs for k, v in probes.totals.items()}
+    return probes.medians()
 
 
 def print_phases(title: str, split: dict[str, float]) -> None:
     """One Markdown table of a split, largest first."""
     total = split.pop("total")
-    print(f"\n{title}: {1e6 * total:.1f} us a plan (probes included)\n")
+    print(
+        f"\n{title}: median {1e6 * total:.1f} us a plan (probes included); the phases'"
+        f" medians sum to {1e6 * sum(split.values()):.1f} us\n"
+    )
     print("| phase | us | share |")
     print("|---|---|---|")
     for label, seconds in sorted(split.items(), key=lambda kv: -kv[1]):
         print(f"| {label} | {1e6 * seconds:.1f} | {100 * seconds / total:.0f} % |")
+
+
+class OpenBox:
+    """The open unit cube of ``bench_per_state.open_box`` as a core problem: all valid."""
+
+    lower = np.zeros(3)
+    upper = np.ones(3)
+    start = np.full(3, 0.1)
+    goal = np.full(3, 0.9)
+
+    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Every state is valid."""
+        return np.ones(np.shape(Q)[0], dtype=bool)
+
+    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Every motion is valid."""
+        return np.ones(np.shape(A)[0], dtype=bool)
+
+
+CORE_PROBLEMS: dict[str, Callable[[], Any]] = {
+    "paper": DeploymentProblem.paper,
+    "open-box": OpenBox,
+}
 
 
 def main() -> None:
@@ -204,47 +243,52 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=200)
     parser.add_argument("--samples", type=int, nargs="+", default=[10, 100])
+    parser.add_argument("--problems", nargs="+", default=["paper"], choices=list(CORE_PROBLEMS))
     parser.add_argument("--no-phases", action="store_true")
     args = parser.parse_args()
     ou.setLogLevel(ou.LOG_ERROR)
     bifmt.warm_up()
-    problem = DeploymentProblem.paper()
-    ss, _ = setup("paper", counting=False)
-    configs: list[tuple[str, str, int, Callable[[int], tuple[float, float, bool]]]] = []
-    for n in args.samples:
-        for name in CORES:
-            configs.append(
-                ("core", name, n, lambda s, name=name, n=n: time_core(name, problem, n, s))
-            )
-        for name in OMPL:
-            configs.append(("ompl", name, n, lambda s, name=name, n=n: time_ompl(ss, name, n, s)))
-    for _, _, _, run in configs:  # warm-up
+    Run = Callable[[int], tuple[float, float, bool]]
+    configs: list[tuple[str, str, str, int, Run]] = []
+    setups = {}
+    for prob in args.problems:
+        problem = CORE_PROBLEMS[prob]()
+        ss, _ = setups[prob] = setup(prob, counting=False)
+        for n in args.samples:
+            for name in CORES:
+                run: Run = lambda s, name=name, n=n, p=problem: time_core(name, p, n, s)  # noqa: E731
+                configs.append((prob, "core", name, n, run))
+            for name in OMPL:
+                run = lambda s, name=name, n=n, ss=ss: time_ompl(ss, name, n, s)  # noqa: E731
+                configs.append((prob, "ompl", name, n, run))
+    for *_, run in configs:  # warm-up
         run(0)
     rows: list[list[tuple[float, float, bool]]] = [[] for _ in configs]
     for r in range(args.runs):
-        for i, (_, _, _, run) in enumerate(configs):
+        for i, (*_, run) in enumerate(configs):
             rows[i].append(run(r + 1))
     print(f"{args.runs} interleaved runs per row; medians\n")
     print("ratio: to OMPL's BFMT (FMT for FMTStar/FMTstar) at the same N through SimpleSetup\n")
-    print("| path | N | planner | solved | median [ms] | ratio | median in core plan [ms] |")
-    print("|---|---|---|---|---|---|---|")
-    med = {
-        (c[0], c[1], c[2]): statistics.median(x[0] for x in v)
-        for c, v in zip(configs, rows, strict=True)
-    }
-    for (path, name, n, _), v in zip(configs, rows, strict=True):
+    print("| problem | path | N | planner | solved | median [ms] | ratio | in core plan [ms] |")
+    print("|---|---|---|---|---|---|---|---|")
+    med = {c[:4]: statistics.median(x[0] for x in v) for c, v in zip(configs, rows, strict=True)}
+    for (prob, path, name, n, _), v in zip(configs, rows, strict=True):
         ref = "FMT" if name.startswith("FMT") else "BFMT"
         inner = statistics.median(x[1] for x in v)
         inner_text = f"{1e3 * inner:.3f}" if name not in ("BFMT", "FMT") else "-"
+        t = med[prob, path, name, n]
         print(
-            f"| {path} | {n} | {name} | {sum(x[2] for x in v)} | {1e3 * med[path, name, n]:.3f} "
-            f"| {med[path, name, n] / med['ompl', ref, n]:.2f} | {inner_text} |"
+            f"| {prob} | {path} | {n} | {name} | {sum(x[2] for x in v)} | {1e3 * t:.3f} "
+            f"| {t / med[prob, 'ompl', ref, n]:.2f} | {inner_text} |"
         )
     if args.no_phases:
         return
-    for n in args.samples:
-        print_phases(f"Core BiFMTStar, N = {n}", phases_core("BiFMTStar", n, args.runs))
-        print_phases(f"SimpleSetup BiFMTstar, N = {n}", phases_ompl(ss, "BiFMTstar", n, args.runs))
+    for prob in args.problems:
+        for n in args.samples:
+            split = phases_core("BiFMTStar", CORE_PROBLEMS[prob](), n, args.runs)
+            print_phases(f"{prob}, core BiFMTStar, N = {n}", split)
+            split = phases_ompl(setups[prob][0], "BiFMTstar", n, args.runs)
+            print_phases(f"{prob}, SimpleSetup BiFMTstar, N = {n}", split)
 
 
 if __name__ == "__main__":

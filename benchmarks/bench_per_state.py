@@ -64,7 +64,16 @@ def floor_plan() -> tuple[list[float], list[float], list[float], list[float], Ch
     return [0.0, 0.0], [1300.0, 800.0], [50.0, 50.0], [1250.0, 750.0], valid, 1.0
 
 
-PROBLEMS = {"paper": paper, "floor-plan": floor_plan}
+def open_box() -> tuple[list[float], list[float], list[float], list[float], Check, float]:
+    """An open unit cube, every state valid: what is left is the planners' own cost."""
+
+    def valid(q: list[float]) -> bool:
+        return True
+
+    return [0.0] * 3, [1.0] * 3, [0.1] * 3, [0.9] * 3, valid, 0.05
+
+
+PROBLEMS = {"paper": paper, "floor-plan": floor_plan, "open-box": open_box}
 
 
 def setup(problem: str, counting: bool = True) -> tuple[Any, dict[str, Any]]:
@@ -139,7 +148,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=15)
     parser.add_argument("--samples", type=int, nargs="+", default=[10, 1000])
-    parser.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=list(PROBLEMS))
+    parser.add_argument(
+        "--problems", nargs="+", default=["paper", "floor-plan"], choices=list(PROBLEMS)
+    )
     args = parser.parse_args()
     ou.setLogLevel(ou.LOG_ERROR)
     names = ("BFMT", "BiFMTstar", "FMT", "FMTstar")

@@ -184,6 +184,18 @@ class SpaceLayout:
         self.euclidean = int(space.getType()) == _REAL and not space.isCompound()
         self.metric: SpaceMetric | None = None if self.euclidean else full
 
+    def describes(self, space: Any) -> bool:
+        """Whether this layout is still that of ``space``, checked cheaply.
+
+        True only for a plain ``RealVectorStateSpace`` of this layout's
+        width and bounds (all a real vector space's layout depends on);
+        False for every other space, whose layout is then built again.
+        """
+        if not self.euclidean or int(space.getType()) != _REAL or space.isCompound():
+            return False
+        lo, hi = _bounds(space)
+        return lo == tuple(self.lower.tolist()) and hi == tuple(self.upper.tolist())
+
     def segment_counts(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.int64]:
         """OMPL's ``validSegmentCount`` of each motion ``A[i] -> B[i]`` (not a real vector space).
 

@@ -48,7 +48,7 @@ from detumbler.errors import (
 )
 from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
 from detumbler.protocol import PlanResult, PlanStats, PlanStatus
-from detumbler_ompl._spaces import SpaceLayout, check_space
+from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl._status import to_ompl
 from detumbler_ompl.objectives import core_for_pdef
 from detumbler_ompl.problem import OMPLProblem
@@ -173,8 +173,10 @@ class _CorePlanner(ob.Planner):
         termination: Any = None,
         **options: Any,
     ) -> None:
-        check_space(si)
+        layout = SpaceLayout(si.getStateSpace())  # UnsupportedSpaceError for another space
         super().__init__(si, self.ompl_name)
+        # the space's layout, reused by solve() while it describes the space
+        self._layout: SpaceLayout | None = layout
         self.samples = samples
         self.eta = _CORE_DEFAULTS["eta"] if eta is None else eta
         self.seed = seed
@@ -251,7 +253,9 @@ class _CorePlanner(ob.Planner):
         if pdef.getStartStateCount() < 1:
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
         try:
-            problem = OMPLProblem(si, pdef, batch=self.batch, should_stop=lambda: bool(stop()))
+            problem = OMPLProblem(
+                si, pdef, batch=self.batch, should_stop=lambda: bool(stop()), layout=self._layout
+            )
         except InvalidStartError:
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
         except InvalidGoalError as exc:
@@ -260,6 +264,7 @@ class _CorePlanner(ob.Planner):
         except (UnrecognizedGoalError, PlanningError) as exc:
             logger.error("%s: %s", self.getName(), exc)
             return ob.PlannerStatus(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
+        self._layout = problem.layout
         try:
             objective = core_for_pdef(si, pdef, problem.layout)
         except UnsupportedObjectiveError as exc:

@@ -64,6 +64,10 @@ class OMPLProblem:
         should_stop: polled (at most every :data:`POLL_INTERVAL`) between the
             states and edges of a batch of checks; when it returns True the
             batch raises :class:`~detumbler.errors.PlanningInterrupted`. ``None``: never stop.
+        layout: a :class:`~detumbler_ompl._spaces.SpaceLayout` made before
+            for this space, used when it still describes it
+            (:meth:`~detumbler_ompl._spaces.SpaceLayout.describes`), else
+            ignored; ``None``: read the space's layout now.
 
     Attributes:
         layout: the :class:`~detumbler_ompl._spaces.SpaceLayout` (states as rows).
@@ -102,9 +106,11 @@ class OMPLProblem:
         pdef: Any,
         batch: bool = True,
         should_stop: Callable[[], bool] | None = None,
+        layout: SpaceLayout | None = None,
     ) -> None:
         space = si.getStateSpace()
-        layout = SpaceLayout(space)
+        if layout is None or not layout.describes(space):
+            layout = SpaceLayout(space)
         if not si.isSetup():
             si.setup()
         self.si = si

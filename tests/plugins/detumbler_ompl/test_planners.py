@@ -163,3 +163,25 @@ def test_many_problem_definitions_come_and_go(disc_problem, simple_setup) -> Non
             gc.collect()
     # 30 samples in a blocked square: most seeds find a way round the disc.
     assert solved >= 100
+
+
+@pytest.mark.parametrize("checker", ["batch", "callback"])
+def test_a_second_solve_sees_new_bounds(disc_problem, simple_setup, checker: str) -> None:
+    ss = simple_setup(disc_problem(), checker)
+    planner = BiFMTstar(ss.getSpaceInformation(), samples=200, seed=3, batch=checker == "batch")
+    ss.setPlanner(planner)
+    assert ss.solve(5.0) == ob.PlannerStatus.EXACT_SOLUTION
+    # twice the box, start and goal outside the old one: a stale layout would refuse them
+    space = ss.getStateSpace()
+    bounds = ob.RealVectorBounds(2)
+    bounds.setLow(-2.0)
+    bounds.setHigh(2.0)
+    space.setBounds(bounds)
+    start, goal = space.allocState(), space.allocState()
+    start[0], start[1], goal[0], goal[1] = -1.8, 0.0, 1.8, 0.0
+    ss.clear()
+    ss.setStartAndGoalStates(start, goal)
+    assert ss.solve(5.0) == ob.PlannerStatus.EXACT_SOLUTION
+    path = path_to_array(ss.getSolutionPath(), 2)
+    np.testing.assert_allclose(path[[0, -1]], [[-1.8, 0.0], [1.8, 0.0]])
+    assert np.abs(planner.last_result.trees.samples).max() > 1.0  # samples fill the new box

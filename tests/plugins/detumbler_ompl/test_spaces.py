@@ -193,3 +193,21 @@ def test_fast_path_motion_checks_equal_ompl_check_motion(name: str) -> None:
     expected = slow.motions_valid(A, B)
     assert 0.1 < expected.mean() < 0.9  # both outcomes occur
     np.testing.assert_array_equal(fast.motions_valid(A, B), expected)
+
+
+def test_a_layout_describes_a_real_vector_space_of_its_bounds_only() -> None:
+    space = ob.RealVectorStateSpace(2)
+    space.setBounds(_box(2))
+    layout = SpaceLayout(space)
+    assert layout.describes(space)
+    same = ob.RealVectorStateSpace(2)
+    same.setBounds(_box(2))
+    assert layout.describes(same)
+    wider = ob.RealVectorStateSpace(3)
+    wider.setBounds(_box(3))
+    assert not layout.describes(wider)
+    space.setBounds(_box(2, -1.0, 2.0))
+    assert not layout.describes(space)
+    se2 = ob.SE2StateSpace()
+    se2.setBounds(_box(2))
+    assert not SpaceLayout(se2).describes(se2)  # other spaces are read again every time
