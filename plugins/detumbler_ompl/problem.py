@@ -181,22 +181,24 @@ class OMPLProblem:
         """
         Q = as_states("Q", Q, self.dim, single=True)
         if self.metric is None:
-            inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
+            inside = ((Q >= self.lower) & (Q <= self.upper)).all(axis=1)
         else:
             inside = self.metric.inside(Q)
-        out = np.zeros(Q.shape[0], dtype=bool)
-        idx = np.flatnonzero(inside)
-        if idx.size == 0:
-            return out
+        every = bool(inside.all())
+        if not every and not inside.any():
+            return np.zeros(Q.shape[0], dtype=bool)
+        rows = Q if every else Q[inside]
         if self._batch is not None:
-            out[idx] = self._batch.is_valid_batch(Q[idx])
+            if every:
+                return self._batch.is_valid_batch(rows)
+            out = np.zeros(Q.shape[0], dtype=bool)
+            out[inside] = self._batch.is_valid_batch(rows)
             return out
         state, valid, known = self._a, self._is_valid_state, self._known
         fill = None if self.layout.euclidean else self.layout.fill_list
         poll = self.should_stop is not None
         clock = time.perf_counter
         result: list[bool] = []
-        rows = Q[idx]
         # one flat list, not a list per row: many live lists slow Python's GC
         flat, w = rows.ravel().tolist(), self.dim
         for j, key in enumerate(_row_keys(rows)):
@@ -215,7 +217,10 @@ class OMPLProblem:
             if ok:
                 known.add(key)
             result.append(ok)
-        out[idx] = result
+        if every:
+            return np.array(result, dtype=bool)
+        out = np.zeros(Q.shape[0], dtype=bool)
+        out[inside] = result
         return out
 
     def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:

@@ -22,6 +22,22 @@ def test_path_length() -> None:
     assert pl.path_cost([[0, 0]]) == 0.0
 
 
+def test_path_length_path_cost_is_the_sum_of_its_edge_costs_bit_for_bit() -> None:
+    rng = np.random.default_rng(4)
+    pl = PathLength()
+    for k in (2, 3, 17, 200):
+        P = rng.normal(size=(k, 6))
+        assert pl.path_cost(P) == float(np.sum(pl.edge_costs(P[:-1], P[1:])))
+    with pytest.raises(InvalidInputError, match="path"):
+        pl.path_cost(np.zeros((2, 3, 1)))
+
+    class Doubled(PathLength):
+        def edge_costs(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+            return 2.0 * super().edge_costs(A, B)
+
+    assert Doubled().path_cost([[0, 0], [3, 4]]) == pytest.approx(10.0)
+
+
 def test_jacobian_trace_constant_integrand_is_exact() -> None:
     # J = 2 I everywhere: tr(J J^T) = 24, so a segment costs 24 L
     obj = JacobianTrace(lambda q: 2 * np.eye(6))

@@ -120,6 +120,26 @@ class PathLength(AdditiveObjective):
         Am, Bm = _segments(A, B)
         return np.linalg.norm(Bm - Am, axis=1)
 
+    def path_cost(self, path: ArrayLike) -> float:
+        """Length of a polyline [rad]: the sum of its segment lengths.
+
+        The same sums as :meth:`AdditiveObjective.path_cost`, without
+        checking the segments again (they are the path's own rows); a
+        subclass with its own ``edge_costs`` gets the sum of those.
+
+        Args:
+            path: ``(k, d)`` waypoints [rad]; fewer than two cost 0.
+
+        Raises:
+            InvalidInputError: ``path`` is not a ``(k, d)`` array.
+        """
+        if type(self).edge_costs is not PathLength.edge_costs:
+            return super().path_cost(path)
+        P = as_states("path", path)
+        if P.shape[0] < 2:
+            return 0.0
+        return float(np.sum(np.linalg.norm(P[1:] - P[:-1], axis=1)))
+
     def __repr__(self) -> str:
         return "PathLength()"
 

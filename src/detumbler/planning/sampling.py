@@ -184,7 +184,7 @@ class HaltonSampler:
         """
         self.lower = as_vector("lower", lower)
         self.upper = as_vector("upper", upper, self.lower.shape[0])
-        if np.any(self.upper <= self.lower):
+        if (self.upper <= self.lower).any():
             raise InvalidInputError(
                 f"upper bounds must exceed lower bounds, got lower={self.lower.tolist()}, "
                 f"upper={self.upper.tolist()}"

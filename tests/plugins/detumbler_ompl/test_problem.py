@@ -52,6 +52,16 @@ def test_fast_path_matches_ompl_state_by_state(problems) -> None:
     np.testing.assert_array_equal(fast.is_valid(Q), slow.is_valid(Q))
 
 
+@pytest.mark.parametrize("lo, hi", [(-1.0, 1.0), (-1.2, 1.2), (1.1, 1.5)])
+def test_states_outside_the_bounds_are_invalid(problems, disc_problem, lo, hi) -> None:
+    Q = np.random.default_rng(5).uniform(lo, hi, (60, 2))  # all, some, none inside
+    want = np.all(np.abs(Q) <= 1.0, axis=1) & disc_problem().is_valid(Q)
+    for problem in problems():
+        got = problem.is_valid(Q)
+        assert got.dtype == bool and got.shape == (60,)
+        np.testing.assert_array_equal(got, want)
+
+
 def test_fast_motion_checks_match_ompl_check_motion(problems) -> None:
     fast, slow = problems()
     rng = np.random.default_rng(4)
