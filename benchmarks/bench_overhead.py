@@ -5,11 +5,12 @@ Usage::
     python benchmarks/bench_overhead.py [--runs 200] [--samples 10 100]
         [--problems paper open-box] [--no-phases]
 
-Times, interleaved (one run of every configuration per round, medians over
-``--runs`` rounds), on the paper query (analytic validity, eqs. 27-29) and,
-with ``--problems paper open-box``, on an open unit cube where every state is
-valid (``bench_per_state.open_box``; for the core, a problem whose batch
-functions return all True), which leaves only the planners' own cost:
+Times, interleaved (one run of every configuration per round, each round
+starting one configuration later, medians over ``--runs`` rounds), on the
+paper query (analytic validity, eqs. 27-29) and, with ``--problems paper
+open-box``, on an open unit cube where every state is valid
+(``bench_per_state.open_box``; for the core, a problem whose batch functions
+return all True), which leaves only the planners' own cost:
 
 - ``core``: ``BiFMTStar(samples=N).plan(problem)`` and the same for
   ``FMTStar`` (construction included), on ``DeploymentProblem.paper()``
@@ -265,8 +266,11 @@ def main() -> None:
         run(0)
     rows: list[list[tuple[float, float, bool]]] = [[] for _ in configs]
     for r in range(args.runs):
-        for i, (*_, run) in enumerate(configs):
-            rows[i].append(run(r + 1))
+        # each round starts one configuration later: whichever runs first after the
+        # others pays for cold caches, so every configuration takes that turn equally
+        for j in range(len(configs)):
+            i = (r + j) % len(configs)
+            rows[i].append(configs[i][-1](r + 1))
     print(f"{args.runs} interleaved runs per row; medians\n")
     print("ratio: to OMPL's BFMT (FMT for FMTStar/FMTstar) at the same N through SimpleSetup\n")
     print("| problem | path | N | planner | solved | median [ms] | ratio | in core plan [ms] |")
