@@ -59,12 +59,13 @@ def _permutations(
     """
     d, bmax = len(bases), bases[-1]
     perms = np.zeros((d, _DIGITS, bmax), dtype=np.int64)
-    b_arr = np.array(bases, dtype=np.int64)
-    if not scramble:
+    if scramble:
+        _argsort_rows(rng.random(_DIGITS * sum(bases)), np.array(bases, dtype=np.int64), perms)
+    else:
         for c, b in enumerate(bases):
             perms[c, :, :b] = np.arange(b)
-        return perms
-    _argsort_rows(rng.random(_DIGITS * sum(bases)), b_arr, perms)
+    # read-only: cached sets are shared, and one array type means one compiled kernel
+    perms.flags.writeable = False
     return perms
 
 
@@ -93,14 +94,12 @@ def _argsort_rows(u, bases, out):  # type: ignore[no-untyped-def]
 
 @lru_cache(maxsize=64)
 def _seeded_permutations(bases: tuple[int, ...], seed: int, scramble: bool) -> NDArray[np.int64]:
-    """:func:`_permutations` from ``numpy.random.default_rng(seed)``, read-only.
+    """:func:`_permutations` from ``numpy.random.default_rng(seed)``.
 
     Cached: an integer seed always gives the same permutations (a seed of
     ``None`` draws fresh entropy, and is never passed here).
     """
-    perms = _permutations(bases, np.random.default_rng(seed), scramble)
-    perms.flags.writeable = False
-    return perms
+    return _permutations(bases, np.random.default_rng(seed), scramble)
 
 
 @njit(cache=True)
