@@ -5,8 +5,8 @@ Usage::
     python benchmarks/bench_overhead.py [--runs 200] [--samples 10 100]
         [--problems paper open-box] [--no-phases]
 
-Times, interleaved (one run of every configuration per round, each round
-starting one configuration later, medians over ``--runs`` rounds), on the
+Times, interleaved (one run of every configuration per round, in a seeded
+random order each round, medians over ``--runs`` rounds), on the
 paper query (analytic validity, eqs. 27-29) and, with ``--problems paper
 open-box``, on an open unit cube where every state is valid
 (``bench_per_state.open_box``; for the core, a problem whose batch functions
@@ -265,11 +265,11 @@ def main() -> None:
     for *_, run in configs:  # warm-up
         run(0)
     rows: list[list[tuple[float, float, bool]]] = [[] for _ in configs]
+    order = np.random.default_rng(0)
     for r in range(args.runs):
-        # each round starts one configuration later: whichever runs first after the
-        # others pays for cold caches, so every configuration takes that turn equally
-        for j in range(len(configs)):
-            i = (r + j) % len(configs)
+        # a fresh order each round: a run after another problem's or planner's run
+        # pays for cold caches, and so every configuration gets random predecessors
+        for i in order.permutation(len(configs)):
             rows[i].append(configs[i][-1](r + 1))
     print(f"{args.runs} interleaved runs per row; medians\n")
     print("ratio: to OMPL's BFMT (FMT for FMTStar/FMTstar) at the same N through SimpleSetup\n")
