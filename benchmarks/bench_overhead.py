@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/bench_overhead.py [--runs 200] [--samples 10 100]
-        [--problems paper open-box] [--no-phases]
+        [--problems paper open-box] [--warm] [--no-phases]
 
 Times, interleaved (one run of every configuration per round, in a seeded
 random order each round, medians over ``--runs`` rounds), on the
@@ -25,7 +25,10 @@ return all True), which leaves only the planners' own cost:
   gives the median time inside the core's ``plan`` (``stats.seconds``), so
   the rest is the adapter's.
 
-Then (unless ``--no-phases``) it splits one configuration's time into
+A run that follows another problem's or planner's run starts with cold
+caches; ``--warm`` runs each configuration twice in a row (two seeds) and
+times the second (what a loop of plans of one kind sees). Then (unless
+``--no-phases``) it splits one configuration's time into
 phases with ``perf_counter`` probes wrapped around the functions a plan
 calls (exclusive times: a probe inside another is not counted twice; the
 probes cost about 0.3 us each, included in the total), the median of each
@@ -246,6 +249,9 @@ def main() -> None:
     parser.add_argument("--samples", type=int, nargs="+", default=[10, 100])
     parser.add_argument("--problems", nargs="+", default=["paper"], choices=list(CORE_PROBLEMS))
     parser.add_argument("--no-phases", action="store_true")
+    parser.add_argument(
+        "--warm", action="store_true", help="time each run right after the same run (warm caches)"
+    )
     args = parser.parse_args()
     ou.setLogLevel(ou.LOG_ERROR)
     bifmt.warm_up()
@@ -270,8 +276,11 @@ def main() -> None:
         # a fresh order each round: a run after another problem's or planner's run
         # pays for cold caches, and so every configuration gets random predecessors
         for i in order.permutation(len(configs)):
+            if args.warm:  # the same plan (another seed) just before: caches warm
+                configs[i][-1](10**6 + r)
             rows[i].append(configs[i][-1](r + 1))
-    print(f"{args.runs} interleaved runs per row; medians\n")
+    warm = ", each right after the same run (--warm)" if args.warm else ""
+    print(f"{args.runs} interleaved runs per row{warm}; medians\n")
     print("ratio: to OMPL's BFMT (FMT for FMTStar/FMTstar) at the same N through SimpleSetup\n")
     print("| problem | path | N | planner | solved | median [ms] | ratio | in core plan [ms] |")
     print("|---|---|---|---|---|---|---|---|")
