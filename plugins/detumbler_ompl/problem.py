@@ -296,7 +296,7 @@ class OMPLProblem:
         validator: the end state, then the ``nd - 1`` interior states
         (``space.interpolate`` at ``j / nd``, ``nd`` as OMPL's
         ``validSegmentCount``: :meth:`segment_counts`) in its bisection
-        order, each through the checker's ``isValid``; but an end state already known
+        order, each through ``si.isValid``; but an end state already known
         valid (a sample, the start, a goal) is not checked again, and a motion
         already checked (in either direction) is answered from memory. A
         motion of one segment between known states needs no OMPL call.

@@ -73,20 +73,6 @@ def test_memory_is_checked_before_allocating(monkeypatch: pytest.MonkeyPatch) ->
     assert 10**5 < largest < 10**7
 
 
-def test_small_plans_do_not_read_the_machines_memory(monkeypatch: pytest.MonkeyPatch) -> None:
-    def unreadable() -> int:
-        raise AssertionError("available_bytes read for a plan below ALWAYS_FITS")
-
-    monkeypatch.setattr(budget, "available_bytes", unreadable)
-    need = budget.planner_bytes(1002, 3, min(nearest_count(1002, 3, 0.2), 1001), 2)
-    assert need <= budget.ALWAYS_FITS
-    assert BiFMTStar(samples=1000).plan(DeploymentProblem.paper()).solved
-    # one above the floor asks the machine (and is refused by it)
-    monkeypatch.setattr(budget, "available_bytes", lambda: budget.ALWAYS_FITS)
-    with pytest.raises(InvalidInputError, match="GiB are available"):
-        BiFMTStar(samples=10**6).plan(DeploymentProblem.paper())
-
-
 def test_cli_refuses_a_sample_count_that_cannot_fit(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -107,3 +93,17 @@ def test_the_stop_request_reaches_the_sampling() -> None:
     assert result.status is PlanStatus.TIMEOUT
     # stopped after the first sampling batch, long before 2e6 samples were drawn
     assert result.stats.state_checks <= 65536 + 2
+
+
+def test_small_plans_do_not_read_the_machines_memory(monkeypatch: pytest.MonkeyPatch) -> None:
+    def unreadable() -> int:
+        raise AssertionError("available_bytes read for a plan below ALWAYS_FITS")
+
+    monkeypatch.setattr(budget, "available_bytes", unreadable)
+    need = budget.planner_bytes(1002, 3, min(nearest_count(1002, 3, 0.2), 1001), 2)
+    assert need <= budget.ALWAYS_FITS
+    assert BiFMTStar(samples=1000).plan(DeploymentProblem.paper()).solved
+    # one above the floor asks the machine (and is refused by it)
+    monkeypatch.setattr(budget, "available_bytes", lambda: budget.ALWAYS_FITS)
+    with pytest.raises(InvalidInputError, match="GiB are available"):
+        BiFMTStar(samples=10**6).plan(DeploymentProblem.paper())

@@ -4,10 +4,12 @@ The planners hold, per graph node, its coordinates, the trees' costs, parents,
 states and heap entries and the neighbour grid, and per neighbour slot (``n k``
 of them) an index, an edge cost, an edge state and a speculation slot
 (:mod:`detumbler.planning.bifmt`). :func:`planner_bytes` adds these up; the
-count is an upper bound, since neighbour rows are filled lazily. A plan whose
-estimate is below :data:`ALWAYS_FITS` is not checked: reading the machine's
-free memory (``/proc/meminfo``) cost about 40 us, most of a small plan's fixed
-overhead, and a process that has loaded the planner already uses more than that.
+count is an upper bound, since neighbour rows are filled lazily.
+
+A plan whose estimate is below :data:`ALWAYS_FITS` is not checked: reading the
+machine's free memory (``/proc/meminfo``) cost about 40 us, most of a small
+plan's fixed overhead, and a process that has loaded the planner already uses
+more than that.
 """
 
 from __future__ import annotations
