@@ -5,11 +5,6 @@ states and heap entries and the neighbour grid, and per neighbour slot (``n k``
 of them) an index, an edge cost, an edge state and a speculation slot
 (:mod:`detumbler.planning.bifmt`). :func:`planner_bytes` adds these up; the
 count is an upper bound, since neighbour rows are filled lazily.
-
-A plan whose estimate is below :data:`ALWAYS_FITS` is not checked: reading the
-machine's free memory (``/proc/meminfo``) cost about 40 us, most of a small
-plan's fixed overhead, and a process that has loaded the planner already uses
-more than that.
 """
 
 from __future__ import annotations
@@ -25,9 +20,6 @@ SLOT_BYTES = 8 + 8 + 1 + 8
 #: entry, cost-to-go (8 + 8 + 1 + 8 + 8 + 8); per node the grid, buffers and flags.
 TREE_NODE_BYTES = 41
 NODE_BYTES = 96
-#: Estimates up to this are not checked against the machine [bytes]: far below any
-#: memory a Python process with numpy, scipy and numba loaded can run in (about 150 MB).
-ALWAYS_FITS = 64 * 2**20
 
 
 def planner_bytes(n: int, d: int, k: int, trees: int) -> int:
@@ -63,6 +55,12 @@ def available_bytes() -> int | None:
         return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
     except (AttributeError, ValueError, OSError):
         return None
+
+
+#: Estimates up to this are accepted without asking the machine [bytes]: reading its
+#: free memory (``/proc/meminfo``) cost about 40 us, most of a small plan's fixed
+#: overhead, and a process that has loaded numpy, scipy and numba already uses more.
+ALWAYS_FITS = 64 * 2**20
 
 
 def check_memory(samples: int, d: int, k_of_n: Callable[[int], int], trees: int) -> None:
