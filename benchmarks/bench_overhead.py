@@ -93,7 +93,13 @@ class Probes:
         self._undo: list[tuple[Any, str, Any]] = []
 
     def wrap(self, owner: Any, attr: str, label: str) -> None:
-        """Replace ``owner.attr`` by a timed wrapper that records under ``label``."""
+        """Replace ``owner.attr`` by a timed wrapper that records under ``label``.
+
+        Nothing happens when ``owner`` (``None``: not there) has no ``attr``,
+        so that the same probes serve the planner core before and after a change.
+        """
+        if owner is None or not hasattr(owner, attr):
+            return
         original = owner.__dict__[attr] if isinstance(owner, type) else getattr(owner, attr)
         func = original.__func__ if isinstance(original, staticmethod | classmethod) else original
 
@@ -154,19 +160,24 @@ def core_probes(probes: Probes, problem: Any | None) -> None:
     probes.wrap(bifmt.BiFMTStar, "_free_volume", "free volume")
     probes.wrap(bifmt.BiFMTStar, "_graph", "graph")
     probes.wrap(bifmt.BiFMTStar, "_cost_to_go", "cost-to-go")
-    probes.wrap(bifmt._Wavefront, "fresh", "wavefront arrays")
+    probes.wrap(getattr(bifmt, "_Wavefront", None), "fresh", "wavefront arrays")
+    probes.wrap(getattr(bifmt, "Wavefront", None), "__init__", "wavefront arrays")
+    probes.wrap(getattr(bifmt, "Wavefront", None), "grow", "wavefront (Python)")
     probes.wrap(wf, "expand", "wavefront (compiled)")
+    probes.wrap(wf, "rollback", "wavefront (compiled)")
     probes.wrap(bifmt, "_trace_path", "path")
     probes.wrap(bifmt, "_result", "result")
     if problem is not None:
         probes.wrap(problem, "is_valid", "validity: states")
         probes.wrap(problem, "motions_valid", "validity: motions")
+        probes.wrap(problem, "first_invalid_motion", "validity: motions")
 
 
 def adapter_probes(probes: Probes) -> None:
     """Wrap what ``_CorePlanner.solve`` calls besides the core (the adapter's phases)."""
     probes.wrap(pm.OMPLProblem, "is_valid", "validity: states")
     probes.wrap(pm.OMPLProblem, "motions_valid", "validity: motions")
+    probes.wrap(pm.OMPLProblem, "_first_invalid_motion", "validity: motions")
     probes.wrap(op, "termination_condition", "adapter: termination")
     probes.wrap(op, "OMPLProblem", "adapter: OMPLProblem")
     probes.wrap(op, "core_for_pdef", "adapter: objective")
