@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/bench_overhead.py [--runs 200] [--samples 10 100]
-        [--problems paper open-box] [--warm] [--no-phases]
+        [--problems paper open-box] [--warm] [--no-phases] [--pieces]
 
 Times, interleaved (one run of every configuration per round, in a seeded
 random order each round, medians over ``--runs`` rounds), on the
@@ -32,7 +32,9 @@ times the second (what a loop of plans of one kind sees). Then (unless
 phases with ``perf_counter`` probes wrapped around the functions a plan
 calls (exclusive times: a probe inside another is not counted twice; the
 probes cost about 0.3 us each, included in the total), the median of each
-phase over ``--runs`` plans. Prints Markdown tables.
+phase over ``--runs`` plans. Prints Markdown tables. ``--pieces`` prints
+only the set-up steps' costs (the sampler, the memory check, the options, the
+OMPL problem), each called ``4 * --runs`` times in a loop.
 """
 
 from __future__ import annotations
@@ -253,6 +255,38 @@ CORE_PROBLEMS: dict[str, Callable[[], Any]] = {
 }
 
 
+def pieces(runs: int) -> None:
+    """Print the set-up costs a plan pays once: median of ``runs`` calls each, in a loop."""
+    from detumbler.planning import budget
+    from detumbler.planning.sampling import HaltonSampler
+
+    ss, _ = setup("paper", counting=False)
+    si, pdef = ss.getSpaceInformation(), ss.getProblemDefinition()
+    si.setup()
+    lo, hi = np.zeros(3), np.ones(3)
+    seeds = iter(range(10**6, 10**7))
+
+    def k_of_n(n: int) -> int:
+        return min(bifmt.nearest_count(n, 3, 0.2), n - 1)
+
+    calls: dict[str, Callable[[], object]] = {
+        "HaltonSampler, a new seed": lambda: HaltonSampler(lo, hi, next(seeds)),
+        "HaltonSampler, the same seed": lambda: HaltonSampler(lo, hi, 5),
+        "check_memory, N = 10": lambda: budget.check_memory(10, 3, k_of_n, 2),
+        "BiFMTStar(samples=10, seed=3)": lambda: bifmt.BiFMTStar(samples=10, seed=3),
+        "OMPLProblem(si, pdef, batch=False)": lambda: pm.OMPLProblem(si, pdef, batch=False),
+    }
+    print(f"\n| set-up step | median of {runs} calls [us] |")
+    print("|---|---|")
+    for label, call in calls.items():
+        times = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            call()
+            times.append(time.perf_counter() - t0)
+        print(f"| {label} | {1e6 * statistics.median(times):.1f} |")
+
+
 def main() -> None:
     """Parse options, run the configurations interleaved, print the tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -260,12 +294,16 @@ def main() -> None:
     parser.add_argument("--samples", type=int, nargs="+", default=[10, 100])
     parser.add_argument("--problems", nargs="+", default=["paper"], choices=list(CORE_PROBLEMS))
     parser.add_argument("--no-phases", action="store_true")
+    parser.add_argument("--pieces", action="store_true", help="only the set-up steps' costs")
     parser.add_argument(
         "--warm", action="store_true", help="time each run right after the same run (warm caches)"
     )
     args = parser.parse_args()
     ou.setLogLevel(ou.LOG_ERROR)
     bifmt.warm_up()
+    if args.pieces:
+        pieces(4 * args.runs)
+        return
     Run = Callable[[int], tuple[float, float, bool]]
     configs: list[tuple[str, str, str, int, Run]] = []
     setups = {}
