@@ -140,7 +140,7 @@ class OMPLProblem:
         checker = si.getStateValidityChecker()
         self._batch = checker if isinstance(checker, BatchStateValidityChecker) else None
         # what si.isValid(state) calls (OMPL: stateValidityChecker_->isValid), called
-        # directly: one binding crossing less per state, none for a Python checker
+        # directly: for a Python checker (a subclass) no C++ round trip per state
         self._is_valid_state: Callable[[Any], bool] = (
             si.isValid if checker is None else checker.isValid
         )

@@ -58,7 +58,7 @@ def available_bytes() -> int | None:
 
 
 #: Estimates up to this are accepted without asking the machine [bytes]: reading its
-#: free memory (``/proc/meminfo``) cost about 40 us, most of a small plan's fixed
+#: free memory (``/proc/meminfo``) cost 10-40 us, a large part of a small plan's fixed
 #: overhead, and a process that has loaded numpy, scipy and numba already uses more.
 ALWAYS_FITS = 64 * 2**20
 

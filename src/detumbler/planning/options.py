@@ -129,7 +129,7 @@ class BiFMTOptions:
                     f"objective must be one of {sorted(OBJECTIVES)} or have"
                     f" edge_costs(A, B) and path_cost(path), got {self.objective!r}"
                 )
-        # the ABC first: a runtime Protocol check costs about 10 us a call
+        # the ABC first: a runtime Protocol check costs a few us a call
         elif not isinstance(self.objective, AdditiveObjective | Objective):
             raise InvalidInputError(
                 f"objective must have edge_costs(A, B) and path_cost(path) or be one of"
