@@ -9,8 +9,8 @@ Times, interleaved (one run of every configuration per round, in a seeded
 random order each round, medians over ``--runs`` rounds), on the
 paper query (analytic validity, eqs. 27-29) and, with ``--problems paper
 open-box``, on an open unit cube where every state is valid
-(``bench_per_state.open_box``; for the core, a problem whose batch functions
-return all True), which leaves only the planners' own cost:
+(for the core, a problem whose batch functions return all True), which
+leaves only the planners' own cost:
 
 - ``core``: ``BiFMTStar(samples=N).plan(problem)`` and the same for
   ``FMTStar`` (construction included), on ``DeploymentProblem.paper()``
@@ -21,7 +21,7 @@ return all True), which leaves only the planners' own cost:
   (``batch=False``, their default k: OMPL FMT's k at radius multiplier 1.1)
   against ``og.BFMT`` / ``og.FMT`` at ``setRadiusMultiplier(1.1)`` (BFMT's
   default termination ``OPTIMALITY``); ``planner.solve(ptc)`` timed alone, a
-  fresh planner per run, as ``bench_per_state.py``. For ours the table also
+  fresh planner per run. For ours the table also
   gives the median time inside the core's ``plan`` (``stats.seconds``), so
   the rest is the adapter's.
 
@@ -50,8 +50,10 @@ import detumbler_ompl.planners as op
 import detumbler_ompl.problem as pm
 import numpy as np
 import ompl.base as ob
+import ompl.geometric as og
 import ompl.util as ou
-from bench_per_state import make, setup
+from detumbler_ompl.bench.experiments import Query
+from detumbler_ompl.planners import BiFMTstar, FMTstar
 from numpy.typing import NDArray
 
 from detumbler.planning import _wavefront as wf
@@ -59,6 +61,70 @@ from detumbler.planning import bifmt
 from detumbler.planning.problem import DeploymentProblem
 
 CORES = {"BiFMTStar": bifmt.BiFMTStar, "FMTStar": bifmt.FMTStar}
+#: (lower, upper, start, goal, scalar validity of a list of floats, resolution [rad])
+Spec = tuple[
+    list[float], list[float], list[float], list[float], Callable[[list[float]], bool], float
+]
+
+
+def paper_spec() -> Spec:
+    """The paper query with its scalar analytic validity (eqs. 27-29), 0.05 rad."""
+    base = DeploymentProblem.paper()
+    query = Query(base, base.start, base.goal)
+    return (
+        base.lower.tolist(), base.upper.tolist(), base.start.tolist(), base.goal.tolist(),
+        query.is_valid_state, 0.05,
+    )  # fmt: skip
+
+
+def open_box_spec() -> Spec:
+    """The open unit cube, every state valid, 0.05 rad."""
+
+    def valid(q: list[float]) -> bool:
+        return True
+
+    return [0.0] * 3, [1.0] * 3, [0.1] * 3, [0.9] * 3, valid, 0.05
+
+
+SPECS: dict[str, Callable[[], Spec]] = {"paper": paper_spec, "open-box": open_box_spec}
+
+
+def setup(problem: str) -> Any:
+    """An OMPL user's set-up ``SimpleSetup``: a plain Python checker, the resolution set."""
+    lower, upper, start, goal, valid, resolution = SPECS[problem]()
+    dim = len(lower)
+    space = ob.RealVectorStateSpace(dim)
+    bounds = ob.RealVectorBounds(dim)
+    for i in range(dim):
+        bounds.setLow(i, lower[i])
+        bounds.setHigh(i, upper[i])
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+
+    def check(state: Any) -> bool:
+        return valid([state[i] for i in range(dim)])
+
+    ss.setStateValidityChecker(check)
+    space.setLongestValidSegmentFraction(resolution / space.getMaximumExtent())
+    s, g = space.allocState(), space.allocState()
+    for i in range(dim):
+        s[i], g[i] = start[i], goal[i]
+    ss.setStartAndGoalStates(s, g)
+    ss.getSpaceInformation().setup()
+    return ss
+
+
+def make(name: str, si: Any, n: int, seed: int) -> Any:
+    """A fresh planner ``name`` with ``n`` samples (radius multiplier 1.1 for OMPL's)."""
+    if name in ("BiFMTstar", "FMTstar"):
+        cls = BiFMTstar if name == "BiFMTstar" else FMTstar
+        return cls(si, samples=n, seed=seed, batch=False)
+    planner = og.BFMT(si) if name == "BFMT" else og.FMT(si)
+    planner.setNumSamples(n)
+    planner.setRadiusMultiplier(1.1)
+    return planner
+
+
 OMPL = ("BFMT", "BiFMTstar", "FMT", "FMTstar")
 
 
@@ -233,7 +299,7 @@ def print_phases(title: str, split: dict[str, float]) -> None:
 
 
 class OpenBox:
-    """The open unit cube of ``bench_per_state.open_box`` as a core problem: all valid."""
+    """The open unit cube of :func:`open_box_spec` as a core problem: all valid."""
 
     lower = np.zeros(3)
     upper = np.ones(3)
@@ -260,7 +326,7 @@ def pieces(runs: int) -> None:
     from detumbler.planning import budget
     from detumbler.planning.sampling import HaltonSampler
 
-    ss, _ = setup("paper", counting=False)
+    ss = setup("paper")
     si, pdef = ss.getSpaceInformation(), ss.getProblemDefinition()
     si.setup()
     lo, hi = np.zeros(3), np.ones(3)
@@ -306,10 +372,10 @@ def main() -> None:
         return
     Run = Callable[[int], tuple[float, float, bool]]
     configs: list[tuple[str, str, str, int, Run]] = []
-    setups = {}
+    setups: dict[str, Any] = {}
     for prob in args.problems:
         problem = CORE_PROBLEMS[prob]()
-        ss, _ = setups[prob] = setup(prob, counting=False)
+        ss = setups[prob] = setup(prob)
         for n in args.samples:
             for name in CORES:
                 run: Run = lambda s, name=name, n=n, p=problem: time_core(name, p, n, s)  # noqa: E731
@@ -349,7 +415,7 @@ def main() -> None:
         for n in args.samples:
             split = phases_core("BiFMTStar", CORE_PROBLEMS[prob](), n, args.runs)
             print_phases(f"{prob}, core BiFMTStar, N = {n}", split)
-            split = phases_ompl(setups[prob][0], "BiFMTstar", n, args.runs)
+            split = phases_ompl(setups[prob], "BiFMTstar", n, args.runs)
             print_phases(f"{prob}, SimpleSetup BiFMTstar, N = {n}", split)
 
 

@@ -64,23 +64,11 @@ def floor_plan() -> tuple[list[float], list[float], list[float], list[float], Ch
     return [0.0, 0.0], [1300.0, 800.0], [50.0, 50.0], [1250.0, 750.0], valid, 1.0
 
 
-def open_box() -> tuple[list[float], list[float], list[float], list[float], Check, float]:
-    """An open unit cube, every state valid: what is left is the planners' own cost."""
-
-    def valid(q: list[float]) -> bool:
-        return True
-
-    return [0.0] * 3, [1.0] * 3, [0.1] * 3, [0.9] * 3, valid, 0.05
+PROBLEMS = {"paper": paper, "floor-plan": floor_plan}
 
 
-PROBLEMS = {"paper": paper, "floor-plan": floor_plan, "open-box": open_box}
-
-
-def setup(problem: str, counting: bool = True) -> tuple[Any, dict[str, Any]]:
-    """A set-up ``SimpleSetup`` with a counting Python checker; returns it and the counter.
-
-    ``counting=False``: a plain checker (reads the state, calls the validity), no counter.
-    """
+def setup(problem: str) -> tuple[Any, dict[str, Any]]:
+    """A set-up ``SimpleSetup`` with a counting Python checker; returns it and the counter."""
     lower, upper, start, goal, valid, resolution = PROBLEMS[problem]()
     dim = len(lower)
     space = ob.RealVectorStateSpace(dim)
@@ -101,10 +89,7 @@ def setup(problem: str, counting: bool = True) -> tuple[Any, dict[str, Any]]:
         counter["seen"].add(key)
         return valid(q)
 
-    def plain(state: Any) -> bool:
-        return valid([state[i] for i in range(dim)])
-
-    ss.setStateValidityChecker(check if counting else plain)
+    ss.setStateValidityChecker(check)
     space.setLongestValidSegmentFraction(resolution / space.getMaximumExtent())
     s, g = space.allocState(), space.allocState()
     for i in range(dim):
@@ -148,9 +133,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=15)
     parser.add_argument("--samples", type=int, nargs="+", default=[10, 1000])
-    parser.add_argument(
-        "--problems", nargs="+", default=["paper", "floor-plan"], choices=list(PROBLEMS)
-    )
+    parser.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=list(PROBLEMS))
     args = parser.parse_args()
     ou.setLogLevel(ou.LOG_ERROR)
     names = ("BFMT", "BiFMTstar", "FMT", "FMTstar")
