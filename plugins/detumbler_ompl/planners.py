@@ -48,7 +48,7 @@ from detumbler.errors import (
 )
 from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
 from detumbler.protocol import PlanResult, PlanStats, PlanStatus
-from detumbler_ompl._spaces import SpaceLayout, check_space
+from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl._status import to_ompl
 from detumbler_ompl.objectives import core_for_pdef
 from detumbler_ompl.problem import OMPLProblem
@@ -174,8 +174,10 @@ class _CorePlanner(ob.Planner):
         termination: Any = None,
         **options: Any,
     ) -> None:
-        check_space(si)
+        layout = SpaceLayout(si.getStateSpace())  # UnsupportedSpaceError for another space
         super().__init__(si, self.ompl_name)
+        # the space's layout, reused by solve() while it describes the space
+        self._layout: SpaceLayout | None = layout
         self.samples = samples
         self.eta = _CORE_DEFAULTS["eta"] if eta is None else eta
         self.seed = seed
@@ -252,7 +254,9 @@ class _CorePlanner(ob.Planner):
         if pdef.getStartStateCount() < 1:
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
         try:
-            problem = OMPLProblem(si, pdef, batch=self.batch, should_stop=lambda: bool(stop()))
+            problem = OMPLProblem(
+                si, pdef, batch=self.batch, should_stop=lambda: bool(stop()), layout=self._layout
+            )
         except InvalidStartError:
             return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
         except InvalidGoalError as exc:
@@ -261,6 +265,7 @@ class _CorePlanner(ob.Planner):
         except (UnrecognizedGoalError, PlanningError) as exc:
             logger.error("%s: %s", self.getName(), exc)
             return ob.PlannerStatus(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
+        self._layout = problem.layout
         try:
             objective = core_for_pdef(si, pdef, problem.layout)
         except UnsupportedObjectiveError as exc:
@@ -277,8 +282,8 @@ class _CorePlanner(ob.Planner):
                 return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
             self._solved = None
         try:
-            if not problem.is_valid(problem.start)[0]:
-                return ob.PlannerStatus(ob.PlannerStatus.INVALID_START)
+            # the start is valid (OMPLProblem reads valid starts only) and the core
+            # checks it again with the goals: INVALID_START comes from there
             core = self.make_core(objective)
             result = core.plan(problem, should_stop=lambda: bool(stop()))
         except PlanningInterrupted:
@@ -300,20 +305,22 @@ class _CorePlanner(ob.Planner):
         """
         path = og.PathGeometric(si)
         state = si.allocState()
-        for q in result.path:
-            path.append(layout.fill(state, q))
+        fill = layout.fill_list
+        for q in result.path.tolist():  # Python floats: no numpy scalar per element
+            path.append(fill(state, q))
         pdef.addSolutionPath(path, False, 0.0, self.getName())
         if pdef.hasOptimizationObjective():
             opt = pdef.getOptimizationObjective()
             cost = path.cost(opt)
             self.cost_threshold_met = bool(opt.isSatisfied(cost))
-            logger.info(
-                "%s: solution cost %.6g %s the objective's cost threshold %.6g",
-                self.getName(),
-                cost.value(),
-                "meets" if self.cost_threshold_met else "does not meet",
-                opt.getCostThreshold().value(),
-            )
+            if logger.isEnabledFor(logging.INFO):
+                logger.info(
+                    "%s: solution cost %.6g %s the objective's cost threshold %.6g",
+                    self.getName(),
+                    cost.value(),
+                    "meets" if self.cost_threshold_met else "does not meet",
+                    opt.getCostThreshold().value(),
+                )
 
     def clear(self) -> None:
         """Forget the last result and solution (OMPL calls this between benchmark runs)."""

@@ -2,7 +2,7 @@
 
 :class:`OMPLProblem` implements :class:`detumbler.protocol.PlanningProblem`, so
 detumbler's planner core plans OMPL problems unchanged. Validity goes through
-OMPL (``si.isValid``, ``si.checkMotion``) one state at a time, or, when the
+OMPL (the validity checker's ``isValid``, ``si.checkMotion``) one state at a time, or, when the
 ``SpaceInformation`` carries a :class:`BatchStateValidityChecker`, through its
 batch function on whole arrays: the same states are checked (OMPL's
 ``DiscreteMotionValidator`` discretisation is reproduced exactly), with one
@@ -64,6 +64,10 @@ class OMPLProblem:
         should_stop: polled (at most every :data:`POLL_INTERVAL`) between the
             states and edges of a batch of checks; when it returns True the
             batch raises :class:`~detumbler.errors.PlanningInterrupted`. ``None``: never stop.
+        layout: a :class:`~detumbler_ompl._spaces.SpaceLayout` made before
+            for this space, used when it still describes it
+            (:meth:`~detumbler_ompl._spaces.SpaceLayout.describes`), else
+            ignored; ``None``: read the space's layout now.
 
     Attributes:
         layout: the :class:`~detumbler_ompl._spaces.SpaceLayout` (states as rows).
@@ -105,9 +109,11 @@ class OMPLProblem:
         pdef: Any,
         batch: bool = True,
         should_stop: Callable[[], bool] | None = None,
+        layout: SpaceLayout | None = None,
     ) -> None:
         space = si.getStateSpace()
-        layout = SpaceLayout(space)
+        if layout is None or not layout.describes(space):
+            layout = SpaceLayout(space)
         if not si.isSetup():
             si.setup()
         self.si = si
@@ -126,13 +132,21 @@ class OMPLProblem:
             )
         self.start = starts[0]
         self.goals = _goal_arrays(pdef, layout.to_array)
-        self.goal = self.goals[np.argmin(self._distances(self.goals, self.start[None, :]))]
+        if self.goals.shape[0] == 1:
+            self.goal = self.goals[0]
+        else:
+            self.goal = self.goals[np.argmin(self._distances(self.goals, self.start[None, :]))]
         self.should_stop = should_stop
         self._next_poll = 0.0
         self.resolution = float(space.getLongestValidSegmentLength())
         self._segment_factor = int(space.getValidSegmentCountFactor())
         checker = si.getStateValidityChecker()
         self._batch = checker if isinstance(checker, BatchStateValidityChecker) else None
+        # what si.isValid(state) calls (OMPL: stateValidityChecker_->isValid), called
+        # directly: for a Python checker (a subclass) no C++ round trip per state
+        self._is_valid_state: Callable[[Any], bool] = (
+            si.isValid if checker is None else checker.isValid
+        )
         motions = si.getMotionValidator()
         self._batch_motions = motions if isinstance(motions, BatchMotionValidator) else None
         if not batch:
@@ -172,22 +186,24 @@ class OMPLProblem:
         """
         Q = as_states("Q", Q, self.dim, single=True)
         if self.metric is None:
-            inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
+            inside = ((Q >= self.lower) & (Q <= self.upper)).all(axis=1)
         else:
             inside = self.metric.inside(Q)
-        out = np.zeros(Q.shape[0], dtype=bool)
-        idx = np.flatnonzero(inside)
-        if idx.size == 0:
-            return out
+        every = bool(inside.all())
+        if not every and not inside.any():
+            return np.zeros(Q.shape[0], dtype=bool)
+        rows = Q if every else Q[inside]
         if self._batch is not None:
-            out[idx] = self._batch.is_valid_batch(Q[idx])
+            if every:
+                return self._batch.is_valid_batch(rows)
+            out = np.zeros(Q.shape[0], dtype=bool)
+            out[inside] = self._batch.is_valid_batch(rows)
             return out
-        state, si, known = self._a, self.si, self._known
+        state, valid, known = self._a, self._is_valid_state, self._known
         fill = None if self.layout.euclidean else self.layout.fill_list
         poll = self.should_stop is not None
         clock = time.perf_counter
         result: list[bool] = []
-        rows = Q[idx]
         # one flat list, not a list per row: many live lists slow Python's GC
         flat, w = rows.ravel().tolist(), self.dim
         for j, key in enumerate(_row_keys(rows)):
@@ -202,11 +218,14 @@ class OMPLProblem:
                     state[i] = flat[base + i]
             else:
                 fill(state, flat[base : base + w])
-            ok = bool(si.isValid(state))
+            ok = bool(valid(state))
             if ok:
                 known.add(key)
             result.append(ok)
-        out[idx] = result
+        if every:
+            return np.array(result, dtype=bool)
+        out = np.zeros(Q.shape[0], dtype=bool)
+        out[inside] = result
         return out
 
     def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -332,7 +351,7 @@ class OMPLProblem:
         already checked (in either direction) is answered from memory. A
         motion of one segment between known states needs no OMPL call.
         """
-        si, space, fill = self.si, self.space, self.layout.fill_list
+        valid, space, fill = self._is_valid_state, self.space, self.layout.fill_list
         sa, sb, st = self._a, self._b, self._c
         known, memo = self._known, self._edges
         poll = self.should_stop is not None
@@ -350,7 +369,7 @@ class OMPLProblem:
                     self._poll()
                 ok = True
                 if kb not in known:
-                    ok = bool(si.isValid(fill(sb, flat_b[e * w : e * w + w])))
+                    ok = bool(valid(fill(sb, flat_b[e * w : e * w + w])))
                     if ok:
                         known.add(kb)
                 elif nd > 1:
@@ -361,7 +380,7 @@ class OMPLProblem:
                         filled_a = ka
                     for j in _bisection_order(nd):
                         space.interpolate(sa, sb, j / nd, st)
-                        if not si.isValid(st):
+                        if not valid(st):
                             ok = False
                             break
                 memo[key] = ok

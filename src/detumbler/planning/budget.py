@@ -60,6 +60,12 @@ def available_bytes() -> int | None:
         return None
 
 
+#: Estimates up to this are accepted without asking the machine [bytes]: reading its
+#: free memory (``/proc/meminfo``) cost 10-40 us, a large part of a small plan's fixed
+#: overhead, and a process that has loaded numpy, scipy and numba already uses more.
+ALWAYS_FITS = 64 * 2**20
+
+
 def check_memory(samples: int, d: int, k_of_n: Callable[[int], int], trees: int) -> None:
     """Refuse a sample count whose arrays would not fit in the available memory.
 
@@ -71,16 +77,17 @@ def check_memory(samples: int, d: int, k_of_n: Callable[[int], int], trees: int)
 
     Raises:
         InvalidInputError: the estimate exceeds the available memory; the
-            message gives both and the largest N that fits.
+            message gives both and the largest N that fits. An estimate up
+            to :data:`ALWAYS_FITS` is accepted without asking the machine.
     """
-    avail = available_bytes()
-    if avail is None:
-        return
 
     def need(m: int) -> int:
         return planner_bytes(m + 2, d, k_of_n(m + 2), trees)
 
-    if need(samples) <= avail:
+    if need(samples) <= ALWAYS_FITS:
+        return
+    avail = available_bytes()
+    if avail is None or need(samples) <= avail:
         return
     lo, hi = 2, samples  # need(lo) fits unless the machine is out of memory altogether
     while hi - lo > 1:

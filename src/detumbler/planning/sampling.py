@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -30,13 +31,75 @@ _DIGITS = 54
 
 def primes(d: int) -> NDArray[np.int64]:
     """The first ``d`` primes, the Halton bases."""
+    return np.array(_bases_of(d), dtype=np.int64)
+
+
+@lru_cache(maxsize=64)
+def _bases_of(d: int) -> tuple[int, ...]:
+    """The first ``d`` primes, as a tuple (cached: every sampler asks)."""
     found: list[int] = []
     c = 2
     while len(found) < d:
         if all(c % p for p in found if p * p <= c):
             found.append(c)
         c += 1
-    return np.array(found, dtype=np.int64)
+    return tuple(found)
+
+
+def _permutations(
+    bases: tuple[int, ...], rng: np.random.Generator, scramble: bool
+) -> NDArray[np.int64]:
+    """The digit permutations ``(d, _DIGITS, max base)``: ``[c, j, :b]`` permutes ``0..b-1``.
+
+    Base ``c``'s permutations are the argsorts of the rows of
+    ``rng.random((_DIGITS, b))``, drawn base after base; here drawn as one
+    call (the same doubles in the same order) and sorted by a compiled stable
+    insertion sort (:func:`_argsort_rows`; ``numpy.argsort`` per base gives
+    the same unless two draws of a row are equal). Entries past ``b`` are 0.
+    """
+    d, bmax = len(bases), bases[-1]
+    perms = np.zeros((d, _DIGITS, bmax), dtype=np.int64)
+    if scramble:
+        _argsort_rows(rng.random(_DIGITS * sum(bases)), np.array(bases, dtype=np.int64), perms)
+    else:
+        for c, b in enumerate(bases):
+            perms[c, :, :b] = np.arange(b)
+    # read-only: cached sets are shared, and one array type means one compiled kernel
+    perms.flags.writeable = False
+    return perms
+
+
+@njit(cache=True)
+def _argsort_rows(u, bases, out):  # type: ignore[no-untyped-def]
+    """``out[c, j, :b]`` = the stable argsort of the ``j``-th ``b`` values of base ``c``'s block.
+
+    ``u`` holds base 0's ``_DIGITS x b_0`` values row by row, then base 1's, ...
+    """
+    lo = 0
+    for c in range(bases.shape[0]):
+        b = bases[c]
+        for j in range(out.shape[1]):
+            row = u[lo : lo + b]
+            idx = out[c, j]
+            for i in range(b):
+                # insert i after every earlier index whose key is <= its key (stable)
+                k = i
+                while k > 0 and row[idx[k - 1]] > row[i]:
+                    idx[k] = idx[k - 1]
+                    k -= 1
+                idx[k] = i
+            lo += b
+    return out
+
+
+@lru_cache(maxsize=64)
+def _seeded_permutations(bases: tuple[int, ...], seed: int, scramble: bool) -> NDArray[np.int64]:
+    """:func:`_permutations` from ``numpy.random.default_rng(seed)``.
+
+    Cached: an integer seed always gives the same permutations (a seed of
+    ``None`` draws fresh entropy, and is never passed here).
+    """
+    return _permutations(bases, np.random.default_rng(seed), scramble)
 
 
 @njit(cache=True)
@@ -120,22 +183,18 @@ class HaltonSampler:
         """
         self.lower = as_vector("lower", lower)
         self.upper = as_vector("upper", upper, self.lower.shape[0])
-        if np.any(self.upper <= self.lower):
+        if (self.upper <= self.lower).any():
             raise InvalidInputError(
                 f"upper bounds must exceed lower bounds, got lower={self.lower.tolist()}, "
                 f"upper={self.upper.tolist()}"
             )
         d = self.lower.shape[0]
         self._bases = primes(d)
-        bmax = int(self._bases[-1])
-        perms = np.zeros((d, _DIGITS, bmax), dtype=np.int64)
-        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-        for c, b in enumerate(self._bases):
-            if scramble:  # one random permutation of 0..b-1 per digit
-                perms[c, :, :b] = np.argsort(rng.random((_DIGITS, int(b))), axis=1)
-            else:
-                perms[c, :, :b] = np.arange(b)
-        self._perms = perms
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            self._perms = _seeded_permutations(_bases_of(d), int(seed), scramble)
+        else:  # a generator, None (fresh entropy) or another seed numpy accepts
+            rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+            self._perms = _permutations(_bases_of(d), rng, scramble)
         self.drawn = 0
 
     def draw(self, n: int) -> NDArray[np.float64]:
