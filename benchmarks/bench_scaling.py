@@ -61,7 +61,7 @@ def _refill() -> Any:
     @njit
     def refill(rows, k, X, lower, grid, indices, dist):  # type: ignore[no-untyped-def]
         for p in rows:
-            nb.knn_row(p, k, X, lower, grid, indices, dist, 0)
+            nb.knn_row(p, k, X, lower, grid, indices, dist, 0, 0)
 
     return refill
 
@@ -114,7 +114,7 @@ def run_ours(problem_name: str, n: int, seed: int, termination: str) -> dict[str
     graph = captured["graph"]
     rows = np.flatnonzero(graph.row_lo >= 0)
     X = result.trees.samples
-    scratch_i, scratch_w = np.empty(graph.k, dtype=np.int64), np.empty(graph.k)
+    scratch_i, scratch_w = np.empty(graph.k, dtype=np.int32), np.empty(graph.k)
     refill = _refill()
     refill(rows[:1], graph.k, X, problem.lower, graph.grid, scratch_i, scratch_w)
     t = time.perf_counter()

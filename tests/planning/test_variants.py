@@ -201,7 +201,6 @@ def test_knn_rows_filled_on_demand_match_the_full_fill() -> None:
     np.fill_diagonal(D, np.inf)
     for p in reached:
         assert set(lazy.row(p).tolist()) == set(np.argsort(D[p], kind="stable")[: lazy.k].tolist())
-        np.testing.assert_allclose(lazy.w[lazy.row_lo[p] : lazy.row_hi[p]], D[p, lazy.row(p)])
 
 
 def test_exact_free_volume_matches_monte_carlo() -> None:

@@ -55,19 +55,21 @@ class Graph:
     Attributes:
         row_lo, row_hi: ``(n,)`` row bounds; ``row_lo[p] == -1`` for a row not
             yet computed (only when ``lazy_k > 0``).
-        indices: pool of neighbour nodes.
-        w: pool of edge costs.
+        indices: pool of neighbour nodes (int32).
+        w: pool of edge costs; with ``recompute_w``, scratch of length ``k``
+            (the costs are the Euclidean distances, computed when needed).
         edge: pool of edge states (``wf.EDGE_*``).
         k: neighbours per row of the k-nearest graph (0 for the ball graph).
         lazy_k: ``k`` when rows are computed on first use, else 0.
         grid: the neighbour grid (:func:`~detumbler.planning._neighbours.build_grid`).
         radius: the ball graph's eq. (20) radius (``None`` for k nearest).
         max_row: the longest row.
+        recompute_w: the edge costs are not stored (pooled path-length rows).
     """
 
     row_lo: NDArray[np.int64]
     row_hi: NDArray[np.int64]
-    indices: NDArray[np.int64]
+    indices: NDArray[np.int32]
     w: NDArray[np.float64]
     edge: NDArray[np.int8]
     k: int
@@ -75,6 +77,7 @@ class Graph:
     grid: tuple[NDArray[Any], ...]
     radius: float | None
     max_row: int
+    recompute_w: bool = False
 
     @classmethod
     def from_csr(
@@ -90,21 +93,26 @@ class Graph:
         lengths = np.diff(indptr)
         return cls(
             np.ascontiguousarray(indptr[:-1]), np.ascontiguousarray(indptr[1:]),
-            indices, w, np.zeros(indices.shape[0], dtype=np.int8), k, 0, grid, radius,
+            np.ascontiguousarray(indices, dtype=np.int32), np.ascontiguousarray(w),
+            np.zeros(indices.shape[0], dtype=np.int8), k, 0, grid, radius,
             int(lengths.max()) if lengths.size else 0,
         )  # fmt: skip
 
     @classmethod
     def lazy(cls, n: int, k: int, grid: tuple[NDArray[Any], ...]) -> Graph:
-        """k-nearest rows computed on first use, in a pool that grows (about n / 32 rows first)."""
+        """k-nearest rows under path length, computed on first use, pooled (n / 32 rows first).
+
+        A slot holds the neighbour (int32) and the edge state (int8), 5 bytes;
+        the edge cost, the Euclidean distance, is computed when needed.
+        """
         slots = max(64, n // 32 + 1) * k
         return cls(
             np.full(n, -1, dtype=np.int64), np.full(n, -1, dtype=np.int64),
-            np.empty(slots, dtype=np.int64), np.empty(slots), np.zeros(slots, dtype=np.int8),
-            k, k, grid, None, k,
+            np.empty(slots, dtype=np.int32), np.empty(k), np.zeros(slots, dtype=np.int8),
+            k, k, grid, None, k, recompute_w=True,
         )  # fmt: skip
 
-    def row(self, p: int) -> NDArray[np.int64]:
+    def row(self, p: int) -> NDArray[np.int32]:
         """Node ``p``'s neighbours (empty while its row is not computed)."""
         lo = int(self.row_lo[p])
         return self.indices[lo : int(self.row_hi[p])] if lo >= 0 else self.indices[:0]
@@ -112,12 +120,15 @@ class Graph:
     def grow(self, used: int) -> None:
         """Double the pool (at least room for one more expansion), keeping ``used`` slots."""
         size = max(2 * self.indices.shape[0], used + (self.max_row + 1) * self.lazy_k)
-        indices, w = np.empty(size, dtype=np.int64), np.empty(size)
+        indices = np.empty(size, dtype=np.int32)
         edge = np.zeros(size, dtype=np.int8)
         indices[:used] = self.indices[:used]
-        w[:used] = self.w[:used]
         edge[:used] = self.edge[:used]
-        self.indices, self.w, self.edge = indices, w, edge
+        if not self.recompute_w:
+            w = np.empty(size)
+            w[:used] = self.w[:used]
+            self.w = w
+        self.indices, self.edge = indices, edge
 
 
 class Wavefront:
@@ -251,7 +262,7 @@ class Wavefront:
                 self.assumed, self.log, self.log_best, self.log_new, self.run, self.best_cost,
                 bidirectional, balanced, astar, termination, epsilon, CHUNK, self.ngoals,
                 g.max_row,
-                immediate,
+                immediate, g.recompute_w,
             )  # fmt: skip
             if code == wf.ROOM:
                 g.grow(int(self.run[wf.POOL]))

@@ -10,10 +10,10 @@ starts at ``R0``, a little above the expected k-nearest distance; cells
 farther than ``R`` from the query are skipped. A cell side of ``R0 / 2``
 measured fastest (about 6 us per query at k = 54-67 in 3-D here).
 
-A row is ``k`` slots from an offset ``base`` the caller chooses:
-``indices[base:base+k]`` and Euclidean distances ``dist[base:base+k]``
-(the wavefront hands out rows from a pool, in the order nodes are reached;
-:func:`knn_all` fills row ``p`` at ``p*k``).
+A row is ``k`` slots from offsets the caller chooses:
+``indices[base:base+k]`` and Euclidean distances ``dist[dbase:dbase+k]``
+(the wavefront hands out rows from a pool, in the order nodes are reached,
+and keeps no distances; :func:`knn_all` fills row ``p`` at ``p*k``).
 A grid is the tuple ``(m, h, order, start, R0, cand_d, cand_i)``: cells per
 dimension, cell sizes, point indices sorted by cell, CSR offsets of each cell
 into ``order``, the first search radius and two scratch buffers.
@@ -72,8 +72,10 @@ def _cell_id(x, lower, m, h):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def knn_row(p, k, X, lower, grid, indices, dist, base):  # type: ignore[no-untyped-def]
+def knn_row(p, k, X, lower, grid, indices, dist, base, dbase):  # type: ignore[no-untyped-def]
     """Write the ``k`` nearest neighbours of node ``p`` (itself excluded) from slot ``base``.
+
+    Their distances go to ``dist`` from slot ``dbase``.
 
     Cells along the last dimension are contiguous in ``order``, so each
     "pencil" of cells (fixed cell index in the other dimensions) is scanned
@@ -136,7 +138,7 @@ def knn_row(p, k, X, lower, grid, indices, dist, base):  # type: ignore[no-untyp
     _select(cand_d, cand_i, cnt, k)
     for j in range(k):
         indices[base + j] = cand_i[j]
-        dist[base + j] = np.sqrt(cand_d[j])
+        dist[dbase + j] = np.sqrt(cand_d[j])
 
 
 @njit(cache=True)
@@ -171,7 +173,7 @@ def _select(vd, vi, n, k):  # type: ignore[no-untyped-def]
 def knn_all(k, X, lower, grid, indices, dist):  # type: ignore[no-untyped-def]
     """Fill every row (for objectives that price all edges up front)."""
     for p in range(X.shape[0]):
-        knn_row(p, k, X, lower, grid, indices, dist, p * k)
+        knn_row(p, k, X, lower, grid, indices, dist, p * k, p * k)
 
 
 @njit(cache=True)

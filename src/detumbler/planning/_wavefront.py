@@ -13,9 +13,11 @@ heap deletes lazily: an entry whose node is no longer open at that key is
 skipped when it comes to the top.
 
 Graph. Node ``p``'s neighbour row is the slots ``row_lo[p] .. row_hi[p]`` of
-the pool arrays ``indices`` (neighbour node), ``w`` (edge cost) and ``edge``
-(edge state). Rows are either all given (a CSR graph) or, for the k-nearest
-graph under path length, computed on first use by the grid search of
+the pool arrays ``indices`` (neighbour node, int32), ``w`` (edge cost) and
+``edge`` (edge state, int8); a pooled k-nearest graph under path length
+keeps no ``w`` and computes each distance when it prices an edge. Rows are
+either all given (a CSR graph) or, for the k-nearest graph under path
+length, computed on first use by the grid search of
 :mod:`detumbler.planning._neighbours` (``row_lo[p] == -1`` until then) and
 appended to the pool at ``run[POOL]``: memory grows with the nodes the
 wavefront reaches, not with n k. The loop returns ROOM before an expansion
@@ -218,6 +220,7 @@ def expand(  # type: ignore[no-untyped-def]
     ngoals,
     max_row,
     immediate,
+    recompute_w,
 ):
     """Run up to ``max_iter`` expansions (table 3, steps 5-11).
 
@@ -227,7 +230,9 @@ def expand(  # type: ignore[no-untyped-def]
     (:func:`_terminated`); ``ngoals`` is the number
     of goal nodes (nodes ``1 .. ngoals``), FMT*'s targets; ``max_row`` the
     longest neighbour row; ``immediate`` checks each edge when it is needed
-    (:data:`EDGE_CHECK`) instead of assuming it. Returns SOLVED when :func:`_terminated` holds,
+    (:data:`EDGE_CHECK`) instead of assuming it; ``recompute_w``: the edge
+    costs are the Euclidean distances, computed when needed (``w`` is then
+    scratch for the neighbour search, not a pool). Returns SOLVED when :func:`_terminated` holds,
     EXHAUSTED when no tree can grow, CHECK when the window is full (at least
     ``run[HORIZON]`` edges assumed, or the log full), ROOM when the next
     expansion might not fit in the pool, PAUSED after ``max_iter`` expansions.
@@ -262,7 +267,7 @@ def expand(  # type: ignore[no-untyped-def]
         t, z = _choose_tree_and_node(hn, hsize, m0, m1, run, bidirectional, balanced)
         nnew = _expand_from_node(
             t, z, e, row_lo, row_hi, indices, w, edge, grid_k, X, lower, grid,
-            cost, parent, state, assumed, log_new, run, immediate,
+            cost, parent, state, assumed, log_new, run, immediate, recompute_w,
         )  # fmt: skip
         log[e, LOG_TREE] = t
         log[e, LOG_NODE] = z
@@ -383,7 +388,7 @@ def _choose_tree_and_node(hn, hsize, m0, m1, run, bidirectional, balanced):  # t
 @_step
 def _expand_from_node(  # type: ignore[no-untyped-def]
     t, z, e, row_lo, row_hi, indices, w, edge, grid_k, X, lower, grid,
-    cost, parent, state, assumed, log_new, run, immediate,
+    cost, parent, state, assumed, log_new, run, immediate, recompute_w,
 ):  # fmt: skip
     """One FMT* step from open node ``z`` of tree ``t`` (expansion ``e``); returns the count.
 
@@ -393,15 +398,17 @@ def _expand_from_node(  # type: ignore[no-untyped-def]
     to ``log_new`` from ``run[NEWUSED]``; they open only after the whole
     neighbourhood is done (:func:`_close_and_open`), as in FMT*.
     """
-    _fill_row(z, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run)
+    _fill_row(z, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run, recompute_w)
     base = run[NEWUSED]
     nnew = 0
     for s in range(row_lo[z], row_hi[z]):
         x = indices[s]
         if state[t, x] != UNVISITED:
             continue
-        _fill_row(x, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run)
-        bs, c = _best_open_neighbour(t, x, row_lo, row_hi, indices, w, cost, state, run)
+        _fill_row(x, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run, recompute_w)
+        bs, c = _best_open_neighbour(
+            t, x, row_lo, row_hi, indices, w, cost, state, run, X, recompute_w
+        )
         if bs < 0:
             continue
         if not _lazy_edge_valid(bs, x, e, row_lo, row_hi, indices, edge, assumed, run, immediate):
@@ -414,22 +421,27 @@ def _expand_from_node(  # type: ignore[no-untyped-def]
 
 
 @_step
-def _fill_row(p, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run):  # type: ignore[no-untyped-def]
-    """Compute node ``p``'s neighbour row (k nearest on the grid) on its first use, in the pool."""
+def _fill_row(p, row_lo, row_hi, indices, w, grid_k, X, lower, grid, run, recompute_w):  # type: ignore[no-untyped-def]
+    """Compute node ``p``'s neighbour row (k nearest on the grid) on its first use, in the pool.
+
+    With ``recompute_w`` the distances go to scratch (``w`` of length k).
+    """
     if row_lo[p] < 0:
         base = run[POOL]
-        knn_row(p, grid_k, X, lower, grid, indices, w, base)
+        knn_row(p, grid_k, X, lower, grid, indices, w, base, 0 if recompute_w else base)
         row_lo[p] = base
         row_hi[p] = base + grid_k
         run[POOL] = base + grid_k
 
 
 @_step
-def _best_open_neighbour(t, x, row_lo, row_hi, indices, w, cost, state, run):  # type: ignore[no-untyped-def]
+def _best_open_neighbour(t, x, row_lo, row_hi, indices, w, cost, state, run, X, recompute_w):  # type: ignore[no-untyped-def]
     """Edge slot from ``x``'s open neighbour of least cost-to-come in tree ``t``, and that cost.
 
     Returns ``(slot, cost[t, y] + w[slot])``; slot -1 when x has no open
-    neighbour. Of equal costs the smaller node index wins, so the choice does
+    neighbour. With ``recompute_w`` the edge cost is the Euclidean distance,
+    summed in coordinate order as the neighbour search sums it (same float).
+    Of equal costs the smaller node index wins, so the choice does
     not depend on the order of the row.
     """
     best = np.inf
@@ -439,7 +451,14 @@ def _best_open_neighbour(t, x, row_lo, row_hi, indices, w, cost, state, run):  #
     for s2 in range(row_lo[x], row_hi[x]):
         y = indices[s2]
         if state[t, y] == OPEN:
-            c = cost[t, y] + w[s2]
+            if recompute_w:
+                d2 = 0.0
+                for i in range(X.shape[1]):
+                    diff = X[y, i] - X[x, i]
+                    d2 += diff * diff
+                c = cost[t, y] + np.sqrt(d2)
+            else:
+                c = cost[t, y] + w[s2]
             if c < best or (c == best and y < by):
                 best = c
                 bs = s2

@@ -522,7 +522,7 @@ class BiFMTStar:
             if type(objective) is PathLength:
                 return Graph.lazy(n, k, grid)
             indptr = np.arange(0, n * k + 1, k, dtype=np.int64)
-            indices = np.empty(n * k, dtype=np.int64)
+            indices = np.empty(n * k, dtype=np.int32)
             w = np.empty(n * k)
             nb.knn_all(k, X, lower, grid, indices, w)
             r = None

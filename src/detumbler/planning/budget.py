@@ -16,8 +16,8 @@ from collections.abc import Callable
 
 from detumbler.errors import InvalidInputError
 
-#: Bytes per neighbour slot: int64 index, float64 cost, int8 edge state.
-SLOT_BYTES = 8 + 8 + 1
+#: Bytes per neighbour slot: int32 index, float64 cost, int8 edge state.
+SLOT_BYTES = 4 + 8 + 1
 #: Bytes per node besides its coordinates: per tree cost, parent, state, heap key and
 #: entry (1.25 per node), cost-to-go (8 + 8 + 1 + 10 + 10 + 8); per node the grid,
 #: row bounds and buffers.
