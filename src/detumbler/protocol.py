@@ -29,6 +29,12 @@ class PlanningProblem(Protocol):
     :class:`~detumbler.planning.bifmt.BiFMTStar` and ``FMTStar`` then plan
     to all of them (each a root of the goal tree) and end at the best.
 
+    A problem whose motions are checked one at a time (a Python checker per
+    state, as OMPL's) may have ``check_motion(a, b) -> bool`` for two
+    ``(d,)`` states: the FMT* family then checks each edge from its compiled
+    loop when lazy FMT* asks for it, instead of in batches of
+    ``motions_valid`` (which stays required).
+
     Attributes:
         start: start configuration, ``(d,)`` array [rad].
         goal: goal configuration, ``(d,)`` array [rad].
