@@ -33,6 +33,8 @@ from detumbler.model.primitives import (
     CONTACT_GAP,
     CYLINDER,
     SPHERE,
+    WORK_PER_JOINT,
+    WORK_PER_OBJECT,
     classify_batch,
     forward,
     geometry,
@@ -169,7 +171,7 @@ class CollisionKernel:
         self.tolerance = float(tolerance)
         self.margin = float(margin)
         self._one = np.empty((1, self.nq))
-        self._work = np.empty(12 * (nj + len(objects)))
+        self._work = np.empty(WORK_PER_JOINT * nj + WORK_PER_OBJECT * len(objects))
         self._one_out = np.empty(1, dtype=np.int8)
         self._ints, self._floats = pack(*self._args())
         self._order_pairs()

@@ -450,18 +450,32 @@ def pack(parent, idx_q, jR, jp, axis, kind, dims, bound, gjoint, gR, gp, pairs, 
     return ints, floats
 
 
-@njit(cache=True)
-def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
-    """Classify each row of ``Q`` into ``out``: 0 free, 1 colliding, 2 undecided.
+@njit(cache=True, inline="always")
+def _extents(K, R, D, ext, g):  # type: ignore[no-untyped-def]
+    """World half-extents of primitive ``g``'s bounding box into ``ext[g]`` [m].
 
-    ``work`` is a float scratch array of at least ``12 (nj + ng)`` entries
-    and ``out`` an int8 array of ``len(Q)`` entries, both the caller's, so
-    that one-state calls allocate nothing.
-
-    The model comes packed in two arrays (:func:`pack`): numba's dispatch
-    costs per argument, and the scalar entry pays it on every state. The
-    last entry of ``ints`` keeps the last colliding pair between calls.
+    Each is :func:`_support` along a world axis, so a box test is three
+    directions of the free proof, not an approximation.
     """
+    k = K[g]
+    for x in range(3):
+        if k == SPHERE:
+            ext[g, x] = D[g, 0]
+        elif k == BOX:
+            ext[g, x] = (
+                D[g, 0] * abs(R[g, x, 0]) + D[g, 1] * abs(R[g, x, 1]) + D[g, 2] * abs(R[g, x, 2])
+            )
+        else:
+            na = R[g, x, 2]
+            if k == CAPSULE:
+                ext[g, x] = D[g, 1] * abs(na) + D[g, 0]
+            else:
+                ext[g, x] = D[g, 1] * abs(na) + D[g, 0] * math.sqrt(max(0.0, 1.0 - na * na))
+
+
+@njit(cache=True)
+def _unpack(ints, floats, work):  # type: ignore[no-untyped-def]
+    """Views of the packed model (:func:`pack`) and of the scratch array ``work``."""
     nj = ints[0]
     ng = ints[1]
     npairs = ints[2]
@@ -470,9 +484,6 @@ def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
     kind = ints[3 + 2 * nj : 3 + 2 * nj + ng]
     gjoint = ints[3 + 2 * nj + ng : 3 + 2 * nj + 2 * ng]
     pairs = ints[3 + 2 * nj + 2 * ng : 3 + 2 * nj + 2 * ng + 2 * npairs].reshape((npairs, 2))
-    hint_at = 3 + 2 * nj + 2 * ng + 2 * npairs
-    tol = floats[0]
-    margin = floats[1]
     o = 2
     jR = floats[o : o + 9 * nj].reshape((nj, 3, 3))
     o += 9 * nj
@@ -487,43 +498,93 @@ def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
     gR = floats[o : o + 9 * ng].reshape((ng, 3, 3))
     o += 9 * ng
     gp = floats[o : o + 3 * ng].reshape((ng, 3))
-    n = Q.shape[0]
     oR = work[: 9 * nj].reshape((nj, 3, 3))
     op = work[9 * nj : 12 * nj].reshape((nj, 3))
     R = work[12 * nj : 12 * nj + 9 * ng].reshape((ng, 3, 3))
     p = work[12 * nj + 9 * ng : 12 * nj + 12 * ng].reshape((ng, 3))
+    ext = work[12 * nj + 12 * ng : 12 * nj + 15 * ng].reshape((ng, 3))
+    return (
+        parent, idx_q, kind, gjoint, pairs, jR, jp, axis, dims, bound, gR, gp, oR, op, R, p, ext
+    )  # fmt: skip
+
+
+#: Entries of the scratch array per joint and per geometry object.
+WORK_PER_JOINT = 12
+WORK_PER_OBJECT = 15
+
+
+@njit(cache=True)
+def _state_code(q, moving_only, hint, model, tol, margin):  # type: ignore[no-untyped-def]
+    """Classify one configuration ``q``: ``(code, hint)``, code 0 free, 1 colliding, 2 neither.
+
+    ``model`` is :func:`_unpack`'s tuple; with ``moving_only`` the objects on
+    the universe keep the placements (and boxes) of the previous call.
+    ``hint`` is the pair that collided last, tried first (-1: none); the
+    second value is the new one.
+    """
+    (
+        parent, idx_q, kind, gjoint, pairs, jR, jp, axis, dims, bound, gR, gp, oR, op, R, p, ext
+    ) = model  # fmt: skip
+    forward(q, parent, idx_q, jR, jp, axis, oR, op)
+    geometry(gjoint, gR, gp, oR, op, R, p, moving_only)
+    for g in range(gjoint.shape[0]):
+        if not moving_only or gjoint[g] != 0:
+            _extents(kind, R, dims, ext, g)
     thr = -(tol - margin)
+    code = 0
+    # The pair that collided last goes first: neighbouring states of a
+    # motion check mostly collide on the same pair.
+    for step in range(-1, pairs.shape[0]):
+        k = hint if step < 0 else step
+        if k < 0 or (step >= 0 and step == hint):
+            continue
+        a = pairs[k, 0]
+        b = pairs[k, 1]
+        # Bounding spheres first, inline: most pairs end here.
+        dx = p[b, 0] - p[a, 0]
+        dy = p[b, 1] - p[a, 1]
+        dz = p[b, 2] - p[a, 2]
+        reach = bound[a] + bound[b] + thr
+        if reach < 0.0 or dx * dx + dy * dy + dz * dz > reach * reach:
+            continue
+        # Then the world-axis boxes: the gaps along x, y and z.
+        if abs(dx) - ext[a, 0] - ext[b, 0] > thr:
+            continue
+        if abs(dy) - ext[a, 1] - ext[b, 1] > thr:
+            continue
+        if abs(dz) - ext[a, 2] - ext[b, 2] > thr:
+            continue
+        # Then each one's bounding sphere against the other's shape.
+        if ball_clear(kind, R, p, dims, a, p[b, 0], p[b, 1], p[b, 2], bound[b] + thr):
+            continue
+        if ball_clear(kind, R, p, dims, b, p[a, 0], p[a, 1], p[a, 2], bound[a] + thr):
+            continue
+        c = classify_pair(kind, R, p, dims, a, b, tol, margin)
+        if c == 1:
+            return 1, k
+        if c == 2:
+            code = 2
+    return code, hint
+
+
+@njit(cache=True)
+def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
+    """Classify each row of ``Q`` into ``out``: 0 free, 1 colliding, 2 undecided.
+
+    ``work`` is a float scratch array of at least ``WORK_PER_JOINT nj +
+    WORK_PER_OBJECT ng`` entries and ``out`` an int8 array of ``len(Q)``
+    entries, both the caller's, so that one-state calls allocate nothing.
+
+    The model comes packed in two arrays (:func:`pack`): numba's dispatch
+    costs per argument, and the scalar entry pays it on every state. The
+    last entry of ``ints`` keeps the last colliding pair between calls.
+    """
+    model = _unpack(ints, floats, work)
+    tol = floats[0]
+    margin = floats[1]
+    hint_at = ints.shape[0] - 1
     hint = ints[hint_at]
-    for s in range(n):
-        forward(Q[s], parent, idx_q, jR, jp, axis, oR, op)
-        geometry(gjoint, gR, gp, oR, op, R, p, s > 0)
-        code = 0
-        # The pair that collided last goes first: neighbouring states of a
-        # motion check mostly collide on the same pair.
-        for step in range(-1, pairs.shape[0]):
-            k = hint if step < 0 else step
-            if k < 0 or (step >= 0 and step == hint):
-                continue
-            a = pairs[k, 0]
-            b = pairs[k, 1]
-            # Bounding spheres first, inline: most pairs end here.
-            dx = p[b, 0] - p[a, 0]
-            dy = p[b, 1] - p[a, 1]
-            dz = p[b, 2] - p[a, 2]
-            reach = bound[a] + bound[b] + thr
-            if reach < 0.0 or dx * dx + dy * dy + dz * dz > reach * reach:
-                continue
-            # Then each one's bounding sphere against the other's shape.
-            if ball_clear(kind, R, p, dims, a, p[b, 0], p[b, 1], p[b, 2], bound[b] + thr):
-                continue
-            if ball_clear(kind, R, p, dims, b, p[a, 0], p[a, 1], p[a, 2], bound[a] + thr):
-                continue
-            c = classify_pair(kind, R, p, dims, a, b, tol, margin)
-            if c == 1:
-                code = 1
-                hint = k
-                break
-            if c == 2:
-                code = 2
+    for s in range(Q.shape[0]):
+        code, hint = _state_code(Q[s], s > 0, hint, model, tol, margin)
         out[s] = code
     ints[hint_at] = hint
