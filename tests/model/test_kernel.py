@@ -42,7 +42,13 @@ def test_placements_match_pinocchio(checker: CollisionChecker) -> None:
     assert checker.kernel is not None
     model, gmodel = checker.robot.model, checker.geometry_model
     data, gdata = model.createData(), pin.GeometryData(gmodel)
-    for q in np.random.default_rng(0).uniform(-np.pi, np.pi, (100, 6)):
+    Q = np.random.default_rng(0).uniform(-np.pi, np.pi, (120, 6))
+    # States that repeat the previous one's angles but for one joint: the
+    # kernel reuses the unchanged joints' placements from the previous call.
+    Q[1::3] = Q[0::3]
+    Q[1::3, 5] += 0.3
+    Q[2::3, 1:] = Q[1::3, 1:]
+    for q in Q:
         R, p = checker.kernel.placements(q)
         pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, gmodel, gdata)

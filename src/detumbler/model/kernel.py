@@ -33,12 +33,10 @@ from detumbler.model.primitives import (
     CONTACT_GAP,
     CYLINDER,
     SPHERE,
-    WORK_PER_JOINT,
-    WORK_PER_OBJECT,
     classify_batch,
-    forward,
-    geometry,
     pack,
+    place_state,
+    work_size,
 )
 
 FREE = 0
@@ -171,7 +169,7 @@ class CollisionKernel:
         self.tolerance = float(tolerance)
         self.margin = float(margin)
         self._one = np.empty((1, self.nq))
-        self._work = np.empty(WORK_PER_JOINT * nj + WORK_PER_OBJECT * len(objects))
+        self._work = np.zeros(work_size(nj, len(objects)))
         self._one_out = np.empty(1, dtype=np.int8)
         self._ints, self._floats = pack(*self._args())
         self._order_pairs()
@@ -251,12 +249,4 @@ class CollisionKernel:
         Returns:
             ``(ng, 3, 3)`` rotations and ``(ng, 3)`` translations [m].
         """
-        ng = self._kind.shape[0]
-        R = np.empty((ng, 3, 3))
-        p = np.empty((ng, 3))
-        oR = np.empty((self._parent.shape[0], 3, 3))
-        op = np.empty((self._parent.shape[0], 3))
-        a = self._args()
-        forward(np.asarray(q, dtype=float), a[0], a[1], a[2], a[3], a[4], oR, op)
-        geometry(a[8], a[9], a[10], oR, op, R, p)
-        return R, p
+        return place_state(np.asarray(q, dtype=float), self._ints, self._floats, self._work)  # type: ignore[no-any-return]

@@ -361,79 +361,9 @@ def _local_search(K, R, D, a, b, d0, d1, d2, thr, best, m0, m1, m2):  # type: ig
     return 2
 
 
-@njit(cache=True)
-def forward(q, parent, idx_q, jR, jp, axis, oR, op):  # type: ignore[no-untyped-def]
-    """Joint placements ``oMi = oMparent * jointPlacement * exp(axis q)``, written out.
-
-    Args:
-        q: ``(nq,)`` joint angles [rad].
-        parent: ``(nj,)`` parent joint of each joint.
-        idx_q: ``(nj,)`` index of each joint's angle in ``q``.
-        jR: ``(nj, 3, 3)`` joint placement rotations in the parent.
-        jp: ``(nj, 3)`` joint placement translations [m].
-        axis: ``(nj, 3)`` unit rotation axes.
-        oR: ``(nj, 3, 3)`` output, world rotations.
-        op: ``(nj, 3)`` output, world translations [m].
-    """
-    for i in range(3):
-        op[0, i] = 0.0
-        for k in range(3):
-            oR[0, i, k] = 1.0 if i == k else 0.0
-    for j in range(1, parent.shape[0]):
-        pa = parent[j]
-        angle = q[idx_q[j]]
-        c = math.cos(angle)
-        s = math.sin(angle)
-        x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
-        v = 1.0 - c
-        # Rodrigues: E = exp(axis angle).
-        e00, e01, e02 = c + x * x * v, x * y * v - z * s, x * z * v + y * s
-        e10, e11, e12 = y * x * v + z * s, c + y * y * v, y * z * v - x * s
-        e20, e21, e22 = z * x * v - y * s, z * y * v + x * s, c + z * z * v
-        for i in range(3):
-            # Row i of oR[pa] @ jR[j], then of that @ E.
-            r0 = (
-                oR[pa, i, 0] * jR[j, 0, 0] + oR[pa, i, 1] * jR[j, 1, 0] + oR[pa, i, 2] * jR[j, 2, 0]
-            )
-            r1 = (
-                oR[pa, i, 0] * jR[j, 0, 1] + oR[pa, i, 1] * jR[j, 1, 1] + oR[pa, i, 2] * jR[j, 2, 1]
-            )
-            r2 = (
-                oR[pa, i, 0] * jR[j, 0, 2] + oR[pa, i, 1] * jR[j, 1, 2] + oR[pa, i, 2] * jR[j, 2, 2]
-            )
-            op[j, i] = (
-                oR[pa, i, 0] * jp[j, 0] + oR[pa, i, 1] * jp[j, 1] + oR[pa, i, 2] * jp[j, 2]
-            ) + op[pa, i]
-            oR[j, i, 0] = r0 * e00 + r1 * e10 + r2 * e20
-            oR[j, i, 1] = r0 * e01 + r1 * e11 + r2 * e21
-            oR[j, i, 2] = r0 * e02 + r1 * e12 + r2 * e22
-
-
-@njit(cache=True)
-def geometry(gjoint, gR, gp, oR, op, R, p, moving_only=False):  # type: ignore[no-untyped-def]
-    """Object placements ``oMg = oMi[parentJoint] * placement`` into ``R``, ``p``.
-
-    With ``moving_only``, objects on the universe (joint 0) keep the
-    placement already in ``R``, ``p``.
-    """
-    for g in range(gjoint.shape[0]):
-        j = gjoint[g]
-        if moving_only and j == 0:
-            continue
-        for i in range(3):
-            for k in range(3):
-                R[g, i, k] = (
-                    oR[j, i, 0] * gR[g, 0, k]
-                    + oR[j, i, 1] * gR[g, 1, k]
-                    + oR[j, i, 2] * gR[g, 2, k]
-                )
-            p[g, i] = (
-                oR[j, i, 0] * gp[g, 0] + oR[j, i, 1] * gp[g, 1] + oR[j, i, 2] * gp[g, 2] + op[j, i]
-            )
-
-
 def pack(parent, idx_q, jR, jp, axis, kind, dims, bound, gjoint, gR, gp, pairs, tol, margin):  # type: ignore[no-untyped-def]
     """The ``(ints, floats)`` arrays :func:`classify_batch` reads (plain numpy)."""
+    ident = np.array([np.array_equal(r, np.eye(3)) for r in gR], dtype=np.int64).reshape(-1)
     ints = np.concatenate(
         [
             np.array([parent.shape[0], kind.shape[0], pairs.shape[0]], dtype=np.int64),
@@ -441,6 +371,7 @@ def pack(parent, idx_q, jR, jp, axis, kind, dims, bound, gjoint, gR, gp, pairs, 
             idx_q,
             kind,
             gjoint,
+            ident,
             pairs.reshape(-1),
             np.array([-1], dtype=np.int64),
         ]
@@ -448,6 +379,64 @@ def pack(parent, idx_q, jR, jp, axis, kind, dims, bound, gjoint, gR, gp, pairs, 
     parts = [np.array([tol, margin]), jR, jp, axis, dims, bound, gR, gp]
     floats = np.concatenate([np.ascontiguousarray(x, dtype=float).reshape(-1) for x in parts])
     return ints, floats
+
+
+def work_size(nj: int, ng: int) -> int:
+    """Scratch array length :func:`classify_batch` needs: ``nj`` joints, ``ng`` objects."""
+    return WORK_PER_JOINT * nj + WORK_PER_OBJECT * ng + 1
+
+
+#: Entries of the scratch array per joint (placement, local rotation, angle,
+#: changed flag) and per geometry object (placement, world box).
+WORK_PER_JOINT = 23
+WORK_PER_OBJECT = 15
+
+
+@njit(cache=True, inline="always")
+def _forward_cached(q, parent, idx_q, jR, jp, axis, last, L, changed, oR, op, fresh):  # type: ignore[no-untyped-def]
+    """Joint placements ``oMi = oMparent * jointPlacement * exp(axis q)``, written out.
+
+    Reuses what the previous call left in the scratch arrays:
+    ``L[j] = jR[j] exp(axis_j q_j)`` is recomputed only when joint ``j``'s
+    angle differs from ``last[j]``, and a joint whose angle and ancestors
+    are unchanged keeps its placement (``changed[j]`` 0); ``fresh``
+    recomputes everything. A reused value is the one the same arithmetic
+    would give again, so the placements do not depend on the call history.
+    """
+    if fresh:
+        for i in range(3):
+            op[0, i] = 0.0
+            for k in range(3):
+                oR[0, i, k] = 1.0 if i == k else 0.0
+    changed[0] = 1.0 if fresh else 0.0
+    for j in range(1, parent.shape[0]):
+        pa = parent[j]
+        angle = q[idx_q[j]]
+        moved = fresh or angle != last[j]
+        if not moved and changed[pa] == 0.0:
+            changed[j] = 0.0
+            continue
+        changed[j] = 1.0
+        if moved:
+            last[j] = angle
+            c = math.cos(angle)
+            s = math.sin(angle)
+            x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
+            v = 1.0 - c
+            # Rodrigues: E = exp(axis angle).
+            e00, e01, e02 = c + x * x * v, x * y * v - z * s, x * z * v + y * s
+            e10, e11, e12 = y * x * v + z * s, c + y * y * v, y * z * v - x * s
+            e20, e21, e22 = z * x * v - y * s, z * y * v + x * s, c + z * z * v
+            for i in range(3):
+                L[j, i, 0] = jR[j, i, 0] * e00 + jR[j, i, 1] * e10 + jR[j, i, 2] * e20
+                L[j, i, 1] = jR[j, i, 0] * e01 + jR[j, i, 1] * e11 + jR[j, i, 2] * e21
+                L[j, i, 2] = jR[j, i, 0] * e02 + jR[j, i, 1] * e12 + jR[j, i, 2] * e22
+        for i in range(3):
+            a0, a1, a2 = oR[pa, i, 0], oR[pa, i, 1], oR[pa, i, 2]
+            op[j, i] = (a0 * jp[j, 0] + a1 * jp[j, 1] + a2 * jp[j, 2]) + op[pa, i]
+            oR[j, i, 0] = a0 * L[j, 0, 0] + a1 * L[j, 1, 0] + a2 * L[j, 2, 0]
+            oR[j, i, 1] = a0 * L[j, 0, 1] + a1 * L[j, 1, 1] + a2 * L[j, 2, 1]
+            oR[j, i, 2] = a0 * L[j, 0, 2] + a1 * L[j, 1, 2] + a2 * L[j, 2, 2]
 
 
 @njit(cache=True, inline="always")
@@ -483,7 +472,9 @@ def _unpack(ints, floats, work):  # type: ignore[no-untyped-def]
     idx_q = ints[3 + nj : 3 + 2 * nj]
     kind = ints[3 + 2 * nj : 3 + 2 * nj + ng]
     gjoint = ints[3 + 2 * nj + ng : 3 + 2 * nj + 2 * ng]
-    pairs = ints[3 + 2 * nj + 2 * ng : 3 + 2 * nj + 2 * ng + 2 * npairs].reshape((npairs, 2))
+    ident = ints[3 + 2 * nj + 2 * ng : 3 + 2 * nj + 3 * ng]
+    o = 3 + 2 * nj + 3 * ng
+    pairs = ints[o : o + 2 * npairs].reshape((npairs, 2))
     o = 2
     jR = floats[o : o + 9 * nj].reshape((nj, 3, 3))
     o += 9 * nj
@@ -503,33 +494,81 @@ def _unpack(ints, floats, work):  # type: ignore[no-untyped-def]
     R = work[12 * nj : 12 * nj + 9 * ng].reshape((ng, 3, 3))
     p = work[12 * nj + 9 * ng : 12 * nj + 12 * ng].reshape((ng, 3))
     ext = work[12 * nj + 12 * ng : 12 * nj + 15 * ng].reshape((ng, 3))
+    o = 12 * nj + 15 * ng
+    L = work[o : o + 9 * nj].reshape((nj, 3, 3))
+    last = work[o + 9 * nj : o + 10 * nj]
+    changed = work[o + 10 * nj : o + 11 * nj]
     return (
-        parent, idx_q, kind, gjoint, pairs, jR, jp, axis, dims, bound, gR, gp, oR, op, R, p, ext
+        parent, idx_q, kind, gjoint, ident, pairs, jR, jp, axis, dims, bound, gR, gp,
+        oR, op, R, p, ext, L, last, changed, work[o + 11 * nj :]
     )  # fmt: skip
 
 
-#: Entries of the scratch array per joint and per geometry object.
-WORK_PER_JOINT = 12
-WORK_PER_OBJECT = 15
+@njit(cache=True, inline="always")
+def _place(q, model):  # type: ignore[no-untyped-def]
+    """Joint and object placements and world boxes of ``q`` into the scratch arrays.
+
+    Objects on the universe are placed on the first call only (the last
+    scratch entry remembers it), objects on unchanged joints not at all. An
+    object whose placement rotation is the identity copies its joint's.
+    """
+    (
+        parent, idx_q, kind, gjoint, ident, pairs, jR, jp, axis, dims, bound, gR, gp,
+        oR, op, R, p, ext, L, last, changed, flag
+    ) = model  # fmt: skip
+    fresh = flag[0] == 0.0
+    _forward_cached(q, parent, idx_q, jR, jp, axis, last, L, changed, oR, op, fresh)
+    flag[0] = 1.0
+    for g in range(gjoint.shape[0]):
+        j = gjoint[g]
+        if changed[j] == 0.0:
+            continue
+        if ident[g] == 1:
+            for i in range(3):
+                R[g, i, 0] = oR[j, i, 0]
+                R[g, i, 1] = oR[j, i, 1]
+                R[g, i, 2] = oR[j, i, 2]
+        else:
+            for i in range(3):
+                for k in range(3):
+                    R[g, i, k] = (
+                        oR[j, i, 0] * gR[g, 0, k]
+                        + oR[j, i, 1] * gR[g, 1, k]
+                        + oR[j, i, 2] * gR[g, 2, k]
+                    )
+        for i in range(3):
+            p[g, i] = (
+                oR[j, i, 0] * gp[g, 0] + oR[j, i, 1] * gp[g, 1] + oR[j, i, 2] * gp[g, 2] + op[j, i]
+            )
+        _extents(kind, R, dims, ext, g)
 
 
 @njit(cache=True)
-def _state_code(q, moving_only, hint, model, tol, margin):  # type: ignore[no-untyped-def]
+def place_state(q, ints, floats, work):  # type: ignore[no-untyped-def]
+    """Run :func:`_place` on ``q``; returns copies of the objects' ``(R, p)`` (for tests)."""
+    model = _unpack(ints, floats, work)
+    _place(q, model)
+    return model[15].copy(), model[16].copy()
+
+
+@njit(cache=True, inline="always")
+def _state_code(q, hint, model, tol, margin):  # type: ignore[no-untyped-def]
     """Classify one configuration ``q``: ``(code, hint)``, code 0 free, 1 colliding, 2 neither.
 
-    ``model`` is :func:`_unpack`'s tuple; with ``moving_only`` the objects on
-    the universe keep the placements (and boxes) of the previous call.
+    ``model`` is :func:`_unpack`'s tuple (:func:`_place` fills it in).
     ``hint`` is the pair that collided last, tried first (-1: none); the
     second value is the new one.
     """
-    (
-        parent, idx_q, kind, gjoint, pairs, jR, jp, axis, dims, bound, gR, gp, oR, op, R, p, ext
-    ) = model  # fmt: skip
-    forward(q, parent, idx_q, jR, jp, axis, oR, op)
-    geometry(gjoint, gR, gp, oR, op, R, p, moving_only)
-    for g in range(gjoint.shape[0]):
-        if not moving_only or gjoint[g] != 0:
-            _extents(kind, R, dims, ext, g)
+    kind, pairs, dims, bound, R, p, ext = (
+        model[2],
+        model[5],
+        model[9],
+        model[10],
+        model[15],
+        model[16],
+        model[17],
+    )
+    _place(q, model)
     thr = -(tol - margin)
     code = 0
     # The pair that collided last goes first: neighbouring states of a
@@ -571,8 +610,8 @@ def _state_code(q, moving_only, hint, model, tol, margin):  # type: ignore[no-un
 def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
     """Classify each row of ``Q`` into ``out``: 0 free, 1 colliding, 2 undecided.
 
-    ``work`` is a float scratch array of at least ``WORK_PER_JOINT nj +
-    WORK_PER_OBJECT ng`` entries and ``out`` an int8 array of ``len(Q)``
+    ``work`` is a float scratch array of :func:`work_size` entries, zeros
+    at first (it keeps placements between calls), and ``out`` an int8 array of ``len(Q)``
     entries, both the caller's, so that one-state calls allocate nothing.
 
     The model comes packed in two arrays (:func:`pack`): numba's dispatch
@@ -585,6 +624,6 @@ def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
     hint_at = ints.shape[0] - 1
     hint = ints[hint_at]
     for s in range(Q.shape[0]):
-        code, hint = _state_code(Q[s], s > 0, hint, model, tol, margin)
+        code, hint = _state_code(Q[s], hint, model, tol, margin)
         out[s] = code
     ints[hint_at] = hint
