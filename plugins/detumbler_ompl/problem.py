@@ -41,6 +41,8 @@ from detumbler_ompl.validity import BatchMotionValidator, BatchStateValidityChec
 
 # States per batch call of the fast path, to bound memory on long edges.
 _CHUNK = 65536
+# Motions per call of a checker's segments_valid (it allocates no states).
+_MOTION_CHUNK = 4096
 #: Wall time between two polls of ``should_stop`` inside a batch of checks [s].
 POLL_INTERVAL = 0.001
 
@@ -217,6 +219,9 @@ class OMPLProblem:
         motion (the space's ``interpolate``: straight in a real vector space,
         the shorter arc for SO2, slerp for SO3), with
         ``nd = factor * ceil(distance(A, B) / resolution)``; not the start state.
+        In a real vector space, a batch checker with a ``segments_valid``
+        twin checks those states itself, stopping each motion at its first
+        invalid state.
 
         Args:
             A: ``(m, d)`` segment starts.
@@ -246,6 +251,16 @@ class OMPLProblem:
         if m == 0:
             return np.zeros(0, dtype=bool)
         counts = self.segment_counts(A, B)
+        if self.metric is None and self._batch.segments_valid is not None:
+            # The checker's motion twin: the same states, each motion
+            # stopping at its first invalid one.
+            out = np.empty(m, dtype=bool)
+            for lo in range(0, m, _MOTION_CHUNK):
+                if lo > 0:
+                    self._poll()
+                hi = lo + _MOTION_CHUNK
+                out[lo:hi] = self._batch.segments_valid_batch(A[lo:hi], B[lo:hi], counts[lo:hi])
+            return out
         # Per edge: fractions j/nd for j = 1..nd (nd itself is the end state).
         edge = np.repeat(np.arange(m), counts)
         first = np.cumsum(counts) - counts

@@ -15,13 +15,14 @@ import contextlib
 import logging
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
+from numpy.typing import NDArray
 
 from detumbler._checks import as_states, as_vector, positive
 from detumbler.errors import InvalidInputError
@@ -61,7 +62,9 @@ def setup_for(
         its ``getStateValidityChecker()`` is a
         :class:`BatchStateValidityChecker` around ``problem.is_valid`` (and
         ``problem.is_valid_state(q) -> bool``, a scalar twin for OMPL's
-        per-state calls, when the problem has one). Its goal is an
+        per-state calls, when the problem has one, and its
+        ``motions_valid_at(A, B, counts, include_start, exact_end)`` at OMPL's
+        discretisation for the batch motion checks, when it has that). Its goal is an
         ``ob.GoalStates`` of ``problem.goals`` ``(g, d)`` when the problem
         has that attribute, else the ``ob.GoalState`` of ``problem.goal``.
 
@@ -81,7 +84,11 @@ def setup_for(
     ss = og.SimpleSetup(space)
     si = ss.getSpaceInformation()
     state_valid = getattr(problem, "is_valid_state", None)
-    ss.setStateValidityChecker(BatchStateValidityChecker(si, problem.is_valid, state_valid))
+    at = getattr(problem, "motions_valid_at", None)
+    segments = None if at is None else _ompl_segments(at)
+    ss.setStateValidityChecker(
+        BatchStateValidityChecker(si, problem.is_valid, state_valid, segments)
+    )
     if resolution is None:
         resolution = getattr(problem, "resolution", None)
     if resolution is not None:
@@ -114,6 +121,17 @@ def setup_for(
     # The space frees these states; keep them alive with the setup.
     ss._detumbler_keep = (space, start, *kept)
     return ss
+
+
+def _ompl_segments(
+    at: Callable[..., Any],
+) -> Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]], Any]:
+    """``motions_valid_at`` at OMPL's motion discretisation: no start state, the exact end."""
+
+    def segments(A: NDArray[np.float64], B: NDArray[np.float64], counts: NDArray[np.int64]) -> Any:
+        return at(A, B, counts, include_start=False, exact_end=True)
+
+    return segments
 
 
 def solve(

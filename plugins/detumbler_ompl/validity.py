@@ -39,10 +39,21 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
             0.4 us for the C++ -> Python call itself); give this when the
             validity is cheap, so that OMPL's planners are not slowed by it.
             It must agree with ``is_valid`` on every state.
+        segments_valid: optional batch motion twin of ``is_valid`` for
+            detumbler's planners, ``(A, B, counts) -> (m,)`` bools: True where
+            ``is_valid`` holds at every state OMPL's motion validator checks
+            on ``A[i] -> B[i]`` in a real vector space (``A[i] + (j / n)
+            (B[i] - A[i])`` for ``j = 1 .. n - 1`` and ``B[i]`` itself, ``n =
+            counts[i]``), for example ``DeploymentProblem.motions_valid_at``
+            with ``include_start=False, exact_end=True``. It may stop a motion
+            at its first invalid state; it must agree with ``is_valid``.
 
     Attributes:
         dim: width ``d`` of a row (the state dimension of a real vector space).
-        state_checks: number of states checked so far, both paths together.
+        state_checks: number of states checked so far, both paths together
+            (a motion through ``segments_valid`` counts the states it covers,
+            whether or not it stopped early).
+        segments_valid: the ``segments_valid`` given, or ``None``.
     """
 
     def __init__(
@@ -50,6 +61,8 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         si: Any,
         is_valid: BatchValidity,
         state_valid: Callable[[Sequence[float]], bool] | None = None,
+        segments_valid: Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]], Any]
+        | None = None,
     ) -> None:
         super().__init__(si)
         if not callable(is_valid):
@@ -58,8 +71,13 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
             )
         if state_valid is not None and not callable(state_valid):
             raise InvalidInputError(f"state_valid must be a callable or None, got {state_valid!r}")
+        if segments_valid is not None and not callable(segments_valid):
+            raise InvalidInputError(
+                f"segments_valid must be a callable or None, got {segments_valid!r}"
+            )
         self._is_valid = is_valid
         self._state_valid = state_valid
+        self.segments_valid = segments_valid
         layout = SpaceLayout(si.getStateSpace())
         self.dim = layout.columns
         self.state_checks = 0
@@ -98,6 +116,20 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         Q = as_states("Q", Q, self.dim)
         self.state_checks += Q.shape[0]
         return as_flags("is_valid", self._is_valid(Q), Q.shape[0])
+
+    def segments_valid_batch(
+        self, A: NDArray[np.float64], B: NDArray[np.float64], counts: NDArray[np.int64]
+    ) -> NDArray[np.bool_]:
+        """``segments_valid(A, B, counts)`` as an ``(m,)`` bool array (it must be set).
+
+        Raises:
+            InvalidInputError: no ``segments_valid`` was given, or it does
+                not return one bool per motion.
+        """
+        if self.segments_valid is None:
+            raise InvalidInputError("this checker has no segments_valid function")
+        self.state_checks += int(np.sum(counts))
+        return as_flags("segments_valid", self.segments_valid(A, B, counts), A.shape[0])
 
 
 class BatchMotionValidator(ob.MotionValidator):

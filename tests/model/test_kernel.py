@@ -259,3 +259,55 @@ def test_kernel_takes_the_active_pairs_of_the_geometry_model() -> None:
     assert without_deck.backend == "kernel"
     assert without_deck.is_valid(np.array(deck_only)).all()
     assert not full.is_valid(np.array(deck_only)).any()
+
+
+def test_segment_order_visits_every_state_once() -> None:
+    from detumbler.model.collision import segment_order
+
+    for n in range(1, 70):
+        for start in (True, False):
+            order = segment_order(n, start)
+            assert order[0] == n
+            assert sorted(order) == list(range(0 if start else 1, n + 1))
+    assert segment_order(9, False) == (9, 8, 4, 2, 6, 1, 3, 5, 7)
+
+
+@pytest.mark.parametrize("backend", ["kernel", "coal"])
+def test_segments_free_is_every_state_free_and_in_bounds(backend: str) -> None:
+    """The early-exit motion check against checking every interpolated state."""
+    from detumbler.model.collision import segment_states
+
+    checker = CollisionChecker(obstacles=OBSTACLES, backend=backend)
+    rng = np.random.default_rng(11)
+    m = 150 if backend == "kernel" else 60
+    A = rng.uniform(-np.pi, np.pi, (m, 6))
+    B = A + rng.normal(0.0, 0.4, (m, 6))
+    B[: m // 3] = A[: m // 3] + rng.normal(0.0, 0.05, (m // 3, 6))  # short ones
+    counts = rng.integers(1, 25, m)
+    lower = np.full(6, -np.pi)
+    upper = np.array([np.pi, np.pi, np.pi, np.inf, np.inf, 2.5])  # some leave the bounds
+    for start in (True, False):
+        for exact in (True, False):
+            got = checker.segments_free(A, B, counts, lower, upper, start, exact)
+            want = [
+                bool(np.all((S >= lower) & (S <= upper)) and checker.coal_is_valid(S).all())
+                for S in (
+                    segment_states(A[i], B[i], int(counts[i]), start, exact) for i in range(m)
+                )
+            ]
+            assert 0.1 < np.mean(want) < 0.9
+            np.testing.assert_array_equal(got, want)
+
+
+def test_segments_free_checks_its_arguments(checker: CollisionChecker) -> None:
+    A, B, lo, hi = np.zeros((2, 6)), np.ones((2, 6)), np.full(6, -4.0), np.full(6, 4.0)
+    with pytest.raises(InvalidInputError, match="counts"):
+        checker.segments_free(A, B, [1, 0], lo, hi)
+    with pytest.raises(InvalidInputError, match="counts"):
+        checker.segments_free(A, B, [1], lo, hi)
+    with pytest.raises(InvalidInputError, match="equal shapes"):
+        checker.segments_free(A, B[:1], [1, 1], lo, hi)
+    with pytest.raises(InvalidInputError, match="finite"):
+        checker.segments_free(A, np.full((2, 6), np.nan), [1, 1], lo, hi)
+    with pytest.raises(InvalidInputError, match="NaN"):
+        checker.segments_free(A, B, [1, 1], np.full(6, np.nan), hi)

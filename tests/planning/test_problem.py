@@ -281,3 +281,46 @@ def test_scalar_twin_agrees_with_the_batch(kwargs: dict[str, object]) -> None:
     want = p.is_valid(Q)
     assert 0 < want.sum() < len(want)
     np.testing.assert_array_equal([p.is_valid_state(list(q)) for q in Q], want)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        {"validity": "collision"},
+        {"validity": "collision", "wrist": "free"},
+        {"validity": "collision", "collision_backend": "coal"},
+    ],
+)
+def test_motions_at_step_counts_check_every_state(kwargs: dict[str, object]) -> None:
+    """motions_valid_at (early exit for collision validity) against each state's is_valid."""
+    p = DeploymentProblem.paper(**kwargs)  # type: ignore[arg-type]
+    rng = np.random.default_rng(13)
+    m = 80
+    A = rng.uniform(p.lower, p.upper, (m, p.dim))
+    B = np.clip(A + rng.normal(0.0, 0.5, (m, p.dim)), p.lower - 0.3, p.upper + 0.3)
+    counts = rng.integers(1, 20, m)
+    for start, exact in ((True, False), (False, True)):
+        got = p.motions_valid_at(A, B, counts, include_start=start, exact_end=exact)
+        want = []
+        for a, b, n in zip(A, B, counts, strict=True):
+            j = np.arange(0 if start else 1, n + 1)
+            S = a + (j / n)[:, None] * (b - a)
+            if exact:
+                S[-1] = b
+            want.append(bool(p.is_valid(S).all()))
+        assert 0.1 < np.mean(want) < 0.9
+        np.testing.assert_array_equal(got, want)
+    steps = np.maximum(np.ceil(np.linalg.norm(B - A, axis=1) / p.resolution), 1).astype(int)
+    np.testing.assert_array_equal(p.motions_valid(A, B), p.motions_valid_at(A, B, steps))
+    np.testing.assert_array_equal(
+        p.motions_valid(A, B), segments_valid(p.is_valid, A, B, p.resolution)
+    )
+
+
+def test_motions_at_step_counts_check_the_counts() -> None:
+    p = DeploymentProblem.paper()
+    A = np.zeros((2, 3)) + [0.0, 1.0, 0.0]
+    for bad in ([1, 0], [1], [1.0, 2.0]):
+        with pytest.raises(InvalidInputError, match="counts"):
+            p.motions_valid_at(A, A, np.array(bad))

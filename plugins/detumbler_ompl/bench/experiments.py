@@ -105,6 +105,10 @@ class Query:
             state_valid = getattr(base, "is_valid_state", None)
         if state_valid is not None:
             self.is_valid_state = state_valid
+        at = getattr(base, "motions_valid_at", None)
+        if at is not None:
+            #: the base problem's motion check at given step counts (OMPL's fast path).
+            self.motions_valid_at = at
 
     def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each row of an ``(n, d)`` array (the base problem's)."""

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -271,6 +272,105 @@ class CollisionChecker:
             out[unsure] = self._coal_free(Qm[unsure])
         return out
 
+    def segments_free(
+        self,
+        A: ArrayLike,
+        B: ArrayLike,
+        counts: ArrayLike,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        include_start: bool = True,
+        exact_end: bool = False,
+    ) -> NDArray[np.bool_]:
+        """Whether every interpolated state of each straight segment is free and in bounds.
+
+        Segment ``i``'s states are ``A[i] + (j / n) (B[i] - A[i])`` for ``j
+        = 0 .. n`` (``j = 1 .. n`` without the start), ``n = counts[i]``;
+        with ``exact_end`` the last one is ``B[i]`` itself. The answer is
+        :meth:`is_valid` on those states together with the bounds, but a
+        segment stops at its first colliding state: the end first, then the
+        start, then the interior coarse to fine
+        (:func:`segment_order`), with either backend. The kernel hands a
+        segment with undecided states and none colliding to
+        :meth:`is_valid` whole.
+
+        Args:
+            A: ``(m, 6)`` segment starts [rad].
+            B: ``(m, 6)`` segment ends [rad].
+            counts: ``(m,)`` integer steps per segment, each >= 1.
+            lower: ``(6,)`` lowest valid angles [rad] (``-inf`` for none).
+            upper: ``(6,)`` highest valid angles [rad] (``inf`` for none).
+            include_start: check ``j = 0`` too.
+            exact_end: the end state is ``B[i]``, not the interpolation at 1.
+
+        Returns:
+            ``(m,)`` bool array.
+
+        Raises:
+            InvalidInputError: arrays of the wrong shapes, shapes that
+                differ, non-finite segments, or a count below 1.
+        """
+        Am = np.ascontiguousarray(as_matrix("A", A, 6), dtype=float)
+        Bm = np.ascontiguousarray(as_matrix("B", B, 6), dtype=float)
+        if Am.shape != Bm.shape:
+            raise InvalidInputError(f"A and B must have equal shapes, got {Am.shape}, {Bm.shape}")
+        n = np.ascontiguousarray(np.asarray(counts).reshape(-1), dtype=np.int64)
+        if n.shape[0] != Am.shape[0] or (n.size and n.min() < 1):
+            raise InvalidInputError(
+                f"counts must hold {Am.shape[0]} integers >= 1, got {np.asarray(counts)!r}"
+            )
+        if not (np.all(np.isfinite(Am)) and np.all(np.isfinite(Bm))):
+            raise InvalidInputError("segment ends must be finite")
+        lo = np.ascontiguousarray(lower, dtype=float)
+        hi = np.ascontiguousarray(upper, dtype=float)
+        if lo.shape != (6,) or hi.shape != (6,) or np.isnan(lo).any() or np.isnan(hi).any():
+            raise InvalidInputError(
+                f"lower and upper must be 6 numbers each (inf allowed, no NaN), got {lo!r}, {hi!r}"
+            )
+        if self.kernel is not None:
+            codes, checked = self.kernel.classify_segments(
+                Am, Bm, n, lo, hi, include_start, exact_end
+            )
+            self.checks += checked
+            out = codes == FREE
+            for i in np.flatnonzero(codes == UNCERTAIN):
+                S = segment_states(Am[i], Bm[i], int(n[i]), include_start, exact_end)
+                inside = bool(np.all((S >= lo) & (S <= hi)))
+                out[i] = inside and bool(self.is_valid(S).all())
+            return out
+        return np.array(
+            [
+                self._coal_segment_free(Am[i], Bm[i], int(n[i]), lo, hi, include_start, exact_end)
+                for i in range(Am.shape[0])
+            ],
+            dtype=bool,
+        )
+
+    def _coal_segment_free(
+        self,
+        a: NDArray[np.float64],
+        b: NDArray[np.float64],
+        n: int,
+        lo: NDArray[np.float64],
+        hi: NDArray[np.float64],
+        include_start: bool,
+        exact_end: bool,
+    ) -> bool:
+        """One segment with coal, in :func:`segment_order`, stopping at a collision."""
+        import pinocchio as pin
+
+        S = segment_states(a, b, n, include_start, exact_end)
+        if not np.all((S >= lo) & (S <= hi)):
+            return False
+        first = 0 if include_start else 1
+        model, data, gmodel, gdata = self._model, self._data, self._gmodel, self._gdata
+        for j in segment_order(n, include_start):
+            self.checks += 1
+            self.coal_checks += 1
+            if pin.computeCollisions(model, data, gmodel, gdata, S[j - first], True):
+                return False
+        return True
+
     def coal_is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
         """Collision-free flags from coal alone, whatever the backend (the reference).
 
@@ -291,3 +391,33 @@ class CollisionChecker:
             out[i] = not pin.computeCollisions(model, data, gmodel, gdata, q, True)
         self.coal_checks += len(Qm)
         return out
+
+
+def segment_states(
+    a: NDArray[np.float64], b: NDArray[np.float64], n: int, include_start: bool, exact_end: bool
+) -> NDArray[np.float64]:
+    """States ``a + (j / n) (b - a)``, ``j = 0 (1 without the start) .. n`` (``b`` at ``n``)."""
+    j = np.arange(0 if include_start else 1, n + 1)
+    S = a + (j / n)[:, None] * (b - a)
+    if exact_end:
+        S[-1] = b
+    return S
+
+
+@lru_cache(maxsize=256)
+def segment_order(n: int, include_start: bool) -> tuple[int, ...]:
+    """The order in which :meth:`CollisionChecker.segments_free` checks a segment's states.
+
+    The end ``n``, the start ``0`` (when included), then the interior coarse
+    to fine: the multiples of the largest power of two below ``n``, then the
+    odd multiples of each half of it, down to the odd numbers
+    (:func:`~detumbler.model.primitives.classify_segments`, the same order).
+    """
+    order = [n] + ([0] if include_start else [])
+    level = 1
+    while 2 * level < n:
+        level *= 2
+    while level > 0:
+        order.extend(range(level, n, 2 * level))
+        level //= 2
+    return tuple(order)

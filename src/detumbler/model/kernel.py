@@ -34,6 +34,7 @@ from detumbler.model.primitives import (
     CYLINDER,
     SPHERE,
     classify_batch,
+    classify_segments,
     pack,
     place_state,
     work_size,
@@ -243,10 +244,51 @@ class CollisionKernel:
         classify_batch(row, self._ints, self._floats, self._work, out)
         return int(out[0])
 
+    def classify_segments(
+        self,
+        A: NDArray[np.float64],
+        B: NDArray[np.float64],
+        counts: NDArray[np.int64],
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        include_start: bool = True,
+        exact_end: bool = False,
+    ) -> tuple[NDArray[np.int8], int]:
+        """Classify straight segments by their interpolated states, unchecked.
+
+        Segment ``i``'s states are ``A[i] + (j / n) (B[i] - A[i])``, ``n =
+        counts[i]``, ``j = 0 .. n`` (``j = 1 .. n`` without the start;
+        ``exact_end``: ``B[i]`` at ``j = n``); a state outside ``[lower,
+        upper]`` counts as colliding. The segment stops at its first
+        colliding state (:func:`~detumbler.model.primitives.classify_segments`
+        gives the order).
+
+        Args:
+            A: ``(m, nq)`` finite segment starts [rad], C-contiguous floats.
+            B: ``(m, nq)`` finite segment ends [rad], likewise.
+            counts: ``(m,)`` int64 steps per segment, each >= 1.
+            lower: ``(nq,)`` lowest valid angles [rad].
+            upper: ``(nq,)`` highest valid angles [rad].
+            include_start: check ``j = 0`` too.
+            exact_end: the end state is ``B[i]`` exactly.
+
+        Returns:
+            ``(m,)`` int8 array: :data:`FREE` (every state proven free),
+            :data:`COLLIDING` (one state out of bounds or proven colliding)
+            or :data:`UNCERTAIN` (neither); and the number of states
+            classified.
+        """
+        out = np.empty(A.shape[0], dtype=np.int8)
+        first = 0 if include_start else 1
+        checked = classify_segments(
+            A, B, counts, first, exact_end, lower, upper, self._ints, self._floats, self._work, out
+        )
+        return out, int(checked)
+
     def placements(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """World placements of every geometry object at ``q`` (for tests).
 
         Returns:
             ``(ng, 3, 3)`` rotations and ``(ng, 3)`` translations [m].
         """
-        return place_state(np.asarray(q, dtype=float), self._ints, self._floats, self._work)  # type: ignore[no-any-return]
+        return place_state(np.asarray(q, dtype=float), self._ints, self._floats, self._work)

@@ -627,3 +627,89 @@ def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
         code, hint = _state_code(Q[s], hint, model, tol, margin)
         out[s] = code
     ints[hint_at] = hint
+
+
+@njit(cache=True)
+def classify_segments(A, B, counts, first, exact_end, lo, hi, ints, floats, work, out):  # type: ignore[no-untyped-def]
+    """Classify the states of straight segments into ``out``, stopping at a collision.
+
+    Segment ``i`` holds the states ``A[i] + (j / n) (B[i] - A[i])`` for
+    ``j = first .. n``, ``n = counts[i]`` (``exact_end``: ``B[i]`` itself at
+    ``j = n``). They are classified the end first, then the start (when
+    ``first`` is 0), then the interior coarse to fine (the multiples of the
+    largest power of two below ``n``, then the odd multiples of each half),
+    and the segment stops at its first state out of ``[lo, hi]`` or proven
+    colliding. ``out[i]`` is 1 then, 0 when every state is proven free and 2
+    otherwise (some state undecided, none colliding).
+
+    Args:
+        A: ``(m, nq)`` segment starts [rad].
+        B: ``(m, nq)`` segment ends [rad].
+        counts: ``(m,)`` steps per segment, >= 1.
+        first: 0 to include the start states, 1 to leave them out.
+        exact_end: the end state is ``B[i]``, not the interpolation at 1.
+        lo: ``(nq,)`` lowest valid angles [rad].
+        hi: ``(nq,)`` highest valid angles [rad].
+        ints: :func:`pack`'s integers.
+        floats: :func:`pack`'s floats.
+        work: the scratch array (:func:`classify_batch`).
+        out: ``(m,)`` int8 output.
+
+    Returns:
+        The number of states classified.
+    """
+    model = _unpack(ints, floats, work)
+    tol = floats[0]
+    margin = floats[1]
+    hint_at = ints.shape[0] - 1
+    hint = ints[hint_at]
+    d = A.shape[1]
+    q = np.empty(d)
+    checked = 0
+    for i in range(A.shape[0]):
+        n = counts[i]
+        top = 1
+        while 2 * top < n:
+            top *= 2
+        code = 0
+        phase = 0  # 0: the end, 1: the start, 2: the interior
+        level = top
+        j = n
+        while True:
+            for c in range(d):
+                if exact_end and j == n:
+                    q[c] = B[i, c]
+                else:
+                    q[c] = A[i, c] + (j / n) * (B[i, c] - A[i, c])
+            inside = True
+            for c in range(d):
+                if not lo[c] <= q[c] <= hi[c]:
+                    inside = False
+            checked += 1
+            if not inside:
+                code = 1
+                break
+            found, hint = _state_code(q, hint, model, tol, margin)
+            if found == 1:
+                code = 1
+                break
+            if found == 2:
+                code = 2
+            # The next state: the start, then the odd multiples of each level.
+            if phase == 0 and first == 0:
+                phase = 1
+                j = 0
+                continue
+            if phase < 2:
+                phase = 2
+                j = level
+            else:
+                j += 2 * level
+            while level > 0 and j >= n:
+                level //= 2
+                j = level
+            if level == 0:
+                break
+        out[i] = code
+    ints[hint_at] = hint
+    return checked

@@ -129,6 +129,24 @@ def _interpolate(A, B, steps, offsets):  # type: ignore[no-untyped-def]
     return P
 
 
+@njit(cache=True)
+def _interpolate_from(A, B, steps, offsets, first, exact_end):  # type: ignore[no-untyped-def]
+    """:func:`_interpolate` from ``j = first``; with ``exact_end`` row ``steps[i]`` is ``B[i]``."""
+    d = A.shape[1]
+    P = np.empty((offsets[-1], d))
+    for i in range(A.shape[0]):
+        k = steps[i]
+        for j in range(first, k + 1):
+            s = j / k
+            r = offsets[i] + j - first
+            for c in range(d):
+                if exact_end and j == k:
+                    P[r, c] = B[i, c]
+                else:
+                    P[r, c] = A[i, c] + s * (B[i, c] - A[i, c])
+    return P
+
+
 class DeploymentProblem:
     """Single-query deployment problem: start, goal, box bounds and validity.
 
@@ -348,7 +366,71 @@ class DeploymentProblem:
                 their shapes differ.
         """
         Am, Bm = _segments(A, B, self.dim)
-        return segments_valid(self.is_valid, Am, Bm, self.resolution)
+        if not isinstance(self._validity, CollisionValidity):
+            return segments_valid(self.is_valid, Am, Bm, self.resolution)
+        norms = np.linalg.norm(Bm - Am, axis=1)
+        steps = np.maximum(np.ceil(norms / self.resolution), 1.0).astype(np.int64)
+        return self.motions_valid_at(Am, Bm, steps)
+
+    def motions_valid_at(
+        self,
+        A: ArrayLike,
+        B: ArrayLike,
+        counts: ArrayLike,
+        include_start: bool = True,
+        exact_end: bool = False,
+    ) -> NDArray[np.bool_]:
+        """Validity of straight segments at given step counts.
+
+        Segment ``i`` is valid when :meth:`is_valid` holds at every state
+        ``A[i] + (j / n) (B[i] - A[i])``, ``n = counts[i]``, ``j = 0 .. n``
+        (``j = 1 .. n`` without the start; with ``exact_end`` the last state
+        is ``B[i]`` itself, as OMPL's motion validator checks it).
+        :meth:`motions_valid` is this at ``ceil(|B - A| / resolution)``
+        steps. Collision validity checks all segments in one call of
+        :meth:`~detumbler.planning.validity.CollisionValidity.segments_valid`,
+        each stopping at its first invalid state; other strategies check
+        every state in one batch.
+
+        Args:
+            A: ``(m, dim)`` segment starts [rad].
+            B: ``(m, dim)`` segment ends [rad].
+            counts: ``(m,)`` integer steps per segment, each >= 1.
+            include_start: check the start states too.
+            exact_end: the last state is ``B[i]``, not the interpolation at 1.
+
+        Returns:
+            ``(m,)`` bool array.
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, dim)`` array,
+                their shapes differ, or ``counts`` is not ``m`` integers >= 1.
+        """
+        Am, Bm = _segments(A, B, self.dim)
+        raw = np.asarray(counts)
+        if (
+            raw.shape != (Am.shape[0],)
+            or not np.issubdtype(raw.dtype, np.integer)
+            or (raw.size and raw.min() < 1)
+        ):
+            raise InvalidInputError(f"counts must be {Am.shape[0]} integers >= 1, got {raw!r}")
+        n = np.ascontiguousarray(raw, dtype=np.int64)
+        checker = self._validity
+        if isinstance(checker, CollisionValidity):
+            tol = self.tolerance
+            return checker.segments_valid(
+                Am, Bm, n, self.lower - tol, self.upper + tol, include_start, exact_end
+            )
+        if Am.shape[0] == 0:
+            return np.zeros(0, dtype=bool)
+        first = 0 if include_start else 1
+        offsets = np.zeros(n.shape[0] + 1, dtype=np.int64)
+        np.cumsum(n + 1 - first, out=offsets[1:])
+        P = _interpolate_from(
+            np.ascontiguousarray(Am), np.ascontiguousarray(Bm), n, offsets, first, exact_end
+        )
+        ok = self.is_valid(P)
+        return np.logical_and.reduceat(ok, offsets[:-1])
 
     def motion_valid(self, a: ArrayLike, b: ArrayLike) -> bool:
         """Validity of one straight segment ``a -> b`` at ``resolution``.

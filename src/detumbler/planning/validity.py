@@ -280,6 +280,44 @@ class CollisionValidity(Validity):
         full = lock_wrist(Qm) if self.dim == 3 else Qm
         return np.asarray(self.checker.is_valid(full), dtype=bool)
 
+    def segments_valid(
+        self,
+        A: NDArray[np.float64],
+        B: NDArray[np.float64],
+        counts: NDArray[np.int64],
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        include_start: bool = True,
+        exact_end: bool = False,
+    ) -> NDArray[np.bool_]:
+        """Whether each segment's interpolated states are all in bounds and collision-free.
+
+        :meth:`~detumbler.model.collision.CollisionChecker.segments_free`
+        on the full configurations (the locked wrist, eq. 26, appended when
+        ``dim`` is 3): one call for all segments, each stopping at its first
+        colliding state.
+
+        Args:
+            A: ``(m, dim)`` segment starts [rad].
+            B: ``(m, dim)`` segment ends [rad].
+            counts: ``(m,)`` steps per segment, each >= 1.
+            lower: ``(dim,)`` lowest valid angles [rad].
+            upper: ``(dim,)`` highest valid angles [rad].
+            include_start: check the start states too.
+            exact_end: the last state of segment ``i`` is ``B[i]`` itself.
+
+        Returns:
+            ``(m,)`` bool array.
+        """
+        Am = as_states("A", A, self.dim)
+        Bm = as_states("B", B, self.dim)
+        lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+        if self.dim == 3:
+            Am, Bm = lock_wrist(Am), lock_wrist(Bm)
+            lo = np.concatenate([lo, np.full(3, -np.inf)])
+            hi = np.concatenate([hi, np.full(3, np.inf)])
+        return self.checker.segments_free(Am, Bm, counts, lo, hi, include_start, exact_end)
+
     def state_valid(self, q: Sequence[float]) -> bool:
         """Collision-free flag of one state: the kernel's scalar entry (or coal).
 

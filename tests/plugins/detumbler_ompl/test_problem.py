@@ -116,3 +116,27 @@ def test_one_state_is_one_row(problems) -> None:
         np.testing.assert_array_equal(problem.is_valid(problem.start), [True])
         np.testing.assert_array_equal(problem.is_valid(np.zeros(2)), [False])  # in the disc
         assert problem.motions_valid(np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
+
+
+def test_segment_twin_gives_ompl_motion_checks() -> None:
+    """A collision problem's motions_valid_at (early exit) against OMPL's per-state checks."""
+    from detumbler_ompl import setup_for
+
+    from detumbler.planning.problem import DeploymentProblem
+
+    problem = DeploymentProblem.paper(validity="collision")
+    ss = setup_for(problem)
+    ss.setup()
+    si, pdef = ss.getSpaceInformation(), ss.getProblemDefinition()
+    checker = si.getStateValidityChecker()
+    assert checker.segments_valid is not None
+    fast, slow = OMPLProblem(si, pdef), OMPLProblem(si, pdef, batch=False)
+    rng = np.random.default_rng(5)
+    A = rng.uniform(problem.lower, problem.upper, (200, 3))
+    B = A + rng.normal(0.0, 0.4, (200, 3))
+    got = fast.motions_valid(A, B)
+    want = slow.motions_valid(A, B)
+    assert 0.1 < want.mean() < 0.9
+    np.testing.assert_array_equal(got, want)
+    checker.segments_valid = None  # the interpolating fast path
+    np.testing.assert_array_equal(fast.motions_valid(A, B), want)
