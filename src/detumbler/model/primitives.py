@@ -219,15 +219,6 @@ def _inner_radius(K, D, i):  # type: ignore[no-untyped-def]
     return D[i, 0]
 
 
-@njit(cache=True, inline="always")
-def ball_clear(K, R, C, D, i, x0, x1, x2, radius):  # type: ignore[no-untyped-def]
-    """True when a ball of ``radius`` [m] about ``x`` misses primitive ``i``."""
-    if radius < 0.0:
-        return True
-    y0, y1, y2 = _project(K, R, C, D, i, 0.0, x0, x1, x2)
-    return (y0 - x0) ** 2 + (y1 - x1) ** 2 + (y2 - x2) ** 2 > radius * radius
-
-
 @njit(cache=True)
 def classify_pair(K, R, C, D, a, b, tol, margin):  # type: ignore[no-untyped-def]
     """Classify the pair ``(a, b)``: 0 proven free, 1 proven colliding, 2 neither.
@@ -252,6 +243,12 @@ def classify_pair(K, R, C, D, a, b, tol, margin):  # type: ignore[no-untyped-def
     # the core distance in the ratio of the radii), and a direction.
     p0, p1, p2, q0, q1, q2 = _segment_points(K, R, C, D, a, b)
     n0, n1, n2 = q0 - p0, q1 - p1, q2 - p2
+    # The cores' common normal first: for capsules and cylinders apart, the
+    # gap along it is at least their distance less the radii.
+    best = _gap(K, R, D, a, b, d0, d1, d2, n0, n1, n2)
+    m0, m1, m2 = n0, n1, n2
+    if best > thr:
+        return 0
     w = _inner_radius(K, D, a) / (_inner_radius(K, D, a) + _inner_radius(K, D, b))
     x0, x1, x2 = p0 + w * n0, p1 + w * n1, p2 + w * n2
     erode = 0.5 * (tol + margin + CONTACT_GAP)
@@ -260,10 +257,6 @@ def classify_pair(K, R, C, D, a, b, tol, margin):  # type: ignore[no-untyped-def
     q0, q1, q2 = _project(K, R, C, D, b, erode, p0, p1, p2)
     if (q0 - p0) ** 2 + (q1 - p1) ** 2 + (q2 - p2) ** 2 < gap2:
         return 1
-    best = _gap(K, R, D, a, b, d0, d1, d2, n0, n1, n2)
-    m0, m1, m2 = n0, n1, n2
-    if best > thr:
-        return 0
     # Centre line, face normals and axes, their cross products (for two
     # boxes, the 15 axes of the separating-axis test).
     g = _gap(K, R, D, a, b, d0, d1, d2, d0, d1, d2)
@@ -592,11 +585,6 @@ def _state_code(q, hint, model, tol, margin):  # type: ignore[no-untyped-def]
         if abs(dy) - ext[a, 1] - ext[b, 1] > thr:
             continue
         if abs(dz) - ext[a, 2] - ext[b, 2] > thr:
-            continue
-        # Then each one's bounding sphere against the other's shape.
-        if ball_clear(kind, R, p, dims, a, p[b, 0], p[b, 1], p[b, 2], bound[b] + thr):
-            continue
-        if ball_clear(kind, R, p, dims, b, p[a, 0], p[a, 1], p[a, 2], bound[a] + thr):
             continue
         c = classify_pair(kind, R, p, dims, a, b, tol, margin)
         if c == 1:
