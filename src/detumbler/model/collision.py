@@ -262,10 +262,14 @@ class CollisionChecker:
             ``(n,)`` bool array, True where collision-free.
         """
         Qm = as_matrix("Q", Q, 6)
+        return self.free_unchecked(np.ascontiguousarray(Qm))
+
+    def free_unchecked(self, Qm: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """:meth:`is_valid` of a finite C-contiguous ``(n, 6)`` float array, without checks."""
         self.checks += len(Qm)
         if self.kernel is None:
             return self._coal_free(Qm)
-        codes = self.kernel.classify(Qm)
+        codes = self.kernel.classify_unchecked(Qm)
         out = codes == FREE
         unsure = np.flatnonzero(codes == UNCERTAIN)
         if unsure.size:
@@ -327,6 +331,24 @@ class CollisionChecker:
             raise InvalidInputError(
                 f"lower and upper must be 6 numbers each (inf allowed, no NaN), got {lo!r}, {hi!r}"
             )
+        return self.segments_free_unchecked(Am, Bm, n, lo, hi, include_start, exact_end)
+
+    def segments_free_unchecked(
+        self,
+        Am: NDArray[np.float64],
+        Bm: NDArray[np.float64],
+        n: NDArray[np.int64],
+        lo: NDArray[np.float64],
+        hi: NDArray[np.float64],
+        include_start: bool,
+        exact_end: bool,
+    ) -> NDArray[np.bool_]:
+        """:meth:`segments_free` without its argument checks.
+
+        ``Am`` and ``Bm`` must be finite C-contiguous ``(m, 6)`` float
+        arrays, ``n`` ``(m,)`` int64 counts >= 1, ``lo`` and ``hi`` ``(6,)``
+        C-contiguous floats without NaN.
+        """
         if self.kernel is not None:
             codes, checked = self.kernel.classify_segments(
                 Am, Bm, n, lo, hi, include_start, exact_end

@@ -229,8 +229,12 @@ class CollisionKernel:
         Qc = np.ascontiguousarray(as_states("Q", Q, self.nq), dtype=float)
         if not np.all(np.isfinite(Qc)):
             raise InvalidInputError("Q must be finite: the kernel has no answer for NaN or inf")
-        out = np.empty(Qc.shape[0], dtype=np.int8)
-        classify_batch(Qc, self._ints, self._floats, self._work, out)
+        return self.classify_unchecked(Qc)
+
+    def classify_unchecked(self, Q: NDArray[np.float64]) -> NDArray[np.int8]:
+        """:meth:`classify` of a finite C-contiguous ``(n, nq)`` float array, without checks."""
+        out = np.empty(Q.shape[0], dtype=np.int8)
+        classify_batch(Q, self._ints, self._floats, self._work, out)
         return out
 
     def classify_one(self, q: Any) -> int:

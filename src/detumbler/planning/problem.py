@@ -326,7 +326,10 @@ class DeploymentProblem:
             return ok & as_flags(checker.name + " validity", checker.is_valid(Q), Q.shape[0])
         if np.any(ok):
             idx = np.flatnonzero(ok)
-            ok[idx] = as_flags(checker.name + " validity", checker.is_valid(Q[idx]), idx.size)
+            if isinstance(checker, CollisionValidity):  # rows in bounds are finite
+                ok[idx] = checker.is_valid_unchecked(Q[idx])
+            else:
+                ok[idx] = as_flags(checker.name + " validity", checker.is_valid(Q[idx]), idx.size)
         return ok
 
     def is_valid_state(self, q: Sequence[float]) -> bool:
@@ -370,7 +373,7 @@ class DeploymentProblem:
             return segments_valid(self.is_valid, Am, Bm, self.resolution)
         norms = np.linalg.norm(Bm - Am, axis=1)
         steps = np.maximum(np.ceil(norms / self.resolution), 1.0).astype(np.int64)
-        return self.motions_valid_at(Am, Bm, steps)
+        return self._motions_at(Am, Bm, steps, True, False)
 
     def motions_valid_at(
         self,
@@ -415,10 +418,21 @@ class DeploymentProblem:
         ):
             raise InvalidInputError(f"counts must be {Am.shape[0]} integers >= 1, got {raw!r}")
         n = np.ascontiguousarray(raw, dtype=np.int64)
+        return self._motions_at(Am, Bm, n, include_start, exact_end)
+
+    def _motions_at(
+        self,
+        Am: NDArray[np.float64],
+        Bm: NDArray[np.float64],
+        n: NDArray[np.int64],
+        include_start: bool,
+        exact_end: bool,
+    ) -> NDArray[np.bool_]:
+        """:meth:`motions_valid_at` on checked arrays (``n`` int64, each >= 1)."""
         checker = self._validity
         if isinstance(checker, CollisionValidity):
             tol = self.tolerance
-            return checker.segments_valid(
+            return checker.segments_valid_unchecked(
                 Am, Bm, n, self.lower - tol, self.upper + tol, include_start, exact_end
             )
         if Am.shape[0] == 0:

@@ -280,6 +280,11 @@ class CollisionValidity(Validity):
         full = lock_wrist(Qm) if self.dim == 3 else Qm
         return np.asarray(self.checker.is_valid(full), dtype=bool)
 
+    def is_valid_unchecked(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """:meth:`is_valid` of a finite ``(n, dim)`` float array, without its checks."""
+        full = _append_wrist(Q) if self.dim == 3 else np.ascontiguousarray(Q, dtype=float)
+        return self.checker.free_unchecked(full)
+
     def segments_valid(
         self,
         A: NDArray[np.float64],
@@ -318,6 +323,35 @@ class CollisionValidity(Validity):
             hi = np.concatenate([hi, np.full(3, np.inf)])
         return self.checker.segments_free(Am, Bm, counts, lo, hi, include_start, exact_end)
 
+    def segments_valid_unchecked(
+        self,
+        A: NDArray[np.float64],
+        B: NDArray[np.float64],
+        counts: NDArray[np.int64],
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        include_start: bool,
+        exact_end: bool,
+    ) -> NDArray[np.bool_]:
+        """:meth:`segments_valid` without its argument checks, for the problem's motion checks.
+
+        ``A`` and ``B`` must be finite ``(m, dim)`` float arrays, ``counts``
+        ``(m,)`` int64 values >= 1, ``lower`` and ``upper`` ``(dim,)`` floats.
+        """
+        if self.dim == 3:
+            A, B = _append_wrist(A), _append_wrist(B)
+            lower = np.concatenate([lower, _NO_BOUND_LO])
+            upper = np.concatenate([upper, _NO_BOUND_HI])
+        return self.checker.segments_free_unchecked(
+            np.ascontiguousarray(A),
+            np.ascontiguousarray(B),
+            counts,
+            np.ascontiguousarray(lower, dtype=float),
+            np.ascontiguousarray(upper, dtype=float),
+            include_start,
+            exact_end,
+        )
+
     def state_valid(self, q: Sequence[float]) -> bool:
         """Collision-free flag of one state: the kernel's scalar entry (or coal).
 
@@ -334,6 +368,18 @@ class CollisionValidity(Validity):
             f"CollisionValidity(obstacles={list(self.obstacles)!r}, wrist={self.wrist!r}, "
             f"collision_backend={self.collision_backend!r})"
         )
+
+
+_NO_BOUND_LO = np.full(3, -np.inf)
+_NO_BOUND_HI = np.full(3, np.inf)
+
+
+def _append_wrist(Q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``lock_wrist`` for a checked ``(n, 3)`` float array, without its checks."""
+    out = np.empty((Q.shape[0], 6))
+    out[:, :3] = Q
+    out[:, 3:] = LOCKED_WRIST
+    return out
 
 
 class CustomValidity(Validity):
