@@ -35,9 +35,9 @@ from detumbler.model.primitives import (
     SPHERE,
     classify_batch,
     classify_segments,
+    classify_state,
     pack,
     place_state,
-    work_size,
 )
 
 FREE = 0
@@ -169,10 +169,7 @@ class CollisionKernel:
         self.pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         self.tolerance = float(tolerance)
         self.margin = float(margin)
-        self._one = np.empty((1, self.nq))
-        self._work = np.zeros(work_size(nj, len(objects)))
-        self._one_out = np.empty(1, dtype=np.int8)
-        self._ints, self._floats = pack(*self._args())
+        self._packed = pack(*self._args())
         self._order_pairs()
 
     def _order_pairs(self, samples: int = 2000) -> None:
@@ -189,12 +186,12 @@ class CollisionKernel:
         for k in range(self.pairs.shape[0]):
             args = list(self._args())
             args[11] = self.pairs[k : k + 1]
-            ints, floats = pack(*args)
             codes = np.empty(samples, dtype=np.int8)
-            classify_batch(Q, ints, floats, self._work, codes)
+            ints, mats, vecs, scal = pack(*args)
+            classify_batch(Q, ints, mats, vecs, scal, codes)
             hits[k] = np.count_nonzero(codes == COLLIDING)
         self.pairs = self.pairs[np.argsort(-hits, kind="stable")]
-        self._ints, self._floats = pack(*self._args())
+        self._packed = pack(*self._args())
 
     def _args(self) -> tuple[Any, ...]:
         return (
@@ -234,19 +231,20 @@ class CollisionKernel:
     def classify_unchecked(self, Q: NDArray[np.float64]) -> NDArray[np.int8]:
         """:meth:`classify` of a finite C-contiguous ``(n, nq)`` float array, without checks."""
         out = np.empty(Q.shape[0], dtype=np.int8)
-        classify_batch(Q, self._ints, self._floats, self._work, out)
+        ints, mats, vecs, scal = self._packed
+        classify_batch(Q, ints, mats, vecs, scal, out)
         return out
 
     def classify_one(self, q: Any) -> int:
         """Classify one configuration ``q`` (``nq`` finite floats [rad], unchecked).
 
+        Python floats (or numpy float64s) each: other numbers compile
+        another specialisation of the numba entry first.
+
         The scalar entry for per-state callers; :meth:`classify` checks its input.
         """
-        row = self._one
-        row[0, :] = q
-        out = self._one_out
-        classify_batch(row, self._ints, self._floats, self._work, out)
-        return int(out[0])
+        ints, mats, vecs, scal = self._packed
+        return int(classify_state(tuple(q), ints, mats, vecs, scal))
 
     def classify_segments(
         self,
@@ -284,8 +282,9 @@ class CollisionKernel:
         """
         out = np.empty(A.shape[0], dtype=np.int8)
         first = 0 if include_start else 1
+        ints, mats, vecs, scal = self._packed
         checked = classify_segments(
-            A, B, counts, first, exact_end, lower, upper, self._ints, self._floats, self._work, out
+            A, B, counts, first, exact_end, lower, upper, ints, mats, vecs, scal, out
         )
         return out, int(checked)
 
@@ -295,4 +294,5 @@ class CollisionKernel:
         Returns:
             ``(ng, 3, 3)`` rotations and ``(ng, 3)`` translations [m].
         """
-        return place_state(np.asarray(q, dtype=float), self._ints, self._floats, self._work)
+        ints, mats, vecs, scal = self._packed
+        return place_state(np.asarray(q, dtype=float), ints, mats, vecs, scal)

@@ -355,34 +355,44 @@ def _local_search(K, R, D, a, b, d0, d1, d2, thr, best, m0, m1, m2):  # type: ig
 
 
 def pack(parent, idx_q, jR, jp, axis, kind, dims, bound, gjoint, gR, gp, pairs, tol, margin):  # type: ignore[no-untyped-def]
-    """The ``(ints, floats)`` arrays :func:`classify_batch` reads (plain numpy)."""
+    """The arrays :func:`classify_batch` reads and writes: ``(ints, mats, vecs, scal)``.
+
+    Plain numpy, C-contiguous and fresh: ``mats`` (3 x 3 matrices), ``vecs``
+    (3-vectors) and ``scal`` (numbers) hold the model and the scratch space
+    of the placements, so that no call allocates or reshapes (numba's
+    reshape costs more than a state's arithmetic here).
+    """
+    nj, ng = parent.shape[0], kind.shape[0]
     ident = np.array([np.array_equal(r, np.eye(3)) for r in gR], dtype=np.int64).reshape(-1)
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
     ints = np.concatenate(
         [
-            np.array([parent.shape[0], kind.shape[0], pairs.shape[0]], dtype=np.int64),
+            np.array([nj, ng, pairs.shape[0]], dtype=np.int64),
             parent,
             idx_q,
             kind,
             gjoint,
             ident,
-            pairs.reshape(-1),
+            pairs[:, 0],
+            pairs[:, 1],
             np.array([-1], dtype=np.int64),
         ]
     ).astype(np.int64)
-    parts = [np.array([tol, margin]), jR, jp, axis, dims, bound, gR, gp]
-    floats = np.concatenate([np.ascontiguousarray(x, dtype=float).reshape(-1) for x in parts])
-    return ints, floats
-
-
-def work_size(nj: int, ng: int) -> int:
-    """Scratch array length :func:`classify_batch` needs: ``nj`` joints, ``ng`` objects."""
-    return WORK_PER_JOINT * nj + WORK_PER_OBJECT * ng + 1
-
-
-#: Entries of the scratch array per joint (placement, local rotation, angle,
-#: changed flag) and per geometry object (placement, world box).
-WORK_PER_JOINT = 23
-WORK_PER_OBJECT = 15
+    # mats: jR, gR, then the scratch oR, R, L; vecs: jp, axis, gp, dims,
+    # then the scratch op, p, ext; scal: tol, margin, the placed flag,
+    # bound, then the scratch last angles and changed flags.
+    mats = np.zeros((3 * nj + 2 * ng, 3, 3))
+    mats[:nj] = jR
+    mats[nj : nj + ng] = gR
+    vecs = np.zeros((3 * nj + 4 * ng, 3))
+    vecs[:nj] = jp
+    vecs[nj : 2 * nj] = axis
+    vecs[2 * nj : 2 * nj + ng] = gp
+    vecs[2 * nj + ng : 2 * nj + 2 * ng] = dims
+    scal = np.zeros(3 + ng + 2 * nj)
+    scal[0], scal[1] = tol, margin
+    scal[3 : 3 + ng] = bound
+    return ints, mats, vecs, scal
 
 
 @njit(cache=True, inline="always")
@@ -455,9 +465,9 @@ def _extents(K, R, D, ext, g):  # type: ignore[no-untyped-def]
                 ext[g, x] = D[g, 1] * abs(na) + D[g, 0] * math.sqrt(max(0.0, 1.0 - na * na))
 
 
-@njit(cache=True)
-def _unpack(ints, floats, work):  # type: ignore[no-untyped-def]
-    """Views of the packed model (:func:`pack`) and of the scratch array ``work``."""
+@njit(cache=True, inline="always")
+def _unpack(ints, mats, vecs, scal):  # type: ignore[no-untyped-def]
+    """Views of the packed model and scratch space (:func:`pack`): slices, no reshapes."""
     nj = ints[0]
     ng = ints[1]
     npairs = ints[2]
@@ -467,33 +477,26 @@ def _unpack(ints, floats, work):  # type: ignore[no-untyped-def]
     gjoint = ints[3 + 2 * nj + ng : 3 + 2 * nj + 2 * ng]
     ident = ints[3 + 2 * nj + 2 * ng : 3 + 2 * nj + 3 * ng]
     o = 3 + 2 * nj + 3 * ng
-    pairs = ints[o : o + 2 * npairs].reshape((npairs, 2))
-    o = 2
-    jR = floats[o : o + 9 * nj].reshape((nj, 3, 3))
-    o += 9 * nj
-    jp = floats[o : o + 3 * nj].reshape((nj, 3))
-    o += 3 * nj
-    axis = floats[o : o + 3 * nj].reshape((nj, 3))
-    o += 3 * nj
-    dims = floats[o : o + 3 * ng].reshape((ng, 3))
-    o += 3 * ng
-    bound = floats[o : o + ng]
-    o += ng
-    gR = floats[o : o + 9 * ng].reshape((ng, 3, 3))
-    o += 9 * ng
-    gp = floats[o : o + 3 * ng].reshape((ng, 3))
-    oR = work[: 9 * nj].reshape((nj, 3, 3))
-    op = work[9 * nj : 12 * nj].reshape((nj, 3))
-    R = work[12 * nj : 12 * nj + 9 * ng].reshape((ng, 3, 3))
-    p = work[12 * nj + 9 * ng : 12 * nj + 12 * ng].reshape((ng, 3))
-    ext = work[12 * nj + 12 * ng : 12 * nj + 15 * ng].reshape((ng, 3))
-    o = 12 * nj + 15 * ng
-    L = work[o : o + 9 * nj].reshape((nj, 3, 3))
-    last = work[o + 9 * nj : o + 10 * nj]
-    changed = work[o + 10 * nj : o + 11 * nj]
+    pa = ints[o : o + npairs]
+    pb = ints[o + npairs : o + 2 * npairs]
+    jR = mats[:nj]
+    gR = mats[nj : nj + ng]
+    oR = mats[nj + ng : 2 * nj + ng]
+    R = mats[2 * nj + ng : 2 * nj + 2 * ng]
+    L = mats[2 * nj + 2 * ng : 3 * nj + 2 * ng]
+    jp = vecs[:nj]
+    axis = vecs[nj : 2 * nj]
+    gp = vecs[2 * nj : 2 * nj + ng]
+    dims = vecs[2 * nj + ng : 2 * nj + 2 * ng]
+    op = vecs[2 * nj + 2 * ng : 3 * nj + 2 * ng]
+    p = vecs[3 * nj + 2 * ng : 3 * nj + 3 * ng]
+    ext = vecs[3 * nj + 3 * ng : 3 * nj + 4 * ng]
+    bound = scal[3 : 3 + ng]
+    last = scal[3 + ng : 3 + ng + nj]
+    changed = scal[3 + ng + nj : 3 + ng + 2 * nj]
     return (
-        parent, idx_q, kind, gjoint, ident, pairs, jR, jp, axis, dims, bound, gR, gp,
-        oR, op, R, p, ext, L, last, changed, work[o + 11 * nj :]
+        parent, idx_q, kind, gjoint, ident, pa, pb, jR, jp, axis, dims, bound, gR, gp,
+        oR, op, R, p, ext, L, last, changed, scal[2:3]
     )  # fmt: skip
 
 
@@ -506,7 +509,7 @@ def _place(q, model):  # type: ignore[no-untyped-def]
     object whose placement rotation is the identity copies its joint's.
     """
     (
-        parent, idx_q, kind, gjoint, ident, pairs, jR, jp, axis, dims, bound, gR, gp,
+        parent, idx_q, kind, gjoint, ident, pa, pb, jR, jp, axis, dims, bound, gR, gp,
         oR, op, R, p, ext, L, last, changed, flag
     ) = model  # fmt: skip
     fresh = flag[0] == 0.0
@@ -537,11 +540,11 @@ def _place(q, model):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def place_state(q, ints, floats, work):  # type: ignore[no-untyped-def]
+def place_state(q, ints, mats, vecs, scal):  # type: ignore[no-untyped-def]
     """Run :func:`_place` on ``q``; returns copies of the objects' ``(R, p)`` (for tests)."""
-    model = _unpack(ints, floats, work)
+    model = _unpack(ints, mats, vecs, scal)
     _place(q, model)
-    return model[15].copy(), model[16].copy()
+    return model[16].copy(), model[17].copy()
 
 
 @njit(cache=True, inline="always")
@@ -552,26 +555,27 @@ def _state_code(q, hint, model, tol, margin):  # type: ignore[no-untyped-def]
     ``hint`` is the pair that collided last, tried first (-1: none); the
     second value is the new one.
     """
-    kind, pairs, dims, bound, R, p, ext = (
+    kind, pa, pb, dims, bound, R, p, ext = (
         model[2],
         model[5],
-        model[9],
+        model[6],
         model[10],
-        model[15],
+        model[11],
         model[16],
         model[17],
+        model[18],
     )
     _place(q, model)
     thr = -(tol - margin)
     code = 0
     # The pair that collided last goes first: neighbouring states of a
     # motion check mostly collide on the same pair.
-    for step in range(-1, pairs.shape[0]):
+    for step in range(-1, pa.shape[0]):
         k = hint if step < 0 else step
         if k < 0 or (step >= 0 and step == hint):
             continue
-        a = pairs[k, 0]
-        b = pairs[k, 1]
+        a = pa[k]
+        b = pb[k]
         # Bounding spheres first, inline: most pairs end here.
         dx = p[b, 0] - p[a, 0]
         dy = p[b, 1] - p[a, 1]
@@ -595,20 +599,19 @@ def _state_code(q, hint, model, tol, margin):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
+def classify_batch(Q, ints, mats, vecs, scal, out):  # type: ignore[no-untyped-def]
     """Classify each row of ``Q`` into ``out``: 0 free, 1 colliding, 2 undecided.
 
-    ``work`` is a float scratch array of :func:`work_size` entries, zeros
-    at first (it keeps placements between calls), and ``out`` an int8 array of ``len(Q)``
-    entries, both the caller's, so that one-state calls allocate nothing.
-
-    The model comes packed in two arrays (:func:`pack`): numba's dispatch
-    costs per argument, and the scalar entry pays it on every state. The
-    last entry of ``ints`` keeps the last colliding pair between calls.
+    ``out`` is an int8 array of ``len(Q)`` entries, the caller's, so that
+    one-state calls allocate nothing. The model and the scratch space come
+    packed in four arrays (:func:`pack`; they keep the placements between
+    calls): numba's dispatch costs per argument, and the scalar entry pays
+    it on every state. The last entry of ``ints`` keeps the last colliding
+    pair.
     """
-    model = _unpack(ints, floats, work)
-    tol = floats[0]
-    margin = floats[1]
+    model = _unpack(ints, mats, vecs, scal)
+    tol = scal[0]
+    margin = scal[1]
     hint_at = ints.shape[0] - 1
     hint = ints[hint_at]
     for s in range(Q.shape[0]):
@@ -618,7 +621,7 @@ def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def classify_segments(A, B, counts, first, exact_end, lo, hi, ints, floats, work, out):  # type: ignore[no-untyped-def]
+def classify_segments(A, B, counts, first, exact_end, lo, hi, ints, mats, vecs, scal, out):  # type: ignore[no-untyped-def]
     """Classify the states of straight segments into ``out``, stopping at a collision.
 
     Segment ``i`` holds the states ``A[i] + (j / n) (B[i] - A[i])`` for
@@ -639,16 +642,17 @@ def classify_segments(A, B, counts, first, exact_end, lo, hi, ints, floats, work
         lo: ``(nq,)`` lowest valid angles [rad].
         hi: ``(nq,)`` highest valid angles [rad].
         ints: :func:`pack`'s integers.
-        floats: :func:`pack`'s floats.
-        work: the scratch array (:func:`classify_batch`).
+        mats: :func:`pack`'s matrices.
+        vecs: :func:`pack`'s vectors.
+        scal: :func:`pack`'s numbers.
         out: ``(m,)`` int8 output.
 
     Returns:
         The number of states classified.
     """
-    model = _unpack(ints, floats, work)
-    tol = floats[0]
-    margin = floats[1]
+    model = _unpack(ints, mats, vecs, scal)
+    tol = scal[0]
+    margin = scal[1]
     hint_at = ints.shape[0] - 1
     hint = ints[hint_at]
     d = A.shape[1]
@@ -701,3 +705,17 @@ def classify_segments(A, B, counts, first, exact_end, lo, hi, ints, floats, work
         out[i] = code
     ints[hint_at] = hint
     return checked
+
+
+@njit(cache=True)
+def classify_state(q, ints, mats, vecs, scal):  # type: ignore[no-untyped-def]
+    """Classify one configuration, a tuple of ``nq`` floats: 0 free, 1 colliding, 2 undecided.
+
+    The scalar entry: a tuple costs numba's dispatch less than filling an
+    array row.
+    """
+    model = _unpack(ints, mats, vecs, scal)
+    hint_at = ints.shape[0] - 1
+    code, hint = _state_code(q, ints[hint_at], model, scal[0], scal[1])
+    ints[hint_at] = hint
+    return code
