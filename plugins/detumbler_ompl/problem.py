@@ -250,7 +250,7 @@ class OMPLProblem:
         m = A.shape[0]
         if m == 0:
             return np.zeros(0, dtype=bool)
-        counts = self.segment_counts(A, B)
+        counts = self._segment_counts(A, B)
         if self.metric is None and self._batch.segments_valid is not None:
             # The checker's motion twin: the same states, each motion
             # stopping at its first invalid one.
@@ -352,6 +352,10 @@ class OMPLProblem:
                 their shapes differ.
         """
         A, B = self._segments(A, B)
+        return self._segment_counts(A, B)
+
+    def _segment_counts(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.int64]:
+        """:meth:`segment_counts` of checked ``(m, d)`` arrays."""
         if self.metric is not None:
             return self.layout.segment_counts(A, B)
         dist = np.linalg.norm(B - A, axis=1)
