@@ -14,8 +14,8 @@ core ``BiFMTStar().plan(problem)`` on the ``DeploymentProblem`` itself.
    ``classify_segments`` for motions, timed with ``time.perf_counter``
    around each call, coal's fallback included), states classified (sampling
    and motions apart), motions checked and how many were invalid.
-2. Under ``cProfile``: the profiled time split by where it is spent (own
-   time of the functions, grouped by module).
+2. Under ``cProfile`` (which slows the Python parts more than the numba
+   ones): cumulative times of the parts of a plan, per plan.
 """
 
 from __future__ import annotations
@@ -35,18 +35,25 @@ from detumbler_ompl.solver import solve
 from detumbler.model import kernel as kernel_module
 from detumbler.planning.bifmt import BiFMTStar
 
-GROUPS = (
-    ("kernel (numba, primitives.py)", ("primitives.py",)),
-    ("wavefront expansion (numba, _wavefront.py)", ("_wavefront.py",)),
-    ("neighbour graph", ("_neighbours.py", "_metric_knn.py")),
-    ("sampling", ("sampling.py",)),
-    ("planner core Python (bifmt.py)", ("bifmt.py",)),
-    ("OMPL adapter (detumbler_ompl)", ("detumbler_ompl",)),
+#: (label, file name ending, function): cumulative times printed, in this order.
+PARTS = (
+    ("whole solve call (OMPL) or plan call (core)", ("solver.py", "solve")),
     (
-        "validity path Python (problem, validity, collision, kernel)",
-        ("validity.py", "problem.py", "collision.py", "kernel.py", "params.py", "_checks.py"),
+        "  registry lookup of the planner (outside the planning time)",
+        ("registry.py", "make_planner"),
     ),
-    ("registry entry points (outside the planning time)", ("importlib", "pathlib", "posixpath")),
+    ("  planner core plan()", ("bifmt.py", "plan")),
+    ("    sampling, state batches (sample_free)", ("sampling.py", "sample_free")),
+    ("      of which kernel classify_batch", ("primitives.py", "classify_batch")),
+    ("    wavefront expansion (numba)", ("_wavefront.py", "expand")),
+    (
+        "    neighbour grid (its k-NN rows are filled inside the expansion)",
+        ("_neighbours.py", "build_grid"),
+    ),
+    ("    motion checks (OMPL adapter)", ("detumbler_ompl/problem.py", "motions_valid")),
+    ("    motion checks (DeploymentProblem)", ("planning/problem.py", "motions_valid")),
+    ("      of which kernel classify_segments", ("primitives.py", "classify_segments")),
+    ("      of which coal (undecided states)", ("collision.py", "_coal_free")),
 )
 
 
@@ -87,14 +94,6 @@ class KernelMeter:
         self.batch_states = self.motion_states = self.motions = self.invalid = 0
 
 
-def group(filename: str) -> str:
-    """The group of a profiled function's file."""
-    for label, parts in GROUPS:
-        if any(p in filename for p in parts):
-            return label
-    return "numpy, builtins and other" if filename == "~" else "other Python"
-
-
 def measure(label: str, plan: Callable[[int], float], meter: KernelMeter, runs: int) -> None:
     """Print the unprofiled numbers, then the profiled split, of ``runs`` plans."""
     rows = []
@@ -125,14 +124,17 @@ def measure(label: str, plan: Callable[[int], float], meter: KernelMeter, runs: 
     for seed in range(1, runs + 1):
         plan(seed)
     profile.disable()
-    totals: dict[str, float] = {}
-    for (filename, _, _), (_, _, own, _, _) in pstats.Stats(profile).stats.items():  # type: ignore[attr-defined]
-        totals[group(filename)] = totals.get(group(filename), 0.0) + own
-    total = sum(totals.values())
-    print("| under cProfile | ms per plan | share |")
-    print("|---|---|---|")
-    for name, own in sorted(totals.items(), key=lambda item: -item[1]):
-        print(f"| {name} | {1e3 * own / runs:.2f} | {100 * own / total:.0f} % |")
+    stats = pstats.Stats(profile).stats  # type: ignore[attr-defined]
+    print("| under cProfile (cumulative) | ms per plan |")
+    print("|---|---|")
+    for name, (ending, function) in PARTS:
+        cumulative = sum(
+            row[3]
+            for (filename, _, func), row in stats.items()
+            if filename.endswith(ending) and func == function
+        )
+        if cumulative > 0:
+            print(f"| {name} | {1e3 * cumulative / runs:.2f} |")
     print()
 
 

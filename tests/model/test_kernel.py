@@ -311,3 +311,13 @@ def test_segments_free_checks_its_arguments(checker: CollisionChecker) -> None:
         checker.segments_free(A, np.full((2, 6), np.nan), [1, 1], lo, hi)
     with pytest.raises(InvalidInputError, match="NaN"):
         checker.segments_free(A, B, [1, 1], np.full(6, np.nan), hi)
+
+
+def test_scalar_entry_takes_any_real_numbers(checker: CollisionChecker) -> None:
+    q = [0, 1, 0, 0, 1, 0]  # ints
+    want = bool(checker.is_valid(np.array(q, dtype=float))[0])
+    assert checker.state_free(q) == want
+    assert checker.state_free((np.float32(0.0), 1.0, 0, 0.0, 1, 0)) == want
+    assert checker.state_free(np.array(q, dtype=float)) == want
+    with pytest.raises(InvalidInputError, match="6 angles"):
+        checker.state_free(q[:5])

@@ -161,14 +161,14 @@ def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]
     checker = CollisionChecker(robot, obstacles=base.obstacles, backend=backend)
     lo = [float(x) - base.tolerance for x in base.lower]
     hi = [float(x) + base.tolerance for x in base.upper]
-    wrist = [] if base.dim == 6 else list(LOCKED_WRIST)  # eq. (26)
+    wrist = () if base.dim == 6 else tuple(LOCKED_WRIST)  # eq. (26)
     bounds = list(zip(lo, hi, strict=True))
 
     def valid(q: list[float]) -> bool:
         for x, (a, b) in zip(q, bounds, strict=True):
             if not a <= x <= b:
                 return False
-        return checker.state_free(list(q) + wrist)
+        return checker.state_free((*q, *wrist))
 
     return valid
 

@@ -6,8 +6,11 @@ cylinders or boxes: its active collision pairs, every object's shape, parent
 joint and placement. It then classifies whole arrays of configurations in one
 numba call: batched forward kinematics (``oMi = oMparent * jointPlacement *
 exp(axis q)`` per joint, ``oMg = oMi * placement`` per object) and the pair
-tests of :mod:`detumbler.model.primitives`, stopping at a state's first
-proven collision.
+tests of :mod:`detumbler.model.primitives` (a bounding-sphere and a
+world-axis box test per pair first, both directions of the free proof),
+stopping at a state's first proven collision. Motions are classified in one
+call too (:meth:`CollisionKernel.classify_segments`): the states are
+interpolated in numba and a segment stops at its first colliding state.
 
 Each state comes back :data:`FREE` (every pair proven to penetrate by less
 than the contact tolerance), :data:`COLLIDING` (a pair proven to penetrate by
@@ -120,6 +123,10 @@ def kernel_support(
 
 class CollisionKernel:
     """Numba collision kernel for a model's primitive geometry.
+
+    The kernel keeps its scratch space (placements, the last joint angles)
+    between calls, reusing the placements of joints whose angles did not
+    change; one kernel serves one thread at a time.
 
     Args:
         model: ``pin.Model`` whose joints are all revolute (``nq`` angles).
@@ -236,15 +243,20 @@ class CollisionKernel:
         return out
 
     def classify_one(self, q: Any) -> int:
-        """Classify one configuration ``q`` (``nq`` finite floats [rad], unchecked).
+        """Classify one configuration ``q``: ``nq`` finite real numbers [rad].
 
-        Python floats (or numpy float64s) each: other numbers compile
-        another specialisation of the numba entry first.
+        The scalar entry for per-state callers: only the length is checked
+        (:meth:`classify` checks its input), the numbers are taken as floats.
 
-        The scalar entry for per-state callers; :meth:`classify` checks its input.
+        Raises:
+            InvalidInputError: ``q`` does not hold ``nq`` numbers.
         """
+        # Floats each, so that numba sees one tuple type whatever the numbers.
+        t = tuple(map(float, q))
+        if len(t) != self.nq:  # numba reads tuples unchecked
+            raise InvalidInputError(f"q must hold {self.nq} angles, got {len(t)}")
         ints, mats, vecs, scal = self._packed
-        return int(classify_state(tuple(q), ints, mats, vecs, scal))
+        return int(classify_state(t, ints, mats, vecs, scal))
 
     def classify_segments(
         self,

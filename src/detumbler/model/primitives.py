@@ -33,8 +33,13 @@ coal. Everything is written out in scalars over index arrays: numba array
 views and calls cost more than the arithmetic here.
 
 :func:`classify_batch` runs the forward kinematics and every pair for whole
-arrays of configurations. All jitted code lives in this one module because
-numba's on-disk cache notices edits to a function's own file only.
+arrays of configurations, :func:`classify_state` for one (the scalar entry)
+and :func:`classify_segments` for the interpolated states of straight
+segments, each stopping at its first colliding state. Before the exact
+tests each pair meets two cheap directions of the free proof: the centre
+line against the bounding spheres, then the world axes against the objects'
+world-axis boxes. All jitted code lives in this one module because numba's
+on-disk cache notices edits to a function's own file only.
 """
 
 from __future__ import annotations

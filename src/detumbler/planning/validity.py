@@ -360,7 +360,7 @@ class CollisionValidity(Validity):
                 (eq. 26) is appended when ``dim`` is 3.
         """
         if self.dim == 3:
-            return self.checker.state_free([q[0], q[1], q[2], *LOCKED_WRIST])
+            return self.checker.state_free((q[0], q[1], q[2], *LOCKED_WRIST))
         return self.checker.state_free(q)
 
     def __repr__(self) -> str:
