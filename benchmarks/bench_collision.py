@@ -15,8 +15,11 @@ Usage::
    planners, N, motion resolution (the problem's 0.05 rad) and validity
    function, once with each backend, interleaved per run. Every returned path
    is re-checked by coal alone at 0.005 rad. Prints median planning times,
-   their kernel/coal ratio, median costs and the ranking of planners by
-   median time (terminating planners) and by median cost, per backend.
+   their kernel/coal ratio, the ratio of the median CPU times of the
+   planner's thread (``extra["cpu_seconds"]``: robust to other processes'
+   load, which lengthens the short kernel runs' wall time relatively more),
+   median costs and the ranking of planners by median time (terminating
+   planners) and by median cost, per backend.
 
 Times are wall-clock ``time.perf_counter`` / the planners' own solve time.
 """
@@ -119,6 +122,7 @@ def planning(seeds: int, queries: int, samples: int, time_limit: float) -> None:
         for q in built["kernel"]:
             solve(q, planner="BiFMTstar", samples=200, seed=0)  # warm up compiled code
         times: dict[tuple[str, str], list[float]] = {}
+        cpu: dict[tuple[str, str], list[float]] = {}
         costs: dict[tuple[str, str], list[float]] = {}
         bad: dict[tuple[str, str], int] = {}
         solved = {b: 0 for b in BACKENDS}
@@ -136,6 +140,7 @@ def planning(seeds: int, queries: int, samples: int, time_limit: float) -> None:
                         **settings,
                     )
                     times.setdefault((label, b), []).append(r.stats.seconds)
+                    cpu.setdefault((label, b), []).append(r.extra["cpu_seconds"])
                     if r.solved:
                         solved[b] += 1
                         costs.setdefault((label, b), []).append(r.cost)
@@ -147,19 +152,21 @@ def planning(seeds: int, queries: int, samples: int, time_limit: float) -> None:
             f"time limit {time_limit} s, resolution {built['kernel'][0].resolution} rad\n"
         )
         print(
-            "| planner | kernel time [ms] | coal time [ms] | ratio | kernel cost | coal cost "
-            f"| paths colliding at {FINE} rad: kernel, coal |"
+            "| planner | kernel time [ms] | coal time [ms] | ratio | CPU time ratio "
+            f"| kernel cost | coal cost | paths colliding at {FINE} rad: kernel, coal |"
         )
-        print("|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|")
         for label, _, _, anytime in PLANNERS:
             tk = statistics.median(times[(label, "kernel")])
             tc = statistics.median(times[(label, "coal")])
+            uk = statistics.median(cpu[(label, "kernel")])
+            uc = statistics.median(cpu[(label, "coal")])
             ck = statistics.median(costs.get((label, "kernel"), [float("nan")]))
             cc = statistics.median(costs.get((label, "coal"), [float("nan")]))
             mark = " (anytime)" if anytime else ""
             print(
                 f"| {label}{mark} | {1e3 * tk:.1f} | {1e3 * tc:.1f} | {tk / tc:.3f} "
-                f"| {ck:.4f} | {cc:.4f} | {bad.get((label, 'kernel'), 0)}, "
+                f"| {uk / uc:.3f} | {ck:.4f} | {cc:.4f} | {bad.get((label, 'kernel'), 0)}, "
                 f"{bad.get((label, 'coal'), 0)} |"
             )
         for b in BACKENDS:

@@ -167,8 +167,10 @@ def solve(
     Returns:
         A :class:`~detumbler.protocol.PlanResult`: ``path`` ``(k, d)``,
         ``cost`` under the OMPL objective (the same for every planner),
-        ``status``, ``stats`` and ``extra`` with ``planner`` and
-        ``ompl_status``.
+        ``status``, ``stats`` and ``extra`` with ``planner``,
+        ``ompl_status`` and ``cpu_seconds`` (the calling thread's CPU time
+        in the planner's ``solve``, which other processes' load does not
+        inflate as it does the wall-clock ``stats.seconds``).
 
     Raises:
         InvalidInputError: unknown planner, objective or setting, or bad
@@ -188,9 +190,10 @@ def solve(
         plan.setup()
         checker.state_checks = 0
         ptc = ob.timedPlannerTerminationCondition(float(time_limit))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         status = plan.solve(ptc)
         seconds = time.perf_counter() - t0
+        cpu_seconds = time.thread_time() - c0
     name = status.asString() if hasattr(status, "asString") else str(status)
     result_status = from_ompl(status)
     dim = si.getStateDimension()
@@ -217,7 +220,7 @@ def solve(
         cost=cost,
         status=result_status,
         stats=stats,
-        extra={"planner": planner, "ompl_status": name},
+        extra={"planner": planner, "ompl_status": name, "cpu_seconds": cpu_seconds},
     )
 
 

@@ -55,6 +55,8 @@ def test_solve_returns_a_valid_path(name: str, disc_problem) -> None:
     assert result.cost == pytest.approx(length)
     assert result.extra["planner"] == name
     assert result.stats.state_checks > 0
+    # the planner thread's CPU time: no more than the wall time (1 ms clock slack)
+    assert 0.0 <= result.extra["cpu_seconds"] <= result.stats.seconds + 1e-3
 
 
 @pytest.mark.parametrize("name", ["RRTConnect", "BFMT", "BiFMTstar"])
