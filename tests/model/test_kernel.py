@@ -305,6 +305,8 @@ def test_segments_free_checks_its_arguments(checker: CollisionChecker) -> None:
         checker.segments_free(A, B, [1, 0], lo, hi)
     with pytest.raises(InvalidInputError, match="counts"):
         checker.segments_free(A, B, [1], lo, hi)
+    with pytest.raises(InvalidInputError, match="counts"):
+        checker.segments_free(A, B, [1.5, 2.0], lo, hi)
     with pytest.raises(InvalidInputError, match="equal shapes"):
         checker.segments_free(A, B[:1], [1, 1], lo, hi)
     with pytest.raises(InvalidInputError, match="finite"):

@@ -318,8 +318,10 @@ class CollisionChecker:
         Bm = np.ascontiguousarray(as_matrix("B", B, 6), dtype=float)
         if Am.shape != Bm.shape:
             raise InvalidInputError(f"A and B must have equal shapes, got {Am.shape}, {Bm.shape}")
-        n = np.ascontiguousarray(np.asarray(counts).reshape(-1), dtype=np.int64)
-        if n.shape[0] != Am.shape[0] or (n.size and n.min() < 1):
+        raw = np.asarray(counts)
+        n = np.ascontiguousarray(raw.reshape(-1), dtype=np.int64)
+        whole = np.issubdtype(raw.dtype, np.integer)
+        if not whole or raw.ndim != 1 or n.shape[0] != Am.shape[0] or (n.size and n.min() < 1):
             raise InvalidInputError(
                 f"counts must hold {Am.shape[0]} integers >= 1, got {np.asarray(counts)!r}"
             )
