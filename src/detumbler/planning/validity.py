@@ -313,6 +313,10 @@ class CollisionValidity(Validity):
 
         Returns:
             ``(m,)`` bool array.
+
+        Raises:
+            InvalidInputError: arrays of the wrong shapes, non-finite
+                segments, or counts that are not integers >= 1.
         """
         Am = as_states("A", A, self.dim)
         Bm = as_states("B", B, self.dim)
