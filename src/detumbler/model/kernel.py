@@ -6,8 +6,11 @@ cylinders or boxes: its active collision pairs, every object's shape, parent
 joint and placement. It then classifies whole arrays of configurations in one
 numba call: batched forward kinematics (``oMi = oMparent * jointPlacement *
 exp(axis q)`` per joint, ``oMg = oMi * placement`` per object) and the pair
-tests of :mod:`detumbler.model.primitives`, stopping at a state's first
-proven collision.
+tests of :mod:`detumbler.model.primitives` (a bounding-sphere and a
+world-axis box test per pair first, both directions of the free proof),
+stopping at a state's first proven collision. Motions are classified in one
+call too (:meth:`CollisionKernel.classify_segments`): the states are
+interpolated in numba and a segment stops at its first colliding state.
 
 Each state comes back :data:`FREE` (every pair proven to penetrate by less
 than the contact tolerance), :data:`COLLIDING` (a pair proven to penetrate by
@@ -34,9 +37,10 @@ from detumbler.model.primitives import (
     CYLINDER,
     SPHERE,
     classify_batch,
-    forward,
-    geometry,
+    classify_segments,
+    classify_state,
     pack,
+    place_state,
 )
 
 FREE = 0
@@ -120,6 +124,10 @@ def kernel_support(
 class CollisionKernel:
     """Numba collision kernel for a model's primitive geometry.
 
+    The kernel keeps its scratch space (placements, the last joint angles)
+    between calls, reusing the placements of joints whose angles did not
+    change; one kernel serves one thread at a time.
+
     Args:
         model: ``pin.Model`` whose joints are all revolute (``nq`` angles).
         geometry_model: ``pin.GeometryModel`` of spheres, capsules, cylinders
@@ -168,10 +176,7 @@ class CollisionKernel:
         self.pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         self.tolerance = float(tolerance)
         self.margin = float(margin)
-        self._one = np.empty((1, self.nq))
-        self._work = np.empty(12 * (nj + len(objects)))
-        self._one_out = np.empty(1, dtype=np.int8)
-        self._ints, self._floats = pack(*self._args())
+        self._packed = pack(*self._args())
         self._order_pairs()
 
     def _order_pairs(self, samples: int = 2000) -> None:
@@ -188,12 +193,12 @@ class CollisionKernel:
         for k in range(self.pairs.shape[0]):
             args = list(self._args())
             args[11] = self.pairs[k : k + 1]
-            ints, floats = pack(*args)
             codes = np.empty(samples, dtype=np.int8)
-            classify_batch(Q, ints, floats, self._work, codes)
+            ints, mats, vecs, scal = pack(*args)
+            classify_batch(Q, ints, mats, vecs, scal, codes)
             hits[k] = np.count_nonzero(codes == COLLIDING)
         self.pairs = self.pairs[np.argsort(-hits, kind="stable")]
-        self._ints, self._floats = pack(*self._args())
+        self._packed = pack(*self._args())
 
     def _args(self) -> tuple[Any, ...]:
         return (
@@ -228,20 +233,72 @@ class CollisionKernel:
         Qc = np.ascontiguousarray(as_states("Q", Q, self.nq), dtype=float)
         if not np.all(np.isfinite(Qc)):
             raise InvalidInputError("Q must be finite: the kernel has no answer for NaN or inf")
-        out = np.empty(Qc.shape[0], dtype=np.int8)
-        classify_batch(Qc, self._ints, self._floats, self._work, out)
+        return self.classify_unchecked(Qc)
+
+    def classify_unchecked(self, Q: NDArray[np.float64]) -> NDArray[np.int8]:
+        """:meth:`classify` of a finite C-contiguous ``(n, nq)`` float array, without checks."""
+        out = np.empty(Q.shape[0], dtype=np.int8)
+        ints, mats, vecs, scal = self._packed
+        classify_batch(Q, ints, mats, vecs, scal, out)
         return out
 
     def classify_one(self, q: Any) -> int:
-        """Classify one configuration ``q`` (``nq`` finite floats [rad], unchecked).
+        """Classify one configuration ``q``: ``nq`` finite real numbers [rad].
 
-        The scalar entry for per-state callers; :meth:`classify` checks its input.
+        The scalar entry for per-state callers: only the length is checked
+        (:meth:`classify` checks its input), the numbers are taken as floats.
+
+        Raises:
+            InvalidInputError: ``q`` does not hold ``nq`` numbers.
         """
-        row = self._one
-        row[0, :] = q
-        out = self._one_out
-        classify_batch(row, self._ints, self._floats, self._work, out)
-        return int(out[0])
+        # Floats each, so that numba sees one tuple type whatever the numbers.
+        t = tuple(map(float, q))
+        if len(t) != self.nq:  # numba reads tuples unchecked
+            raise InvalidInputError(f"q must hold {self.nq} angles, got {len(t)}")
+        ints, mats, vecs, scal = self._packed
+        return int(classify_state(t, ints, mats, vecs, scal))
+
+    def classify_segments(
+        self,
+        A: NDArray[np.float64],
+        B: NDArray[np.float64],
+        counts: NDArray[np.int64],
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        include_start: bool = True,
+        exact_end: bool = False,
+    ) -> tuple[NDArray[np.int8], int]:
+        """Classify straight segments by their interpolated states, unchecked.
+
+        Segment ``i``'s states are ``A[i] + (j / n) (B[i] - A[i])``, ``n =
+        counts[i]``, ``j = 0 .. n`` (``j = 1 .. n`` without the start;
+        ``exact_end``: ``B[i]`` at ``j = n``); a state outside ``[lower,
+        upper]`` counts as colliding. The segment stops at its first
+        colliding state (:func:`~detumbler.model.primitives.classify_segments`
+        gives the order).
+
+        Args:
+            A: ``(m, nq)`` finite segment starts [rad], C-contiguous floats.
+            B: ``(m, nq)`` finite segment ends [rad], likewise.
+            counts: ``(m,)`` int64 steps per segment, each >= 1.
+            lower: ``(nq,)`` lowest valid angles [rad].
+            upper: ``(nq,)`` highest valid angles [rad].
+            include_start: check ``j = 0`` too.
+            exact_end: the end state is ``B[i]`` exactly.
+
+        Returns:
+            ``(m,)`` int8 array: :data:`FREE` (every state proven free),
+            :data:`COLLIDING` (one state out of bounds or proven colliding)
+            or :data:`UNCERTAIN` (neither); and the number of states
+            classified.
+        """
+        out = np.empty(A.shape[0], dtype=np.int8)
+        first = 0 if include_start else 1
+        ints, mats, vecs, scal = self._packed
+        checked = classify_segments(
+            A, B, counts, first, exact_end, lower, upper, ints, mats, vecs, scal, out
+        )
+        return out, int(checked)
 
     def placements(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """World placements of every geometry object at ``q`` (for tests).
@@ -249,12 +306,5 @@ class CollisionKernel:
         Returns:
             ``(ng, 3, 3)`` rotations and ``(ng, 3)`` translations [m].
         """
-        ng = self._kind.shape[0]
-        R = np.empty((ng, 3, 3))
-        p = np.empty((ng, 3))
-        oR = np.empty((self._parent.shape[0], 3, 3))
-        op = np.empty((self._parent.shape[0], 3))
-        a = self._args()
-        forward(np.asarray(q, dtype=float), a[0], a[1], a[2], a[3], a[4], oR, op)
-        geometry(a[8], a[9], a[10], oR, op, R, p)
-        return R, p
+        ints, mats, vecs, scal = self._packed
+        return place_state(np.asarray(q, dtype=float), ints, mats, vecs, scal)

@@ -33,8 +33,13 @@ coal. Everything is written out in scalars over index arrays: numba array
 views and calls cost more than the arithmetic here.
 
 :func:`classify_batch` runs the forward kinematics and every pair for whole
-arrays of configurations. All jitted code lives in this one module because
-numba's on-disk cache notices edits to a function's own file only.
+arrays of configurations, :func:`classify_state` for one (the scalar entry)
+and :func:`classify_segments` for the interpolated states of straight
+segments, each stopping at its first colliding state. Before the exact
+tests each pair meets two cheap directions of the free proof: the centre
+line against the bounding spheres, then the world axes against the objects'
+world-axis boxes. All jitted code lives in this one module because numba's
+on-disk cache notices edits to a function's own file only.
 """
 
 from __future__ import annotations
@@ -219,15 +224,6 @@ def _inner_radius(K, D, i):  # type: ignore[no-untyped-def]
     return D[i, 0]
 
 
-@njit(cache=True, inline="always")
-def ball_clear(K, R, C, D, i, x0, x1, x2, radius):  # type: ignore[no-untyped-def]
-    """True when a ball of ``radius`` [m] about ``x`` misses primitive ``i``."""
-    if radius < 0.0:
-        return True
-    y0, y1, y2 = _project(K, R, C, D, i, 0.0, x0, x1, x2)
-    return (y0 - x0) ** 2 + (y1 - x1) ** 2 + (y2 - x2) ** 2 > radius * radius
-
-
 @njit(cache=True)
 def classify_pair(K, R, C, D, a, b, tol, margin):  # type: ignore[no-untyped-def]
     """Classify the pair ``(a, b)``: 0 proven free, 1 proven colliding, 2 neither.
@@ -252,6 +248,12 @@ def classify_pair(K, R, C, D, a, b, tol, margin):  # type: ignore[no-untyped-def
     # the core distance in the ratio of the radii), and a direction.
     p0, p1, p2, q0, q1, q2 = _segment_points(K, R, C, D, a, b)
     n0, n1, n2 = q0 - p0, q1 - p1, q2 - p2
+    # The cores' common normal first: for capsules and cylinders apart, the
+    # gap along it is at least their distance less the radii.
+    best = _gap(K, R, D, a, b, d0, d1, d2, n0, n1, n2)
+    m0, m1, m2 = n0, n1, n2
+    if best > thr:
+        return 0
     w = _inner_radius(K, D, a) / (_inner_radius(K, D, a) + _inner_radius(K, D, b))
     x0, x1, x2 = p0 + w * n0, p1 + w * n1, p2 + w * n2
     erode = 0.5 * (tol + margin + CONTACT_GAP)
@@ -260,10 +262,6 @@ def classify_pair(K, R, C, D, a, b, tol, margin):  # type: ignore[no-untyped-def
     q0, q1, q2 = _project(K, R, C, D, b, erode, p0, p1, p2)
     if (q0 - p0) ** 2 + (q1 - p1) ** 2 + (q2 - p2) ** 2 < gap2:
         return 1
-    best = _gap(K, R, D, a, b, d0, d1, d2, n0, n1, n2)
-    m0, m1, m2 = n0, n1, n2
-    if best > thr:
-        return 0
     # Centre line, face normals and axes, their cross products (for two
     # boxes, the 15 axes of the separating-axis test).
     g = _gap(K, R, D, a, b, d0, d1, d2, d0, d1, d2)
@@ -361,107 +359,120 @@ def _local_search(K, R, D, a, b, d0, d1, d2, thr, best, m0, m1, m2):  # type: ig
     return 2
 
 
-@njit(cache=True)
-def forward(q, parent, idx_q, jR, jp, axis, oR, op):  # type: ignore[no-untyped-def]
-    """Joint placements ``oMi = oMparent * jointPlacement * exp(axis q)``, written out.
-
-    Args:
-        q: ``(nq,)`` joint angles [rad].
-        parent: ``(nj,)`` parent joint of each joint.
-        idx_q: ``(nj,)`` index of each joint's angle in ``q``.
-        jR: ``(nj, 3, 3)`` joint placement rotations in the parent.
-        jp: ``(nj, 3)`` joint placement translations [m].
-        axis: ``(nj, 3)`` unit rotation axes.
-        oR: ``(nj, 3, 3)`` output, world rotations.
-        op: ``(nj, 3)`` output, world translations [m].
-    """
-    for i in range(3):
-        op[0, i] = 0.0
-        for k in range(3):
-            oR[0, i, k] = 1.0 if i == k else 0.0
-    for j in range(1, parent.shape[0]):
-        pa = parent[j]
-        angle = q[idx_q[j]]
-        c = math.cos(angle)
-        s = math.sin(angle)
-        x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
-        v = 1.0 - c
-        # Rodrigues: E = exp(axis angle).
-        e00, e01, e02 = c + x * x * v, x * y * v - z * s, x * z * v + y * s
-        e10, e11, e12 = y * x * v + z * s, c + y * y * v, y * z * v - x * s
-        e20, e21, e22 = z * x * v - y * s, z * y * v + x * s, c + z * z * v
-        for i in range(3):
-            # Row i of oR[pa] @ jR[j], then of that @ E.
-            r0 = (
-                oR[pa, i, 0] * jR[j, 0, 0] + oR[pa, i, 1] * jR[j, 1, 0] + oR[pa, i, 2] * jR[j, 2, 0]
-            )
-            r1 = (
-                oR[pa, i, 0] * jR[j, 0, 1] + oR[pa, i, 1] * jR[j, 1, 1] + oR[pa, i, 2] * jR[j, 2, 1]
-            )
-            r2 = (
-                oR[pa, i, 0] * jR[j, 0, 2] + oR[pa, i, 1] * jR[j, 1, 2] + oR[pa, i, 2] * jR[j, 2, 2]
-            )
-            op[j, i] = (
-                oR[pa, i, 0] * jp[j, 0] + oR[pa, i, 1] * jp[j, 1] + oR[pa, i, 2] * jp[j, 2]
-            ) + op[pa, i]
-            oR[j, i, 0] = r0 * e00 + r1 * e10 + r2 * e20
-            oR[j, i, 1] = r0 * e01 + r1 * e11 + r2 * e21
-            oR[j, i, 2] = r0 * e02 + r1 * e12 + r2 * e22
-
-
-@njit(cache=True)
-def geometry(gjoint, gR, gp, oR, op, R, p, moving_only=False):  # type: ignore[no-untyped-def]
-    """Object placements ``oMg = oMi[parentJoint] * placement`` into ``R``, ``p``.
-
-    With ``moving_only``, objects on the universe (joint 0) keep the
-    placement already in ``R``, ``p``.
-    """
-    for g in range(gjoint.shape[0]):
-        j = gjoint[g]
-        if moving_only and j == 0:
-            continue
-        for i in range(3):
-            for k in range(3):
-                R[g, i, k] = (
-                    oR[j, i, 0] * gR[g, 0, k]
-                    + oR[j, i, 1] * gR[g, 1, k]
-                    + oR[j, i, 2] * gR[g, 2, k]
-                )
-            p[g, i] = (
-                oR[j, i, 0] * gp[g, 0] + oR[j, i, 1] * gp[g, 1] + oR[j, i, 2] * gp[g, 2] + op[j, i]
-            )
-
-
 def pack(parent, idx_q, jR, jp, axis, kind, dims, bound, gjoint, gR, gp, pairs, tol, margin):  # type: ignore[no-untyped-def]
-    """The ``(ints, floats)`` arrays :func:`classify_batch` reads (plain numpy)."""
+    """The arrays :func:`classify_batch` reads and writes: ``(ints, mats, vecs, scal)``.
+
+    Plain numpy, C-contiguous and fresh: ``mats`` (3 x 3 matrices), ``vecs``
+    (3-vectors) and ``scal`` (numbers) hold the model and the scratch space
+    of the placements, so that no call allocates or reshapes (numba's
+    reshape costs more than a state's arithmetic here).
+    """
+    nj, ng = parent.shape[0], kind.shape[0]
+    ident = np.array([np.array_equal(r, np.eye(3)) for r in gR], dtype=np.int64).reshape(-1)
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
     ints = np.concatenate(
         [
-            np.array([parent.shape[0], kind.shape[0], pairs.shape[0]], dtype=np.int64),
+            np.array([nj, ng, pairs.shape[0]], dtype=np.int64),
             parent,
             idx_q,
             kind,
             gjoint,
-            pairs.reshape(-1),
+            ident,
+            pairs[:, 0],
+            pairs[:, 1],
             np.array([-1], dtype=np.int64),
         ]
     ).astype(np.int64)
-    parts = [np.array([tol, margin]), jR, jp, axis, dims, bound, gR, gp]
-    floats = np.concatenate([np.ascontiguousarray(x, dtype=float).reshape(-1) for x in parts])
-    return ints, floats
+    # mats: jR, gR, then the scratch oR, R, L; vecs: jp, axis, gp, dims,
+    # then the scratch op, p, ext; scal: tol, margin, the placed flag,
+    # bound, then the scratch last angles and changed flags.
+    mats = np.zeros((3 * nj + 2 * ng, 3, 3))
+    mats[:nj] = jR
+    mats[nj : nj + ng] = gR
+    vecs = np.zeros((3 * nj + 4 * ng, 3))
+    vecs[:nj] = jp
+    vecs[nj : 2 * nj] = axis
+    vecs[2 * nj : 2 * nj + ng] = gp
+    vecs[2 * nj + ng : 2 * nj + 2 * ng] = dims
+    scal = np.zeros(3 + ng + 2 * nj)
+    scal[0], scal[1] = tol, margin
+    scal[3 : 3 + ng] = bound
+    return ints, mats, vecs, scal
 
 
-@njit(cache=True)
-def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
-    """Classify each row of ``Q`` into ``out``: 0 free, 1 colliding, 2 undecided.
+@njit(cache=True, inline="always")
+def _forward_cached(q, parent, idx_q, jR, jp, axis, last, L, changed, oR, op, fresh):  # type: ignore[no-untyped-def]
+    """Joint placements ``oMi = oMparent * jointPlacement * exp(axis q)``, written out.
 
-    ``work`` is a float scratch array of at least ``12 (nj + ng)`` entries
-    and ``out`` an int8 array of ``len(Q)`` entries, both the caller's, so
-    that one-state calls allocate nothing.
-
-    The model comes packed in two arrays (:func:`pack`): numba's dispatch
-    costs per argument, and the scalar entry pays it on every state. The
-    last entry of ``ints`` keeps the last colliding pair between calls.
+    Reuses what the previous call left in the scratch arrays:
+    ``L[j] = jR[j] exp(axis_j q_j)`` is recomputed only when joint ``j``'s
+    angle differs from ``last[j]``, and a joint whose angle and ancestors
+    are unchanged keeps its placement (``changed[j]`` 0); ``fresh``
+    recomputes everything. A reused value is the one the same arithmetic
+    would give again, so the placements do not depend on the call history.
     """
+    if fresh:
+        for i in range(3):
+            op[0, i] = 0.0
+            for k in range(3):
+                oR[0, i, k] = 1.0 if i == k else 0.0
+    changed[0] = 1.0 if fresh else 0.0
+    for j in range(1, parent.shape[0]):
+        pa = parent[j]
+        angle = q[idx_q[j]]
+        moved = fresh or angle != last[j]
+        if not moved and changed[pa] == 0.0:
+            changed[j] = 0.0
+            continue
+        changed[j] = 1.0
+        if moved:
+            last[j] = angle
+            c = math.cos(angle)
+            s = math.sin(angle)
+            x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
+            v = 1.0 - c
+            # Rodrigues: E = exp(axis angle).
+            e00, e01, e02 = c + x * x * v, x * y * v - z * s, x * z * v + y * s
+            e10, e11, e12 = y * x * v + z * s, c + y * y * v, y * z * v - x * s
+            e20, e21, e22 = z * x * v - y * s, z * y * v + x * s, c + z * z * v
+            for i in range(3):
+                L[j, i, 0] = jR[j, i, 0] * e00 + jR[j, i, 1] * e10 + jR[j, i, 2] * e20
+                L[j, i, 1] = jR[j, i, 0] * e01 + jR[j, i, 1] * e11 + jR[j, i, 2] * e21
+                L[j, i, 2] = jR[j, i, 0] * e02 + jR[j, i, 1] * e12 + jR[j, i, 2] * e22
+        for i in range(3):
+            a0, a1, a2 = oR[pa, i, 0], oR[pa, i, 1], oR[pa, i, 2]
+            op[j, i] = (a0 * jp[j, 0] + a1 * jp[j, 1] + a2 * jp[j, 2]) + op[pa, i]
+            oR[j, i, 0] = a0 * L[j, 0, 0] + a1 * L[j, 1, 0] + a2 * L[j, 2, 0]
+            oR[j, i, 1] = a0 * L[j, 0, 1] + a1 * L[j, 1, 1] + a2 * L[j, 2, 1]
+            oR[j, i, 2] = a0 * L[j, 0, 2] + a1 * L[j, 1, 2] + a2 * L[j, 2, 2]
+
+
+@njit(cache=True, inline="always")
+def _extents(K, R, D, ext, g):  # type: ignore[no-untyped-def]
+    """World half-extents of primitive ``g``'s bounding box into ``ext[g]`` [m].
+
+    Each is :func:`_support` along a world axis, so a box test is three
+    directions of the free proof, not an approximation.
+    """
+    k = K[g]
+    for x in range(3):
+        if k == SPHERE:
+            ext[g, x] = D[g, 0]
+        elif k == BOX:
+            ext[g, x] = (
+                D[g, 0] * abs(R[g, x, 0]) + D[g, 1] * abs(R[g, x, 1]) + D[g, 2] * abs(R[g, x, 2])
+            )
+        else:
+            na = R[g, x, 2]
+            if k == CAPSULE:
+                ext[g, x] = D[g, 1] * abs(na) + D[g, 0]
+            else:
+                ext[g, x] = D[g, 1] * abs(na) + D[g, 0] * math.sqrt(max(0.0, 1.0 - na * na))
+
+
+@njit(cache=True, inline="always")
+def _unpack(ints, mats, vecs, scal):  # type: ignore[no-untyped-def]
+    """Views of the packed model and scratch space (:func:`pack`): slices, no reshapes."""
     nj = ints[0]
     ng = ints[1]
     npairs = ints[2]
@@ -469,61 +480,247 @@ def classify_batch(Q, ints, floats, work, out):  # type: ignore[no-untyped-def]
     idx_q = ints[3 + nj : 3 + 2 * nj]
     kind = ints[3 + 2 * nj : 3 + 2 * nj + ng]
     gjoint = ints[3 + 2 * nj + ng : 3 + 2 * nj + 2 * ng]
-    pairs = ints[3 + 2 * nj + 2 * ng : 3 + 2 * nj + 2 * ng + 2 * npairs].reshape((npairs, 2))
-    hint_at = 3 + 2 * nj + 2 * ng + 2 * npairs
-    tol = floats[0]
-    margin = floats[1]
-    o = 2
-    jR = floats[o : o + 9 * nj].reshape((nj, 3, 3))
-    o += 9 * nj
-    jp = floats[o : o + 3 * nj].reshape((nj, 3))
-    o += 3 * nj
-    axis = floats[o : o + 3 * nj].reshape((nj, 3))
-    o += 3 * nj
-    dims = floats[o : o + 3 * ng].reshape((ng, 3))
-    o += 3 * ng
-    bound = floats[o : o + ng]
-    o += ng
-    gR = floats[o : o + 9 * ng].reshape((ng, 3, 3))
-    o += 9 * ng
-    gp = floats[o : o + 3 * ng].reshape((ng, 3))
-    n = Q.shape[0]
-    oR = work[: 9 * nj].reshape((nj, 3, 3))
-    op = work[9 * nj : 12 * nj].reshape((nj, 3))
-    R = work[12 * nj : 12 * nj + 9 * ng].reshape((ng, 3, 3))
-    p = work[12 * nj + 9 * ng : 12 * nj + 12 * ng].reshape((ng, 3))
+    ident = ints[3 + 2 * nj + 2 * ng : 3 + 2 * nj + 3 * ng]
+    o = 3 + 2 * nj + 3 * ng
+    pa = ints[o : o + npairs]
+    pb = ints[o + npairs : o + 2 * npairs]
+    jR = mats[:nj]
+    gR = mats[nj : nj + ng]
+    oR = mats[nj + ng : 2 * nj + ng]
+    R = mats[2 * nj + ng : 2 * nj + 2 * ng]
+    L = mats[2 * nj + 2 * ng : 3 * nj + 2 * ng]
+    jp = vecs[:nj]
+    axis = vecs[nj : 2 * nj]
+    gp = vecs[2 * nj : 2 * nj + ng]
+    dims = vecs[2 * nj + ng : 2 * nj + 2 * ng]
+    op = vecs[2 * nj + 2 * ng : 3 * nj + 2 * ng]
+    p = vecs[3 * nj + 2 * ng : 3 * nj + 3 * ng]
+    ext = vecs[3 * nj + 3 * ng : 3 * nj + 4 * ng]
+    bound = scal[3 : 3 + ng]
+    last = scal[3 + ng : 3 + ng + nj]
+    changed = scal[3 + ng + nj : 3 + ng + 2 * nj]
+    return (
+        parent, idx_q, kind, gjoint, ident, pa, pb, jR, jp, axis, dims, bound, gR, gp,
+        oR, op, R, p, ext, L, last, changed, scal[2:3]
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _place(q, model):  # type: ignore[no-untyped-def]
+    """Joint and object placements and world boxes of ``q`` into the scratch arrays.
+
+    Objects on the universe are placed on the first call only (the last
+    scratch entry remembers it), objects on unchanged joints not at all. An
+    object whose placement rotation is the identity copies its joint's.
+    """
+    (
+        parent, idx_q, kind, gjoint, ident, pa, pb, jR, jp, axis, dims, bound, gR, gp,
+        oR, op, R, p, ext, L, last, changed, flag
+    ) = model  # fmt: skip
+    fresh = flag[0] == 0.0
+    _forward_cached(q, parent, idx_q, jR, jp, axis, last, L, changed, oR, op, fresh)
+    flag[0] = 1.0
+    for g in range(gjoint.shape[0]):
+        j = gjoint[g]
+        if changed[j] == 0.0:
+            continue
+        if ident[g] == 1:
+            for i in range(3):
+                R[g, i, 0] = oR[j, i, 0]
+                R[g, i, 1] = oR[j, i, 1]
+                R[g, i, 2] = oR[j, i, 2]
+        else:
+            for i in range(3):
+                for k in range(3):
+                    R[g, i, k] = (
+                        oR[j, i, 0] * gR[g, 0, k]
+                        + oR[j, i, 1] * gR[g, 1, k]
+                        + oR[j, i, 2] * gR[g, 2, k]
+                    )
+        for i in range(3):
+            p[g, i] = (
+                oR[j, i, 0] * gp[g, 0] + oR[j, i, 1] * gp[g, 1] + oR[j, i, 2] * gp[g, 2] + op[j, i]
+            )
+        _extents(kind, R, dims, ext, g)
+
+
+@njit(cache=True)
+def place_state(q, ints, mats, vecs, scal):  # type: ignore[no-untyped-def]
+    """Run :func:`_place` on ``q``; returns copies of the objects' ``(R, p)`` (for tests)."""
+    model = _unpack(ints, mats, vecs, scal)
+    _place(q, model)
+    return model[16].copy(), model[17].copy()
+
+
+@njit(cache=True, inline="always")
+def _state_code(q, hint, model, tol, margin):  # type: ignore[no-untyped-def]
+    """Classify one configuration ``q``: ``(code, hint)``, code 0 free, 1 colliding, 2 neither.
+
+    ``model`` is :func:`_unpack`'s tuple (:func:`_place` fills it in).
+    ``hint`` is the pair that collided last, tried first (-1: none); the
+    second value is the new one.
+    """
+    kind, pa, pb, dims, bound, R, p, ext = (
+        model[2],
+        model[5],
+        model[6],
+        model[10],
+        model[11],
+        model[16],
+        model[17],
+        model[18],
+    )
+    _place(q, model)
     thr = -(tol - margin)
+    code = 0
+    # The pair that collided last goes first: neighbouring states of a
+    # motion check mostly collide on the same pair.
+    for step in range(-1, pa.shape[0]):
+        k = hint if step < 0 else step
+        if k < 0 or (step >= 0 and step == hint):
+            continue
+        a = pa[k]
+        b = pb[k]
+        # Bounding spheres first, inline: most pairs end here.
+        dx = p[b, 0] - p[a, 0]
+        dy = p[b, 1] - p[a, 1]
+        dz = p[b, 2] - p[a, 2]
+        reach = bound[a] + bound[b] + thr
+        if reach < 0.0 or dx * dx + dy * dy + dz * dz > reach * reach:
+            continue
+        # Then the world-axis boxes: the gaps along x, y and z.
+        if abs(dx) - ext[a, 0] - ext[b, 0] > thr:
+            continue
+        if abs(dy) - ext[a, 1] - ext[b, 1] > thr:
+            continue
+        if abs(dz) - ext[a, 2] - ext[b, 2] > thr:
+            continue
+        c = classify_pair(kind, R, p, dims, a, b, tol, margin)
+        if c == 1:
+            return 1, k
+        if c == 2:
+            code = 2
+    return code, hint
+
+
+@njit(cache=True)
+def classify_batch(Q, ints, mats, vecs, scal, out):  # type: ignore[no-untyped-def]
+    """Classify each row of ``Q`` into ``out``: 0 free, 1 colliding, 2 undecided.
+
+    ``out`` is an int8 array of ``len(Q)`` entries, the caller's, so that
+    one-state calls allocate nothing. The model and the scratch space come
+    packed in four arrays (:func:`pack`; they keep the placements between
+    calls): numba's dispatch costs per argument, and the scalar entry pays
+    it on every state. The last entry of ``ints`` keeps the last colliding
+    pair.
+    """
+    model = _unpack(ints, mats, vecs, scal)
+    tol = scal[0]
+    margin = scal[1]
+    hint_at = ints.shape[0] - 1
     hint = ints[hint_at]
-    for s in range(n):
-        forward(Q[s], parent, idx_q, jR, jp, axis, oR, op)
-        geometry(gjoint, gR, gp, oR, op, R, p, s > 0)
-        code = 0
-        # The pair that collided last goes first: neighbouring states of a
-        # motion check mostly collide on the same pair.
-        for step in range(-1, pairs.shape[0]):
-            k = hint if step < 0 else step
-            if k < 0 or (step >= 0 and step == hint):
-                continue
-            a = pairs[k, 0]
-            b = pairs[k, 1]
-            # Bounding spheres first, inline: most pairs end here.
-            dx = p[b, 0] - p[a, 0]
-            dy = p[b, 1] - p[a, 1]
-            dz = p[b, 2] - p[a, 2]
-            reach = bound[a] + bound[b] + thr
-            if reach < 0.0 or dx * dx + dy * dy + dz * dz > reach * reach:
-                continue
-            # Then each one's bounding sphere against the other's shape.
-            if ball_clear(kind, R, p, dims, a, p[b, 0], p[b, 1], p[b, 2], bound[b] + thr):
-                continue
-            if ball_clear(kind, R, p, dims, b, p[a, 0], p[a, 1], p[a, 2], bound[a] + thr):
-                continue
-            c = classify_pair(kind, R, p, dims, a, b, tol, margin)
-            if c == 1:
-                code = 1
-                hint = k
-                break
-            if c == 2:
-                code = 2
+    for s in range(Q.shape[0]):
+        code, hint = _state_code(Q[s], hint, model, tol, margin)
         out[s] = code
     ints[hint_at] = hint
+
+
+@njit(cache=True)
+def classify_segments(A, B, counts, first, exact_end, lo, hi, ints, mats, vecs, scal, out):  # type: ignore[no-untyped-def]
+    """Classify the states of straight segments into ``out``, stopping at a collision.
+
+    Segment ``i`` holds the states ``A[i] + (j / n) (B[i] - A[i])`` for
+    ``j = first .. n``, ``n = counts[i]`` (``exact_end``: ``B[i]`` itself at
+    ``j = n``). They are classified the end first, then the start (when
+    ``first`` is 0), then the interior coarse to fine (the multiples of the
+    largest power of two below ``n``, then the odd multiples of each half),
+    and the segment stops at its first state out of ``[lo, hi]`` or proven
+    colliding. ``out[i]`` is 1 then, 0 when every state is proven free and 2
+    otherwise (some state undecided, none colliding).
+
+    Args:
+        A: ``(m, nq)`` segment starts [rad].
+        B: ``(m, nq)`` segment ends [rad].
+        counts: ``(m,)`` steps per segment, >= 1.
+        first: 0 to include the start states, 1 to leave them out.
+        exact_end: the end state is ``B[i]``, not the interpolation at 1.
+        lo: ``(nq,)`` lowest valid angles [rad].
+        hi: ``(nq,)`` highest valid angles [rad].
+        ints: :func:`pack`'s integers.
+        mats: :func:`pack`'s matrices.
+        vecs: :func:`pack`'s vectors.
+        scal: :func:`pack`'s numbers.
+        out: ``(m,)`` int8 output.
+
+    Returns:
+        The number of states classified.
+    """
+    model = _unpack(ints, mats, vecs, scal)
+    tol = scal[0]
+    margin = scal[1]
+    hint_at = ints.shape[0] - 1
+    hint = ints[hint_at]
+    d = A.shape[1]
+    q = np.empty(d)
+    checked = 0
+    for i in range(A.shape[0]):
+        n = counts[i]
+        top = 1
+        while 2 * top < n:
+            top *= 2
+        code = 0
+        phase = 0  # 0: the end, 1: the start, 2: the interior
+        level = top
+        j = n
+        while True:
+            for c in range(d):
+                if exact_end and j == n:
+                    q[c] = B[i, c]
+                else:
+                    q[c] = A[i, c] + (j / n) * (B[i, c] - A[i, c])
+            inside = True
+            for c in range(d):
+                if not lo[c] <= q[c] <= hi[c]:
+                    inside = False
+            checked += 1
+            if not inside:
+                code = 1
+                break
+            found, hint = _state_code(q, hint, model, tol, margin)
+            if found == 1:
+                code = 1
+                break
+            if found == 2:
+                code = 2
+            # The next state: the start, then the odd multiples of each level.
+            if phase == 0 and first == 0:
+                phase = 1
+                j = 0
+                continue
+            if phase < 2:
+                phase = 2
+                j = level
+            else:
+                j += 2 * level
+            while level > 0 and j >= n:
+                level //= 2
+                j = level
+            if level == 0:
+                break
+        out[i] = code
+    ints[hint_at] = hint
+    return checked
+
+
+@njit(cache=True)
+def classify_state(q, ints, mats, vecs, scal):  # type: ignore[no-untyped-def]
+    """Classify one configuration, a tuple of ``nq`` floats: 0 free, 1 colliding, 2 undecided.
+
+    The scalar entry: a tuple costs numba's dispatch less than filling an
+    array row.
+    """
+    model = _unpack(ints, mats, vecs, scal)
+    hint_at = ints.shape[0] - 1
+    code, hint = _state_code(q, ints[hint_at], model, scal[0], scal[1])
+    ints[hint_at] = hint
+    return code
