@@ -296,16 +296,14 @@ class OMPLProblem:
         """Validity of one motion ``a -> b``, as ``si.checkMotion`` with OMPL's validator.
 
         The planner core's per-edge check (lazy FMT*'s, from its compiled
-        loop), set as ``check_motion`` when motions go to OMPL one at a time.
-        A user's ``ob.MotionValidator``: one ``si.checkMotion``. Per-state
-        mode: ``si.checkMotion`` too (OMPL's ``DiscreteMotionValidator``:
-        the end state, then the interior states in bisection order, all in
-        C++, the checker called per state), unless it is known: a motion
-        checked before (either direction) is answered from memory, and one
-        of a single segment ending at a known valid state needs no check.
-        (Checking the interior states from Python would skip the end state
-        when it is a known sample, but costs two binding calls per state,
-        more than the check it saves.)
+        loop), set as ``check_motion`` when motions go to OMPL one at a time:
+        one ``si.checkMotion`` (a user's ``ob.MotionValidator``, or OMPL's
+        ``DiscreteMotionValidator``: the end state, then the interior states
+        in bisection order, in C++, the checker called per state). The core
+        asks for each motion once (either direction); as OMPL's planners, the
+        end state is checked again although it is a sample. (Checking the
+        interior states from Python would skip it, but costs two binding
+        calls per state, more than the check it saves.)
 
         Args:
             a: ``(d,)`` motion start (a row of the core's nodes, not validated).
@@ -316,26 +314,8 @@ class OMPLProblem:
         """
         if self.should_stop is not None and time.perf_counter() >= self._next_poll:
             self._poll()
-        si, fill = self.si, self.layout.fill_list
-        sa, sb = self._a, self._b
-        if self._own_validator:
-            return bool(si.checkMotion(fill(sa, a.tolist()), fill(sb, b.tolist())))
-        ka, kb = a.tobytes(), b.tobytes()
-        key = ka + kb if ka <= kb else kb + ka
-        ok = self._edges.get(key)
-        if ok is not None:
-            return ok
-        fill(sa, a.tolist())
-        fill(sb, b.tolist())
-        if kb in self._known and self.space.validSegmentCount(sa, sb) <= 1:
-            ok = True  # no state between two known ones
-        else:
-            # OMPL's own motion check, in C++: one call per motion, not two per state
-            ok = bool(si.checkMotion(sa, sb))
-            if ok:
-                self._known.add(kb)
-        self._edges[key] = ok
-        return ok
+        fill = self.layout.fill_list
+        return bool(self.si.checkMotion(fill(self._a, a.tolist()), fill(self._b, b.tolist())))
 
     def _motions_per_state(
         self, A: NDArray[np.float64], B: NDArray[np.float64]
