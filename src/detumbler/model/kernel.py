@@ -178,6 +178,17 @@ class CollisionKernel:
         self.margin = float(margin)
         self._packed = pack(*self._args())
         self._order_pairs()
+        self._compile()
+
+    def _compile(self) -> None:
+        """Compile (or load from numba's cache) the segment and one-state entries now.
+
+        :meth:`_order_pairs` has compiled the batch entry; without this the
+        other two would compile inside a plan's time limit on a fresh machine.
+        """
+        q = np.zeros((1, self.nq))
+        self.classify_segments(q, q, np.ones(1, dtype=np.int64), q[0] - 1.0, q[0] + 1.0)
+        self.classify_one(q[0])
 
     def _order_pairs(self, samples: int = 2000) -> None:
         """Order the pairs by how often they collide on seeded random states.
