@@ -228,9 +228,8 @@ def core_probes(probes: Probes, problem: Any | None) -> None:
     probes.wrap(bifmt.BiFMTStar, "_free_volume", "free volume")
     probes.wrap(bifmt.BiFMTStar, "_graph", "graph")
     probes.wrap(bifmt.BiFMTStar, "_cost_to_go", "cost-to-go")
-    probes.wrap(getattr(bifmt, "_Wavefront", None), "fresh", "wavefront arrays")
-    probes.wrap(getattr(bifmt, "Wavefront", None), "__init__", "wavefront arrays")
-    probes.wrap(getattr(bifmt, "Wavefront", None), "grow", "wavefront (Python)")
+    probes.wrap(bifmt.Wavefront, "__init__", "wavefront arrays")
+    probes.wrap(bifmt.Wavefront, "grow", "wavefront (Python)")
     probes.wrap(wf, "expand", "wavefront (compiled)")
     probes.wrap(wf, "rollback", "wavefront (compiled)")
     probes.wrap(bifmt, "_trace_path", "path")
@@ -238,7 +237,7 @@ def core_probes(probes: Probes, problem: Any | None) -> None:
     if problem is not None:
         probes.wrap(problem, "is_valid", "validity: states")
         probes.wrap(problem, "motions_valid", "validity: motions")
-        probes.wrap(problem, "first_invalid_motion", "validity: motions")
+        probes.wrap(problem, "check_motion", "validity: motions")
 
 
 def adapter_probes(probes: Probes) -> None:

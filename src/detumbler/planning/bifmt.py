@@ -326,15 +326,7 @@ class BiFMTStar:
         samples, drawn = sample_free(problem, self.samples, self.seed, should_stop=stop)
         X = np.vstack([start, goals, samples])
         if samples.shape[0] < self.samples and stop():  # stopped while sampling
-            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + ends_checks)
-            return _result(
-                np.zeros((0, d)),
-                math.inf,
-                PlanStatus.TIMEOUT,
-                stats,
-                PlannerTrees(X, goal_count=ngoals),
-                t0,
-            )
+            return _stopped(X, samples.shape[0], drawn + ends_checks, ngoals, t0)
         n = X.shape[0]
         lower = np.asarray(problem.lower, dtype=float)
         upper = np.asarray(problem.upper, dtype=float)
@@ -344,15 +336,7 @@ class BiFMTStar:
         try:
             graph = self._graph(X, lower, upper, mu_free, objective, metric, stop)
         except PlanningInterrupted:  # stopped while finding a metric's neighbours
-            stats = PlanStats(samples=samples.shape[0], state_checks=drawn + ends_checks)
-            return _result(
-                np.zeros((0, d)),
-                math.inf,
-                PlanStatus.TIMEOUT,
-                stats,
-                PlannerTrees(X, goal_count=ngoals),
-                t0,
-            )
+            return _stopped(X, samples.shape[0], drawn + ends_checks, ngoals, t0)
         h, astar = self._cost_to_go(X, ntrees, objective, metric, ngoals)
         front = Wavefront(graph, X, lower, h, ngoals)
         timed_out = stop()
@@ -631,6 +615,17 @@ def _trace_path(
             node = int(parent[1, node])
             head.append(node)
     return X[np.asarray(head)]
+
+
+def _stopped(
+    X: NDArray[np.float64], samples: int, checks: int, goals: int, t0: float
+) -> PlanResult:
+    """TIMEOUT before the trees grew: no path, the nodes so far, the checks made."""
+    stats = PlanStats(samples=samples, state_checks=checks)
+    return _result(
+        np.zeros((0, X.shape[1])), math.inf, PlanStatus.TIMEOUT, stats,
+        PlannerTrees(X, goal_count=goals), t0,
+    )  # fmt: skip
 
 
 def _result(

@@ -104,7 +104,7 @@ def segments_valid(
     steps = np.maximum(np.ceil(np.linalg.norm(B - A, axis=1) / resolution), 1.0).astype(np.int64)
     offsets = np.zeros(steps.shape[0] + 1, dtype=np.int64)
     np.cumsum(steps + 1, out=offsets[1:])
-    P = _interpolate(A, B, steps, offsets)
+    P = _interpolate_from(A, B, steps, offsets, 0, False)
     m, total = A.shape[0], P.shape[0]
     if total < (COARSE_STRIDE + 1) * m:
         ok = as_flags("is_valid", is_valid(P), total)
@@ -136,23 +136,11 @@ def _segments(
 
 
 @njit(cache=True)
-def _interpolate(A, B, steps, offsets):  # type: ignore[no-untyped-def]
-    """States ``A[i] + j / steps[i] (B[i] - A[i])``, ``j = 0..steps[i]``, stacked."""
-    d = A.shape[1]
-    P = np.empty((offsets[-1], d))
-    for i in range(A.shape[0]):
-        k = steps[i]
-        for j in range(k + 1):
-            s = j / k
-            r = offsets[i] + j
-            for c in range(d):
-                P[r, c] = A[i, c] + s * (B[i, c] - A[i, c])
-    return P
-
-
-@njit(cache=True)
 def _interpolate_from(A, B, steps, offsets, first, exact_end):  # type: ignore[no-untyped-def]
-    """:func:`_interpolate` from ``j = first``; with ``exact_end`` row ``steps[i]`` is ``B[i]``."""
+    """States ``A[i] + j / steps[i] (B[i] - A[i])``, ``j = first..steps[i]``, stacked.
+
+    With ``exact_end`` row ``steps[i]`` is ``B[i]`` itself.
+    """
     d = A.shape[1]
     P = np.empty((offsets[-1], d))
     for i in range(A.shape[0]):
