@@ -365,15 +365,11 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
             raise InvalidInputError(f"{flag} must be a finite number > 0, got {value}")
     from detumbler.planning import trajectory as tr
 
-    ranges = (
+    lo_rate, hi_rate = math.degrees(tr.MIN_RATE), math.degrees(tr.MAX_RATE)
+    ranges: tuple[tuple[str, float | None, float, float, str], ...] = (
         ("--T-plan", args.T_plan, tr.MIN_T_PLAN, tr.MAX_T_PLAN, "s"),
-        ("--omega-max", args.omega_max, *map(math.degrees, (tr.MIN_RATE, tr.MAX_RATE)), "deg/s"),
-        (
-            "--domega-max",
-            args.domega_max,
-            *map(math.degrees, (tr.MIN_RATE, tr.MAX_RATE)),
-            "deg/s^2",
-        ),
+        ("--omega-max", args.omega_max, lo_rate, hi_rate, "deg/s"),
+        ("--domega-max", args.domega_max, lo_rate, hi_rate, "deg/s^2"),
     )
     for flag, value, lo, hi, unit in ranges:
         if value is not None and not lo <= value <= hi:
@@ -401,7 +397,6 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
         from detumbler.planning.bifmt import BiFMTStar, FMTStar, warm_up
         from detumbler.planning.objectives import make_objective
 
-        warm_up()  # so that the planning time excludes loading compiled code
         cls = {c.name: c for c in (BiFMTStar, FMTStar)}[args.planner]
         kwargs: dict[str, Any] = {"samples": args.samples, "seed": args.seed}
         kwargs.update(core_settings(args))
@@ -409,8 +404,10 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
             kwargs["objective"] = make_objective(kwargs["objective"], problem, **options)
         if args.eta is not None:
             kwargs["eta"] = args.eta
+        planner = cls(**kwargs)
+        warm_up(planner, problem)  # the planning time excludes loading (or compiling) kernels
         deadline = time.perf_counter() + args.time_limit
-        return cls(**kwargs).plan(problem, lambda: time.perf_counter() > deadline)
+        return planner.plan(problem, lambda: time.perf_counter() > deadline)
     try:
         from detumbler_ompl.solver import solve as ompl_solve
     except ImportError as exc:
