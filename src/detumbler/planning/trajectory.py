@@ -38,11 +38,11 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import CubicSpline
 
 from detumbler._checks import as_flags, as_numbers, as_states, choice, positive
 from detumbler.errors import InvalidInputError, TrajectoryError
 from detumbler.params import PAPER_DOMEGA_MAX, PAPER_OMEGA_MAX
+from detumbler.planning.spline import ClampedSpline
 from detumbler.protocol import PlanningProblem
 
 logger = logging.getLogger(__name__)
@@ -81,7 +81,7 @@ class Trajectory:
     T_plan: float
     omega_max: float
     domega_max: float
-    spline: CubicSpline = field(repr=False, compare=False)
+    spline: ClampedSpline = field(repr=False, compare=False)
     velocity_limits: NDArray[np.float64] = field(
         default_factory=lambda: np.zeros(0), repr=False, compare=False
     )
@@ -140,13 +140,13 @@ def resample(path: ArrayLike, count: int) -> NDArray[np.float64]:
     return np.column_stack([np.interp(target, s, P[:, j]) for j in range(P.shape[1])])
 
 
-def _peaks(spline: CubicSpline) -> tuple[float, float]:
+def _peaks(spline: ClampedSpline) -> tuple[float, float]:
     """Exact peak |v| and |a| of a cubic spline over its knot range."""
     v, a = _joint_peaks(spline)
     return float(v.max()), float(a.max())
 
 
-def _joint_peaks(spline: CubicSpline) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _joint_peaks(spline: ClampedSpline) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact peak |v_j| and |a_j| per joint, ``(d,)`` each."""
     c = spline.c  # (4, pieces, d): c0 (t-ti)^3 + c1 (t-ti)^2 + c2 (t-ti) + c3
     h = np.diff(spline.x)[:, None]
@@ -164,9 +164,9 @@ def _joint_peaks(spline: CubicSpline) -> tuple[NDArray[np.float64], NDArray[np.f
     return vmax.max(axis=0), amax.max(axis=0)
 
 
-def _spline(knots: NDArray[np.float64], T: float) -> CubicSpline:
+def _spline(knots: NDArray[np.float64], T: float) -> ClampedSpline:
     t = np.linspace(0.0, T, knots.shape[0])
-    return CubicSpline(t, knots, bc_type="clamped")
+    return ClampedSpline(t, knots)
 
 
 MIN_T_PLAN, MAX_T_PLAN = 1e-3, 1e9
