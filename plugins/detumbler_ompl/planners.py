@@ -23,10 +23,10 @@ The core gets a fresh instance with the current settings on every
 
 from __future__ import annotations
 
-import functools
 import logging
 import math
 import numbers
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import MISSING, fields
@@ -46,7 +46,9 @@ from detumbler.errors import (
     UnsupportedObjectiveError,
     UnsupportedSettingError,
 )
-from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar
+from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar, OpenBox, warm_up
+from detumbler.planning.metric import MetricLength
+from detumbler.planning.objectives import PathLength
 from detumbler.protocol import PlanResult, PlanStats, PlanStatus
 from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl._status import to_ompl
@@ -102,12 +104,66 @@ def termination_condition(ptc: Any) -> Callable[[], bool]:
     )
 
 
-@functools.cache
-def _load_kernels() -> None:
-    """Load the core's compiled kernels once per process (``bifmt.warm_up``)."""
-    from detumbler.planning.bifmt import warm_up
+class _PricedLength(PathLength):
+    """Path length priced when the graph is built, as every objective but path length is.
 
-    warm_up()
+    Warm-ups use it for objectives that may run user code (OMPL objectives):
+    it compiles the same kernels without calling them.
+    """
+
+
+class _Kernels:
+    """The compiled kernels each kind of plan needs, loaded once per process.
+
+    A kind is the core class, the settings that select kernels and the
+    space's metric; :meth:`load` plans a warm-up of that kind on an
+    :class:`~detumbler.planning.bifmt.OpenBox` (no validity checker called).
+    A fresh install compiles them (seconds), later processes load numba's
+    cache (about 0.1-0.3 s).
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._loading: dict[Any, threading.Thread] = {}
+        self._loaded: set[Any] = set()
+
+    def load(self, core: BiFMTStar, box: OpenBox) -> None:
+        """Load the kernels of ``core``'s plans on ``box``'s space; blocks until loaded."""
+        self.start(core, box).join()
+
+    def loaded(self, core: BiFMTStar, box: OpenBox) -> bool:
+        """Whether the kernels of that kind are loaded."""
+        return _kind(core, box) in self._loaded
+
+    def start(self, core: BiFMTStar, box: OpenBox) -> threading.Thread:
+        """Start loading the kernels on a thread of their own (one per kind); returns it."""
+        key = _kind(core, box)
+        with self._lock:
+            thread = self._loading.get(key)
+            if thread is None:
+                thread = threading.Thread(
+                    target=self._run, args=(key, core, box), name="detumbler-kernels", daemon=True
+                )
+                self._loading[key] = thread
+                thread.start()
+        return thread
+
+    def _run(self, key: Any, core: BiFMTStar, box: OpenBox) -> None:
+        try:
+            warm_up(core, box)
+        except Exception:  # the solve that needs the kernels reports what fails
+            logger.exception("loading the compiled kernels failed")
+        finally:
+            self._loaded.add(key)
+
+
+def _kind(core: BiFMTStar, box: OpenBox) -> Any:
+    """What selects the compiled kernels of a plan (see :class:`_Kernels`)."""
+    o = core.options
+    return (type(core), o.neighbourhood, type(o.objective), box.metric is None)
+
+
+_KERNELS = _Kernels()
 
 
 class _CorePlanner(ob.Planner):
@@ -213,14 +269,32 @@ class _CorePlanner(ob.Planner):
         return self.core(**kwargs)
 
     def setup(self) -> None:
-        """OMPL's set-up step; also loads the compiled kernels (once per process).
+        """OMPL's set-up step; also loads the compiled kernels its settings use.
 
-        ``SimpleSetup.solve`` and ``Benchmark`` call it before ``solve``, so the
-        first solve's deadline is not spent loading numba's cache (about 0.2 s,
-        not interruptible).
+        ``SimpleSetup.solve`` and ``Benchmark`` call it before ``solve``, so no
+        solve's deadline is spent on them: about 0.1-0.3 s in a process's first
+        set-up, on a fresh install the compiling, several seconds (numba; once
+        per install). Not interruptible.
         """
         super().setup()
-        _load_kernels()
+        _KERNELS.load(*self._warm_up_kind())
+
+    def _warm_up_kind(self) -> tuple[BiFMTStar, OpenBox]:
+        """A core like the next solve's and an empty box of this space (:class:`_Kernels`)."""
+        layout = self._layout or SpaceLayout(self.getSpaceInformation().getStateSpace())
+        objective: Any = None
+        pdef = self.getProblemDefinition()
+        if pdef is not None and pdef.hasOptimizationObjective():
+            try:
+                objective = core_for_pdef(self.getSpaceInformation(), pdef, layout)
+            except UnsupportedObjectiveError:  # solve() reports it
+                objective = None
+            if objective is not None and not isinstance(objective, MetricLength):
+                objective = _PricedLength()  # compiles what it compiles, runs no user code
+        elif layout.metric is not None:
+            objective = MetricLength(layout.metric)
+        box = OpenBox(np.asarray(layout.lower), np.asarray(layout.upper), layout.metric)
+        return self.make_core(objective), box
 
     def solve(self, ptc: Any) -> Any:
         """Plan from the problem definition's start to the best of its goal states.
@@ -266,6 +340,8 @@ class _CorePlanner(ob.Planner):
             logger.error("%s: %s", self.getName(), exc)
             return ob.PlannerStatus(ob.PlannerStatus.UNRECOGNIZED_GOAL_TYPE)
         self._layout = problem.layout
+        if not self._kernels_ready(stop):
+            return ob.PlannerStatus(ob.PlannerStatus.TIMEOUT)
         try:
             objective = core_for_pdef(si, pdef, problem.layout)
         except UnsupportedObjectiveError as exc:
@@ -296,6 +372,28 @@ class _CorePlanner(ob.Planner):
         self._solved = (problem.start, problem.goals, result)
         self._add_path(si, pdef, result, problem.layout)
         return ob.PlannerStatus(ob.PlannerStatus.EXACT_SOLUTION)
+
+    def _kernels_ready(self, stop: Callable[[], Any]) -> bool:
+        """Whether the compiled kernels are loaded, waiting for them only while ``stop`` allows.
+
+        Without :meth:`setup` (a ``solve`` called on the planner directly) they
+        load on a thread of their own; a deadline that comes first ends the
+        solve with TIMEOUT, and the loading goes on for the next solve.
+        """
+        kind = self._warm_up_kind()
+        if _KERNELS.loaded(*kind):
+            return True
+        logger.warning(
+            "%s: loading the compiled kernels inside solve(); call setup() first so that no "
+            "deadline is spent on them (on a fresh install this compiles them, seconds)",
+            self.getName(),
+        )
+        thread = _KERNELS.start(*kind)
+        while thread.is_alive():
+            if stop():
+                return False
+            thread.join(0.005)
+        return _KERNELS.loaded(*kind)
 
     def _add_path(self, si: Any, pdef: Any, result: PlanResult, layout: SpaceLayout) -> None:
         """Add ``result``'s path to ``pdef`` as an exact solution under this planner's name.

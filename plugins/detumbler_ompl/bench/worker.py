@@ -51,7 +51,8 @@ def run_job(spec: dict[str, Any]) -> None:
         if hasattr(planner, "last_result"):
             # Load our compiled kernels (numba's on-disk cache) before the
             # timed runs, as OMPL's planners are compiled ahead of time.
-            _warm_up()
+            planner.setProblemDefinition(ss.getProblemDefinition())
+            planner.setup()
         _benchmark(ot, ss, planner, spec, q, log)
 
 
@@ -64,19 +65,16 @@ def prepare(spec: dict[str, Any]) -> None:
     import ompl.tools  # noqa: F401
     import ompl.util  # noqa: F401
 
-    from detumbler_ompl.registry import is_ompl_planner
+    from detumbler_ompl.registry import is_ompl_planner, make_planner
+    from detumbler_ompl.solver import setup_for
 
-    _queries(spec["experiment"], spec["quick"])
+    queries = _queries(spec["experiment"], spec["quick"])
     if not is_ompl_planner(spec["planner"]):
-        _warm_up()
-
-
-@functools.lru_cache(maxsize=1)
-def _warm_up() -> None:
-    """Load our compiled kernels (numba's on-disk cache), once per process."""
-    from detumbler.planning.bifmt import warm_up
-
-    warm_up()
+        ss = setup_for(queries[spec["queries"][0]])
+        settings = spec.get("settings", {})
+        planner = make_planner(spec["planner"], ss.getSpaceInformation(), **settings)
+        planner.setProblemDefinition(ss.getProblemDefinition())
+        planner.setup()
 
 
 @functools.lru_cache(maxsize=8)

@@ -57,7 +57,6 @@ from typing import Any, ClassVar, Generic, TypeVar, overload
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from detumbler._checks import as_states
 from detumbler.errors import InvalidInputError, PlanningInterrupted
@@ -512,6 +511,8 @@ class BiFMTStar:
             r = None
         else:
             r = radius(n, d, mu_free, self.eta)
+            from scipy.spatial import cKDTree  # the ball alone needs it (0.5-1 s to import)
+
             pairs = cKDTree(X).query_pairs(r, output_type="ndarray")
             rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
             cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
@@ -543,14 +544,65 @@ class FMTStar(BiFMTStar):
     name: ClassVar[str] = "FMTstar"
 
 
-def warm_up() -> None:
-    """Load the compiled kernels (numba's on-disk cache) so that a timed run excludes it."""
-    from detumbler.planning.problem import DeploymentProblem
+#: Samples of a warm-up plan: enough to run every step of a plan once.
+WARM_UP_SAMPLES = 20
 
-    problem = DeploymentProblem.paper()
-    BiFMTStar(samples=20).plan(problem)
-    BiFMTStar(samples=20, neighbourhood="ball").plan(problem)
-    BiFMTStar(samples=20, termination="first-meeting").plan(problem)
+
+def warm_up(planner: BiFMTStar | None = None, problem: PlanningProblem | None = None) -> None:
+    """Load the compiled kernels a plan of ``planner`` on ``problem`` uses.
+
+    Plans a :data:`WARM_UP_SAMPLES`-sample copy of ``planner`` (default
+    ``BiFMTStar()``) on ``problem`` (default the paper's query), so that a
+    timed plan after it excludes loading numba's cache (about 0.1-0.3 s) or,
+    on a fresh install, compiling what that plan needs (seconds): only the
+    kernels of the planner's settings are touched (the eq. (20) ball's, for
+    instance, only with ``neighbourhood="ball"``).
+    """
+    if problem is None:
+        from detumbler.planning.problem import DeploymentProblem
+
+        problem = DeploymentProblem.paper()
+    planner = BiFMTStar() if planner is None else planner
+    small = type(planner)(options=replace(planner.options, samples=WARM_UP_SAMPLES))
+    small.plan(problem)
+
+
+class OpenBox:
+    """An empty box (every state and motion valid): a space's warm-up, no checker called.
+
+    Args:
+        lower, upper: the rows' bounds ``(d,)``.
+        metric: the space's :class:`~detumbler.planning.metric.SpaceMetric`,
+            ``None`` for Euclidean rows.
+
+    Attributes:
+        start, goal: states a quarter and three quarters into the box (of the
+            metric's unit cube).
+    """
+
+    def __init__(
+        self,
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
+        metric: SpaceMetric | None = None,
+    ) -> None:
+        self.lower, self.upper, self.metric = lower, upper, metric
+        self.start, self.goal = self._at(0.25), self._at(0.75)
+
+    def _at(self, u: float) -> NDArray[np.float64]:
+        if self.metric is None:
+            row: NDArray[np.float64] = self.lower + u * (self.upper - self.lower)
+            return row
+        at: NDArray[np.float64] = self.metric.from_unit(np.full((1, self.metric.dimension), u))
+        return at[0]
+
+    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """All valid: ``(n,)`` True."""
+        return np.ones(np.asarray(Q).shape[0], dtype=bool)
+
+    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """All valid: ``(m,)`` True."""
+        return np.ones(np.asarray(A).shape[0], dtype=bool)
 
 
 def _metric_neighbours(

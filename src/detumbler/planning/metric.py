@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from detumbler.errors import InvalidInputError, PlanningInterrupted
 from detumbler.planning._metric_knn import QUAT_EPS as _QUAT_EPS
@@ -288,6 +287,8 @@ class SpaceMetric:
         n = X.shape[0]
         E = self.embed(X)
         kc = min(n - 1, 3 * k) + 1  # with the row itself
+        from scipy.spatial import cKDTree  # only non-Euclidean spaces need it
+
         ed, ei = cKDTree(E).query(E, kc)
         kinds, starts, weights = self._codes()
         exact = np.empty((n, kc))

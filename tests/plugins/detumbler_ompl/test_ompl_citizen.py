@@ -46,24 +46,47 @@ def test_solve_takes_seconds_a_callable_or_a_condition(cls, disc_problem, simple
             _planner(ss, cls).solve(bad)
 
 
-def test_setup_loads_the_compiled_kernels_once(
+def test_setup_loads_the_compiled_kernels_once_per_kind(
     disc_problem, simple_setup, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from detumbler_ompl import planners
 
-    import detumbler.planning.bifmt as bifmt
+    calls: list[tuple[str, str]] = []
+    monkeypatch.setattr(
+        planners, "warm_up", lambda core, box: calls.append((core.name, core.neighbourhood))
+    )
+    monkeypatch.setattr(planners, "_KERNELS", planners._Kernels())
+    ss = simple_setup(disc_problem())
+    for cls, extra in (
+        (BiFMTstar, {}),
+        (FMTstar, {}),
+        (BiFMTstar, {}),
+        (BiFMTstar, {"k_nearest": False}),
+    ):
+        ss.setPlanner(cls(ss.getSpaceInformation(), samples=100, **extra))
+        ss.setup()  # SimpleSetup.solve and Benchmark call it before solve
+    # one warm-up per core and neighbourhood: the ball's kernels only when asked for
+    assert calls == [("BiFMTstar", "knn"), ("FMTstar", "knn"), ("BiFMTstar", "ball")]
 
-    calls: list[int] = []
-    monkeypatch.setattr(bifmt, "warm_up", lambda: calls.append(1))
-    planners._load_kernels.cache_clear()
-    try:
-        ss = simple_setup(disc_problem())
-        for cls in (BiFMTstar, FMTstar, BiFMTstar):
-            ss.setPlanner(cls(ss.getSpaceInformation(), samples=100))
-            ss.setup()  # SimpleSetup.solve and Benchmark call it before solve
-        assert calls == [1]
-    finally:
-        planners._load_kernels.cache_clear()
+
+def test_solve_without_setup_spends_no_more_than_its_deadline_on_the_kernels(
+    disc_problem, simple_setup, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import threading
+
+    from detumbler_ompl import planners
+
+    release = threading.Event()
+    monkeypatch.setattr(planners, "warm_up", lambda core, box: release.wait(60))
+    monkeypatch.setattr(planners, "_KERNELS", planners._Kernels())
+    ss = simple_setup(disc_problem())
+    planner = BiFMTstar(ss.getSpaceInformation(), samples=100, seed=0)
+    planner.setProblemDefinition(ss.getProblemDefinition())
+    # kernels still loading (a fresh install compiling them): the deadline wins
+    assert planner.solve(0.05) == ob.PlannerStatus.TIMEOUT
+    release.set()  # loading ends, outside any deadline
+    planners._KERNELS.start(*planner._warm_up_kind()).join(60)
+    assert planner.solve(5.0) == ob.PlannerStatus.EXACT_SOLUTION
 
 
 def _slow_setup(simple_setup, disc_problem, slow_after: int) -> tuple[og.SimpleSetup, list[float]]:
