@@ -140,6 +140,19 @@ def test_a_runaway_run_stops_at_the_step_budget(
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_duration_it_cannot_finish_is_refused_from_its_pace(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # before: 74 s of integration (the whole 100 000-evaluation budget), then the refusal
+    argv = ["simulate", "--duration", "1e12", "--out", str(tmp_path / "out")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "after 1000 right-hand-side evaluations: at its pace so far the run would need" in err
+    assert "over max_nfev = 100000" in err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_sample_and_step_counts_are_bounded(capsys: pytest.CaptureFixture[str]) -> None:
     for argv in (["--samples", str(10**12)], ["--max-steps", "0"], ["--time-limit", "-1"]):
         with pytest.raises(SystemExit) as exc:

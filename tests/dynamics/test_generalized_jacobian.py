@@ -41,6 +41,15 @@ def test_hand_batch_equals_single_and_pinocchio_crba_and_ccrba() -> None:
     assert np.abs(pinocchio_base_jacobians(ROBOT.model)(Q[:5]) - J[:5]).max() < 1e-12
 
 
+def test_numpy_batch_equals_the_compiled_kernel_and_pinocchio() -> None:
+    # the attitude report's route (no compiling) against the planners' (numba)
+    J = paper_base_jacobians(Q, compiled=False)
+    assert J.shape == (40, 6, 6)
+    assert np.abs(J - paper_base_jacobians(Q)).max() < 1e-12
+    assert np.abs(J[:5] - pinocchio_base_jacobians(ROBOT.model)(Q[:5])).max() < 1e-12
+    assert np.abs(paper_base_jacobians(Q[:1], compiled=False) - J[:1]).max() < 1e-12  # batch of 1
+
+
 def test_jacobian_does_not_depend_on_the_platform_pose() -> None:
     q = ROBOT.neutral()
     q[7:] = Q[0]

@@ -154,36 +154,59 @@ def test_the_papers_run_stays_well_inside_the_budget() -> None:
     [{"v0": np.full(6, 1e12)}, {"tau": np.full(6, 1e12)}, {"duration": 1e12}],
     ids=["v0", "tau", "duration"],
 )
-def test_a_huge_input_spends_the_budget_and_says_what_to_change(kwargs: dict[str, object]) -> None:
-    """Before: each ran for minutes (hours for the hand model) without a word."""
+def test_a_huge_input_is_refused_early_and_says_what_to_change(kwargs: dict[str, object]) -> None:
+    """Before: each ran for minutes (hours for the hand model), then spent the whole budget."""
+    from detumbler.dynamics.simulation import PROGRESS_EVERY
     from detumbler.errors import SimulationError
 
     args: dict[str, object] = {"q0": Q0, "v0": V0, "tau": TAU, "duration": 10.0}
     args.update(kwargs)
+    evaluations: list[int] = []
     with pytest.raises(SimulationError) as info:
-        simulate(**args, model="pinocchio", max_nfev=5000)  # type: ignore[arg-type]
+        simulate(
+            **args,  # type: ignore[arg-type]
+            model="pinocchio",
+            max_nfev=50_000,
+            progress=lambda t, n: evaluations.append(n),
+        )
     message = str(info.value)
+    # refused at the first projection, not after the 50 000 evaluations of the budget
+    assert evaluations == [PROGRESS_EVERY]
     assert message.startswith(
-        "simulation stopped after max_nfev = 5000 right-hand-side evaluations"
+        f"simulation stopped after {PROGRESS_EVERY} right-hand-side evaluations: at its pace "
+        "so far the run would need about "
     )
-    assert "of duration = " in message and "raise max_nfev" in message
+    assert "over max_nfev = 50000" in message and "raise max_nfev" in message
+    assert "of duration = " in message
     assert "give smaller v0, tau or duration, looser rtol/atol" in message
 
 
-def test_the_default_budget_ends_a_runaway_run() -> None:
-    from detumbler.dynamics.simulation import DEFAULT_MAX_NFEV
+def test_a_run_within_its_projected_budget_is_not_refused_early() -> None:
+    # the paper's run over 100 s: about 8 700 evaluations, projected from the first 1000
+    res = simulate(Q0, V0, TAU, 100.0, "pinocchio", max_nfev=20_000)
+    assert 1000 < res.nfev < 20_000
+
+
+def test_the_budget_still_ends_a_run_whose_pace_drops(monkeypatch: pytest.MonkeyPatch) -> None:
+    import detumbler.dynamics.simulation as simulation
     from detumbler.errors import SimulationError
 
-    with pytest.raises(SimulationError, match=f"max_nfev = {DEFAULT_MAX_NFEV} right-hand-side"):
-        simulate(Q0, np.full(6, 1e12), TAU, 10.0, "pinocchio")
+    # no projection before the budget ends: the plain limit of max_nfev evaluations
+    monkeypatch.setattr(simulation, "PROGRESS_EVERY", 10**9)
+    with pytest.raises(SimulationError, match="after max_nfev = 5000 right-hand-side evaluations"):
+        simulate(Q0, np.full(6, 1e12), TAU, 10.0, "pinocchio", max_nfev=5000)
 
 
 @pytest.mark.parametrize("method", ["DOP853", "RK45", "Radau", "LSODA"])
 def test_the_wall_time_limit(method: str) -> None:
     from detumbler.errors import SimulationError
 
-    with pytest.raises(SimulationError, match=r"after time_limit = 0.2 s of wall time \(\d+ right"):
-        simulate(Q0, np.full(6, 1e12), TAU, 10.0, "pinocchio", method=method, time_limit=0.2)
+    # refused by the projection of its wall time, or by the limit itself on a slow machine
+    with pytest.raises(SimulationError, match=r"time_limit = 0\.2\b"):
+        simulate(
+            Q0, np.full(6, 1e12), TAU, 10.0, "pinocchio", method=method,
+            max_nfev=10**30, time_limit=0.2,
+        )  # fmt: skip
     assert simulate(Q0, V0, TAU, 1.0, "pinocchio", method=method, time_limit=60.0).nfev > 0
 
 

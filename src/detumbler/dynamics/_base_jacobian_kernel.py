@@ -1,11 +1,14 @@
-"""Compiled kernel of the hand-derived generalized Jacobian (numba), one configuration per loop.
+"""The hand-derived generalized Jacobian, batched: a numba kernel and the same in numpy.
 
 The planners price tens of thousands of edges with
 :class:`~detumbler.planning.objectives.PlatformDisturbance`, a few Jacobians
 each; numpy's overhead on the 6 x 6 blocks dominates there, so
 :meth:`~detumbler.dynamics.lagrangian_floating.FloatingLagrangianArm.base_jacobians`
-runs this scalar loop instead (no allocation per configuration). Same
-formulas (see that method).
+runs the scalar loop :func:`base_jacobians_kernel` (no allocation per
+configuration). Its first call compiles it (seconds on a fresh install), so
+one-off batches (the attitude report of every ``detumbler plan``) take
+:func:`base_jacobians_numpy`, the same formulas over the whole batch at once
+(see that method; a test holds the two equal to 1e-12).
 """
 
 from __future__ import annotations
@@ -136,3 +139,54 @@ def base_jacobians_kernel(  # type: ignore[no-untyped-def]
                 for cc in range(c + 1, 6):
                     acc -= Hb[c, cc] * out[b, cc, j]
                 out[b, c, j] = acc / Hb[c, c]
+
+
+def base_jacobians_numpy(  # type: ignore[no-untyped-def]
+    Q, rows, joint, axis_frames, body_frames, masses, inertias, moves, I0, total_mass
+):
+    """:func:`base_jacobians_kernel` in numpy over the batch: returns ``out`` ``(B, 6, n)``."""
+    B = Q.shape[0]
+    T = np.zeros((B, rows.shape[0] + 1, 3, 4))
+    T[:, 0, :, :3] = np.eye(3)
+    for k, (a, alpha, d, th0) in enumerate(rows):  # frames, eq. (2): T[k + 1] = T[k] A_k
+        th = th0 + (Q[:, joint[k]] if joint[k] >= 0 else np.zeros(B))
+        ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(alpha), np.sin(alpha)
+        A = np.zeros((B, 3, 4))
+        A[:, 0] = np.stack([ct, st * ca, st * sa, a * ct], axis=1)
+        A[:, 1] = np.stack([-st, ct * ca, ct * sa, -a * st], axis=1)
+        A[:, 2] = (0.0, -sa, ca, d)
+        T[:, k + 1] = T[:, k, :, :3] @ A
+        T[:, k + 1, :, 3] += T[:, k, :, 3]
+    Tb = T[:, body_frames]
+    R, p = Tb[..., :3], Tb[..., 3]  # (B, n, 3, 3), (B, n, 3)
+    Ib = R @ inertias @ np.swapaxes(R, -1, -2)
+    # locked inertia H_b (rows [linear; angular], about the platform origin)
+    s0 = np.einsum("i,bix->bx", masses, p)
+    pp = np.einsum("bix,bix->bi", p, p)
+    Hb = np.zeros((B, 6, 6))
+    Hb[:, :3, :3] = total_mass * np.eye(3)
+    Hb[:, 3:, 3:] = (
+        I0
+        + Ib.sum(axis=1)
+        - np.einsum("i,bix,biy->bxy", masses, p, p)
+        + np.einsum("i,bi->b", masses, pp)[:, None, None] * np.eye(3)
+    )
+    sx, sy, sz = s0[:, 0], s0[:, 1], s0[:, 2]
+    zero = np.zeros(B)
+    skew = np.stack(
+        [np.stack([zero, -sz, sy], 1), np.stack([sz, zero, -sx], 1), np.stack([-sy, sx, zero], 1)],
+        axis=1,
+    )
+    Hb[:, :3, 3:], Hb[:, 3:, :3] = -skew, skew
+    # coupling H_bm, column j: momentum of the bodies joint j moves at unit rate
+    Ta = T[:, axis_frames]
+    z, o = -Ta[..., 2], Ta[..., 3]  # (B, n, 3)
+    v = np.cross(z[:, :, None, :], p[:, None, :, :] - o[:, :, None, :])  # [b, j, i]
+    W = moves * masses[None, :]
+    X = np.empty((B, 6, Q.shape[1]))
+    X[:, :3] = -np.einsum("ji,bjix->bxj", W, v)
+    X[:, 3:] = -(
+        np.einsum("ji,bjix->bxj", W, np.cross(p[:, None, :, :], v))
+        + np.einsum("ji,bixy,bjy->bxj", moves, Ib, z)
+    )
+    return np.linalg.solve(Hb, X)

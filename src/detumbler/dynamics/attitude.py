@@ -17,6 +17,7 @@ that holds the platform must absorb; :func:`detumbler.dynamics.loads.trajectory_
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -137,7 +138,7 @@ def platform_attitude(
         lift: planning states ``(n, d)`` -> joint angles ``(n, j)``, affine
             (e.g. ``DeploymentProblem.to_full``); identity when omitted.
         batch_jacobian: ``(n, j) -> (n, 6, j)`` generalized Jacobians
-            (default: detumbler's arm, hand-derived).
+            (default: detumbler's arm, hand-derived, in numpy).
         steps: Runge-Kutta steps per trajectory step, >= 1.
         loads: :func:`~detumbler.dynamics.loads.trajectory_loads` of ``traj``
             for the peak torque; ``None`` leaves it ``nan``.
@@ -153,7 +154,8 @@ def platform_attitude(
     if batch_jacobian is None:
         from detumbler.dynamics.generalized_jacobian import paper_base_jacobians
 
-        batch_jacobian = paper_base_jacobians
+        # one batch per call: numpy's, so no report waits for a kernel to compile
+        batch_jacobian = functools.partial(paper_base_jacobians, compiled=False)
     n = int(steps)
     fine = traj.grid(2 * n)  # even entries: step ends; odd: midpoints
     q, v, _ = traj.sample(fine)
@@ -179,24 +181,44 @@ def platform_attitude(
 
 
 def _rk4(omega: Array, fine: Array) -> Array:
-    """RK4 of ``d quat/dt = quat * (omega, 0) / 2`` with rates at step ends and middles."""
+    """RK4 of ``d quat/dt = quat * (omega, 0) / 2`` with rates at step ends and middles.
+
+    The equation is linear in the quaternion, ``dx/dt = B(t) x`` with
+    ``B = N(omega) / 2``, so each RK4 step is one matrix, built for all steps
+    at once: ``x_{k+1} = S_k x_k``, ``S = I + h/6 (B_0 + 2 Q_2 + 2 Q_3 + Q_4)``,
+    ``Q_2 = B_m (I + h/2 B_0)``, ``Q_3 = B_m (I + h/2 Q_2)``, ``Q_4 = B_1 (I + h Q_3)``
+    (the stages k_1 .. k_4 of the textbook step are ``B_0 x``, ``Q_2 x``, ...).
+    Each step is renormalised.
+    """
     count = (fine.shape[0] - 1) // 2
+    h = (fine[2::2] - fine[:-1:2])[:, None, None]
+    B = 0.5 * _right_product(omega)  # (2 count + 1, 4, 4)
+    B0, Bm, B1 = B[:-1:2], B[1::2], B[2::2]
+    eye = np.eye(4)
+    Q2 = Bm @ (eye + 0.5 * h * B0)
+    Q3 = Bm @ (eye + 0.5 * h * Q2)
+    Q4 = B1 @ (eye + h * Q3)
+    S = eye + h / 6.0 * (B0 + 2.0 * Q2 + 2.0 * Q3 + Q4)
     out = np.empty((count + 1, 4))
-    out[0] = (0.0, 0.0, 0.0, 1.0)
-    pure = np.concatenate([omega, np.zeros((omega.shape[0], 1))], axis=1)
-
-    def f(x: Array, w: Array) -> Array:
-        return 0.5 * quat_multiply(x, w)
-
-    x = out[0]
+    x = np.array([0.0, 0.0, 0.0, 1.0])
+    out[0] = x
     for k in range(count):
-        h = fine[2 * k + 2] - fine[2 * k]
-        w0, wm, w1 = pure[2 * k], pure[2 * k + 1], pure[2 * k + 2]
-        k1 = f(x, w0)
-        k2 = f(x + 0.5 * h * k1, wm)
-        k3 = f(x + 0.5 * h * k2, wm)
-        k4 = f(x + h * k3, w1)
-        x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = S[k] @ x
         x = x / np.linalg.norm(x)
         out[k + 1] = x
     return out
+
+
+def _right_product(omega: Array) -> Array:
+    """``N(w)`` ``(n, 4, 4)`` with ``x * (w, 0) = N(w) x`` for quaternions ``(x, y, z, w)``."""
+    wx, wy, wz = omega[:, 0], omega[:, 1], omega[:, 2]
+    zero = np.zeros_like(wx)
+    return np.stack(
+        [
+            np.stack([zero, wz, -wy, wx], axis=1),
+            np.stack([-wz, zero, wx, wy], axis=1),
+            np.stack([wy, -wx, zero, wz], axis=1),
+            np.stack([-wx, -wy, -wz, zero], axis=1),
+        ],
+        axis=1,
+    )

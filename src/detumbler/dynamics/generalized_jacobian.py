@@ -143,14 +143,17 @@ def _paper_arm() -> Any:
     return FloatingLagrangianArm()
 
 
-def paper_base_jacobians(Q6: Array) -> Array:
+def paper_base_jacobians(Q6: Array, *, compiled: bool = True) -> Array:
     """Hand-derived generalized Jacobians of detumbler's arm (paper parameters), batched.
 
     Args:
         Q6: ``(n, 6)`` joint angles [rad].
+        compiled: numba (for many calls) or numpy (for a one-off batch, no
+            compiling); see :meth:`FloatingLagrangianArm.base_jacobians
+            <detumbler.dynamics.lagrangian_floating.FloatingLagrangianArm.base_jacobians>`.
 
     Returns:
         ``(n, 6, 6)`` array, rows ``[v; omega]`` in the platform frame.
     """
-    J: Array = _paper_arm().base_jacobians(Q6)
+    J: Array = _paper_arm().base_jacobians(Q6, compiled=compiled)
     return J

@@ -138,7 +138,7 @@ class FloatingLagrangianArm:
         J: Array = np.asarray(-np.linalg.solve(Hb, Hbm), dtype=float)
         return J
 
-    def base_jacobians(self, Q: ArrayLike) -> Array:
+    def base_jacobians(self, Q: ArrayLike, *, compiled: bool = True) -> Array:
         """Generalized Jacobians at many configurations, vectorised over the batch.
 
         Compiled (numba), with the blocks in moment form: column ``j`` of
@@ -152,6 +152,10 @@ class FloatingLagrangianArm:
 
         Args:
             Q: ``(n, nq)`` joint angles [rad].
+            compiled: the numba kernel (fast per configuration; its first
+                call in a fresh install compiles it, seconds), or ``False``
+                for the same formulas in numpy over the whole batch (no
+                compiling: for one-off batches).
 
         Returns:
             ``(n, 6, nq)`` array, rows ``[v; omega]`` in the platform frame.
@@ -159,14 +163,16 @@ class FloatingLagrangianArm:
         Raises:
             InvalidInputError: ``Q`` is not a finite ``(n, nq)`` array.
         """
-        from detumbler.dynamics._base_jacobian_kernel import base_jacobians_kernel
+        from detumbler.dynamics import _base_jacobian_kernel as kernel
 
-        arm = self.fixed
-        A = arm.chain._Q(Q)
+        A = np.ascontiguousarray(self.fixed.chain._Q(Q))
+        if not compiled:
+            J: Array = kernel.base_jacobians_numpy(
+                A, *self._kernel_args, self._I0, self.total_mass
+            )
+            return J
         out = np.empty((A.shape[0], 6, self.nq))
-        base_jacobians_kernel(
-            np.ascontiguousarray(A), *self._kernel_args, self._I0, self.total_mass, out
-        )
+        kernel.base_jacobians_kernel(A, *self._kernel_args, self._I0, self.total_mass, out)
         return out
 
     # -- internals ----------------------------------------------------------

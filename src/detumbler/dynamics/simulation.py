@@ -254,6 +254,7 @@ class _Budget:
                 raise SimulationError(self.message("time_limit"))
             if self.nfev % PROGRESS_EVERY == 0:
                 self.report()
+                self.project()
             return rhs(t, x)
 
         return counted
@@ -272,7 +273,25 @@ class _Budget:
                 now - self.t0,
             )
 
-    def message(self, reason: str) -> str:
+    def project(self) -> None:
+        """Refuse now a run that, at its pace so far, would run past a limit.
+
+        The pace is the simulated time per evaluation (and per second of wall
+        time) up to here. The integrator's steps shrink as the motion speeds up
+        under constant torques, so the pace rarely improves: a run projected
+        past its budget is stopped after :data:`PROGRESS_EVERY` evaluations,
+        not at the end of the budget.
+        """
+        pace = self.t / self.nfev  # simulated seconds per evaluation
+        need = math.inf if pace <= 0.0 else self.duration / pace
+        if need > self.max_nfev:
+            raise SimulationError(self.message("max_nfev", projected=need))
+        if self.time_limit is not None and self.t > 0.0:
+            wall = (time.monotonic() - self.t0) * self.duration / self.t
+            if wall > self.time_limit:
+                raise SimulationError(self.message("time_limit", projected=wall))
+
+    def message(self, reason: str, projected: float | None = None) -> str:
         rtol, atol = self.tolerances
         where = f"at t = {self.t:.6g} s of duration = {self.duration:g} s"
         if reason == "max_nfev":
@@ -284,6 +303,13 @@ class _Budget:
                 f"({self.nfev - 1} right-hand-side evaluations)"
             )
             raise_it = "raise time_limit"
+        if projected is not None:
+            unit = "right-hand-side evaluations" if reason == "max_nfev" else "s of wall time"
+            limit = self.max_nfev if reason == "max_nfev" else self.time_limit
+            spent = (
+                f"after {self.nfev} right-hand-side evaluations: at its pace so far the run "
+                f"would need about {projected:.3g} {unit}, over {reason} = {limit:g}"
+            )
         return (
             f"simulation stopped {spent}, {where}: the run needs more steps than that "
             f"at rtol = {rtol:g}, atol = {atol:g} (large v0 or tau make the motion fast, "
