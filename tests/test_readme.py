@@ -36,6 +36,18 @@ def test_the_readmes_have_runnable_blocks() -> None:
     assert langs.count("python") >= 4 and langs.count("bash") >= 1
 
 
+def test_ci_runs_the_readmes_test_commands() -> None:
+    """``.ci/run`` runs both test commands of README.md's first block, as written."""
+    first = re.search(r"```bash\n(.*?)\n```", (ROOT / "README.md").read_text(), re.S)
+    assert first is not None
+    commands = [line for line in first[1].splitlines() if line and not line.startswith("#")]
+    tests = [c for c in commands if "pytest" in c]
+    assert len(tests) == 2  # the fast suite (with its set-up) and the slow one
+    ci = (ROOT / ".ci" / "run").read_text().replace("pip install -q ", "pip install ")
+    for command in tests:
+        assert command in ci.splitlines(), command
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("readme", READMES)
 def test_readme_blocks_run_as_written(

@@ -222,3 +222,23 @@ def test_html_floating_page(tmp_path: Path) -> None:
     commands = read_page_commands(page.read_text())
     (anim,) = [c for c in commands if c["type"] == "set_animation"]
     assert "/robot/platform_0" in {a["path"] for a in anim["animations"]}
+
+
+def test_the_papers_plan_imports_nothing_it_does_not_use(tmp_path: Path) -> None:
+    """``detumbler plan`` loads no interpolation, k-d tree, plotting, cluster, OMPL or viewer."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from detumbler.cli.main import main\n"
+        "assert main(['plan', '--samples', '200', '--json']) == 0\n"
+        "heavy = ('scipy.interpolate', 'scipy.spatial', 'matplotlib', 'dask', 'distributed',"
+        " 'ompl', 'meshcat')\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in heavy or m.startswith(heavy)),"
+        " file=sys.stderr)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, check=True
+    )
+    assert done.stderr.strip().splitlines()[-1] == "[]", done.stderr

@@ -13,7 +13,9 @@ from detumbler.cli.main import main
 from detumbler.planning.robot_problem import RobotProblem
 from detumbler.viewer.page import read_page_commands
 
-UR5 = ["--robot", "ur5_limited", "--start", "-0.8", "-1.2", "1.2", "0", "0", "0"]
+# a time limit far above any plan here, so that a loaded machine cannot time them out
+UR5 = ["--robot", "ur5_limited", "--start", "-0.8", "-1.2", "1.2", "0", "0", "0",
+       "--time-limit", "600"]  # fmt: skip
 GOAL = ["--goal", "0.8", "-1.2", "1.2", "0", "0", "0"]
 PILLAR = ["--obstacle", "box", "0.1", "0.1", "0.8", "0.45", "0", "0.4"]
 

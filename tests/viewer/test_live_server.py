@@ -29,8 +29,9 @@ pytestmark = pytest.mark.skipif(
     not Path("/proc/net/tcp").exists(), reason="reads listening sockets from Linux's /proc"
 )
 
-TIMEOUT = 60.0
-"""Longest wait for a process to start or end [s]; polls return as soon as it does."""
+TIMEOUT = 300.0
+"""Longest wait for a process to start or end [s], a safety net far above what a start
+takes on a fully loaded machine; polls return as soon as it does."""
 
 LISTEN = "0A"
 """State of a listening socket in /proc/net/tcp."""

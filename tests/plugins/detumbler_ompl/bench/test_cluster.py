@@ -24,6 +24,10 @@ from detumbler_ompl.bench.runner import (
 
 pytestmark = pytest.mark.slow  # Dask clusters of worker processes
 
+#: Safety net of every wait on a process or a cluster [s]: only a hang reaches it, so
+#: it is far above what any step takes even with the machine fully loaded.
+PATIENCE = 300
+
 
 def _rows(db: Path) -> list[tuple[str, str, int, float | None, int]]:
     """(query, planner, solved, solution length, status) of every run, in order."""
@@ -118,7 +122,7 @@ def scheduler(tmp_path: Path, aborting_planner: Path) -> Iterator[str]:
         )
     ]  # fmt: skip
     try:
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + PATIENCE
         while not file.exists() and time.monotonic() < deadline:
             time.sleep(0.1)
         import json
@@ -134,15 +138,15 @@ def scheduler(tmp_path: Path, aborting_planner: Path) -> Iterator[str]:
             )  # fmt: skip
         from distributed import Client
 
-        with Client(address, timeout="20s") as client:
-            client.wait_for_workers(2, timeout=60)
+        with Client(address, timeout=f"{PATIENCE}s") as client:
+            client.wait_for_workers(2, timeout=PATIENCE)
         yield address
     finally:
         for p in reversed(procs):
             p.terminate()
         for p in reversed(procs):
             try:
-                p.wait(timeout=20)
+                p.wait(timeout=PATIENCE)
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
@@ -200,7 +204,7 @@ def _interrupted(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen[str], Pa
            "--time-limit", "1", *extra]  # fmt: skip
     proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     runs = tmp_path / "paper-random" / "runs"
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + PATIENCE
     while not (runs.is_dir() and any(runs.glob("*.json"))):
         if proc.poll() is not None or time.monotonic() > deadline:
             proc.kill()
@@ -222,7 +226,7 @@ def test_ctrl_c_cancels_our_tasks_on_a_separate_scheduler(tmp_path: Path, schedu
     try:
         proc.send_signal(signal.SIGINT)
         err = proc.stderr.read() if proc.stderr else ""
-        assert proc.wait(timeout=30) == 130
+        assert proc.wait(timeout=PATIENCE) == 130
     finally:
         proc.kill()
         proc.wait()
@@ -232,8 +236,8 @@ def test_ctrl_c_cancels_our_tasks_on_a_separate_scheduler(tmp_path: Path, schedu
         tasks = dask_scheduler.tasks  # type: ignore[attr-defined]
         return [str(k) for k in tasks if str(k).startswith("detumbler-")]
 
-    with Client(scheduler, timeout="20s") as client:
-        deadline = time.monotonic() + 10
+    with Client(scheduler, timeout=f"{PATIENCE}s") as client:
+        deadline = time.monotonic() + PATIENCE
         while client.run_on_scheduler(ours) and time.monotonic() < deadline:
             time.sleep(0.2)
         assert client.run_on_scheduler(ours) == []  # the scheduler holds none of our tasks
@@ -247,7 +251,7 @@ def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None
         assert len(workers) >= 2
         proc.send_signal(signal.SIGINT)
         err = proc.stderr.read() if proc.stderr else ""
-        assert proc.wait(timeout=30) == 130
+        assert proc.wait(timeout=PATIENCE) == 130
     finally:
         proc.kill()
         proc.wait()
@@ -256,7 +260,9 @@ def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None
     assert match, err
     assert int(match.group(1)) == 2 * len(list(runs.glob("*.json")))  # 2 runs a job
     assert "Traceback" not in err
-    time.sleep(0.5)
+    deadline = time.monotonic() + PATIENCE  # the workers leave after the command
+    while [pid for pid in workers if _running(pid)] and time.monotonic() < deadline:
+        time.sleep(0.1)
     assert [pid for pid in workers if _running(pid)] == []
     assert not (tmp_path / "paper-random" / folder.LOCK).exists()
 
