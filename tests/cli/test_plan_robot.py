@@ -114,3 +114,53 @@ def test_robot_plans_for_its_free_floating_base(capsys: pytest.CaptureFixture[st
     assert main(argv) == 0  # path length: the rotation-optimal path turns the base less
     length_path = np.array(json.loads(capsys.readouterr().out)["path"])
     assert rotation.edge_costs(length_path[:-1], length_path[1:]).sum() >= out["cost"] - 1e-9
+
+
+def _arm(tmp_path: Path, geometry: str) -> Path:
+    """A one-joint arm whose link's collision geometry is ``geometry``, 0.35 m up."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(
+        '<robot name="r"><link name="base"/><link name="arm">'
+        '<collision><origin xyz="0 0 0.35"/><geometry>' + geometry + "</geometry></collision>"
+        '<visual><origin xyz="0 0 0.35"/><geometry>' + geometry + "</geometry></visual></link>"
+        '<joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>'
+        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint></robot>'
+    )
+    return urdf
+
+
+@pytest.mark.parametrize(
+    ("geometry", "message"),
+    [
+        (
+            '<cylinder radius="nan" length="0.3"/>',
+            "link 'arm' <collision> 0 <cylinder>: radius must be a finite number > 0 [m], "
+            "got 'nan'",
+        ),
+        ('<capsule radius="0.05" length="0.3"/>', "start violates collision-free: colliding"),
+    ],
+    ids=["nan-cylinder", "capsule"],
+)
+def test_the_start_inside_an_obstacle_is_never_planned_from(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], geometry: str, message: str
+) -> None:
+    # Before: urdfdom dropped the geometry and this plan exited 0 with exact_solution.
+    argv = ["plan", "--urdf", str(_arm(tmp_path, geometry)), "--goal", "0.5"]
+    assert main([*argv, "--obstacle", "sphere", "0.05", "0", "0", "0.35"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.splitlines()) == 1, err
+
+
+def test_a_page_never_embeds_a_mesh_from_outside_the_package(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    secret = tmp_path / "secret.obj"
+    secret.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n")
+    (tmp_path / "pkgs" / "pkg").mkdir(parents=True)
+    (tmp_path / "pkgs" / "pkg" / "tri.obj").symlink_to(secret)
+    urdf = _arm(tmp_path, '<mesh filename="package://pkg/tri.obj"/>')
+    page = tmp_path / "page.html"
+    argv = ["view", "--urdf", str(urdf), "--package-dir", str(tmp_path / "pkgs")]
+    assert main([*argv, "--html", str(page)]) == 2
+    assert "resolves to" in capsys.readouterr().err
+    assert not page.exists()

@@ -54,7 +54,7 @@ def test_pinocchio_frames_equal_dh_frames() -> None:
 def test_malformed_urdf_raises_model_error(tmp_path: Path) -> None:
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'></robot")
-    with pytest.raises(ModelError, match="cannot load URDF"):
+    with pytest.raises(ModelError, match="not well-formed XML: unclosed token"):
         load_robot(urdf=bad)
     missing = tmp_path / "other.urdf"
     missing.write_text("<robot name='x'><link name='a'/></robot>")

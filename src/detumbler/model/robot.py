@@ -183,17 +183,10 @@ def _models_from_text(urdf_text: str, root_joint: Any) -> tuple[Any, Any, Any]:
 
 
 def _models_from_file(path: Path, root_joint: Any) -> tuple[Any, Any, Any]:
-    import pinocchio as pin
+    # Checked like any URDF (detumbler.model.urdf_check): nothing dropped silently.
+    from detumbler.model.urdf_model import build_checked
 
-    try:
-        if root_joint is None:
-            model = pin.buildModelFromUrdf(str(path))
-        else:
-            model = pin.buildModelFromUrdf(str(path), root_joint)
-        collision = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.COLLISION)
-        visual = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL)
-    except (ValueError, RuntimeError, OSError) as exc:
-        raise ModelError(f"cannot load URDF {path}: {exc}") from exc
+    model, collision, visual, _ = build_checked(path, (), root_joint)
     return model, collision, visual
 
 

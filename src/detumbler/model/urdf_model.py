@@ -1,14 +1,15 @@
 """Load any URDF (and its SRDF) into Pinocchio, with errors that say what is wrong.
 
 This is the loading half of :class:`~detumbler.planning.robot_problem.RobotProblem`:
-the URDF is parsed first, every mesh it names is resolved against the package
-directories, and the SRDF's links are checked against the model before Pinocchio
-sees them, so that a bad file gives a :class:`~detumbler.errors.ModelError`
-naming the URI, the directories searched or the unknown links, not a C++
-message. Collision pairs are per geometry object: all pairs of geometry objects
-on different links, minus the link pairs the SRDF disables (every geometry of
-one link against every geometry of the other), minus pairs on one joint body
-(they never move relative to each other).
+the URDF is checked first (:mod:`detumbler.model.urdf_check`: every geometry,
+the kinematic tree, the inertias, every mesh resolved inside the package
+directories), Pinocchio reads the checked text, and the SRDF's links are checked
+against the model, so that a bad file gives a :class:`~detumbler.errors.ModelError`
+naming the link, the URI, the directories searched or the unknown links, not a
+C++ message or a geometry silently dropped. Collision pairs are per geometry
+object: all pairs of geometry objects on different links, minus the link pairs
+the SRDF disables (every geometry of one link against every geometry of the
+other), minus pairs on one joint body (they never move relative to each other).
 
 ``example-robot-data`` ships its robots as data (``share/example-robot-data``);
 :data:`ROBOT_DATA` names the arms :func:`robot_data_files` finds by the names
@@ -25,11 +26,14 @@ from pathlib import Path
 from typing import Any
 
 from detumbler.errors import InvalidInputError, ModelError
+from detumbler.model.urdf_check import CheckedUrdf, checked_urdf, read_xml, ros_package_path
+from detumbler.model.urdf_check import resolve_mesh as resolve_mesh
 
 __all__ = [
     "ROBOT_DATA",
     "RobotData",
     "UrdfModels",
+    "build_checked",
     "load_urdf_models",
     "robot_data_files",
     "robot_data_share",
@@ -145,6 +149,8 @@ class UrdfModels:
         srdf: the SRDF path, or ``None``.
         package_dirs: directories searched for ``package://`` URIs.
         disabled_pairs: link pairs the SRDF disables, with its reason.
+        xml: the checked URDF text Pinocchio read (mesh URIs replaced by
+            their files), for building more models of the same robot.
     """
 
     model: Any
@@ -154,65 +160,11 @@ class UrdfModels:
     srdf: Path | None
     package_dirs: tuple[Path, ...]
     disabled_pairs: tuple[tuple[str, str, str], ...]
+    xml: str = ""
 
 
 def _parse(path: Path, kind: str) -> ET.Element:
-    if not path.is_file():
-        raise ModelError(f"{kind} not found: {path}")
-    try:
-        return ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise ModelError(f"{kind} {path} is not well-formed XML: {exc}") from exc
-
-
-def _check_urdf(root: ET.Element, path: Path) -> None:
-    if root.tag != "robot":
-        raise ModelError(f"URDF {path}: the root element must be <robot>, got <{root.tag}>")
-    links = {link.get("name") for link in root.findall("link")}
-    if not links:
-        raise ModelError(f"URDF {path} has no <link>")
-    for joint in root.findall("joint"):
-        for tag in ("parent", "child"):
-            el = joint.find(tag)
-            link = None if el is None else el.get("link")
-            if link not in links:
-                raise ModelError(
-                    f"URDF {path}: joint {joint.get('name')!r} names {tag} link {link!r}, "
-                    f"which is not a <link>; links: {sorted(str(n) for n in links)}"
-                )
-
-
-def resolve_mesh(uri: str, urdf: Path, package_dirs: Sequence[Path]) -> Path:
-    """The file a URDF mesh URI names, as Pinocchio resolves it.
-
-    ``package://PKG/REST`` is ``DIR/PKG/REST`` for the first package dir
-    ``DIR`` that has it; ``file://PATH`` and plain paths are taken relative to
-    the URDF's folder.
-
-    Raises:
-        ModelError: no such file; the message gives the URI and the
-            directories searched.
-    """
-    if uri.startswith("package://"):
-        rest = uri[len("package://") :]
-        for d in package_dirs:
-            if (d / rest).is_file():
-                return d / rest
-        searched = ", ".join(str(d) for d in package_dirs) or "none (give package_dirs)"
-        raise ModelError(f"mesh {uri} not found in the package dirs searched: {searched}")
-    plain = uri[len("file://") :] if uri.startswith("file://") else uri
-    candidate = Path(plain) if Path(plain).is_absolute() else urdf.parent / plain
-    if not candidate.is_file():
-        raise ModelError(f"mesh {uri} not found (looked for {candidate})")
-    return candidate
-
-
-def _check_meshes(root: ET.Element, urdf: Path, package_dirs: Sequence[Path]) -> None:
-    for mesh in root.iter("mesh"):
-        uri = mesh.get("filename")
-        if uri is None:
-            raise ModelError(f"URDF {urdf}: a <mesh> without filename")
-        resolve_mesh(uri, urdf, package_dirs)
+    return read_xml(path, kind)
 
 
 def srdf_disabled_pairs(srdf: Path, links: Sequence[str]) -> tuple[tuple[str, str, str], ...]:
@@ -266,39 +218,121 @@ def load_urdf_models(
 ) -> UrdfModels:
     """Check and load a URDF and its SRDF.
 
+    The URDF is checked first (:func:`~detumbler.model.urdf_check.checked_urdf`:
+    sizes, shapes, the kinematic tree, inertias, meshes) and Pinocchio reads
+    the checked text, so it loads the files that were checked; afterwards every
+    ``<collision>`` and ``<visual>`` must have its geometry object. Capsules
+    are loaded as coal ``Capsule`` s.
+
     Args:
         urdf: the URDF file.
         srdf: an SRDF whose ``disable_collisions`` are honoured pair by pair;
             ``None`` checks every pair of geometries on different bodies.
         package_dirs: folders that hold the packages of ``package://`` URIs;
-            the URDF's folder and its parents are searched after them.
+            the folders of ``ROS_PACKAGE_PATH`` are searched after them.
+            Meshes must lie inside these folders or the URDF's own.
 
     Returns:
         :class:`UrdfModels`.
 
     Raises:
-        ModelError: a missing or malformed URDF/SRDF, a mesh that cannot be
-            found, an SRDF naming unknown links, or a URDF Pinocchio rejects.
+        ModelError: a missing, malformed or refused URDF/SRDF (the message
+            names the link and element), a mesh that cannot be found or lies
+            outside the folders allowed, an SRDF naming unknown links, or a
+            URDF Pinocchio rejects.
     """
     import pinocchio as pin
 
     path = Path(urdf)
-    root = _parse(path, "URDF")
-    _check_urdf(root, path)
-    dirs = tuple(Path(d) for d in package_dirs) + tuple(path.resolve().parents)
-    _check_meshes(root, path, dirs)
-    str_dirs = [str(d) for d in dirs]
-    try:
-        model = pin.buildModelFromUrdf(str(path))
-        collision = pin.buildGeomFromUrdf(model, str(path), pin.COLLISION, package_dirs=str_dirs)
-        visual = pin.buildGeomFromUrdf(model, str(path), pin.VISUAL, package_dirs=str_dirs)
-    except (ValueError, RuntimeError, OSError) as exc:
-        raise ModelError(f"cannot load URDF {path}: {exc}") from exc
+    dirs = tuple(Path(d) for d in package_dirs) + ros_package_path()
+    model, collision, visual, xml = build_checked(path, dirs)
     srdf_path = Path(srdf) if srdf is not None else None
     links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
     disabled = srdf_disabled_pairs(srdf_path, links) if srdf_path is not None else ()
     set_collision_pairs(model, collision, disabled)
-    return UrdfModels(model, collision, visual, path, srdf_path, dirs, disabled)
+    return UrdfModels(model, collision, visual, path, srdf_path, dirs, disabled, xml)
+
+
+def build_checked(
+    path: Path, package_dirs: Sequence[Path], root_joint: Any = None
+) -> tuple[Any, Any, Any, str]:
+    """Pinocchio's model, collision and visual models of a checked URDF, and its text.
+
+    Args:
+        path: the URDF file.
+        package_dirs: the folders meshes are searched (and must lie) in.
+        root_joint: a ``pin.JointModel`` to put the robot on, or ``None``.
+
+    Returns:
+        ``(model, collision_model, visual_model, xml)``: no pairs set yet;
+        ``xml`` is the checked text Pinocchio read.
+
+    Raises:
+        ModelError: see :func:`~detumbler.model.urdf_check.checked_urdf`, or
+            a URDF Pinocchio rejects, or an element Pinocchio did not load.
+    """
+    import pinocchio as pin
+
+    checked = checked_urdf(path, package_dirs)
+    xml = checked.text()
+    str_dirs = [str(d) for d in package_dirs]
+    try:
+        if root_joint is None:
+            model = pin.buildModelFromXML(xml)
+        else:
+            model = pin.buildModelFromXML(xml, root_joint)
+        collision = pin.buildGeomFromUrdfString(model, xml, pin.COLLISION, package_dirs=str_dirs)
+        visual = pin.buildGeomFromUrdfString(model, xml, pin.VISUAL, package_dirs=str_dirs)
+    except (ValueError, RuntimeError, OSError) as exc:
+        raise ModelError(f"cannot load URDF {path}: {exc}") from exc
+    for kind, gmodel, counts in (
+        ("collision", collision, checked.collisions),
+        ("visual", visual, checked.visuals),
+    ):
+        per_link = _objects_per_link(model, gmodel)
+        _check_counts(path, kind, per_link, counts)
+        _load_capsules(checked, kind, per_link)
+    return model, collision, visual, xml
+
+
+def _objects_per_link(model: Any, gmodel: Any) -> dict[str, list[Any]]:
+    """The geometry objects of each link, in the order of its elements."""
+    out: dict[str, list[Any]] = {}
+    for obj in gmodel.geometryObjects:
+        out.setdefault(str(model.frames[obj.parentFrame].name), []).append(obj)
+    return out
+
+
+def _check_counts(
+    path: Path, kind: str, per_link: dict[str, list[Any]], counts: dict[str, int]
+) -> None:
+    """Every ``<kind>`` element of the file has its geometry object."""
+    lost = {
+        link: (n, len(per_link.get(link, [])))
+        for link, n in counts.items()
+        if n != len(per_link.get(link, []))
+    }
+    if lost:
+        shown = ", ".join(
+            f"link {k!r} has {n} in the file, {m} loaded" for k, (n, m) in lost.items()
+        )
+        raise ModelError(
+            f"URDF {path}: Pinocchio did not load every <{kind}> element ({shown}); "
+            "nothing is dropped silently"
+        )
+
+
+def _load_capsules(checked: CheckedUrdf, kind: str, per_link: dict[str, list[Any]]) -> None:
+    """Turn the cylinders that stand in for capsules into coal capsules."""
+    import coal
+
+    for capsule_kind, link, index in checked.capsules:
+        if capsule_kind != kind:
+            continue
+        obj = per_link[link][index]
+        cylinder = obj.geometry
+        obj.geometry = coal.Capsule(float(cylinder.radius), 2.0 * float(cylinder.halfLength))
+        obj.meshPath = "CAPSULE"
 
 
 def srdf_pose(srdf: Path, name: str) -> dict[str, float]:

@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from detumbler._checks import as_state, as_states, as_vector, positive
 from detumbler.errors import InvalidInputError, InvalidStateError, ModelError
 from detumbler.model.collision import Box, Cylinder, Sphere
+from detumbler.model.urdf_check import MAX_MESH_BYTES
 from detumbler.model.urdf_model import (
     ROBOT_DATA,
     UrdfModels,
@@ -68,6 +69,12 @@ class Mesh:
     def __post_init__(self) -> None:
         if not Path(self.path).is_file():
             raise InvalidInputError(f"Mesh obstacle file not found: {self.path}")
+        size = Path(self.path).stat().st_size
+        if size > MAX_MESH_BYTES:
+            raise InvalidInputError(
+                f"Mesh obstacle {self.path} is {size / 2**20:.1f} MiB; at most "
+                f"{MAX_MESH_BYTES // 2**20} MiB is loaded"
+            )
         as_vector("Mesh.position", self.position, 3)
         as_vector("Mesh.rpy", self.rpy, 3)
         for s in as_vector("Mesh.scale", self.scale, 3):
@@ -160,6 +167,7 @@ class RobotProblem:
         self.urdf = models.urdf
         self.srdf = models.srdf
         self.package_dirs = models.package_dirs
+        self._xml = models.xml
         self.model = model = models.model
         model.gravity.linear[:] = as_vector("gravity", gravity, 3)
         self.resolution = positive("resolution", resolution)
@@ -225,7 +233,8 @@ class RobotProblem:
             urdf: the URDF file.
             srdf: its SRDF: ``disable_collisions`` honoured pair by pair.
             package_dirs: folders holding the packages of ``package://`` mesh
-                URIs (the URDF's folder and its parents are searched too).
+                URIs (``ROS_PACKAGE_PATH``'s are searched after them); meshes
+                must lie inside these folders or the URDF's own.
             joints: the active (planned) joints; default every joint with one
                 coordinate (revolute, prismatic, continuous).
             hold: values of the other joints (default 0, clipped into their
@@ -447,7 +456,11 @@ class RobotProblem:
         """
         if self._floating is None:
             pin = self._pin
-            fm = pin.buildModelFromUrdf(str(self.urdf), pin.JointModelFreeFlyer())
+            root = pin.JointModelFreeFlyer()
+            if self._xml:  # the text checked and loaded, not the file as it is now
+                fm = pin.buildModelFromXML(self._xml, root)
+            else:
+                fm = pin.buildModelFromUrdf(str(self.urdf), root)
             if fm.nq != self.model.nq + 7 or fm.nv != self.model.nv + 6:
                 raise ModelError(f"cannot put {self.urdf} on a free-flyer root")
             fm.gravity.linear[:] = 0.0
