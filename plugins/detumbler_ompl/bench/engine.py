@@ -10,6 +10,14 @@ one task per run; a run that kills its worker again is stored as a crash
 worker saturation of 1 (set for the embedded cluster; see the README for a
 separately started scheduler) a task is not retried by Dask itself and a
 worker holds only the task it runs, so no innocent task is blamed for a crash.
+
+Every socket of the embedded cluster (scheduler, its HTTP server, nannies,
+workers and their HTTP servers) listens on 127.0.0.1. A scheduler named by
+address is checked before Dask talks to it (:func:`check_scheduler`,
+:func:`probe_scheduler`): ``tcp://`` or, with Dask's TLS settings,
+``tls://``; a peer that does not greet as a Dask scheduler within
+:data:`CONNECT_TIMEOUT` is refused in one line, before Dask reads a frame
+length from it (an HTTP server's reply read as one is 3 EiB).
 """
 
 from __future__ import annotations
@@ -19,6 +27,10 @@ import logging
 import os
 import secrets
 import signal
+import socket
+import ssl
+import struct
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -37,6 +49,135 @@ DASK_CONFIG = {
 
 #: Environment variable naming a scheduler (``tcp://host:8786``), as ``--scheduler``.
 SCHEDULER_ENV = "DETUMBLER_SCHEDULER"
+
+#: Loopback address every socket of the embedded cluster listens on.
+HOST = "127.0.0.1"
+
+#: Longest wait for a scheduler named by address to greet [s].
+CONNECT_TIMEOUT = 10.0
+
+#: Largest greeting accepted from a scheduler [bytes] (Dask's is about 200).
+MAX_GREETING = 2**16
+
+#: Schemes ``--scheduler`` takes; ``tls://`` needs Dask's TLS settings (README).
+SCHEMES = ("tcp://", "tls://")
+
+#: Dask settings a ``tls://`` scheduler needs, as environment variables.
+TLS_SETTINGS = (
+    "DASK_DISTRIBUTED__COMM__TLS__CA_FILE",
+    "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT",
+    "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY",
+)
+
+
+def check_scheduler(address: str) -> tuple[str, str, int]:
+    """The scheme, host and port of a scheduler's address, or a one-line refusal.
+
+    Args:
+        address: ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` (``[IPv6]:PORT``).
+
+    Returns:
+        ``(scheme, host, port)``, the scheme without ``://``.
+
+    Raises:
+        InvalidInputError: another scheme (``ucx://``, ``ws://``, none), a
+            missing host or port, or ``tls://`` without Dask's TLS settings;
+            the message lists what is valid.
+    """
+    valid = "valid: tcp://HOST:PORT, or tls://HOST:PORT with Dask's TLS settings"
+    scheme, sep, location = address.strip().partition("://")
+    if not sep:
+        raise InvalidInputError(
+            f"--scheduler {address}: no scheme; {valid} (such as tcp://{address.strip()})"
+        )
+    if f"{scheme}://" not in SCHEMES:
+        raise InvalidInputError(f"--scheduler {address}: scheme {scheme}:// not supported; {valid}")
+    host, colon, port_text = location.rpartition(":")
+    host = host.removeprefix("[").removesuffix("]")
+    if not colon or not host or not port_text.isdigit() or not 0 < int(port_text) < 65536:
+        raise InvalidInputError(
+            f"--scheduler {address}: needs a host and a port 1-65535 ({scheme}://HOST:PORT)"
+        )
+    if scheme == "tls":
+        import dask
+
+        if not dask.config.get("distributed.comm.tls.ca-file", None) or not dask.config.get(
+            "distributed.comm.tls.client.cert", None
+        ):
+            raise InvalidInputError(
+                f"--scheduler {address}: tls:// needs Dask's TLS settings, a CA file and a "
+                f"client certificate ({', '.join(TLS_SETTINGS)}; see the README)"
+            )
+    return scheme, host, int(port_text)
+
+
+def _security(scheme: str) -> Any:
+    """Dask's ``Security`` from its settings for ``tls``, else ``None``."""
+    if scheme != "tls":
+        return None
+    from distributed.security import Security
+
+    return Security(require_encryption=True)
+
+
+def probe_scheduler(address: str, timeout: float | None = None) -> None:
+    """Refuse, in one line, a peer at ``address`` that does not greet as a Dask scheduler.
+
+    A Dask scheduler sends its handshake as soon as a connection is accepted:
+    an 8-byte length, then that many bytes. A peer that sends nothing within
+    ``timeout`` (a silent listener, an HTTP server waiting for a request), or
+    a length over :data:`MAX_GREETING`, is not one.
+
+    Args:
+        address: the scheduler's address (checked by :func:`check_scheduler`).
+        timeout: longest wait [s]; default :data:`CONNECT_TIMEOUT`.
+
+    Raises:
+        InvalidInputError: the address is invalid, nothing listens there, or
+            the peer does not greet as a Dask scheduler in time.
+    """
+    scheme, host, port = check_scheduler(address)
+    limit = CONNECT_TIMEOUT if timeout is None else float(timeout)
+    deadline = time.monotonic() + limit
+    hint = "start one with `dask scheduler`, or leave --scheduler out for the embedded cluster"
+
+    def left() -> float:
+        return max(1e-3, deadline - time.monotonic())
+
+    def read(conn: socket.socket, n: int) -> bytes:
+        data = b""
+        while len(data) < n:
+            conn.settimeout(left())
+            chunk = conn.recv(n - len(data))
+            if not chunk:
+                raise ConnectionResetError("closed the connection")
+            data += chunk
+        return data
+
+    try:
+        with socket.create_connection((host, port), timeout=limit) as raw:
+            conn: socket.socket = raw
+            if scheme == "tls":
+                context = _security(scheme).get_connection_args("client")["ssl_context"]
+                conn = context.wrap_socket(raw, server_hostname=None)
+            (size,) = struct.unpack("Q", read(conn, 8))  # as distributed.comm.tcp
+            if not 8 <= size <= MAX_GREETING:
+                raise InvalidInputError(
+                    f"--scheduler {address}: the peer is not a Dask scheduler (its first bytes "
+                    f"are no Dask handshake; an HTTP or other server?); {hint}"
+                )
+            read(conn, size)
+    except TimeoutError as exc:
+        raise InvalidInputError(
+            f"--scheduler {address}: no Dask scheduler greeted within {limit:g} s "
+            f"(a silent peer, or another protocol); {hint}"
+        ) from exc
+    except ssl.SSLError as exc:
+        raise InvalidInputError(f"--scheduler {address}: TLS failed: {exc.reason}; {hint}") from exc
+    except OSError as exc:
+        raise InvalidInputError(
+            f"--scheduler {address}: cannot connect: {exc.strerror or exc}; {hint}"
+        ) from exc
 
 
 @dataclass
@@ -79,7 +220,8 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
         cluster shut down (its worker processes end with it).
 
     Raises:
-        InvalidInputError: ``scheduler`` cannot be reached.
+        InvalidInputError: ``scheduler`` is invalid, cannot be reached or is
+            not a Dask scheduler (see :func:`probe_scheduler`).
     """
     import dask
     from distributed import Client, LocalCluster
@@ -91,9 +233,14 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
         logging.getLogger(name).setLevel(logging.CRITICAL)
     quiet = {"distributed.logging.distributed": "error"}
     if scheduler:
+        probe_scheduler(scheduler)
+        scheme, _, _ = check_scheduler(scheduler)
+        timeouts = {"distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT:g}s"}
         try:
-            with dask.config.set(quiet):
-                client = Client(scheduler, timeout="10s")
+            with dask.config.set({**quiet, **timeouts}):
+                client = Client(
+                    scheduler.strip(), timeout=f"{CONNECT_TIMEOUT:g}s", security=_security(scheme)
+                )
         except (OSError, TimeoutError, ValueError) as exc:
             raise InvalidInputError(
                 f"--scheduler {scheduler}: cannot connect: {exc}; start one with "
@@ -110,8 +257,11 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
             n_workers=jobs,
             threads_per_worker=1,
             processes=True,
-            host="127.0.0.1",
-            dashboard_address=":0",  # a free port; a link is printed only with bokeh
+            host=HOST,
+            # a free port on loopback (":0" would be every interface); a link is
+            # printed only with bokeh
+            dashboard_address=f"{HOST}:0",
+            worker_dashboard_address=f"{HOST}:0",
             silence_logs=logging.CRITICAL,
         )
         try:

@@ -269,6 +269,10 @@ def run_variants(
     _check_int("jobs", jobs, 1)
     if scheduler is not None and not str(scheduler).strip():
         raise InvalidInputError("--scheduler: empty address; give one such as tcp://host:8786")
+    if scheduler is not None:
+        from detumbler_ompl.bench.engine import probe_scheduler
+
+        probe_scheduler(scheduler)  # before the folder is touched
     names = [v.name for v in variants]
     if not variants or len(set(names)) != len(names):
         raise InvalidInputError(f"variants need distinct names, got {names}")

@@ -85,6 +85,10 @@ def check_cluster_arguments(args: argparse.Namespace) -> None:
         args.scheduler = os.environ.get(SCHEDULER_ENV) or None
     if args.scheduler is not None and not args.scheduler.strip():
         raise InvalidInputError("--scheduler: empty address; give one such as tcp://host:8786")
+    if args.scheduler is not None:
+        from detumbler_ompl.bench.engine import check_scheduler
+
+        check_scheduler(args.scheduler)  # the scheme and form; the peer is probed on connecting
 
 
 def mode(args: argparse.Namespace) -> str:
