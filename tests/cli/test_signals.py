@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -193,6 +194,177 @@ def test_ctrl_c_while_working(tmp_path: Path, argv: list[str], busy: float) -> N
         assert err.decode().splitlines() == [f"detumbler {argv[0]}: interrupted"]
         assert [p.name for p in tmp_path.iterdir()] == ["cwd"]
         assert list(cwd.iterdir()) == []
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+# -- SIGTERM and SIGHUP end every command as Ctrl-C does ---------------------------
+
+
+@pytest.fixture()
+def terminate_writes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, guarded: list[int]) -> Path:
+    """Deliver SIGTERM at every rename into ``tmp_path`` (the rename is not done)."""
+    replace = os.replace
+
+    def terminated(src: str | Path, dst: str | Path) -> None:
+        if Path(dst).resolve().is_relative_to(tmp_path.resolve()):
+            signal.raise_signal(signal.SIGTERM)  # main's handler raises here
+            pytest.fail("SIGTERM did not end the command")
+        replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", terminated)
+    return tmp_path
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", "--out", "{tmp}/out"],
+        ["plan", "--html", "{tmp}/page.html"],
+        ["simulate", "--duration", "0.1", "--samples", "3", "--out", "{tmp}/out"],
+        ["view", "--html", "{tmp}/page.html"],
+    ],
+    ids=["plan-out", "plan-html", "simulate-out", "view-html"],
+)
+def test_sigterm_while_writing_leaves_no_file(
+    terminate_writes: Path, argv: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Before: only SIGINT was handled; SIGTERM killed the command by its default action.
+    command = argv[0]
+    assert run_main([a.format(tmp=terminate_writes) for a in argv]) == 143
+    assert capsys.readouterr().err == f"detumbler {command}: terminated by SIGTERM\n"
+    assert leftovers(terminate_writes) == []
+    assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL  # the test's own is back
+
+
+def start(tmp_path: Path, argv: list[str], new_group: bool = False) -> subprocess.Popen[str]:
+    """``python -m detumbler ARGV`` in ``tmp_path/cwd``, stderr piped, Ctrl-C as in a terminal.
+
+    ``new_group``: in a session and process group of its own (its pid), as a terminal's job.
+    """
+    cwd = tmp_path / "cwd"
+    cwd.mkdir(exist_ok=True)
+    paths = [str(Path(m.__file__).resolve().parents[1]) for m in (detumbler, detumbler_ompl)]
+    return subprocess.Popen(
+        [sys.executable, "-m", "detumbler", *(a.format(tmp=tmp_path) for a in argv)],
+        cwd=cwd,
+        env=dict(os.environ, PYTHONPATH=os.pathsep.join(paths)),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        start_new_session=new_group,
+    )
+
+
+def wait_for_line(proc: subprocess.Popen[str], ready: str) -> list[str]:
+    """The child's stderr lines up to the first containing ``ready``.
+
+    A watchdog kills the child after :data:`TIMEOUT` (a safety net only): the
+    read then ends and the test fails.
+    """
+    assert proc.stderr is not None
+    watchdog = threading.Timer(TIMEOUT, proc.kill)
+    watchdog.start()
+    lines: list[str] = []
+    try:
+        for line in proc.stderr:
+            lines.append(line.rstrip("\n"))
+            if ready in line:
+                return lines
+    finally:
+        watchdog.cancel()
+    pytest.fail(f"no line with {ready!r} before the command ended: {lines[-20:]}")
+
+
+URDF = Path(__file__).resolve().parents[1] / "data" / "planar.urdf"
+
+
+@pytest.mark.parametrize(
+    ("argv", "ready", "signum"),
+    [
+        # The planar arm's states are checked one by one through Pinocchio and coal:
+        # sampling alone takes seconds after the line.
+        (
+            ["-v", "plan", "--urdf", str(URDF), "--goal", "1", "0", "--samples", "400000",
+             "--html", "{tmp}/p.html"],
+            "BiFMTStar: sampling 400000 states",
+            signal.SIGTERM,
+        ),
+        (
+            ["-v", "simulate", "--duration", "1000", "--out", "{tmp}/out"],
+            "simulating: t =",
+            signal.SIGHUP,
+        ),
+    ],
+    ids=["plan-sigterm", "simulate-sighup"],
+)  # fmt: skip
+def test_sigterm_and_sighup_while_working(
+    tmp_path: Path, argv: list[str], ready: str, signum: int
+) -> None:
+    proc = start(tmp_path, argv)
+    try:
+        wait_for_line(proc, ready)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=TIMEOUT)
+        name = signal.Signals(signum).name
+        assert proc.returncode == 128 + signum, err[-2000:]
+        assert err.splitlines()[-1:] == [f"detumbler {argv[1]}: terminated by {name}"], err
+        assert "Traceback" not in err
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["cwd"]
+        assert list((tmp_path / "cwd").iterdir()) == []
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+@pytest.mark.slow  # a Dask cluster of worker processes
+@pytest.mark.parametrize(
+    ("signum", "group"),
+    [(signal.SIGTERM, False), (signal.SIGHUP, False), (signal.SIGHUP, True)],
+    ids=["sigterm", "sighup", "sighup-to-the-group"],
+)
+def test_a_signal_ends_a_benchmark_and_releases_its_lock(
+    tmp_path: Path, signum: int, group: bool
+) -> None:
+    # Before: killed by the default action, a stale lock and a leaked-semaphore warning.
+    # A terminal's hangup goes to the whole process group (workers, resource tracker).
+    argv = ["benchmark", "paper", "--quick", "--out", "{tmp}/b", "--planners", "RRTstar",
+            "--time-limit", "600"]  # fmt: skip
+    proc = start(tmp_path, argv, new_group=group)
+    try:
+        wait_for_line(proc, "running on local cluster of 1 workers")
+        if group:
+            os.killpg(proc.pid, signum)
+        else:
+            proc.send_signal(signum)
+        _, err = proc.communicate(timeout=TIMEOUT)
+        assert proc.returncode == 128 + signum, err[-2000:]
+        name = signal.Signals(signum).name
+        assert err.splitlines()[-1:] == [f"detumbler benchmark: terminated by {name}"], err
+        assert "leaked" not in err and "Traceback" not in err, err
+        assert not list(tmp_path.rglob(".detumbler-lock"))
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+@pytest.mark.slow  # a Dask cluster of worker processes
+def test_sigterm_ends_a_campaign_and_releases_its_lock(tmp_path: Path) -> None:
+    toml = tmp_path / "c.toml"
+    toml.write_text(
+        'name = "c"\n[defaults]\nquick = true\nplanners = ["RRTstar"]\ntime_limit = 600\n'
+        '[[experiments]]\nexperiment = "paper"\n'
+    )
+    proc = start(tmp_path, ["campaign", str(toml), "--out", "{tmp}/c"])
+    try:
+        wait_for_line(proc, "running on local cluster of 1 workers")
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=TIMEOUT)
+        assert proc.returncode == 143, err[-2000:]
+        assert err.splitlines()[-1:] == ["detumbler campaign: terminated by SIGTERM"], err
+        assert not list(tmp_path.rglob(".detumbler-lock"))
     finally:
         proc.kill()
         proc.wait()

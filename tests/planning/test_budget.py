@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -113,3 +116,45 @@ def test_small_plans_do_not_read_the_machines_memory(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(budget, "available_bytes", lambda: budget.ALWAYS_FITS)
     with pytest.raises(InvalidInputError, match="GiB are available"):
         BiFMTStar(samples=10**6).plan(DeploymentProblem.paper())
+
+
+def test_the_address_space_limit_bounds_the_memory_available(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    resource = pytest.importorskip("resource")
+    limits = {resource.RLIMIT_AS: 3 * 2**30, resource.RLIMIT_DATA: resource.RLIM_INFINITY}
+    monkeypatch.setattr(resource, "getrlimit", lambda which: (limits[which], limits[which]))
+    monkeypatch.setattr(budget, "_status", lambda: {"VmSize:": 2**30, "VmData:": 2**29})
+    monkeypatch.setattr(budget, "_free_bytes", lambda: 64 * 2**30)
+    assert budget.address_space_room() == 2 * 2**30
+    assert budget.available_bytes() == 2 * 2**30
+    limits[resource.RLIMIT_DATA] = 2**30  # ulimit -d: what the data segment has left
+    assert budget.available_bytes() == 2**29
+    monkeypatch.setattr(budget, "_free_bytes", lambda: 2**28)
+    assert budget.available_bytes() == 2**28  # the machine's free memory, when less
+    limits = dict.fromkeys(limits, resource.RLIM_INFINITY)
+    assert budget.address_space_room() is None
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads VmSize from /proc")
+def test_plan_under_ulimit_v_is_refused_up_front(tmp_path: Path) -> None:
+    # Before: MemAvailable alone was read, 40e6 samples (13 GiB) accepted, MemoryError after 101 s.
+    import resource
+
+    limit = 2 * 2**30  # ulimit -v 2097152: room for the imports, not for the graph
+
+    def limited() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "detumbler", "plan", "--samples", "40000000"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        preexec_fn=limited,
+        timeout=300,  # a safety net: the refusal comes before any planning
+    )
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert proc.stderr.count("\n") == 1, proc.stderr
+    assert "under this process's memory limit (ulimit -v / -d)" in proc.stderr
+    assert list(tmp_path.iterdir()) == []

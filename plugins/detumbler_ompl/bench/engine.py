@@ -30,6 +30,7 @@ import signal
 import socket
 import ssl
 import struct
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -229,7 +230,7 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
     # distributed configures its loggers at import (INFO); the scheduler and
     # nannies of the embedded cluster run in this process, and what they say
     # (workers restarted, connections closed) is ours to report.
-    for name in ("distributed", "bokeh", "tornado"):
+    for name in ("distributed", "bokeh", "tornado", "tornado.application"):
         logging.getLogger(name).setLevel(logging.CRITICAL)
     quiet = {"distributed.logging.distributed": "error"}
     if scheduler:
@@ -252,6 +253,7 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
         finally:
             client.close(timeout=2)
         return
+    _start_resource_tracker()
     with dask.config.set({**DASK_CONFIG, **quiet}):
         cluster = LocalCluster(
             n_workers=jobs,
@@ -277,6 +279,24 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
             client.close(timeout=2)
         with contextlib.suppress(Exception):
             cluster.close(timeout=2)
+
+
+def _start_resource_tracker() -> None:
+    """Start multiprocessing's resource tracker ignoring SIGHUP, as it ignores SIGINT and SIGTERM.
+
+    A terminal's hangup reaches its whole process group: the tracker would die
+    of it and print tracebacks while the command's own cleanup runs.
+    """
+    from multiprocessing import resource_tracker
+
+    if not hasattr(signal, "SIGHUP") or threading.current_thread() is not threading.main_thread():
+        resource_tracker.ensure_running()
+        return
+    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # inherited through exec
+    try:
+        resource_tracker.ensure_running()
+    finally:
+        signal.signal(signal.SIGHUP, previous)
 
 
 def _link(client: Any) -> str | None:

@@ -91,6 +91,30 @@ def check_cluster_arguments(args: argparse.Namespace) -> None:
         check_scheduler(args.scheduler)  # the scheme and form; the peer is probed on connecting
 
 
+def warn_jobs(args: argparse.Namespace) -> None:
+    """One line on stderr when ``--jobs`` exceeds the cores this process may use.
+
+    Called once every argument is checked, so a refused command prints only
+    its error; ``--jobs`` sizes the embedded cluster only.
+    """
+    cores = usable_cores()
+    if args.scheduler is None and args.jobs > cores:
+        print(
+            f"detumbler {getattr(args, 'command', 'benchmark')}: warning: --jobs {args.jobs} "
+            f"starts more workers than the {cores} cores this process may use; runs share "
+            "cores, so their times grow",
+            file=sys.stderr,
+        )
+
+
+def usable_cores() -> int:
+    """Cores this process may run on: its CPU affinity, else the machine's count."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on Linux
+        return os.cpu_count() or 1
+
+
 def mode(args: argparse.Namespace) -> str:
     """``resume``, ``overwrite`` or ``new`` from the flags."""
     return "resume" if args.resume else "overwrite" if args.overwrite else "new"
@@ -124,6 +148,7 @@ def check_arguments(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the experiment and print where the results are."""
     check_arguments(args)
+    warn_jobs(args)
     runner = importlib.import_module("detumbler_ompl.bench.runner")
     outcome = runner.run_experiment(
         args.experiment,

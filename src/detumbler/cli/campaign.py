@@ -7,7 +7,13 @@ import importlib
 import sys
 from pathlib import Path
 
-from detumbler.cli.benchmark import add_cluster_arguments, check_cluster_arguments, mode, report
+from detumbler.cli.benchmark import (
+    add_cluster_arguments,
+    check_cluster_arguments,
+    mode,
+    report,
+    warn_jobs,
+)
 
 #: Where a campaign's folder goes by default: benchmarks/campaigns/results/NAME.
 DEFAULT_ROOT = "benchmarks/campaigns/results"
@@ -43,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     name, variants = campaign.load(args.file)
     out = Path(args.out) if args.out is not None else Path(DEFAULT_ROOT) / name
     check_folder_path(out, "--out")
+    warn_jobs(args)
     outcome = runner.run_variants(
         variants,
         out,

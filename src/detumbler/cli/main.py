@@ -39,11 +39,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``detumbler`` console script; returns the exit code.
 
     Ctrl-C (SIGINT) ends any command with status 130 and one line on stderr,
-    ``detumbler COMMAND: interrupted``; SIGTERM and SIGHUP, where a command
-    handles them (a live ``view``), with 128 + the signal's number.
+    ``detumbler COMMAND: interrupted``; SIGTERM and SIGHUP end it the same way
+    (every cleanup written for Ctrl-C runs: locks released, temporary files
+    removed, workers stopped) with 128 + the signal's number and
+    ``detumbler COMMAND: terminated by SIGTERM``.
     """
     command = None
-    with raise_on([signal.SIGINT]):
+    with raise_on([signal.SIGINT, signal.SIGTERM, signal.SIGHUP]):
         try:
             parser = build_parser()
             args = parser.parse_args(argv)

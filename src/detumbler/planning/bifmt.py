@@ -323,6 +323,7 @@ class BiFMTStar:
         objective = make_objective(self.objective, problem)
         pooled = self.k_nearest and metric is None and type(objective) is PathLength
         check_memory(self.samples, d, self._neighbour_count(dim, pooled), ntrees)
+        logger.info("%s: sampling %d states in %d-D", type(self).__name__, self.samples, d)
         samples, drawn = sample_free(problem, self.samples, self.seed, should_stop=stop)
         X = np.vstack([start, goals, samples])
         if samples.shape[0] < self.samples and stop():  # stopped while sampling

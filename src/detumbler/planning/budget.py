@@ -42,11 +42,22 @@ def planner_bytes(n: int, d: int, k: int, trees: int) -> int:
 
 
 def available_bytes() -> int | None:
-    """Memory the planner may use [bytes]: Linux's ``MemAvailable``, else free pages.
+    """Memory the planner may use [bytes], the smaller of free and allowed memory.
+
+    Free: Linux's ``MemAvailable``, else free pages. Allowed:
+    :func:`address_space_room` (``ulimit -v`` / ``-d``).
 
     Returns:
         ``None`` when the platform says nothing.
     """
+    free = _free_bytes()
+    room = address_space_room()
+    if free is None or room is None:
+        return room if free is None else free
+    return min(free, room)
+
+
+def _free_bytes() -> int | None:
     try:
         with open("/proc/meminfo", encoding="ascii") as f:
             for line in f:
@@ -58,6 +69,51 @@ def available_bytes() -> int | None:
         return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
     except (AttributeError, ValueError, OSError):
         return None
+
+
+#: Process limits and the ``/proc/self/status`` line of what each one counts.
+_LIMITS = (("RLIMIT_AS", "VmSize:"), ("RLIMIT_DATA", "VmData:"))
+
+
+def address_space_room() -> int | None:
+    """What the process's address-space and data limits leave to allocate [bytes].
+
+    ``ulimit -v`` (``RLIMIT_AS``) caps the whole address space, ``ulimit -d``
+    (``RLIMIT_DATA``) the data segment; past either, allocation fails however
+    much memory the machine has free.
+
+    Returns:
+        The smaller room left under the limits set, or ``None`` when none is
+        (or the platform has no ``resource`` module).
+    """
+    try:
+        import resource
+    except ImportError:  # not on POSIX
+        return None
+    used = _status()
+    rooms = []
+    for name, field in _LIMITS:
+        limit = getattr(resource, name, None)
+        if limit is None:
+            continue
+        soft, _ = resource.getrlimit(limit)
+        if soft != resource.RLIM_INFINITY:
+            rooms.append(max(0, soft - used.get(field, 0)))
+    return min(rooms) if rooms else None
+
+
+def _status() -> dict[str, int]:
+    """``VmSize`` and ``VmData`` of this process [bytes] (empty off Linux)."""
+    out: dict[str, int] = {}
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith(("VmSize:", "VmData:")):
+                    key, value = line.split()[:2]
+                    out[key] = int(value) * 1024
+    except OSError:
+        pass
+    return out
 
 
 #: Estimates up to this are accepted without asking the machine [bytes]: reading its
@@ -94,8 +150,11 @@ def check_memory(samples: int, d: int, k_of_n: Callable[[int], int], trees: int)
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if need(mid) <= avail else (lo, mid)
     gib = 2.0**30
+    limited = address_space_room() == avail
+    where = " under this process's memory limit (ulimit -v / -d)" if limited else ""
+    more = "a higher limit" if limited else "a machine with more memory"
     raise InvalidInputError(
         f"samples = {samples} needs about {need(samples) / gib:.1f} GiB for the planner's "
-        f"graph in {d}-D, but {avail / gib:.1f} GiB are available; the largest sample count "
-        f"that fits is about {lo} (fewer samples, or a machine with more memory)"
+        f"graph in {d}-D, but {avail / gib:.1f} GiB are available{where}; the largest sample "
+        f"count that fits is about {lo} (fewer samples, or {more})"
     )
