@@ -167,9 +167,7 @@ class FloatingLagrangianArm:
 
         A = np.ascontiguousarray(self.fixed.chain._Q(Q))
         if not compiled:
-            J: Array = kernel.base_jacobians_numpy(
-                A, *self._kernel_args, self._I0, self.total_mass
-            )
+            J: Array = kernel.base_jacobians_numpy(A, *self._kernel_args, self._I0, self.total_mass)
             return J
         out = np.empty((A.shape[0], 6, self.nq))
         kernel.base_jacobians_kernel(A, *self._kernel_args, self._I0, self.total_mass, out)
