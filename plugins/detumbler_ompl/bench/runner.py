@@ -290,35 +290,38 @@ def run_variants(
         folder.check(root, plan, mode, flag)  # again, now that no other run can write
         if mode == "overwrite":
             folder.clear(root)
-        marker = folder.read_marker(root)
-        outputs = list(marker.get("files", [])) if marker else []
+        record = folder.Record.of(root, plan)
         docs = _belonging(folder.finished_jobs(root), specs)
         todo = remaining(specs, docs)
         resumed = sum(len(r) for r in _coverage(docs).values())
         progress = Progress(stream, names[0] if len(names) == 1 else database, total, resumed)
         died: dict[str, int] = {}
-        if todo:
+        try:
+            if todo:
 
-            def store(result: dict[str, Any]) -> None:
-                if not docs:  # the first run stored: the folder is now a result
-                    folder.write_marker(root, plan, outputs)
-                job = tasks.job_id(result["spec"])
-                folder.store_job(root, job, result)
-                docs[job] = result
+                def store(result: dict[str, Any]) -> None:
+                    job = tasks.job_id(result["spec"])
+                    folder.store_job(root, job, result, record)  # listed in the marker first
+                    docs[job] = result
 
-            try:
-                died = _execute(todo, store, progress, jobs, scheduler, stream)
-            except BenchmarkInterrupted:
-                raise
-            except KeyboardInterrupt as exc:
-                if hasattr(exc, "exit_code"):  # SIGTERM/SIGHUP: reported by the CLI as such
+                try:
+                    died = _execute(todo, store, progress, jobs, scheduler, stream)
+                except BenchmarkInterrupted:
                     raise
-                # Counted from the folder: what is stored is what a resume keeps.
-                kept = _coverage(_belonging(folder.finished_jobs(root), specs))
-                raise BenchmarkInterrupted(sum(map(len, kept.values())), total) from None
-        progress.finish()
-        merged, db, crashes = build(root, variants, docs, database)
-        folder.write_marker(root, plan, [p.name for p in [*merged, db, *_report_files(root)]])
+                except KeyboardInterrupt as exc:
+                    if hasattr(exc, "exit_code"):  # SIGTERM/SIGHUP: reported by the CLI as such
+                        raise
+                    kept = _stored(root, specs)
+                    raise BenchmarkInterrupted(kept, total) from None
+            progress.finish()
+            merged, db, crashes = build(root, variants, docs, database, record)
+            record.prune()
+        except OSError as exc:  # a full disk, a quota: what is stored is kept for --resume
+            raise BenchmarkError(
+                f"{flag} {root}: cannot write {_written(exc, root)}: {exc.strerror or exc}; "
+                f"{_stored(root, specs)} of {total} runs are stored there: make room and "
+                "rerun with --resume to continue"
+            ) from exc
     runs = sum(len(r) for r in _coverage(docs).values())
     return Outcome(db, tuple(merged), crashes, died, time.perf_counter() - t0, runs, resumed)
 
@@ -343,6 +346,22 @@ def _execute(
         return engine.run_jobs(eng, todo, store, progress)
 
 
+def _stored(root: Path, specs: list[dict[str, Any]]) -> int:
+    """Runs of ``specs`` stored in folder ``root`` (what a resume keeps), counted from the disk."""
+    return sum(map(len, _coverage(_belonging(folder.finished_jobs(root), specs)).values()))
+
+
+def _written(exc: OSError, root: Path) -> str:
+    """The file an ``OSError`` names, relative to ``root`` where it lies inside."""
+    name = exc.filename
+    if not name:
+        return "the results"
+    try:
+        return str(Path(os.fsdecode(name)).relative_to(root))
+    except ValueError:
+        return os.fsdecode(name)
+
+
 def _belonging(docs: dict[str, dict[str, Any]], specs: list[dict[str, Any]]) -> dict[str, Any]:
     """The stored jobs that are runs of ``specs`` (a later plan's folder may hold others)."""
     planned = {_key(s): set(tasks.runs_of(s)) for s in specs}
@@ -359,18 +378,19 @@ def _belonging(docs: dict[str, dict[str, Any]], specs: list[dict[str, Any]]) -> 
     return out
 
 
-def _report_files(root: Path) -> list[Path]:
-    names = ("results.md", "time.png", "cost.png", "success.png", "progress.png")
-    return [root / n for n in names if (root / n).exists()]
-
-
 def build(
-    root: Path, variants: Sequence[Variant], docs: dict[str, dict[str, Any]], database: str
+    root: Path,
+    variants: Sequence[Variant],
+    docs: dict[str, dict[str, Any]],
+    database: str,
+    record: folder.Record | None = None,
 ) -> tuple[list[Path], Path, dict[str, int]]:
     """Rebuild merged logs, database and report in ``root`` from the stored jobs.
 
     Everything is made in a hidden folder inside ``root``, then moved into
-    place file by file (by rename), the report last.
+    place file by file (by rename), the report last. With ``record``, the
+    marker lists the hidden folder before it is made and each file before
+    it is moved into place.
 
     Returns:
         The merged logs, the database, crashed runs per planner label.
@@ -380,7 +400,10 @@ def build(
     """
     from detumbler_ompl.bench import report
 
+    record = record or folder.Record.of(root, {})
     tmp = root / f".build-{os.getpid()}-{secrets.token_hex(4)}"
+    record.building.add(tmp.name)
+    record.write()
     tmp.mkdir()
     try:
         merged: list[Path] = []
@@ -396,9 +419,11 @@ def build(
             _add_progress(db, v, docs)
         written = report.write(db, tmp, variants, crashes)
         names = [p.name for p in [*merged, db, *written]]
+        record.add(names)
         folder.publish(root, tmp, names)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        record.building.discard(tmp.name)
     return [root / p.name for p in merged], root / db.name, crashes
 
 
@@ -452,7 +477,8 @@ def _statistics(database: Path, merged: list[Path]) -> None:
     cmd += ["-d", str(database), *map(str, merged)]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode != 0 or not database.exists():
-        raise BenchmarkError(f"ompl_benchmark_statistics failed: {done.stderr[-2000:]}")
+        last = [ln for ln in done.stderr.splitlines() if ln.strip()][-1:] or ["no message"]
+        raise BenchmarkError(f"ompl_benchmark_statistics failed: {last[0][:500]}")
 
 
 def _planner_configs(planners: Sequence[str] | None) -> list[PlannerConfig]:

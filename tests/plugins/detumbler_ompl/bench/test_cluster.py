@@ -83,8 +83,8 @@ def test_a_resumed_campaign_gives_the_uninterrupted_database(
     stored = folder.store_job
     calls = []
 
-    def store_then_stop(root: Path, job: str, doc: dict) -> None:
-        stored(root, job, doc)
+    def store_then_stop(root: Path, job: str, doc: dict, record: folder.Record) -> None:
+        stored(root, job, doc, record)
         calls.append(job)
         if len(calls) == 3:
             raise KeyboardInterrupt  # Ctrl-C after the third finished job
