@@ -7,7 +7,10 @@ a hidden temporary folder beside ``DIR``, which then replaces ``DIR`` by
 rename, so ``DIR`` always holds one run's files, never a mix of two. A
 folder is only replaced when it is empty or when its marker file
 (:data:`MARKER`) shows that detumbler wrote everything in it: a user's own
-files are never removed.
+files are never removed. Likewise a single file is only replaced when it
+carries a signature of detumbler's (``signed``: the generator tag
+:data:`PAGE_SIGNATURE` of an HTML page); a missing target is created without
+replacing a file that appears meanwhile.
 
 :func:`check_writable` and :func:`check_folder` raise the same errors before
 any work, so a command fails before it plans or simulates anything.
@@ -16,12 +19,14 @@ any work, so a command fails before it plans or simulates anything.
 from __future__ import annotations
 
 import contextlib
+import errno
 import functools
 import json
 import os
 import re
 import secrets
 import shutil
+import stat
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import ParamSpec, TypeVar
@@ -31,6 +36,15 @@ from detumbler.errors import InvalidInputError
 #: The file that marks a folder as a set written by :func:`write_folder`; it
 #: lists the set's files, so a folder holding anything else is not replaced.
 MARKER = ".detumbler-output"
+
+#: The start of the generator tag in the head of every HTML page detumbler
+#: writes (``<meta name="generator" content="detumbler VERSION">``): an
+#: existing file is replaced by a page only when it carries it.
+PAGE_SIGNATURE = '<meta name="generator" content="detumbler'
+#: Where a signature must be: the first bytes of the file.
+SIGNED_SPAN = 4096
+#: The most bytes of a folder's marker that are read.
+MAX_MARKER_BYTES = 64 * 2**20
 
 _FILE_HINT = "give a file path in an existing, writable folder"
 
@@ -66,7 +80,9 @@ def _os_errors_refused(default: str) -> Callable[[Callable[_P, _R]], Callable[_P
 
 
 @_os_errors_refused("output file")
-def check_writable(path: str | Path, what: str = "output file") -> Path:
+def check_writable(
+    path: str | Path, what: str = "output file", signed: bytes | None = None
+) -> Path:
     """Fail early when ``path`` cannot be written as a file.
 
     Besides the permission bits, this creates and removes a hidden probe file
@@ -76,13 +92,17 @@ def check_writable(path: str | Path, what: str = "output file") -> Path:
     Args:
         path: the file to be written later.
         what: what the file is, for the message.
+        signed: when given, an existing ``path`` is refused unless it is a
+            regular file holding these bytes in its first :data:`SIGNED_SPAN`
+            bytes (a file detumbler wrote).
 
     Returns:
         ``path`` as a :class:`~pathlib.Path`.
 
     Raises:
-        InvalidInputError: ``path`` is empty or a folder, or its folder is
-            missing or not writable.
+        InvalidInputError: ``path`` is empty or a folder, its folder is
+            missing or not writable, or (with ``signed``) it is a file
+            detumbler did not write.
     """
     if not str(path):
         raise InvalidInputError(f"cannot write {what}: the path is empty; {_FILE_HINT}")
@@ -107,11 +127,69 @@ def check_writable(path: str | Path, what: str = "output file") -> Path:
         raise InvalidInputError(
             f"cannot write {what} {p}: {exc.strerror or exc}; {_FILE_HINT}"
         ) from exc
+    if signed is not None:
+        check_replaceable(p, what, signed)
     return p
 
 
+def read_head(path: Path, limit: int) -> bytes:
+    """The first ``limit`` bytes of regular file ``path`` (a FIFO or a device is not opened).
+
+    Raises:
+        OSError: ``path`` cannot be read, or is not a regular file (``EINVAL``).
+    """
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise OSError(errno.EINVAL, "not a regular file", str(path))
+        chunks = []
+        left = limit
+        while left > 0:
+            chunk = os.read(fd, left)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+def check_replaceable(path: str | Path, what: str, signed: bytes) -> None:
+    """Refuse an existing ``path`` that detumbler did not write; a missing one is fine.
+
+    Args:
+        path: the file to be replaced.
+        what: what the file is, for the message.
+        signed: the bytes a file detumbler wrote holds in its first
+            :data:`SIGNED_SPAN` bytes.
+
+    Raises:
+        InvalidInputError: ``path`` exists and is not a regular file holding
+            ``signed`` near its start (or cannot be read to tell).
+    """
+    p = Path(path)
+    if not os.path.lexists(p):
+        return
+    try:
+        head = read_head(p, SIGNED_SPAN)
+    except OSError as exc:
+        why = "it is not a regular file" if exc.errno == errno.EINVAL else exc.strerror
+        raise InvalidInputError(
+            f"cannot write {what} {p}: the path exists and {why or exc}; detumbler replaces "
+            "only files it wrote: give a new file name"
+        ) from exc
+    if signed not in head:
+        raise InvalidInputError(
+            f"cannot write {what} {p}: the file exists and detumbler did not write it; "
+            "detumbler replaces only files it wrote: give a new file name (or move the file away)"
+        )
+
+
 @contextlib.contextmanager
-def staged(path: str | Path, data: bytes, what: str = "output file") -> Iterator[Path]:
+def staged(
+    path: str | Path, data: bytes, what: str = "output file", signed: bytes | None = None
+) -> Iterator[Path]:
     """Write ``data`` beside ``path`` now; rename it into place when the block succeeds.
 
     Use it to make a file part of a larger all-or-nothing write: when the
@@ -122,14 +200,19 @@ def staged(path: str | Path, data: bytes, what: str = "output file") -> Iterator
         path: the file to write.
         data: its content.
         what: what the file is, for messages.
+        signed: when given, an existing ``path`` is replaced only when it
+            holds these bytes near its start (see :func:`check_replaceable`),
+            checked again at the moment of the rename; a missing ``path`` is
+            created by a link that never replaces a file made meanwhile.
 
     Yields:
         The temporary file (renamed to ``path`` on leaving the block).
 
     Raises:
-        InvalidInputError: the path cannot be written (message says why).
+        InvalidInputError: the path cannot be written, or is a file detumbler
+            did not write (message says why).
     """
-    p = check_writable(path, what)
+    p = check_writable(path, what, signed)
     parent = p.parent if str(p.parent) else Path(".")
     # A sibling temporary file, opened like any new file (the umask applies),
     # then renamed over the target: readers never see a partial file.
@@ -139,25 +222,75 @@ def staged(path: str | Path, data: bytes, what: str = "output file") -> Iterator
             with open(tmp, "xb") as f:
                 f.write(data)
             yield tmp
-            os.replace(tmp, p)
+            _install(tmp, p, what, signed)
         finally:
             tmp.unlink(missing_ok=True)
     except OSError as exc:
         raise InvalidInputError(f"cannot write {what} {p}: {exc}; {_FILE_HINT}") from exc
 
 
-def write_text(path: str | Path, text: str, what: str = "output file") -> Path:
+def _install(tmp: Path, p: Path, what: str, signed: bytes | None) -> None:
+    """Rename ``tmp`` to ``p``; with ``signed``, never over a file detumbler did not write."""
+    if signed is None:
+        os.replace(tmp, p)
+        return
+    if not os.path.lexists(p):
+        try:
+            os.link(tmp, p)  # fails if a file appeared at p since the check
+            return
+        except FileExistsError:
+            pass
+        except OSError as exc:
+            if exc.errno not in (errno.EPERM, errno.ENOTSUP, errno.EXDEV, errno.EMLINK):
+                raise
+            # no hard links here (some network or FAT mounts): rename after the check
+    check_replaceable(p, what, signed)
+    os.replace(tmp, p)
+
+
+def write_text(
+    path: str | Path, text: str, what: str = "output file", signed: bytes | None = None
+) -> Path:
     """Write ``text`` to ``path`` through a temporary file, so no half file is left.
+
+    Args:
+        path: the file to write.
+        text: its content (written as UTF-8).
+        what: what the file is, for messages.
+        signed: replace an existing file only when it holds these bytes near
+            its start (see :func:`staged`).
 
     Returns:
         The path written.
 
     Raises:
-        InvalidInputError: the path cannot be written (message says why).
+        InvalidInputError: the path cannot be written, or is a file detumbler
+            did not write (message says why).
     """
-    with staged(path, text.encode("utf-8"), what):
+    with staged(path, text.encode("utf-8"), what, signed):
         pass
     return Path(path)
+
+
+def check_page(path: str | Path) -> Path:
+    """:func:`check_writable` for an HTML page: an existing file must be a page of detumbler's.
+
+    Raises:
+        InvalidInputError: see :func:`check_writable`.
+    """
+    return check_writable(path, "HTML page", PAGE_SIGNATURE.encode())
+
+
+def write_page(path: str | Path, html: str) -> Path:
+    """Write the HTML page ``html`` to ``path``, whole, never over a file detumbler did not write.
+
+    Returns:
+        The path written.
+
+    Raises:
+        InvalidInputError: see :func:`write_text`.
+    """
+    return write_text(path, html, "HTML page", PAGE_SIGNATURE.encode())
 
 
 @_os_errors_refused("--out")
@@ -352,9 +485,12 @@ def _foreign(out: Path) -> list[str]:
     if not entries:
         return []
     try:
-        doc = json.loads((out / MARKER).read_text(encoding="utf-8"))
+        data = read_head(out / MARKER, MAX_MARKER_BYTES + 1)
+        if len(data) > MAX_MARKER_BYTES:
+            return sorted(entries)
+        doc = json.loads(data.decode("utf-8"))
         names = [str(n) for n in doc["files"]]
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, RecursionError):
         return sorted(entries)
     return sorted(entries - _expected(names))
 

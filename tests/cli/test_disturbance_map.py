@@ -48,7 +48,7 @@ def test_refuses_a_file_it_did_not_write(
     out = tmp_path / "photo.png"
     out.write_bytes(b"\x89PNG\r\n\x1a\n user's own picture")
     assert main(["disturbance-map", "--out", str(out), *FAST]) == 2
-    assert "not written by detumbler" in capsys.readouterr().err
+    assert "the file exists and detumbler did not write it" in capsys.readouterr().err
     assert out.read_bytes() == b"\x89PNG\r\n\x1a\n user's own picture"
     assert main(["disturbance-map", "--out", str(tmp_path / "map.txt"), *FAST]) == 2
     assert main(["disturbance-map", "--out", str(tmp_path / "nofolder" / "m.png"), *FAST]) == 2

@@ -236,3 +236,57 @@ def test_names_must_stay_inside_the_folder(tmp_path: Path) -> None:
         with pytest.raises(InvalidInputError, match="not a relative path"):
             write_folder(tmp_path / "run", {name: b"x"})
     assert list(tmp_path.iterdir()) == []
+
+
+SIGNED = b'<meta name="generator" content="detumbler'
+
+
+def test_a_signed_write_replaces_only_a_file_holding_the_signature(tmp_path: Path) -> None:
+    target = tmp_path / "page.html"
+    target.write_text("my own notes")
+    for call in (
+        lambda: write_text(target, "<html>", "HTML page", SIGNED),
+        lambda: check_writable(target, "HTML page", SIGNED),
+    ):
+        with pytest.raises(InvalidInputError, match="exists and detumbler did not write it"):
+            call()
+    assert target.read_text() == "my own notes"
+    target.unlink()
+    write_text(target, SIGNED.decode() + ' 1">one', "HTML page", SIGNED)  # a new file
+    write_text(target, SIGNED.decode() + ' 2">two', "HTML page", SIGNED)  # ours: replaced
+    assert target.read_text().endswith("two")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["page.html"]
+    # Beyond the first SIGNED_SPAN bytes the signature does not count.
+    target.write_text("x" * _output.SIGNED_SPAN + SIGNED.decode())
+    with pytest.raises(InvalidInputError, match="did not write it"):
+        check_writable(target, "HTML page", SIGNED)
+
+
+def test_a_file_that_appears_before_the_rename_is_not_replaced(tmp_path: Path) -> None:
+    target = tmp_path / "page.html"
+    with pytest.raises(InvalidInputError, match="did not write it"):
+        with staged(target, SIGNED + b">new", "HTML page", SIGNED):
+            target.write_text("written meanwhile by the user")
+    assert target.read_text() == "written meanwhile by the user"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["page.html"]
+
+
+def test_a_signed_write_refuses_what_is_not_a_regular_file(tmp_path: Path) -> None:
+    fifo = tmp_path / "pipe.html"
+    os.mkfifo(fifo)  # reading it would block: it is not opened for reading
+    with pytest.raises(InvalidInputError, match="exists and it is not a regular file"):
+        check_writable(fifo, "HTML page", SIGNED)
+    link = tmp_path / "link.html"
+    (tmp_path / "notes.txt").write_text("mine")
+    link.symlink_to(tmp_path / "notes.txt")
+    with pytest.raises(InvalidInputError, match="did not write it"):
+        write_text(link, SIGNED.decode(), "HTML page", SIGNED)
+    assert (tmp_path / "notes.txt").read_text() == "mine" and link.is_symlink()
+
+
+def test_a_marker_that_is_not_a_regular_file_is_not_read(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    out.mkdir()
+    os.mkfifo(out / MARKER)
+    with pytest.raises(InvalidInputError, match="did not write"):
+        check_folder(out)

@@ -98,6 +98,27 @@ def test_plan_writes_the_page(tmp_path: Path) -> None:
     assert clip["tracks"][0]["keys"][-1]["time"] / clip["fps"] == pytest.approx(10.0)
 
 
+def test_plan_html_never_replaces_a_users_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The issue's probe: ``plan --samples 200 --html script.py`` replaced script.py."""
+    script = tmp_path / "script.py"
+    script.write_text("print('mine')\n")
+    assert main(["plan", "--samples", "200", "--html", str(script)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the file exists and detumbler did not write it" in err[0], err
+    assert script.read_text() == "print('mine')\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["script.py"]
+
+
+def test_plan_html_replaces_a_page_it_wrote(tmp_path: Path) -> None:
+    page = tmp_path / "plan.html"
+    for _ in range(2):
+        assert main(["plan", "--samples", "150", "--html", str(page)]) == 0
+    assert '<meta name="generator" content="detumbler' in page.read_text()[:4096]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.html"]
+
+
 def test_plan_html_errors_come_before_planning(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

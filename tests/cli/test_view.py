@@ -32,6 +32,28 @@ def test_html_page_with_animation(
     assert any(c["type"] == "set_animation" for c in commands)
 
 
+@pytest.mark.parametrize("robot", [False, True])
+def test_view_html_never_replaces_a_users_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], robot: bool
+) -> None:
+    """The issue's probe: ``view --html mine.html`` replaced the user's page."""
+    mine = tmp_path / "mine.html"
+    mine.write_text("<html><body>my notes</body></html>")
+    extra = ["--robot", "ur5"] if robot else ["--q", "0", "90", "0", "0", "90", "0"]
+    assert main(["view", *extra, "--html", str(mine)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the file exists and detumbler did not write it" in err[0], err
+    assert mine.read_text() == "<html><body>my notes</body></html>"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.html"]
+
+
+def test_view_html_replaces_a_page_it_wrote(tmp_path: Path) -> None:
+    out = tmp_path / "robot.html"
+    for q in ("0", "45"):
+        assert main(["view", "--q", q, "90", "0", "0", "90", "0", "--html", str(out)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.html"]
+
+
 def test_robot_only_page(tmp_path: Path) -> None:
     out = tmp_path / "robot.html"
     assert main(["view", "--q", "0", "90", "0", "0", "90", "0", "--html", str(out)]) == 0

@@ -19,7 +19,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler._output import MARKER, check_folder, check_writable, staged, write_folder
+from detumbler._output import (
+    MARKER,
+    PAGE_SIGNATURE,
+    check_folder,
+    check_page,
+    staged,
+    write_folder,
+)
 from detumbler.errors import InvalidInputError
 
 if TYPE_CHECKING:
@@ -72,7 +79,7 @@ def check_paths(out: str | None, html: str | None) -> tuple[Path | None, str | N
         return folder, None
     page = Path(os.path.abspath(html)) if html and "\0" not in html else None
     if folder is None or page is None or folder not in (page, *page.parents):
-        check_writable(html, "HTML page")
+        check_page(html)
         return folder, None
     if page == folder:
         raise InvalidInputError(
@@ -135,7 +142,7 @@ def write_all(
     with contextlib.ExitStack() as stack:
         # A page outside --out waits beside its target until the set is in place.
         if html is not None and page is not None and page_in_out is None:
-            stack.enter_context(staged(html, page, "HTML page"))
+            stack.enter_context(staged(html, page, "HTML page", PAGE_SIGNATURE.encode()))
         if out is not None:
             write_folder(out, files, "--out")
 

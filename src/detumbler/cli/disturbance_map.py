@@ -20,6 +20,8 @@ from typing import Any
 
 #: PNG ``Software`` tag: an existing ``--out`` file is replaced only when it carries it.
 SOFTWARE_TAG = "detumbler disturbance-map"
+#: The PNG text chunk the tag makes (keyword, NUL, text), near the file's start.
+_SIGNED = b"Software\x00" + SOFTWARE_TAG.encode()
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -60,16 +62,7 @@ def check_out(out: str) -> Path:
 
     if not out.lower().endswith(".png"):
         raise InvalidInputError(f"--out {out}: give a .png file name")
-    path = check_writable(out, "disturbance map")
-    if path.exists():
-        with open(path, "rb") as f:
-            head = f.read(4096)
-        if not head.startswith(b"\x89PNG") or SOFTWARE_TAG.encode() not in head:
-            raise InvalidInputError(
-                f"--out {out}: the file exists and was not written by detumbler "
-                "disturbance-map; give a new file name (or remove the file)"
-            )
-    return path
+    return check_writable(out, "disturbance map", _SIGNED)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -94,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     dmap = disturbance_map(math.radians(args.q1), args.resolution)
     paths = _plans(args.samples, args.disturbance_weight)
     data = _figure(dmap, paths)
-    with staged(path, data, "disturbance map"):
+    with staged(path, data, "disturbance map", _SIGNED):
         pass
     print(f"wrote {path}")
     return 0

@@ -90,7 +90,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 def run(args: argparse.Namespace) -> int:
     """Build the scene, then write the page or serve it live; returns the exit code."""
     from detumbler._checks import positive
-    from detumbler._output import check_writable
+    from detumbler._output import check_page
     from detumbler.errors import InvalidInputError
     from detumbler.viewer.motion import JointMotion, TimedMotion, load_motion
 
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     if args.q is not None:
         _check_q(args.q)
     if args.html is not None:
-        check_writable(args.html, "HTML page")
+        check_page(args.html)
     if args.plan and args.trajectory:
         raise InvalidInputError("give --trajectory FILE or --plan, not both")
     from detumbler.cli._robot import refuse_robot_options, wants_robot

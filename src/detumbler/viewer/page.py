@@ -30,6 +30,7 @@ _TEMPLATE = """<!DOCTYPE html>
 <html>
 <head>
 <meta charset="utf-8">
+<meta name="generator" content="detumbler {version}">
 <title>{title}</title>
 <style>
 body {{ margin: 0; }}
@@ -157,8 +158,16 @@ def page_html(commands: list[bytes], title: str = "detumbler") -> str:
     encoded = [base64.b64encode(c).decode("ascii") for c in commands]
     # One command per line keeps the page diffable; "</" cannot occur in base64.
     body = "[\n" + ",\n".join(json.dumps(e) for e in encoded) + "\n]"
+    from detumbler import __version__
+
+    # The generator tag (detumbler._output.PAGE_SIGNATURE) lets a later run
+    # replace this page, and nothing else, at the same path.
     return _TEMPLATE.format(
-        title=title, main_js=_main_js(), commands_id=COMMANDS_ELEMENT_ID, commands=body
+        title=title,
+        version=__version__,
+        main_js=_main_js(),
+        commands_id=COMMANDS_ELEMENT_ID,
+        commands=body,
     )
 
 

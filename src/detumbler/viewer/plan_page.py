@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from detumbler._checks import positive
-from detumbler._output import check_writable, write_text
+from detumbler._output import check_page, write_page
 from detumbler.model.robot import Robot
 from detumbler.viewer.motion import TimedMotion, densify
 from detumbler.viewer.viewer import Viewer
@@ -158,6 +158,6 @@ def write_plan_page(
             before any work), or inputs of the wrong shape.
     """
     positive("speed", speed)
-    check_writable(path, "HTML page")
+    check_page(path)
     html = plan_page_html(problem, result, trajectory, speed, robot, show_trees)
-    return write_text(path, html, what="HTML page")
+    return write_page(path, html)

@@ -19,7 +19,7 @@ import meshcat.geometry as mg
 import numpy as np
 
 from detumbler._checks import positive
-from detumbler._output import check_writable, write_text
+from detumbler._output import check_page, write_page
 from detumbler.errors import InvalidInputError
 from detumbler.viewer.page import SceneRecorder
 from detumbler.viewer.scene import (
@@ -203,5 +203,5 @@ def write_robot_page(path: str | Path, problem: Any, trajectory: Any = None, **k
         InvalidInputError: an unwritable ``path`` (checked first), or see
             :func:`robot_page_html`.
     """
-    check_writable(path, "HTML page")
-    return write_text(path, robot_page_html(problem, trajectory, **kwargs), what="HTML page")
+    check_page(path)
+    return write_page(path, robot_page_html(problem, trajectory, **kwargs))

@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector, positive
-from detumbler._output import check_writable, write_text
+from detumbler._output import check_page, write_page
 from detumbler.errors import InvalidInputError
 from detumbler.model.collision import Obstacle, obstacle_placement
 from detumbler.model.robot import Robot, load_robot
@@ -413,8 +413,8 @@ class Viewer:
         Raises:
             InvalidInputError: the path cannot be written.
         """
-        check_writable(path, "HTML page")
-        return write_text(path, self.html(), what="HTML page")
+        check_page(path)
+        return write_page(path, self.html())
 
     def close(self) -> None:
         """Stop the live server, if any, and wait until its process has exited.
