@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -74,7 +75,7 @@ def test_csv_with_urdf_names_extra_columns_and_comments(tmp_path: Path) -> None:
         ("q1,q2,q3\n1,2,3\n", "time column"),
         ("t,q1,q2,q3\n0,1,2\n", "one per header column"),
         ("t,q1,q2,q3\n", "at least one row"),
-        ("t,q1,q2,q3\n0,1,x,3\n", "must be a number"),
+        ("t,q1,q2,q3\n0,1,x,3\n", "expected a number"),
         ("t,q1,q2,q3\n1,1,2,3\n0,1,2,3\n", "strictly increasing"),
         ("t,q1,q2,q3\n0,nan,2,3\n", "finite"),
         ("", "empty file"),
@@ -96,7 +97,7 @@ def test_bad_csv(tmp_path: Path, text: str, expect: str) -> None:
         ({"t": [0, 1], "q": [[0] * 6]}, r"shape \(2, 6\)"),
         ({"t": [0], "q": [[0] * 6], "joint_names": ["a"] * 6}, "valid: q1..q6"),
         ({"t": [0], "q": [[0] * 6], "joint_names": ["q1"]}, "one name per column"),
-        ({"t": [0], "q": [["x"] * 6]}, "must hold numbers"),
+        ({"t": [0], "q": [["x"] * 6]}, "must hold n numbers"),
     ],
 )
 def test_bad_json(tmp_path: Path, doc: object, expect: str) -> None:
@@ -220,17 +221,58 @@ def test_a_file_over_max_bytes_is_refused_before_reading(tmp_path: Path) -> None
     huge = tmp_path / "huge.csv"
     with open(huge, "wb") as f:
         f.truncate(DEFAULT_MAX_BYTES + 1)  # sparse: nothing is written, nothing must be read
-    with pytest.raises(InvalidInputError, match=r"about 10 million knots"):
+    with pytest.raises(InvalidInputError, match=r"about a million knots"):
         load_motion(huge)
     for bad in (0, -1, 1.5, True, "1000"):
         with pytest.raises(InvalidInputError, match="max_bytes must be an integer >= 1"):
             load_motion(path, max_bytes=bad)  # type: ignore[arg-type]
 
 
-def test_a_stream_is_read_no_further_than_the_limit() -> None:
-    """Before: /dev/zero was read until memory ran out."""
-    with pytest.raises(InvalidInputError, match="is more than 1000 bytes, over the limit"):
-        load_motion("/dev/zero", max_bytes=1000)
+def test_a_device_or_a_pipe_is_not_read() -> None:
+    """Before: /dev/zero was read until memory ran out, later 2 GB of it before refusal."""
+    for device in ("/dev/zero", "/dev/urandom"):
+        with pytest.raises(InvalidInputError, match="it is a pipe, socket or device, not a reg"):
+            load_motion(device)
+
+
+def test_a_fifo_is_refused_without_waiting_for_a_writer(tmp_path: Path) -> None:
+    fifo = tmp_path / "trajectory.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(InvalidInputError, match="not a regular file"):
+        load_motion(fifo)
+
+
+@pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="no /proc")
+def test_an_error_never_repeats_the_files_text(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Before: ``view --trajectory /proc/self/environ`` printed the whole environment."""
+    monkeypatch.setenv("DETUMBLER_TEST_SECRET", "hunter2-s3cret")
+    with pytest.raises(InvalidInputError) as info:
+        load_motion("/proc/self/environ")
+    assert "hunter2" not in str(info.value) and "line 1: expected a header line" in str(info.value)
+    secret = "hunter2-s3cret"
+    cases = {
+        "a.csv": f"root:{secret}:19000:0:99999:7:::\n",  # /etc/shadow's first line
+        "b.csv": f"t,q1,q2,{secret}\n0,1,2,3\n",
+        "c.csv": f"t,q1,q2,q3\n0,1,{secret},3\n",
+        "d.csv": f"t,q1,q2,q3\n0,1,2\n{secret}\n",
+        "e.json": json.dumps({"t": [0], "q": [[secret] * 6]}),
+        "f.json": json.dumps({"t": [0], "q": [[0] * 6], "joint_names": [secret] * 6}),
+        "g.json": json.dumps({"t": [0], "q": [[0] * 6], "joint_names": secret}),
+        "h.json": '{"t": [0], "q": ' + secret + "}",
+        "i.csv": secret.encode("utf-16").decode("latin-1"),
+    }
+    for name, text in cases.items():
+        path = tmp_path / name
+        path.write_text(text, encoding="latin-1" if name == "i.csv" else "utf-8")
+        with pytest.raises(InvalidInputError) as info:
+            load_motion(path)
+        assert secret not in str(info.value) and "hunter" not in str(info.value), name
+    with pytest.raises(InvalidInputError, match=r"line 2, column 3 \(q2\): expected a number"):
+        load_motion(tmp_path / "c.csv")
+    with pytest.raises(InvalidInputError, match=r"joint columns \['q1', 'q2'\] do not fit"):
+        load_motion(tmp_path / "b.csv")
 
 
 @pytest.mark.parametrize(
@@ -253,7 +295,7 @@ def test_deep_json_is_a_clear_error(tmp_path: Path, text: str) -> None:
         ("t,q1,q2,q3,v1\n0,0,1,0,nan\n", None),  # an ignored column may hold anything
         ("t,q1,q2,q3\n0,0,1,0\n2,0,1,0\n1,0,1,0\n", "line 4: motion times must be strictly"),
         ("t,q1,q2,q3\n0,0,1,0\n1,0,1\n", "line 3: expected 4 values"),
-        ("t,q1,q2,q3\n0,0,1,0\n1,0,one,0\n", "line 3: every value must be a number, got 'one'"),
+        ("t,q1,q2,q3\n0,0,1,0\n1,0,one,0\n", "line 3, column 3 (q2): expected a number"),
         ("t,q1,q2,q3\n" + "1" * 200_000 + ",0,1,0\n", "line 2: not CSV: field larger"),
     ],
 )
@@ -279,8 +321,8 @@ def test_bad_values_name_the_file_and_the_line(
             "row 3 of 't' and 'q': q1 = inf",
         ),
         ('{"t": [0, NaN], "q": [[0, 1, 0], [0, 1, 0]]}', "row 2 of 't' and 'q': t = nan"),
-        ('{"t": [' + "1" * 5000 + '], "q": [[0, 1, 0]]}', "not valid JSON: Exceeds the limit"),
-        ('{"t": [' + "1" * 400 + '], "q": [[0, 1, 0]]}', "'t' and 'q' must hold numbers"),
+        ('{"t": [' + "1" * 5000 + '], "q": [[0, 1, 0]]}', "not valid JSON: a number is too long"),
+        ('{"t": [' + "1" * 400 + '], "q": [[0, 1, 0]]}', "'t' must hold n numbers"),
     ],
 )
 def test_bad_json_values_name_the_row(tmp_path: Path, text: str, expect: str) -> None:

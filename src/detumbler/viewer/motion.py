@@ -20,13 +20,15 @@ Trajectory files (what :func:`load_motion` reads, :func:`save_motion` writes):
 ``detumbler plan --out DIR`` writes ``DIR/trajectory.csv``
 (``t,q1,q2,q3,v1,...,a3``) and ``DIR/plan.json``; both read here.
 
-Files are UTF-8 (a byte-order mark is skipped) and at most ``max_bytes`` long
-(:data:`DEFAULT_MAX_BYTES`, about 10 million knots), which is checked before
-anything is read. Times must be finite and strictly increasing; the motion
-starts at ``t[0]``. Angles must be finite; they are not held to joint bounds
-here (the viewer shows any angle, and a motion may turn a joint past pi). An
-error about a value names the file and where it is: the line (1-based) of a
-CSV file, the row (1-based) of a JSON one.
+Files are regular files (not a pipe or a device), UTF-8 (a byte-order mark is
+skipped) and at most ``max_bytes`` long (:data:`DEFAULT_MAX_BYTES`, about a
+million knots), which is checked before anything is read. Times must be finite
+and strictly increasing; the motion starts at ``t[0]``. Angles must be finite;
+they are not held to joint bounds here (the viewer shows any angle, and a
+motion may turn a joint past pi). An error names the file and where the
+problem is: the line and column (1-based) of a CSV file, the row (1-based) of
+a JSON one. It never repeats the file's text (a file given by mistake may hold
+secrets): only the format's own names (``t``, ``q1`` ...) and parsed numbers.
 """
 
 from __future__ import annotations
@@ -54,10 +56,10 @@ from detumbler.params import lock_wrist
 _JOINT_LIKE = re.compile(r"^(q|joint_?)\d+$")
 """Column names that name a joint (of this robot or another): all must fit the arm."""
 _SHORT_NAMES = tuple(f"q{j}" for j in range(1, 7))
-#: Default size limit of a trajectory file [bytes]: 10 million knots of
+#: Default size limit of a trajectory file [bytes]: a million knots of
 #: ``trajectory.csv`` (t, q1..q3, v1..v3, a1..a3, about 200 bytes a row), far
 #: beyond any real trajectory (tens to hundreds of knots).
-DEFAULT_MAX_BYTES = 2_000_000_000
+DEFAULT_MAX_BYTES = 200_000_000
 _GIVE = (
     "give a CSV or JSON file written by 'detumbler plan --out' or in the format of "
     "detumbler.viewer.motion"
@@ -78,13 +80,21 @@ def _joint_index(name: str) -> int | None:
     return None
 
 
+def _shown_name(name: str, k: int) -> str:
+    """A column's name as an error may show it: the format's own names only, else its number."""
+    key = name.strip()
+    if key in ("t", "time") or (len(key) <= 12 and _JOINT_LIKE.match(key)):
+        return key
+    return f"column {k + 1}"
+
+
 def _check_joint_names(names: Sequence[str], source: str) -> int:
     """Check that ``names`` are q1..q6 or q1..q3 in order; return their count."""
     idx = [_joint_index(n) for n in names]
     if idx not in (list(range(6)), list(range(3))):
+        shown = [_shown_name(n, k) for k, n in enumerate(names)]
         raise InvalidInputError(
-            f"{source}: joint columns {list(names)} do not fit this robot's arm; "
-            f"valid: {_VALID_NAMES}"
+            f"{source}: joint columns {shown} do not fit this robot's arm; valid: {_VALID_NAMES}"
         )
     return len(idx)
 
@@ -216,7 +226,8 @@ def _read_csv(text: str, source: str) -> JointMotion:
     time_cols = [i for i, h in enumerate(header) if h in ("t", "time")]
     if len(time_cols) != 1:
         raise InvalidInputError(
-            f"{source}: header {header} needs exactly one time column 't' (or 'time'); "
+            f"{source}: line {lines[0]}: expected a header line t,q1,...,q6 with exactly one "
+            f"time column 't' (or 'time'), got {len(time_cols)} among {len(header)} columns; "
             "a path without times (path.csv) cannot be animated, give trajectory.csv"
         )
     joint_cols = [i for i, h in enumerate(header) if _JOINT_LIKE.match(h)]
@@ -231,7 +242,7 @@ def _read_csv(text: str, source: str) -> JointMotion:
         if len(row) != len(header):
             raise InvalidInputError(
                 f"{source}: line {line}: expected {len(header)} values (one per header "
-                f"column {','.join(header)}), got {len(row)}"
+                f"column), got {len(row)}"
             )
     data = _csv_numbers(body, body_lines, header, source)
     cols = [time_cols[0], *joint_cols]
@@ -262,11 +273,11 @@ def _csv_numbers(
         try:
             values.append([float(x) for x in row])
         except ValueError:
-            name, x = next((h, x) for h, x in zip(header, row, strict=True) if not _is_float(x))
-            shown = x if len(x) <= 40 else x[:40] + "..."
+            k = next(k for k, x in enumerate(row) if not _is_float(x))
+            name = _shown_name(header[k], k)
+            where = f"column {k + 1}" + (f" ({name})" if not name.startswith("column") else "")
             raise InvalidInputError(
-                f"{source}: line {line}: every value must be a number, got {shown!r} in "
-                f"column {name!r}"
+                f"{source}: line {line}, {where}: expected a number (every value must be one)"
             ) from None
     return np.array(values, dtype=float)
 
@@ -308,8 +319,12 @@ def _read_json(text: str, source: str) -> JointMotion:
             f"{source}: JSON nested too deeply to read; a trajectory needs 3 levels: an "
             "object holding 't' and the rows of 'q'"
         ) from None
-    except ValueError as exc:  # JSONDecodeError, or an integer of over 4300 digits
-        raise InvalidInputError(f"{source}: not valid JSON: {exc}") from exc
+    except json.JSONDecodeError as exc:  # its message names a place, not the text
+        raise InvalidInputError(
+            f"{source}: not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}"
+        ) from None
+    except ValueError:  # an integer of over 4300 digits
+        raise InvalidInputError(f"{source}: not valid JSON: a number is too long") from None
     if isinstance(doc, dict) and "q" not in doc and isinstance(doc.get("trajectory"), dict):
         doc = doc["trajectory"]  # plan.json of 'detumbler plan --out'
     if not isinstance(doc, dict) or "t" not in doc or "q" not in doc:
@@ -320,8 +335,11 @@ def _read_json(text: str, source: str) -> JointMotion:
     try:
         t = np.asarray(doc["t"], dtype=float)
         q = np.asarray(doc["q"], dtype=float)
-    except (TypeError, ValueError, OverflowError) as exc:
-        raise InvalidInputError(f"{source}: 't' and 'q' must hold numbers: {exc}") from exc
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidInputError(
+            f"{source}: 't' must hold n numbers and 'q' n rows of numbers (times [s], "
+            "angles [rad]); a value there is not a number"
+        ) from None
     if q.ndim != 2 or q.shape[1] not in (3, 6):
         raise InvalidInputError(
             f"{source}: 'q' must be n rows of 6 joint angles (or 3: q1, q2, q3), got shape "
@@ -330,9 +348,10 @@ def _read_json(text: str, source: str) -> JointMotion:
     names = doc.get("joint_names")
     if names is not None:
         if not isinstance(names, list) or len(names) != q.shape[1]:
+            got = f"a list of {len(names)}" if isinstance(names, list) else type(names).__name__
             raise InvalidInputError(
                 f"{source}: 'joint_names' must list one name per column of 'q' "
-                f"({q.shape[1]}), got {names!r}"
+                f"({q.shape[1]}), got {got}"
             )
         _check_joint_names([str(n) for n in names], source)
     if t.ndim == 1 and t.shape[0] == q.shape[0]:
@@ -375,7 +394,11 @@ def load_motion(path: str | Path, *, max_bytes: int = DEFAULT_MAX_BYTES) -> Join
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise InvalidInputError(f"cannot read trajectory file {p}: {exc}; {_GIVE}") from exc
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise InvalidInputError(
+            f"cannot read trajectory file {p}: line {line}: not UTF-8 text (byte "
+            f"{exc.start + 1} of the file); {_GIVE}"
+        ) from None
     source = f"trajectory file {p}"
     if p.suffix.lower() == ".json" or text.lstrip().startswith("{"):
         return _read_json(text, source)
@@ -391,17 +414,24 @@ def _max_bytes(value: int) -> int:
 def _read_bytes(p: Path, limit: int) -> bytes:
     """The file's bytes: refused by size before reading; never more than ``limit + 1`` read."""
     try:
-        with open(p, "rb") as f:
+        # O_NONBLOCK: opening a FIFO must not wait for a writer.
+        with open(p, "rb", opener=lambda f, flags: os.open(f, flags | os.O_NONBLOCK)) as f:
             st = os.fstat(f.fileno())
-            too_big = stat.S_ISREG(st.st_mode) and st.st_size > limit
-            # a pipe or a device has no size to check first: read one byte past the limit
-            data = b"" if too_big else f.read(limit + 1)
+            regular = stat.S_ISREG(st.st_mode)
+            too_big = regular and st.st_size > limit
+            # /proc files report size 0: read one byte past the limit all the same
+            data = f.read(limit + 1) if regular and not too_big else b""
     except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
         raise InvalidInputError(f"cannot read trajectory file {p}: {exc}; {_GIVE}") from exc
+    if not regular:
+        kind = "a folder" if stat.S_ISDIR(st.st_mode) else "a pipe, socket or device"
+        raise InvalidInputError(
+            f"cannot read trajectory file {p}: it is {kind}, not a regular file; {_GIVE}"
+        )
     if too_big or len(data) > limit:
         size = f"{st.st_size} bytes" if too_big else f"more than {limit} bytes"
         scale = (
-            " (about 10 million knots, far more than a trajectory needs)"
+            " (about a million knots, far more than a trajectory needs)"
             if limit == DEFAULT_MAX_BYTES
             else ""
         )
