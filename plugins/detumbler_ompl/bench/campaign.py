@@ -18,6 +18,12 @@ list of numbers), into one results folder and one Planner Arena database::
 A variant is named after its experiment (or the entry's ``name``), with
 ``-N<samples>``, ``-t<time limit>``, ``-r<runs>`` for each key given as a
 list of several values; its queries are ``VARIANT-qNN`` in the database.
+
+Everything is checked before any work: values are bounded as
+``detumbler benchmark`` bounds its flags (:func:`~detumbler_ompl.bench.runner.make_variant`),
+names must be usable as file names (:func:`~detumbler_ompl.bench.runner.check_name`),
+a campaign declares at most :data:`MAX_VARIANTS` variants, and its file is at
+most :data:`MAX_FILE_BYTES` long.
 """
 
 from __future__ import annotations
@@ -27,8 +33,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from detumbler._output import read_head
 from detumbler.errors import InvalidInputError
-from detumbler_ompl.bench.runner import Variant, make_variant
+from detumbler_ompl.bench.runner import Variant, check_name, make_variant
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -37,6 +44,10 @@ else:  # pragma: no cover - Python 3.10
 
 _ENTRY_KEYS = ("experiment", "name", "samples", "time_limit", "runs", "planners", "quick")
 _LISTED = (("samples", "N"), ("time_limit", "t"), ("runs", "r"))
+#: The most variants a campaign declares (each is checked, built and run).
+MAX_VARIANTS = 1000
+#: The largest campaign file read [bytes]; real ones are a few kB.
+MAX_FILE_BYTES = 1_000_000
 
 
 def load(path: Path | str) -> tuple[str, list[Variant]]:
@@ -48,11 +59,27 @@ def load(path: Path | str) -> tuple[str, list[Variant]]:
     """
     p = Path(path)
     try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InvalidInputError(f"campaign file {p}: cannot read: {exc.strerror or exc}") from exc
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(f"campaign file {p}: not valid TOML: {exc}") from exc
+        data = read_head(p, MAX_FILE_BYTES + 1)
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the path
+        why = getattr(exc, "strerror", None) or exc
+        raise InvalidInputError(f"campaign file {p}: cannot read: {why}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise InvalidInputError(
+            f"campaign file {p}: more than {MAX_FILE_BYTES} bytes; a campaign file declares "
+            f"at most {MAX_VARIANTS} variants in a few kB"
+        )
+    try:
+        doc = tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise InvalidInputError(f"campaign file {p}: line {line}: not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:  # its message names a line and column, no text
+        raise InvalidInputError(f"campaign file {p}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InvalidInputError(
+            f"campaign file {p}: nested too deeply to read; values are numbers, names or "
+            "lists of them"
+        ) from None
     return parse(doc, p.stem, str(p))
 
 
@@ -71,8 +98,7 @@ def parse(
             f"{where}: unknown keys {sorted(unknown)}; valid: name, defaults, experiments"
         )
     name = doc.get("name", default_name)
-    if not isinstance(name, str) or not name:
-        raise InvalidInputError(f"{where}: name must be a non-empty string, got {name!r}")
+    check_name(name, f"{where}: campaign name")
     defaults = doc.get("defaults", {})
     entries = doc.get("experiments")
     if not isinstance(defaults, dict):
@@ -85,6 +111,12 @@ def parse(
         raise InvalidInputError(
             f"{where}: needs at least one [[experiments]] table with experiment = NAME"
         )
+    count = sum(_count({**defaults, **e}) for e in entries)
+    if count > MAX_VARIANTS:
+        raise InvalidInputError(
+            f"{where}: declares {count} variants; a campaign may declare at most "
+            f"{MAX_VARIANTS}: split it into several campaigns"
+        )
     variants: list[Variant] = []
     for i, entry in enumerate(entries):
         variants += _variants({**defaults, **entry}, f"{where}: experiments[{i}]")
@@ -94,11 +126,16 @@ def parse(
         raise InvalidInputError(
             f"{where}: variants named twice: {', '.join(twice)}; give the entries a name = ..."
         )
-    try:
-        make_variant("paper", name=name)  # the same character rule as variant names
-    except InvalidInputError as exc:
-        raise InvalidInputError(f"{where}: campaign {exc}") from None
     return name, variants
+
+
+def _count(entry: dict[str, Any]) -> int:
+    """The variants an entry declares (one per combination of its listed values)."""
+    n = 1
+    for key, _ in _LISTED:
+        v = entry.get(key)
+        n *= max(len(v), 1) if isinstance(v, list) else 1
+    return n
 
 
 def _variants(entry: dict[str, Any], where: str) -> list[Variant]:
@@ -107,6 +144,8 @@ def _variants(entry: dict[str, Any], where: str) -> list[Variant]:
         raise InvalidInputError(f"{where}: unknown keys {sorted(unknown)}; valid: {_ENTRY_KEYS}")
     if "experiment" not in entry:
         raise InvalidInputError(f"{where}: experiment = NAME is missing")
+    if not isinstance(entry["experiment"], str):
+        raise InvalidInputError(f"{where}: experiment must be a name (a string)")
     values = {}
     for key, _ in _LISTED:
         v = entry.get(key)
@@ -117,6 +156,8 @@ def _variants(entry: dict[str, Any], where: str) -> list[Variant]:
     if not isinstance(quick, bool):
         raise InvalidInputError(f"{where}: quick must be true or false, got {quick!r}")
     base = entry.get("name", entry["experiment"])
+    if not isinstance(base, str):
+        raise InvalidInputError(f"{where}: name must be a string, got a {type(base).__name__}")
     out = []
     for combo in itertools.product(*(values[k] for k, _ in _LISTED)):
         settings = dict(zip((k for k, _ in _LISTED), combo, strict=True))

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from detumbler._output import MARKER, check_folder_path, pid_alive
+from detumbler._output import MARKER, MAX_MARKER_BYTES, check_folder_path, pid_alive, read_head
 from detumbler.errors import BenchmarkError, InvalidInputError
 
 log = logging.getLogger(__name__)
@@ -51,9 +51,7 @@ LOCK = ".detumbler-lock"
 RUNS = "runs"
 #: What the marker says the folder is.
 KIND = "detumbler benchmark results"
-#: The most bytes of a marker or a lock file that are read (a marker lists a
-#: few hundred thousand files at most; a lock names one process).
-MAX_MARKER_BYTES = 64 * 2**20
+#: The most bytes of a lock file that are read (it names one process).
 _MAX_LOCK_BYTES = 64 * 2**10
 #: The temporary sibling :func:`write_json` writes before its rename.
 _TMP = re.compile(r"\.(?P<name>.+)\.\d+-[0-9a-f]{8}\.tmp")
@@ -74,26 +72,13 @@ def _entries(folder: Path) -> list[str]:
     return sorted(found)
 
 
-def _read_small(path: Path, limit: int) -> bytes:
-    """The bytes of regular file ``path``, at most ``limit`` (more raises ``ValueError``)."""
-    with open(path, "rb", opener=_no_follow) as f:
-        if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
-            raise ValueError(f"{path} is not a regular file")
-        data = f.read(limit + 1)
-    if len(data) > limit:
-        raise ValueError(f"{path} is over {limit} bytes")
-    return data
-
-
-def _no_follow(path: str, flags: int) -> int:
-    # O_NONBLOCK: opening a FIFO put in the marker's place must not hang.
-    return os.open(path, flags | os.O_NOFOLLOW | os.O_NONBLOCK)
-
-
 def read_marker(folder: Path) -> dict[str, Any] | None:
     """The folder's marker if detumbler's benchmark runner wrote it, else ``None``."""
     try:
-        doc = json.loads(_read_small(folder / MARKER, MAX_MARKER_BYTES).decode("utf-8"))
+        data = read_head(folder / MARKER, MAX_MARKER_BYTES + 1)
+        if len(data) > MAX_MARKER_BYTES:
+            return None
+        doc = json.loads(data.decode("utf-8"))
     except (OSError, ValueError, RecursionError):
         return None
     if not isinstance(doc, dict) or doc.get("kind") != KIND:

@@ -28,7 +28,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
+from detumbler.cli.benchmark import MAX_NAME_LENGTH, MAX_RUNS
+from detumbler.cli.plan import MAX_TIME_LIMIT
 from detumbler.errors import BenchmarkError, InvalidInputError
+from detumbler.planning.options import MAX_SAMPLES
 from detumbler_ompl.bench import experiments, folder, logs, tasks
 from detumbler_ompl.bench.progress import Progress
 from detumbler_ompl.registry import available_planners
@@ -151,29 +154,70 @@ def make_variant(
         name: its name in the database (default: the experiment's).
 
     Raises:
-        InvalidInputError: unknown experiment or planner, bad numbers.
+        InvalidInputError: unknown experiment or planner, bad numbers (the
+            bounds of ``detumbler benchmark``'s flags: runs at most
+            ``MAX_RUNS``, time limit at most ``MAX_TIME_LIMIT``, samples at
+            most ``MAX_SAMPLES``), a name that cannot name files.
     """
     exp = experiments.get(experiment, quick=quick)
     if runs is not None:
-        _check_int("runs", runs, 1)
+        _check_int("runs", runs, 1, MAX_RUNS)
         exp = replace(exp, runs=int(runs))
     if time_limit is not None:
         t = time_limit
-        if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t) or t <= 0:
-            raise InvalidInputError(f"time_limit must be a finite number of seconds > 0, got {t}")
+        if (
+            isinstance(t, bool)
+            or not isinstance(t, int | float)
+            or not math.isfinite(t)
+            or not 0 < t <= MAX_TIME_LIMIT
+        ):
+            raise InvalidInputError(
+                f"time_limit must be a number of seconds in (0, {MAX_TIME_LIMIT:.0f}], "
+                f"got {_shown(t)}"
+            )
         exp = replace(exp, time_limit=float(t))
     if samples is not None:
-        _check_int("samples", samples, 2)
+        _check_int("samples", samples, 2, MAX_SAMPLES)
         exp = replace(exp, samples=int(samples))
-    label = name or exp.name
-    if not label or any(not (c.isalnum() or c in "._+-") for c in label):
-        raise InvalidInputError(f"name {label!r}: use letters, digits and . _ + - only")
+    label = exp.name if name is None else name
+    check_name(label)
     return Variant(label, exp, quick, tuple(_planner_configs(planners)))
 
 
-def _check_int(what: str, value: Any, least: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < least:
-        raise InvalidInputError(f"{what} must be an integer >= {least}, got {value!r}")
+def check_name(name: Any, what: str = "name") -> None:
+    """Refuse a variant or campaign name that cannot name its files.
+
+    Raises:
+        InvalidInputError: not 1 to ``MAX_NAME_LENGTH`` ASCII letters, digits
+            and ``. _ + -``, or starting with ``.`` (``.``, ``..``, hidden files).
+    """
+    ok = (
+        isinstance(name, str)
+        and 0 < len(name) <= MAX_NAME_LENGTH
+        and name.isascii()
+        and all(c.isalnum() or c in "._+-" for c in name)
+        and not name.startswith(".")
+    )
+    if not ok:
+        raise InvalidInputError(
+            f"{what} {_shown(name)}: use 1 to {MAX_NAME_LENGTH} of the ASCII letters, digits "
+            "and . _ + -, not starting with . (it names files)"
+        )
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)``, cut to 40 characters (a value from a file may be huge)."""
+    if isinstance(value, list | dict):
+        return f"a {type(value).__name__}"
+    text = repr(value) if not isinstance(value, int) or abs(value) < 10**30 else "a huge integer"
+    return text if len(text) <= 40 else text[:40] + "..."
+
+
+def _check_int(what: str, value: Any, least: int, most: int | None = None) -> None:
+    bad = isinstance(value, bool) or not isinstance(value, int) or value < least
+    if bad or (most is not None and value > most):
+        valid = f">= {least}" if most is None else f"in [{least}, {most}]"
+        raise InvalidInputError(f"{what} must be an integer {valid}, got {_shown(value)}")
 
 
 def make_jobs(variants: Sequence[Variant]) -> list[dict[str, Any]]:
@@ -272,11 +316,11 @@ def run_variants(
     names = [v.name for v in variants]
     if not variants or len(set(names)) != len(names):
         raise InvalidInputError(f"variants need distinct names, got {names}")
-    for v in variants:
-        v.experiment.build(v.experiment.queries, v.experiment.seed)  # fail here if it cannot
     root = Path(os.path.abspath(root))
     plan = {"database": database, "variants": [v.plan() for v in variants]}
-    folder.check(root, plan, mode, flag)
+    folder.check(root, plan, mode, flag)  # first: it is quick, building the queries is not
+    for v in variants:
+        v.experiment.build(v.experiment.queries, v.experiment.seed)  # fail here if it cannot
     specs = make_jobs(variants)
     if job_timeout is not None and not (math.isfinite(job_timeout) and job_timeout > 0):
         raise InvalidInputError(f"job_timeout must be a number of seconds > 0, got {job_timeout}")
@@ -492,12 +536,15 @@ def _planner_configs(planners: Sequence[str] | None) -> list[PlannerConfig]:
     if planners is None:
         return configs
     if isinstance(planners, str) or not planners:
-        raise InvalidInputError(f"planners must be a non-empty list of names, got {planners!r}")
+        raise InvalidInputError(
+            f"planners must be a non-empty list of names, got {_shown(planners)}"
+        )
     labels = [c[0] for c in configs]
-    known = list(dict.fromkeys(labels + list(available_planners())))
-    for p in planners:
-        if p not in known:
-            raise InvalidInputError(f"unknown planner {p!r}; valid: {', '.join(known)}")
+    if any(p not in labels for p in planners):  # the registry's scan only when needed
+        known = list(dict.fromkeys(labels + list(available_planners())))
+        for p in planners:
+            if p not in known:
+                raise InvalidInputError(f"unknown planner {_shown(p)}; valid: {', '.join(known)}")
     chosen = [c for c in configs if c[0] in planners]
     return chosen + [(p, p, {}) for p in dict.fromkeys(planners) if p not in labels]
 

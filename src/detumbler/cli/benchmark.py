@@ -17,6 +17,13 @@ DEFAULT_OUT = "benchmarks/results"
 DEFAULT_QUICK_OUT = "benchmarks/quick-results"
 #: Names a Dask scheduler when ``--scheduler`` is not given.
 SCHEDULER_ENV = "DETUMBLER_SCHEDULER"
+#: The most runs per planner and query (``--runs``, a campaign's ``runs``):
+#: far beyond any statistics, small enough that a run's bookkeeping fits.
+MAX_RUNS = 100_000
+#: The longest name of an experiment variant or a campaign: it names files
+#: (``NAME-qNN.log``, ``runs/NAME__qNN__PLANNER__rNNNN-NNNN.json``) that must
+#: stay within the 255 bytes a file name may have.
+MAX_NAME_LENGTH = 64
 
 
 def add_cluster_arguments(p: argparse.ArgumentParser) -> None:
@@ -100,10 +107,14 @@ def check_arguments(args: argparse.Namespace) -> None:
     """
     from detumbler._output import check_folder_path
     from detumbler.cli.plan import MAX_TIME_LIMIT
+    from detumbler.planning.options import MAX_SAMPLES
 
-    for flag, value, least in (("--runs", args.runs, 1), ("--samples", args.samples, 2)):
-        if value is not None and value < least:
-            raise InvalidInputError(f"{flag} must be an integer >= {least}, got {value}")
+    for flag, value, least, most in (
+        ("--runs", args.runs, 1, MAX_RUNS),
+        ("--samples", args.samples, 2, MAX_SAMPLES),
+    ):
+        if value is not None and not least <= value <= most:
+            raise InvalidInputError(f"{flag} must be an integer in [{least}, {most}], got {value}")
     check_cluster_arguments(args)
     limit = args.time_limit
     if limit is not None and not (0 < limit <= MAX_TIME_LIMIT):

@@ -198,10 +198,10 @@ def test_stored_jobs_are_whole_files(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"time_limit": math.nan}, "time_limit must be a finite number"),
+        ({"time_limit": math.nan}, r"time_limit must be a number of seconds in \(0, "),
         ({"time_limit": -1.0}, "time_limit"),
-        ({"runs": 0}, "runs must be an integer >= 1"),
-        ({"samples": 1}, "samples must be an integer >= 2"),
+        ({"runs": 0}, r"runs must be an integer in \[1, "),
+        ({"samples": 1}, r"samples must be an integer in \[2, "),
         ({"jobs": 0}, "jobs must be an integer >= 1"),
         ({"planners": ["Dijkstra"]}, "unknown planner"),
         ({"scheduler": " "}, "empty address"),
