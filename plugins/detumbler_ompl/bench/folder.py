@@ -326,11 +326,13 @@ def _take(lock: Path, flag: str) -> int:
                 raise _in_use(folder, flag, holder)
             if existed:
                 gone = (
-                    f"pid {holder.get('pid')} on {holder.get('host')}"
+                    f"it names pid {holder.get('pid')} on {holder.get('host')}"
                     if holder
-                    else "a run whose lock file is empty or cut short (a full disk?)"
+                    else "it is empty or cut short, as a full disk leaves it"
                 )
-                log.warning("%s %s: taking over the lock of %s (ended)", flag, folder, gone)
+                log.warning(
+                    "%s %s: taking over a stale lock (%s): no run holds it", flag, folder, gone
+                )
             return fd
         except BaseException:
             os.close(fd)
@@ -391,6 +393,10 @@ def write_json(path: Path, doc: Any) -> None:
     try:
         tmp.write_text(json.dumps(doc))
         os.replace(tmp, path)
+    except OSError as exc:
+        if exc.filename is None:  # a failed write or close names no file: name the target
+            raise OSError(exc.errno, exc.strerror, str(path)) from exc
+        raise
     finally:
         tmp.unlink(missing_ok=True)
 

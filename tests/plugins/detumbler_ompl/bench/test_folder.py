@@ -407,7 +407,7 @@ def test_an_empty_or_cut_short_lock_is_taken_over_saying_so(
         folder.check(tmp_path, PLAN, "new")
         with caplog.at_level("WARNING"), folder.locked(tmp_path):
             assert json.loads((tmp_path / folder.LOCK).read_text())["pid"] == os.getpid()
-        assert "taking over the lock of a run whose lock file is empty" in caplog.text
+        assert "taking over a stale lock (it is empty or cut short" in caplog.text
         assert not (tmp_path / folder.LOCK).exists()
         caplog.clear()
 
