@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from detumbler._output import read_head
+from detumbler.cli.benchmark import MAX_NAME_LENGTH
 from detumbler.errors import InvalidInputError
 from detumbler_ompl.bench.runner import Variant, check_name, make_variant
 
@@ -95,7 +96,7 @@ def parse(
     unknown = set(doc) - {"name", "defaults", "experiments"}
     if unknown:
         raise InvalidInputError(
-            f"{where}: unknown keys {sorted(unknown)}; valid: name, defaults, experiments"
+            f"{where}: unknown keys {_keys(unknown)}; valid: name, defaults, experiments"
         )
     name = doc.get("name", default_name)
     check_name(name, f"{where}: campaign name")
@@ -129,6 +130,12 @@ def parse(
     return name, variants
 
 
+def _keys(keys: set[str]) -> str:
+    """Unknown keys as a message shows them: a few, each cut short (a file may hold anything)."""
+    shown = [k if len(k) <= 30 else k[:30] + "..." for k in sorted(keys)[:5]]
+    return str(shown) + (f" and {len(keys) - 5} more" if len(keys) > 5 else "")
+
+
 def _count(entry: dict[str, Any]) -> int:
     """The variants an entry declares (one per combination of its listed values)."""
     n = 1
@@ -141,11 +148,11 @@ def _count(entry: dict[str, Any]) -> int:
 def _variants(entry: dict[str, Any], where: str) -> list[Variant]:
     unknown = set(entry) - set(_ENTRY_KEYS)
     if unknown:
-        raise InvalidInputError(f"{where}: unknown keys {sorted(unknown)}; valid: {_ENTRY_KEYS}")
+        raise InvalidInputError(f"{where}: unknown keys {_keys(unknown)}; valid: {_ENTRY_KEYS}")
     if "experiment" not in entry:
         raise InvalidInputError(f"{where}: experiment = NAME is missing")
-    if not isinstance(entry["experiment"], str):
-        raise InvalidInputError(f"{where}: experiment must be a name (a string)")
+    if not isinstance(entry["experiment"], str) or len(entry["experiment"]) > MAX_NAME_LENGTH:
+        raise InvalidInputError(f"{where}: experiment must be the name of one (a short string)")
     values = {}
     for key, _ in _LISTED:
         v = entry.get(key)

@@ -101,7 +101,9 @@ def _entry(**values: object) -> dict:
         (_entry(name="caf\u00e9"), "ASCII"),
         (_entry(name=""), "use 1 to 64"),
         (_entry(name=5), "name must be a string"),
-        (_entry(experiment=["paper"]), "experiment must be a name"),
+        (_entry(experiment=["paper"]), "experiment must be the name of one"),
+        (_entry(experiment="p" * 10_000), "experiment must be the name of one"),
+        ({**_entry(), **{"k" * 10_000: 1}}, r"unknown keys \['kkkkk.*\.\.\.'\]"),
         ({"name": "..", **_entry()}, "campaign name '..'"),
         ({"name": "n" * 65, **_entry()}, "campaign name"),
         (
