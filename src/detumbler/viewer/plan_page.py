@@ -154,8 +154,9 @@ def write_plan_page(
         The path written.
 
     Raises:
-        InvalidInputError: ``speed`` not > 0, an unwritable ``path`` (checked
-            before any work), or inputs of the wrong shape.
+        InvalidInputError: ``speed`` not > 0, an unwritable ``path`` or a
+            file there that detumbler did not write (checked before any work),
+            or inputs of the wrong shape.
     """
     positive("speed", speed)
     check_page(path)

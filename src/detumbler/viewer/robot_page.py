@@ -200,7 +200,8 @@ def write_robot_page(path: str | Path, problem: Any, trajectory: Any = None, **k
     """Write :func:`robot_page_html` to ``path``, whole or not at all.
 
     Raises:
-        InvalidInputError: an unwritable ``path`` (checked first), or see
+        InvalidInputError: an unwritable ``path`` or a file there that
+            detumbler did not write (checked first), or see
             :func:`robot_page_html`.
     """
     check_page(path)

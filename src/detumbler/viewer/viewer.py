@@ -407,11 +407,15 @@ class Viewer:
     def save_html(self, path: str | Path) -> Path:
         """Write :meth:`html` to ``path``, whole or not at all.
 
+        An existing file is replaced only when it is a page detumbler wrote
+        (its generator tag, :data:`detumbler._output.PAGE_SIGNATURE`).
+
         Returns:
             The path written.
 
         Raises:
-            InvalidInputError: the path cannot be written.
+            InvalidInputError: the path cannot be written, or is a file
+                detumbler did not write.
         """
         check_page(path)
         return write_page(path, self.html())
