@@ -28,7 +28,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
+from detumbler.cli.benchmark import MAX_NAME_LENGTH, MAX_RUNS
+from detumbler.cli.plan import MAX_TIME_LIMIT
 from detumbler.errors import BenchmarkError, InvalidInputError
+from detumbler.planning.options import MAX_SAMPLES
 from detumbler_ompl.bench import experiments, folder, logs, tasks
 from detumbler_ompl.bench.progress import Progress
 from detumbler_ompl.registry import available_planners
@@ -151,29 +154,70 @@ def make_variant(
         name: its name in the database (default: the experiment's).
 
     Raises:
-        InvalidInputError: unknown experiment or planner, bad numbers.
+        InvalidInputError: unknown experiment or planner, bad numbers (the
+            bounds of ``detumbler benchmark``'s flags: runs at most
+            ``MAX_RUNS``, time limit at most ``MAX_TIME_LIMIT``, samples at
+            most ``MAX_SAMPLES``), a name that cannot name files.
     """
     exp = experiments.get(experiment, quick=quick)
     if runs is not None:
-        _check_int("runs", runs, 1)
+        _check_int("runs", runs, 1, MAX_RUNS)
         exp = replace(exp, runs=int(runs))
     if time_limit is not None:
         t = time_limit
-        if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t) or t <= 0:
-            raise InvalidInputError(f"time_limit must be a finite number of seconds > 0, got {t}")
+        if (
+            isinstance(t, bool)
+            or not isinstance(t, int | float)
+            or not math.isfinite(t)
+            or not 0 < t <= MAX_TIME_LIMIT
+        ):
+            raise InvalidInputError(
+                f"time_limit must be a number of seconds in (0, {MAX_TIME_LIMIT:.0f}], "
+                f"got {_shown(t)}"
+            )
         exp = replace(exp, time_limit=float(t))
     if samples is not None:
-        _check_int("samples", samples, 2)
+        _check_int("samples", samples, 2, MAX_SAMPLES)
         exp = replace(exp, samples=int(samples))
-    label = name or exp.name
-    if not label or any(not (c.isalnum() or c in "._+-") for c in label):
-        raise InvalidInputError(f"name {label!r}: use letters, digits and . _ + - only")
+    label = exp.name if name is None else name
+    check_name(label)
     return Variant(label, exp, quick, tuple(_planner_configs(planners)))
 
 
-def _check_int(what: str, value: Any, least: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < least:
-        raise InvalidInputError(f"{what} must be an integer >= {least}, got {value!r}")
+def check_name(name: Any, what: str = "name") -> None:
+    """Refuse a variant or campaign name that cannot name its files.
+
+    Raises:
+        InvalidInputError: not 1 to ``MAX_NAME_LENGTH`` ASCII letters, digits
+            and ``. _ + -``, or starting with ``.`` (``.``, ``..``, hidden files).
+    """
+    ok = (
+        isinstance(name, str)
+        and 0 < len(name) <= MAX_NAME_LENGTH
+        and name.isascii()
+        and all(c.isalnum() or c in "._+-" for c in name)
+        and not name.startswith(".")
+    )
+    if not ok:
+        raise InvalidInputError(
+            f"{what} {_shown(name)}: use 1 to {MAX_NAME_LENGTH} of the ASCII letters, digits "
+            "and . _ + -, not starting with . (it names files)"
+        )
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)``, cut to 40 characters (a value from a file may be huge)."""
+    if isinstance(value, list | dict):
+        return f"a {type(value).__name__}"
+    text = repr(value) if not isinstance(value, int) or abs(value) < 10**30 else "a huge integer"
+    return text if len(text) <= 40 else text[:40] + "..."
+
+
+def _check_int(what: str, value: Any, least: int, most: int | None = None) -> None:
+    bad = isinstance(value, bool) or not isinstance(value, int) or value < least
+    if bad or (most is not None and value > most):
+        valid = f">= {least}" if most is None else f"in [{least}, {most}]"
+        raise InvalidInputError(f"{what} must be an integer {valid}, got {_shown(value)}")
 
 
 def make_jobs(variants: Sequence[Variant]) -> list[dict[str, Any]]:
@@ -276,11 +320,11 @@ def run_variants(
     names = [v.name for v in variants]
     if not variants or len(set(names)) != len(names):
         raise InvalidInputError(f"variants need distinct names, got {names}")
-    for v in variants:
-        v.experiment.build(v.experiment.queries, v.experiment.seed)  # fail here if it cannot
     root = Path(os.path.abspath(root))
     plan = {"database": database, "variants": [v.plan() for v in variants]}
-    folder.check(root, plan, mode, flag)
+    folder.check(root, plan, mode, flag)  # first: it is quick, building the queries is not
+    for v in variants:
+        v.experiment.build(v.experiment.queries, v.experiment.seed)  # fail here if it cannot
     specs = make_jobs(variants)
     if job_timeout is not None and not (math.isfinite(job_timeout) and job_timeout > 0):
         raise InvalidInputError(f"job_timeout must be a number of seconds > 0, got {job_timeout}")
@@ -294,35 +338,38 @@ def run_variants(
         folder.check(root, plan, mode, flag)  # again, now that no other run can write
         if mode == "overwrite":
             folder.clear(root)
-        marker = folder.read_marker(root)
-        outputs = list(marker.get("files", [])) if marker else []
+        record = folder.Record.of(root, plan)
         docs = _belonging(folder.finished_jobs(root), specs)
         todo = remaining(specs, docs)
         resumed = sum(len(r) for r in _coverage(docs).values())
         progress = Progress(stream, names[0] if len(names) == 1 else database, total, resumed)
         died: dict[str, int] = {}
-        if todo:
+        try:
+            if todo:
 
-            def store(result: dict[str, Any]) -> None:
-                if not docs:  # the first run stored: the folder is now a result
-                    folder.write_marker(root, plan, outputs)
-                job = tasks.job_id(result["spec"])
-                folder.store_job(root, job, result)
-                docs[job] = result
+                def store(result: dict[str, Any]) -> None:
+                    job = tasks.job_id(result["spec"])
+                    folder.store_job(root, job, result, record)  # listed in the marker first
+                    docs[job] = result
 
-            try:
-                died = _execute(todo, store, progress, jobs, scheduler, stream)
-            except BenchmarkInterrupted:
-                raise
-            except KeyboardInterrupt as exc:
-                if hasattr(exc, "exit_code"):  # SIGTERM/SIGHUP: reported by the CLI as such
+                try:
+                    died = _execute(todo, store, progress, jobs, scheduler, stream)
+                except BenchmarkInterrupted:
                     raise
-                # Counted from the folder: what is stored is what a resume keeps.
-                kept = _coverage(_belonging(folder.finished_jobs(root), specs))
-                raise BenchmarkInterrupted(sum(map(len, kept.values())), total) from None
-        progress.finish()
-        merged, db, crashes = build(root, variants, docs, database)
-        folder.write_marker(root, plan, [p.name for p in [*merged, db, *_report_files(root)]])
+                except KeyboardInterrupt as exc:
+                    if hasattr(exc, "exit_code"):  # SIGTERM/SIGHUP: reported by the CLI as such
+                        raise
+                    kept = _stored(root, specs)
+                    raise BenchmarkInterrupted(kept, total) from None
+            progress.finish()
+            merged, db, crashes = build(root, variants, docs, database, record)
+            record.prune()
+        except OSError as exc:  # a full disk, a quota: what is stored is kept for --resume
+            raise BenchmarkError(
+                f"{flag} {root}: cannot write {_written(exc, root)}: {exc.strerror or exc}; "
+                f"{_stored(root, specs)} of {total} runs are stored there: make room and "
+                "rerun with --resume to continue"
+            ) from exc
     runs = sum(len(r) for r in _coverage(docs).values())
     return Outcome(db, tuple(merged), crashes, died, time.perf_counter() - t0, runs, resumed)
 
@@ -347,6 +394,22 @@ def _execute(
         return engine.run_jobs(eng, todo, store, progress)
 
 
+def _stored(root: Path, specs: list[dict[str, Any]]) -> int:
+    """Runs of ``specs`` stored in folder ``root`` (what a resume keeps), counted from the disk."""
+    return sum(map(len, _coverage(_belonging(folder.finished_jobs(root), specs)).values()))
+
+
+def _written(exc: OSError, root: Path) -> str:
+    """The file an ``OSError`` names, relative to ``root`` where it lies inside."""
+    name = exc.filename
+    if not name:
+        return "the results"
+    try:
+        return str(Path(os.fsdecode(name)).relative_to(root))
+    except ValueError:
+        return os.fsdecode(name)
+
+
 def _belonging(docs: dict[str, dict[str, Any]], specs: list[dict[str, Any]]) -> dict[str, Any]:
     """The stored jobs that are runs of ``specs`` (a later plan's folder may hold others)."""
     planned = {_key(s): set(tasks.runs_of(s)) for s in specs}
@@ -363,18 +426,19 @@ def _belonging(docs: dict[str, dict[str, Any]], specs: list[dict[str, Any]]) -> 
     return out
 
 
-def _report_files(root: Path) -> list[Path]:
-    names = ("results.md", "time.png", "cost.png", "success.png", "progress.png")
-    return [root / n for n in names if (root / n).exists()]
-
-
 def build(
-    root: Path, variants: Sequence[Variant], docs: dict[str, dict[str, Any]], database: str
+    root: Path,
+    variants: Sequence[Variant],
+    docs: dict[str, dict[str, Any]],
+    database: str,
+    record: folder.Record | None = None,
 ) -> tuple[list[Path], Path, dict[str, int]]:
     """Rebuild merged logs, database and report in ``root`` from the stored jobs.
 
     Everything is made in a hidden folder inside ``root``, then moved into
-    place file by file (by rename), the report last.
+    place file by file (by rename), the report last. With ``record``, the
+    marker lists the hidden folder before it is made and each file before
+    it is moved into place.
 
     Returns:
         The merged logs, the database, crashed runs per planner label.
@@ -384,7 +448,10 @@ def build(
     """
     from detumbler_ompl.bench import report
 
+    record = record or folder.Record.of(root, {})
     tmp = root / f".build-{os.getpid()}-{secrets.token_hex(4)}"
+    record.building.add(tmp.name)
+    record.write()
     tmp.mkdir()
     try:
         merged: list[Path] = []
@@ -400,9 +467,11 @@ def build(
             _add_progress(db, v, docs)
         written = report.write(db, tmp, variants, crashes)
         names = [p.name for p in [*merged, db, *written]]
+        record.add(names)
         folder.publish(root, tmp, names)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        record.building.discard(tmp.name)
     return [root / p.name for p in merged], root / db.name, crashes
 
 
@@ -456,7 +525,8 @@ def _statistics(database: Path, merged: list[Path]) -> None:
     cmd += ["-d", str(database), *map(str, merged)]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode != 0 or not database.exists():
-        raise BenchmarkError(f"ompl_benchmark_statistics failed: {done.stderr[-2000:]}")
+        last = [ln for ln in done.stderr.splitlines() if ln.strip()][-1:] or ["no message"]
+        raise BenchmarkError(f"ompl_benchmark_statistics failed: {last[0][:500]}")
 
 
 def _planner_configs(planners: Sequence[str] | None) -> list[PlannerConfig]:
@@ -470,12 +540,15 @@ def _planner_configs(planners: Sequence[str] | None) -> list[PlannerConfig]:
     if planners is None:
         return configs
     if isinstance(planners, str) or not planners:
-        raise InvalidInputError(f"planners must be a non-empty list of names, got {planners!r}")
+        raise InvalidInputError(
+            f"planners must be a non-empty list of names, got {_shown(planners)}"
+        )
     labels = [c[0] for c in configs]
-    known = list(dict.fromkeys(labels + list(available_planners())))
-    for p in planners:
-        if p not in known:
-            raise InvalidInputError(f"unknown planner {p!r}; valid: {', '.join(known)}")
+    if any(p not in labels for p in planners):  # the registry's scan only when needed
+        known = list(dict.fromkeys(labels + list(available_planners())))
+        for p in planners:
+            if p not in known:
+                raise InvalidInputError(f"unknown planner {_shown(p)}; valid: {', '.join(known)}")
     chosen = [c for c in configs if c[0] in planners]
     return chosen + [(p, p, {}) for p in dict.fromkeys(planners) if p not in labels]
 
