@@ -11,6 +11,7 @@ from detumbler.cli.main import main
 
 FAST = ["--resolution", "9", "--samples", "100"]
 
+@pytest.mark.slow  # end to end
 
 def test_writes_and_rewrites_its_own_png(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]

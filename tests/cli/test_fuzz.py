@@ -62,6 +62,7 @@ def check_plan(tmp: Path, flag: str, value: str, html: bool = False) -> None:
         assert not [p for p in tmp.iterdir() if p.name.startswith(".")], list(tmp.iterdir())
 
 
+@pytest.mark.slow  # end to end
 @settings(
     max_examples=25,
     deadline=None,
@@ -99,6 +100,7 @@ def check_command(tmp: Path, argv: list[str], written: list[Path]) -> None:
         assert not [p for p in tmp.iterdir() if p.name.startswith(".")], list(tmp.iterdir())
 
 
+@pytest.mark.slow  # end to end
 @settings(
     max_examples=25,
     deadline=None,
