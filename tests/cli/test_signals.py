@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 import detumbler_ompl
 import pytest
@@ -97,17 +98,33 @@ def test_keyboard_interrupt_in_a_command(
 # -- an interrupt while writing: os.replace into the test's folder raises ------------
 
 
+def _at_publish(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, action: Callable[[], None]
+) -> None:
+    """Run ``action`` instead of every publishing step into ``tmp_path``.
+
+    A file is published by renaming its temporary copy over it (``os.replace``)
+    or, where no file may be replaced, by linking it there (``os.link``).
+    """
+    for name in ("replace", "link"):
+        original = getattr(os, name)
+
+        def publish(src: Any, dst: Any, *args: Any, _original: Any = original, **kw: Any) -> None:
+            if Path(dst).resolve().is_relative_to(tmp_path.resolve()):
+                action()
+            _original(src, dst, *args, **kw)
+
+        monkeypatch.setattr(os, name, publish)
+
+
 @pytest.fixture()
 def interrupt_writes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """Make every rename into ``tmp_path`` raise ``KeyboardInterrupt``; returns ``tmp_path``."""
-    replace = os.replace
+    """Make every rename or link into ``tmp_path`` raise ``KeyboardInterrupt``; returns it."""
 
-    def interrupted(src: str | Path, dst: str | Path) -> None:
-        if Path(dst).resolve().is_relative_to(tmp_path.resolve()):
-            raise KeyboardInterrupt
-        replace(src, dst)
+    def interrupt() -> None:
+        raise KeyboardInterrupt
 
-    monkeypatch.setattr(os, "replace", interrupted)
+    _at_publish(tmp_path, monkeypatch, interrupt)
     return tmp_path
 
 
@@ -204,16 +221,13 @@ def test_ctrl_c_while_working(tmp_path: Path, argv: list[str], busy: float) -> N
 
 @pytest.fixture()
 def terminate_writes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, guarded: list[int]) -> Path:
-    """Deliver SIGTERM at every rename into ``tmp_path`` (the rename is not done)."""
-    replace = os.replace
+    """Deliver SIGTERM at every rename or link into ``tmp_path`` (it is not done)."""
 
-    def terminated(src: str | Path, dst: str | Path) -> None:
-        if Path(dst).resolve().is_relative_to(tmp_path.resolve()):
-            signal.raise_signal(signal.SIGTERM)  # main's handler raises here
-            pytest.fail("SIGTERM did not end the command")
-        replace(src, dst)
+    def terminate() -> None:
+        signal.raise_signal(signal.SIGTERM)  # main's handler raises here
+        pytest.fail("SIGTERM did not end the command")
 
-    monkeypatch.setattr(os, "replace", terminated)
+    _at_publish(tmp_path, monkeypatch, terminate)
     return tmp_path
 
 
