@@ -75,7 +75,9 @@ def test_plan_flags(tmp_path_factory: pytest.TempPathFactory, flag: str, value: 
 
 @pytest.mark.slow
 @settings(
-    max_examples=400,
+    # each example plans and writes a page (about 1.5 s): 120 of them keep the slow
+    # suite within minutes; the seeded database of failures keeps what they find
+    max_examples=120,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
