@@ -382,3 +382,20 @@ def test_sigterm_ends_a_campaign_and_releases_its_lock(tmp_path: Path) -> None:
     finally:
         proc.kill()
         proc.wait()
+
+
+def test_a_reader_that_leaves_ends_the_command_quietly(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``detumbler plan | head -3``: the pipe closes under the summary; no traceback."""
+
+    class Closed:
+        def write(self, text: str) -> int:
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self) -> None:
+            raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(sys, "stdout", Closed())
+    assert main(["plan", "--samples", "100"]) == 128 + signal.SIGPIPE
+    assert capsys.readouterr().err == ""

@@ -68,9 +68,24 @@ def main(argv: Sequence[str] | None = None) -> int:
             # runs finished and how to continue).
             print(f"{_name(command)}: {str(exc) or 'interrupted'}", file=sys.stderr)
             code = 130
+        except BrokenPipeError:
+            # The reader of stdout left (`detumbler plan | head -3`): stop quietly,
+            # as a shell tool does on SIGPIPE.
+            _drop_stdout()
+            code = 128 + int(getattr(signal, "SIGPIPE", 13))
         # Leave from inside: with OMPL loaded, _exit ends the process here, before
         # Python's own SIGINT handler (a traceback) is back.
         return _exit(code) if argv is None else code
+
+
+def _drop_stdout() -> None:
+    """Point stdout at the null device, so that the exit's flush cannot fail again."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+    except (OSError, ValueError, AttributeError):  # a stdout without a file descriptor
+        sys.stdout = open(os.devnull, "w")  # lives until the process exits
 
 
 def _name(command: str | None) -> str:
