@@ -11,8 +11,8 @@ from detumbler.cli.main import main
 
 FAST = ["--resolution", "9", "--samples", "100"]
 
-@pytest.mark.slow  # end to end
 
+@pytest.mark.slow  # end to end
 def test_writes_and_rewrites_its_own_png(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

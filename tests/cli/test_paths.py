@@ -151,8 +151,8 @@ def test_html_may_not_clash_with_the_set(
     one_error_line(capsys, "is the --out folder")
     assert list(tmp_path.iterdir()) == []
 
-@pytest.mark.slow  # end to end
 
+@pytest.mark.slow  # end to end
 def test_a_page_inside_out_is_part_of_the_set(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -190,8 +190,8 @@ def test_a_failing_plan_writes_nothing(
         main([*PLAN, "--out", str(out), "--html", str(page)])
     assert list(tmp_path.iterdir()) == []
 
-@pytest.mark.slow  # end to end
 
+@pytest.mark.slow  # end to end
 def test_a_page_outside_out_waits_for_the_set(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -211,8 +211,8 @@ def test_a_page_outside_out_waits_for_the_set(
     assert main([*PLAN, "--out", str(out), "--html", str(page)]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["page.html", "run"]
 
-@pytest.mark.slow  # end to end
 
+@pytest.mark.slow  # end to end
 def test_a_simulate_rerun_replaces_the_set(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

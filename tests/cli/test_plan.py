@@ -74,8 +74,8 @@ def test_fmtstar(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["plan", "--planner", "FMTstar", "--samples", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
 
-@pytest.mark.slow  # end to end
 
+@pytest.mark.slow  # end to end
 def test_collision_validity(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["plan", "--validity", "collision", "--samples", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
