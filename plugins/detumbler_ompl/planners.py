@@ -52,7 +52,7 @@ from detumbler.planning.objectives import PathLength
 from detumbler.protocol import PlanResult, PlanStats, PlanStatus
 from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl._status import to_ompl
-from detumbler_ompl.objectives import core_for_pdef
+from detumbler_ompl.objectives import OMPLObjectiveAsCore, core_for_pdef
 from detumbler_ompl.problem import OMPLProblem
 
 logger = logging.getLogger(__name__)
@@ -107,8 +107,10 @@ def termination_condition(ptc: Any) -> Callable[[], bool]:
 class _PricedLength(PathLength):
     """Path length priced when the graph is built, as every objective but path length is.
 
-    Warm-ups use it for objectives that may run user code (OMPL objectives):
-    it compiles the same kernels without calling them.
+    Warm-ups use it for OMPL's objectives (they may run user code): it
+    compiles the same kernels without calling them. detumbler's own
+    objectives warm up as themselves (the platform disturbance compiles its
+    generalized-Jacobian kernel there).
     """
 
 
@@ -289,7 +291,7 @@ class _CorePlanner(ob.Planner):
                 objective = core_for_pdef(self.getSpaceInformation(), pdef, layout)
             except UnsupportedObjectiveError:  # solve() reports it
                 objective = None
-            if objective is not None and not isinstance(objective, MetricLength):
+            if isinstance(objective, OMPLObjectiveAsCore):
                 objective = _PricedLength()  # compiles what it compiles, runs no user code
         elif layout.metric is not None:
             objective = MetricLength(layout.metric)

@@ -399,3 +399,40 @@ def test_a_reader_that_leaves_ends_the_command_quietly(
     monkeypatch.setattr(sys, "stdout", Closed())
     assert main(["plan", "--samples", "100"]) == 128 + signal.SIGPIPE
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("signum", [None, signal.SIGTERM])
+def test_an_interrupt_a_library_wraps_is_still_an_interrupt(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], signum: int | None
+) -> None:
+    """Ctrl-C inside numba's cache loader comes out as SystemError from KeyboardInterrupt."""
+    import detumbler.cli.plan
+
+    def loading(*args: Any, **kwargs: Any) -> None:
+        try:
+            if signum is None:
+                raise KeyboardInterrupt
+            signal.raise_signal(signum)  # main's handler raises Terminated here
+        except KeyboardInterrupt as exc:
+            raise SystemError("<function _numba_unpickle> returned a result") from exc
+
+    monkeypatch.setattr(detumbler.cli.plan, "solve", loading)
+    code = main(["plan", "--samples", "100"])
+    err = capsys.readouterr().err
+    if signum is None:
+        assert (code, err) == (130, "detumbler plan: interrupted\n")
+    else:
+        assert (code, err) == (143, "detumbler plan: terminated by SIGTERM\n")
+
+
+def test_a_system_error_of_its_own_is_not_taken_for_an_interrupt(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import detumbler.cli.plan
+
+    def broken(*args: Any, **kwargs: Any) -> None:
+        raise SystemError("a real bug")
+
+    monkeypatch.setattr(detumbler.cli.plan, "solve", broken)
+    with pytest.raises(SystemError, match="a real bug"):
+        main(["plan", "--samples", "100"])

@@ -59,15 +59,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             except DetumblerError as exc:
                 print(f"detumbler {command}: error: {exc}", file=sys.stderr)
                 code = 2
-        except Terminated as exc:  # before KeyboardInterrupt, its base class
-            print(f"{_name(command)}: {exc}", file=sys.stderr)
-            code = exc.exit_code
-        except KeyboardInterrupt as exc:
+        except (KeyboardInterrupt, SystemError) as exc:
+            interrupt = _interrupt_in(exc)
+            if interrupt is None:
+                raise
             # Every output is written whole or not at all, so there is nothing
             # to report but the interruption itself (a benchmark says how many
             # runs finished and how to continue).
-            print(f"{_name(command)}: {str(exc) or 'interrupted'}", file=sys.stderr)
-            code = 130
+            print(f"{_name(command)}: {str(interrupt) or 'interrupted'}", file=sys.stderr)
+            code = interrupt.exit_code if isinstance(interrupt, Terminated) else 130
         except BrokenPipeError:
             # The reader of stdout left (`detumbler plan | head -3`): stop quietly,
             # as a shell tool does on SIGPIPE.
@@ -76,6 +76,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Leave from inside: with OMPL loaded, _exit ends the process here, before
         # Python's own SIGINT handler (a traceback) is back.
         return _exit(code) if argv is None else code
+
+
+def _interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C or signal (:class:`Terminated`) ``exc`` is, or wraps.
+
+    Raised inside a library's C callback (numba's cache loader, say), the
+    interrupt comes out as a ``SystemError`` whose cause it is.
+    """
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return cause
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return None
 
 
 def _drop_stdout() -> None:

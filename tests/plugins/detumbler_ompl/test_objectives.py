@@ -124,7 +124,7 @@ def test_platform_disturbance_objective_for_ompl_planners() -> None:
             planner=planner,
             samples=200,
             seed=0,
-            time_limit=20.0,
+            time_limit=600.0,  # a safety net: the plan takes well under a second
             objective="platform-disturbance",
             objective_options={"weight": 5.0},
         )
