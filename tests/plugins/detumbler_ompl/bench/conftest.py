@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import textwrap
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -46,12 +47,12 @@ class HangingFMT(FMTstar):
 @pytest.fixture
 def aborting_planner(
     tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
-) -> Path:
+) -> Iterator[Path]:
     """Install ``AbortingFMT`` and ``HangingFMT`` (``detumbler.planners`` entry points).
 
     The folder also goes on ``PYTHONPATH`` (first), so worker processes see it.
 
-    Returns:
+    Yields:
         The folder holding the module and its ``dist-info``.
     """
     root = tmp_path_factory.mktemp("abortplug")
@@ -67,4 +68,8 @@ def aborting_planner(
     repo = Path(__file__).resolve().parents[4]
     paths = [str(root), str(repo / "src"), str(repo / "plugins"), os.environ.get("PYTHONPATH", "")]
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(p for p in paths if p))
-    return root
+    from detumbler_ompl import registry
+
+    registry.plugin_planners.cache_clear()  # entry points are read once per process
+    yield root
+    registry.plugin_planners.cache_clear()
