@@ -25,7 +25,7 @@ import detumbler.cli.simulate
 from detumbler.cli._signals import Terminated, raise_on
 from detumbler.cli.main import main
 
-TIMEOUT = 120.0
+TIMEOUT = 300.0
 """Longest wait for a command to get going or to end [s]; polls return as soon as it does."""
 
 

@@ -279,6 +279,31 @@ def connect(jobs: int, scheduler: str | None = None) -> Iterator[Engine]:
             client.close(timeout=2)
         with contextlib.suppress(Exception):
             cluster.close(timeout=2)
+        _end_worker_processes()
+
+
+#: Grace a worker process gets to end after SIGTERM before it is killed [s].
+WORKER_GRACE = 5.0
+
+
+def _end_worker_processes() -> None:
+    """End the embedded cluster's processes that its close left running.
+
+    An interrupt while the cluster starts (a loaded machine: seconds) can leave
+    a nanny's worker process running a planner; Python's exit would then wait
+    for it (``multiprocessing`` joins its children) for as long as the planner
+    runs. The runs it would finish are lost anyway: stored jobs are whole files.
+    """
+    import multiprocessing
+
+    children = multiprocessing.active_children()
+    for child in children:
+        child.terminate()
+    for child in children:
+        child.join(WORKER_GRACE)
+        if child.is_alive():
+            child.kill()
+            child.join()
 
 
 def _start_resource_tracker() -> None:

@@ -201,7 +201,7 @@ def _interrupted(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen[str], Pa
     env = {**os.environ, "PYTHONPATH": f"{repo / 'src'}{os.pathsep}{repo / 'plugins'}"}
     cmd = [sys.executable, "-m", "detumbler", "benchmark", "paper-random", "--quick",
            "--out", str(tmp_path), "--jobs", "2", "--planners", "RRTstar", "PRMstar",
-           "--time-limit", "1", *extra]  # fmt: skip
+           "--time-limit", "4", *extra]  # fmt: skip
     proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     runs = tmp_path / "paper-random" / "runs"
     deadline = time.monotonic() + PATIENCE

@@ -187,3 +187,23 @@ def test_the_embedded_cluster_listens_on_loopback_only() -> None:
             assert address.startswith("tcp://127.0.0.1:")
             assert worker["nanny"].startswith("tcp://127.0.0.1:")
         engine.probe_scheduler(scheduler.address, timeout=30.0)  # a real one greets
+
+
+def _sleep_forever() -> None:
+    import time
+
+    time.sleep(3600)
+
+
+def test_worker_processes_a_cluster_leaves_are_ended(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An interrupt during the cluster's start left a worker running, and the exit waited."""
+    import multiprocessing
+
+    monkeypatch.setattr(engine, "WORKER_GRACE", 30.0)
+    ctx = multiprocessing.get_context("fork")  # the target need not be importable
+    child = ctx.Process(target=_sleep_forever)
+    child.start()
+    child.join(0.2)
+    assert child.is_alive() and child in multiprocessing.active_children()
+    engine._end_worker_processes()
+    assert not child.is_alive() and multiprocessing.active_children() == []
