@@ -62,6 +62,7 @@ def check_plan(tmp: Path, flag: str, value: str, html: bool = False) -> None:
         assert not [p for p in tmp.iterdir() if p.name.startswith(".")], list(tmp.iterdir())
 
 
+@pytest.mark.slow  # end to end
 @settings(
     max_examples=25,
     deadline=None,
@@ -74,7 +75,9 @@ def test_plan_flags(tmp_path_factory: pytest.TempPathFactory, flag: str, value: 
 
 @pytest.mark.slow
 @settings(
-    max_examples=400,
+    # each example plans and writes a page (about 1.5 s): 120 of them keep the slow
+    # suite within minutes; the seeded database of failures keeps what they find
+    max_examples=120,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
@@ -99,6 +102,7 @@ def check_command(tmp: Path, argv: list[str], written: list[Path]) -> None:
         assert not [p for p in tmp.iterdir() if p.name.startswith(".")], list(tmp.iterdir())
 
 
+@pytest.mark.slow  # end to end
 @settings(
     max_examples=25,
     deadline=None,

@@ -152,6 +152,7 @@ def test_html_may_not_clash_with_the_set(
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow  # end to end
 def test_a_page_inside_out_is_part_of_the_set(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -190,6 +191,7 @@ def test_a_failing_plan_writes_nothing(
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow  # end to end
 def test_a_page_outside_out_waits_for_the_set(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -210,6 +212,7 @@ def test_a_page_outside_out_waits_for_the_set(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["page.html", "run"]
 
 
+@pytest.mark.slow  # end to end
 def test_a_simulate_rerun_replaces_the_set(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

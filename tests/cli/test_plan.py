@@ -75,6 +75,7 @@ def test_fmtstar(capsys: pytest.CaptureFixture[str]) -> None:
     assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
 
 
+@pytest.mark.slow  # end to end
 def test_collision_validity(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["plan", "--validity", "collision", "--samples", "100", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "exact_solution"
@@ -96,6 +97,27 @@ def test_plan_writes_the_page(tmp_path: Path) -> None:
     (anim,) = [c for c in read_page_commands(page.read_text()) if c["type"] == "set_animation"]
     clip = anim["animations"][0]["clip"]
     assert clip["tracks"][0]["keys"][-1]["time"] / clip["fps"] == pytest.approx(10.0)
+
+
+def test_plan_html_never_replaces_a_users_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The issue's probe: ``plan --samples 200 --html script.py`` replaced script.py."""
+    script = tmp_path / "script.py"
+    script.write_text("print('mine')\n")
+    assert main(["plan", "--samples", "200", "--html", str(script)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the file exists and detumbler did not write it" in err[0], err
+    assert script.read_text() == "print('mine')\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["script.py"]
+
+
+def test_plan_html_replaces_a_page_it_wrote(tmp_path: Path) -> None:
+    page = tmp_path / "plan.html"
+    for _ in range(2):
+        assert main(["plan", "--samples", "150", "--html", str(page)]) == 0
+    assert '<meta name="generator" content="detumbler' in page.read_text()[:4096]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.html"]
 
 
 def test_plan_html_errors_come_before_planning(
@@ -222,3 +244,23 @@ def test_html_floating_page(tmp_path: Path) -> None:
     commands = read_page_commands(page.read_text())
     (anim,) = [c for c in commands if c["type"] == "set_animation"]
     assert "/robot/platform_0" in {a["path"] for a in anim["animations"]}
+
+
+def test_the_papers_plan_imports_nothing_it_does_not_use(tmp_path: Path) -> None:
+    """``detumbler plan`` loads no interpolation, k-d tree, plotting, cluster, OMPL or viewer."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from detumbler.cli.main import main\n"
+        "assert main(['plan', '--samples', '200', '--json']) == 0\n"
+        "heavy = ('scipy.interpolate', 'scipy.spatial', 'matplotlib', 'dask', 'distributed',"
+        " 'ompl', 'meshcat')\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in heavy or m.startswith(heavy)),"
+        " file=sys.stderr)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, check=True
+    )
+    assert done.stderr.strip().splitlines()[-1] == "[]", done.stderr

@@ -17,6 +17,13 @@ DEFAULT_OUT = "benchmarks/results"
 DEFAULT_QUICK_OUT = "benchmarks/quick-results"
 #: Names a Dask scheduler when ``--scheduler`` is not given.
 SCHEDULER_ENV = "DETUMBLER_SCHEDULER"
+#: The most runs per planner and query (``--runs``, a campaign's ``runs``):
+#: far beyond any statistics, small enough that a run's bookkeeping fits.
+MAX_RUNS = 100_000
+#: The longest name of an experiment variant or a campaign: it names files
+#: (``NAME-qNN.log``, ``runs/NAME__qNN__PLANNER__rNNNN-NNNN.json``) that must
+#: stay within the 255 bytes a file name may have.
+MAX_NAME_LENGTH = 64
 
 
 def add_cluster_arguments(p: argparse.ArgumentParser) -> None:
@@ -85,6 +92,34 @@ def check_cluster_arguments(args: argparse.Namespace) -> None:
         args.scheduler = os.environ.get(SCHEDULER_ENV) or None
     if args.scheduler is not None and not args.scheduler.strip():
         raise InvalidInputError("--scheduler: empty address; give one such as tcp://host:8786")
+    if args.scheduler is not None:
+        from detumbler_ompl.bench.engine import check_scheduler
+
+        check_scheduler(args.scheduler)  # the scheme and form; the peer is probed on connecting
+
+
+def warn_jobs(args: argparse.Namespace) -> None:
+    """One line on stderr when ``--jobs`` exceeds the cores this process may use.
+
+    Called once every argument is checked, so a refused command prints only
+    its error; ``--jobs`` sizes the embedded cluster only.
+    """
+    cores = usable_cores()
+    if args.scheduler is None and args.jobs > cores:
+        print(
+            f"detumbler {getattr(args, 'command', 'benchmark')}: warning: --jobs {args.jobs} "
+            f"starts more workers than the {cores} cores this process may use; runs share "
+            "cores, so their times grow",
+            file=sys.stderr,
+        )
+
+
+def usable_cores() -> int:
+    """Cores this process may run on: its CPU affinity, else the machine's count."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on Linux
+        return os.cpu_count() or 1
 
 
 def mode(args: argparse.Namespace) -> str:
@@ -100,10 +135,14 @@ def check_arguments(args: argparse.Namespace) -> None:
     """
     from detumbler._output import check_folder_path
     from detumbler.cli.plan import MAX_TIME_LIMIT
+    from detumbler.planning.options import MAX_SAMPLES
 
-    for flag, value, least in (("--runs", args.runs, 1), ("--samples", args.samples, 2)):
-        if value is not None and value < least:
-            raise InvalidInputError(f"{flag} must be an integer >= {least}, got {value}")
+    for flag, value, least, most in (
+        ("--runs", args.runs, 1, MAX_RUNS),
+        ("--samples", args.samples, 2, MAX_SAMPLES),
+    ):
+        if value is not None and not least <= value <= most:
+            raise InvalidInputError(f"{flag} must be an integer in [{least}, {most}], got {value}")
     check_cluster_arguments(args)
     limit = args.time_limit
     if limit is not None and not (0 < limit <= MAX_TIME_LIMIT):
@@ -120,6 +159,7 @@ def check_arguments(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the experiment and print where the results are."""
     check_arguments(args)
+    warn_jobs(args)
     runner = importlib.import_module("detumbler_ompl.bench.runner")
     outcome = runner.run_experiment(
         args.experiment,

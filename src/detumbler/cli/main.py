@@ -39,11 +39,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``detumbler`` console script; returns the exit code.
 
     Ctrl-C (SIGINT) ends any command with status 130 and one line on stderr,
-    ``detumbler COMMAND: interrupted``; SIGTERM and SIGHUP, where a command
-    handles them (a live ``view``), with 128 + the signal's number.
+    ``detumbler COMMAND: interrupted``; SIGTERM and SIGHUP end it the same way
+    (every cleanup written for Ctrl-C runs: locks released, temporary files
+    removed, workers stopped) with 128 + the signal's number and
+    ``detumbler COMMAND: terminated by SIGTERM``.
     """
     command = None
-    with raise_on([signal.SIGINT]):
+    with raise_on([signal.SIGINT, signal.SIGTERM, signal.SIGHUP]):
         try:
             parser = build_parser()
             args = parser.parse_args(argv)
@@ -57,18 +59,49 @@ def main(argv: Sequence[str] | None = None) -> int:
             except DetumblerError as exc:
                 print(f"detumbler {command}: error: {exc}", file=sys.stderr)
                 code = 2
-        except Terminated as exc:  # before KeyboardInterrupt, its base class
-            print(f"{_name(command)}: {exc}", file=sys.stderr)
-            code = exc.exit_code
-        except KeyboardInterrupt as exc:
+        except (KeyboardInterrupt, SystemError) as exc:
+            interrupt = _interrupt_in(exc)
+            if interrupt is None:
+                raise
             # Every output is written whole or not at all, so there is nothing
             # to report but the interruption itself (a benchmark says how many
             # runs finished and how to continue).
-            print(f"{_name(command)}: {str(exc) or 'interrupted'}", file=sys.stderr)
-            code = 130
+            print(f"{_name(command)}: {str(interrupt) or 'interrupted'}", file=sys.stderr)
+            code = interrupt.exit_code if isinstance(interrupt, Terminated) else 130
+        except BrokenPipeError:
+            # The reader of stdout left (`detumbler plan | head -3`): stop quietly,
+            # as a shell tool does on SIGPIPE.
+            _drop_stdout()
+            code = 128 + int(getattr(signal, "SIGPIPE", 13))
         # Leave from inside: with OMPL loaded, _exit ends the process here, before
         # Python's own SIGINT handler (a traceback) is back.
         return _exit(code) if argv is None else code
+
+
+def _interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C or signal (:class:`Terminated`) ``exc`` is, or wraps.
+
+    Raised inside a library's C callback (numba's cache loader, say), the
+    interrupt comes out as a ``SystemError`` whose cause it is.
+    """
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return cause
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return None
+
+
+def _drop_stdout() -> None:
+    """Point stdout at the null device, so that the exit's flush cannot fail again."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+    except (OSError, ValueError, AttributeError):  # a stdout without a file descriptor
+        sys.stdout = open(os.devnull, "w")  # lives until the process exits
 
 
 def _name(command: str | None) -> str:

@@ -19,7 +19,7 @@ import meshcat.geometry as mg
 import numpy as np
 
 from detumbler._checks import positive
-from detumbler._output import check_writable, write_text
+from detumbler._output import check_page, write_page
 from detumbler.errors import InvalidInputError
 from detumbler.viewer.page import SceneRecorder
 from detumbler.viewer.scene import (
@@ -200,8 +200,9 @@ def write_robot_page(path: str | Path, problem: Any, trajectory: Any = None, **k
     """Write :func:`robot_page_html` to ``path``, whole or not at all.
 
     Raises:
-        InvalidInputError: an unwritable ``path`` (checked first), or see
+        InvalidInputError: an unwritable ``path`` or a file there that
+            detumbler did not write (checked first), or see
             :func:`robot_page_html`.
     """
-    check_writable(path, "HTML page")
-    return write_text(path, robot_page_html(problem, trajectory, **kwargs), what="HTML page")
+    check_page(path)
+    return write_page(path, robot_page_html(problem, trajectory, **kwargs))

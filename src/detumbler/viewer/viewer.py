@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector, positive
-from detumbler._output import check_writable, write_text
+from detumbler._output import check_page, write_page
 from detumbler.errors import InvalidInputError
 from detumbler.model.collision import Obstacle, obstacle_placement
 from detumbler.model.robot import Robot, load_robot
@@ -407,14 +407,18 @@ class Viewer:
     def save_html(self, path: str | Path) -> Path:
         """Write :meth:`html` to ``path``, whole or not at all.
 
+        An existing file is replaced only when it is a page detumbler wrote
+        (its generator tag, :data:`detumbler._output.PAGE_SIGNATURE`).
+
         Returns:
             The path written.
 
         Raises:
-            InvalidInputError: the path cannot be written.
+            InvalidInputError: the path cannot be written, or is a file
+                detumbler did not write.
         """
-        check_writable(path, "HTML page")
-        return write_text(path, self.html(), what="HTML page")
+        check_page(path)
+        return write_page(path, self.html())
 
     def close(self) -> None:
         """Stop the live server, if any, and wait until its process has exited.
