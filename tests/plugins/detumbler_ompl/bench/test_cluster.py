@@ -202,7 +202,11 @@ def _interrupted(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen[str], Pa
     cmd = [sys.executable, "-m", "detumbler", "benchmark", "paper-random", "--quick",
            "--out", str(tmp_path), "--jobs", "2", "--planners", "RRTstar", "PRMstar",
            "--time-limit", "4", *extra]  # fmt: skip
-    proc = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    # Ctrl-C as in a terminal, even where this test runs as a background job (SIGINT ignored)
+    proc = subprocess.Popen(
+        cmd, env=env, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
     runs = tmp_path / "paper-random" / "runs"
     deadline = time.monotonic() + PATIENCE
     while not (runs.is_dir() and any(runs.glob("*.json"))):
