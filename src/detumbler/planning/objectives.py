@@ -73,7 +73,19 @@ class AdditiveObjective(abc.ABC):
 
     @abc.abstractmethod
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Costs of the segments ``A[i] -> B[i]``, an ``(m,)`` array."""
+        """Costs of the segments ``A[i] -> B[i]``.
+
+        Args:
+            A: ``(m, d)`` segment starts [rad].
+            B: ``(m, d)`` segment ends [rad].
+
+        Returns:
+            ``(m,)`` array.
+
+        Raises:
+            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
+                their shapes differ.
+        """
 
     def path_cost(self, path: ArrayLike) -> float:
         """Cost of a polyline: the sum of its segment costs.
@@ -104,47 +116,34 @@ class PathLength(AdditiveObjective):
     cost_per_length: float = 1.0
 
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Segment lengths ``|B[i] - A[i]|`` [rad].
-
-        Args:
-            A: ``(m, d)`` segment starts [rad].
-            B: ``(m, d)`` segment ends [rad].
-
-        Returns:
-            ``(m,)`` array.
-
-        Raises:
-            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
-                their shapes differ.
-        """
+        """Segment lengths ``|B[i] - A[i]|`` [rad]; shapes as the base's."""
         Am, Bm = _segments(A, B)
         return np.linalg.norm(Bm - Am, axis=1)
-
-    def path_cost(self, path: ArrayLike) -> float:
-        """Length of a polyline [rad]: the sum of its segment lengths.
-
-        The same sums as :meth:`AdditiveObjective.path_cost`, without
-        checking the segments again (they are the path's own rows); a
-        subclass with its own ``edge_costs`` gets the sum of those.
-
-        Args:
-            path: ``(k, d)`` waypoints [rad]; fewer than two cost 0.
-
-        Raises:
-            InvalidInputError: ``path`` is not a ``(k, d)`` array.
-        """
-        if type(self).edge_costs is not PathLength.edge_costs:
-            return super().path_cost(path)
-        P = as_states("path", path)
-        if P.shape[0] < 2:
-            return 0.0
-        return float(np.sum(np.linalg.norm(P[1:] - P[:-1], axis=1)))
 
     def __repr__(self) -> str:
         return "PathLength()"
 
 
-class JacobianTrace(AdditiveObjective):
+class _Quadrature(AdditiveObjective):
+    """An objective integrated along each segment by Gauss-Legendre quadrature."""
+
+    nodes: int
+
+    def _set_nodes(self, nodes: int) -> None:
+        if int(nodes) < 1:
+            raise InvalidInputError(f"nodes must be >= 1, got {nodes!r}")
+        self.nodes = int(nodes)
+        x, wts = np.polynomial.legendre.leggauss(self.nodes)
+        self._s = 0.5 * (x + 1.0)
+        self._w = 0.5 * wts
+
+    def _nodes_along(self, A: NDArray[np.float64], D: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The ``(m * nodes, d)`` quadrature points of the segments ``A[i] -> A[i] + D[i]``."""
+        P = A[:, None, :] + self._s[None, :, None] * D[:, None, :]
+        return P.reshape(A.shape[0] * self.nodes, A.shape[1])
+
+
+class JacobianTrace(_Quadrature):
     """The paper's cost J = tr(J J^T) (section 3.2), integrated along the path.
 
     A segment ``a -> b`` costs ``integral_0^L tr(J(q(s)) J(q(s))^T) ds`` with
@@ -184,15 +183,10 @@ class JacobianTrace(AdditiveObjective):
             raise InvalidInputError("give at most one of jacobian= or batch_jacobian=")
         if jacobian is None and batch_jacobian is None:
             batch_jacobian = paper_jacobians
-        if int(nodes) < 1:
-            raise InvalidInputError(f"nodes must be >= 1, got {nodes!r}")
-        self.nodes = int(nodes)
+        self._set_nodes(nodes)
         self._jacobian = jacobian
         self._batch = batch_jacobian
         self._lift = lift
-        x, wts = np.polynomial.legendre.leggauss(self.nodes)
-        self._s = 0.5 * (x + 1.0)
-        self._w = 0.5 * wts
 
     @classmethod
     def for_problem(cls, problem: object, **kwargs: object) -> JacobianTrace:
@@ -239,29 +233,18 @@ class JacobianTrace(AdditiveObjective):
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
         """Integral of tr(J J^T) over each segment [rad].
 
-        Args:
-            A: ``(m, d)`` segment starts [rad].
-            B: ``(m, d)`` segment ends [rad].
-
-        Returns:
-            ``(m,)`` array.
-
-        Raises:
-            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
-                their shapes differ (see also :meth:`trace`).
+        Shapes and errors: :meth:`AdditiveObjective.edge_costs` (and :meth:`trace`).
         """
         A, B = _segments(A, B)
         D = B - A
-        m, k = A.shape[0], self.nodes
-        P = (A[:, None, :] + self._s[None, :, None] * D[:, None, :]).reshape(m * k, A.shape[1])
-        tr = self.trace(P).reshape(m, k)
+        tr = self.trace(self._nodes_along(A, D)).reshape(A.shape[0], self.nodes)
         return np.linalg.norm(D, axis=1) * (tr @ self._w)
 
     def __repr__(self) -> str:
         return f"JacobianTrace(nodes={self.nodes})"
 
 
-class PlatformDisturbance(AdditiveObjective):
+class PlatformDisturbance(_Quadrature):
     """Platform rotation travelled along the path [rad], optionally added to its length.
 
     Beyond the paper: on a free-floating platform at zero momentum the
@@ -316,10 +299,8 @@ class PlatformDisturbance(AdditiveObjective):
             raise InvalidInputError(
                 f"weight must be >= 0 (or inf: disturbance only), got {weight!r}"
             )
-        if int(nodes) < 1:
-            raise InvalidInputError(f"nodes must be >= 1, got {nodes!r}")
+        self._set_nodes(nodes)
         self.weight = w
-        self.nodes = int(nodes)
         self.cost_per_length = 0.0 if math.isinf(w) else 1.0
         if batch_jacobian is None:
             from detumbler.dynamics.generalized_jacobian import paper_base_jacobians
@@ -327,9 +308,6 @@ class PlatformDisturbance(AdditiveObjective):
             batch_jacobian = paper_base_jacobians
         self._batch = batch_jacobian
         self._lift = lift
-        x, wts = np.polynomial.legendre.leggauss(self.nodes)
-        self._s = 0.5 * (x + 1.0)
-        self._w = 0.5 * wts
 
     @classmethod
     def for_problem(cls, problem: object, **kwargs: Any) -> PlatformDisturbance:
@@ -383,26 +361,13 @@ class PlatformDisturbance(AdditiveObjective):
         """Platform rotation travelled along each segment, ``D`` [rad], ``(m,)`` array."""
         A, B = _segments(A, B)
         D = B - A
-        m, k = A.shape[0], self.nodes
-        P = (A[:, None, :] + self._s[None, :, None] * D[:, None, :]).reshape(m * k, A.shape[1])
-        Dk = np.repeat(D, k, axis=0)
-        rates = np.linalg.norm(self.platform_rates(P, Dk), axis=1).reshape(m, k)
+        Dk = np.repeat(D, self.nodes, axis=0)
+        rates = np.linalg.norm(self.platform_rates(self._nodes_along(A, D), Dk), axis=1)
+        rates = rates.reshape(A.shape[0], self.nodes)
         return rates @ self._w
 
     def edge_costs(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``D`` (weight ``inf``) or ``L + weight * D`` of each segment [rad].
-
-        Args:
-            A: ``(m, d)`` segment starts [rad].
-            B: ``(m, d)`` segment ends [rad].
-
-        Returns:
-            ``(m,)`` array.
-
-        Raises:
-            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
-                their shapes differ.
-        """
+        """``D`` (weight ``inf``) or ``L + weight * D`` per segment [rad], as the base's."""
         A, B = _segments(A, B)
         out = np.empty(A.shape[0])
         # Chunks keep the quadrature's work arrays small on big graphs.
