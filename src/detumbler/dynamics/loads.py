@@ -140,16 +140,31 @@ def trajectory_loads(
         vf = np.zeros(gm.nv)
         af = np.zeros(gm.nv)
         vf[vs], af[vs] = V6[i], A6[i]
-        wrench[i] = pin.rnea(gm, gd, qf, vf, af)[:6]
-        M = pin.crba(gm, gd, qf)
-        M = np.triu(M) + np.triu(M, 1).T
-        Mbb, Mba = M[:6, :6], M[:6, 6:]
-        vf[:6] = -np.linalg.solve(Mbb, Mba @ V6[i])
-        b = pin.nonLinearEffects(gm, gd, qf, vf)
-        af[:6] = -np.linalg.solve(Mbb, Mba @ A6[i] + b[:6])
-        tau_ff[i] = (M @ af + b)[6:]
-        vb[i] = vf[:6]
+        wrench[i], tau_ff[i], vb[i] = _base_loads(gm, gd, qf, vf, af)
     return Loads(t, tau, wrench, tau_ff, vb)
+
+
+def _base_loads(
+    gm: Any, gd: Any, qf: NDArray[np.float64], vf: NDArray[np.float64], af: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The base's loads at one free-flyer state whose base is at rest in ``vf``, ``af``.
+
+    Returns ``(wrench, tau_ff, vb)``: the wrench on the held base (RNEA's first
+    six rows), the joint torques with the base floating free at zero momentum
+    (base rates from the momentum balance of the mass matrix's first six
+    rows, solved for the arm's ``vf[6:]``, ``af[6:]``) and that base velocity.
+    ``vf``, ``af`` are overwritten with the free base's rates.
+    """
+    import pinocchio as pin
+
+    wrench = pin.rnea(gm, gd, qf, vf, af)[:6]
+    M = pin.crba(gm, gd, qf)
+    M = np.triu(M) + np.triu(M, 1).T
+    Mbb, Mba = M[:6, :6], M[:6, 6:]
+    vf[:6] = -np.linalg.solve(Mbb, Mba @ vf[6:])
+    b = pin.nonLinearEffects(gm, gd, qf, vf)
+    af[:6] = -np.linalg.solve(Mbb, Mba @ af[6:] + b[:6])
+    return wrench, (M @ af + b)[6:], vf[:6].copy()
 
 
 def _sampled(
@@ -191,15 +206,8 @@ def _robot_loads(traj: Trajectory, problem: Any, times: ArrayLike | None) -> Loa
         qf[7:] = Q[i]
         vf, af = np.zeros(gm.nv), np.zeros(gm.nv)
         vf[6:], af[6:] = V[i], A[i]
-        wrench[i] = pin.rnea(gm, gd, qf, vf, af)[:6]
-        M = pin.crba(gm, gd, qf)
-        M = np.triu(M) + np.triu(M, 1).T
-        Mbb, Mba = M[:6, :6], M[:6, 6:]
-        vf[:6] = -np.linalg.solve(Mbb, Mba @ V[i])
-        b = pin.nonLinearEffects(gm, gd, qf, vf)
-        af[:6] = -np.linalg.solve(Mbb, Mba @ A[i] + b[:6])
-        tau_ff[i] = (M @ af + b)[6:][cols]
-        vb[i] = vf[:6]
+        wrench[i], joints, vb[i] = _base_loads(gm, gd, qf, vf, af)
+        tau_ff[i] = joints[cols]
     return Loads(t, tau, wrench, tau_ff, vb)
 
 
