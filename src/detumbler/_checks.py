@@ -138,6 +138,20 @@ def as_numbers(name: str, x: ArrayLike) -> NDArray[np.float64]:
     return arr.astype(float, copy=False)
 
 
+def as_times(name: str, t: ArrayLike) -> NDArray[np.float64]:
+    """Return one time or a sequence of times as an ``(m,)`` float array.
+
+    Raises:
+        InvalidInputError: ``t`` is not a number or a 1-D array of numbers.
+    """
+    tt = np.atleast_1d(as_numbers(name, t))
+    if tt.ndim != 1:
+        raise InvalidInputError(
+            f"{name} must be one time or an (m,) array of times, got shape {tt.shape}"
+        )
+    return tt
+
+
 def positive(name: str, value: float) -> float:
     """Return ``value`` as float if it is finite and > 0."""
     v = float(value)

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_flags, as_numbers, as_states, choice, positive
+from detumbler._checks import as_flags, as_states, as_times, choice, positive
 from detumbler.errors import InvalidInputError, TrajectoryError
 from detumbler.params import PAPER_DOMEGA_MAX, PAPER_OMEGA_MAX
 from detumbler.planning.spline import ClampedSpline
@@ -104,12 +104,7 @@ class Trajectory:
         Raises:
             InvalidInputError: ``t`` is not a time or an ``(m,)`` array of times.
         """
-        tt = np.atleast_1d(as_numbers("t", t))
-        if tt.ndim != 1:
-            raise InvalidInputError(
-                f"t must be one time or an (m,) array of times, got shape {tt.shape}"
-            )
-        tt = np.clip(tt, 0.0, self.duration)
+        tt = np.clip(as_times("t", t), 0.0, self.duration)
         s = self.spline
         return s(tt), s(tt, 1), s(tt, 2)
 

@@ -47,7 +47,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_numbers
+from detumbler._checks import as_numbers, as_times
 from detumbler._output import write_text
 from detumbler.errors import InvalidInputError
 from detumbler.model.robot import ARM_JOINTS
@@ -180,11 +180,7 @@ class JointMotion:
         Raises:
             InvalidInputError: ``times`` is not a time or an ``(m,)`` array of times.
         """
-        ts = np.atleast_1d(as_numbers("times", times))
-        if ts.ndim != 1:
-            raise InvalidInputError(
-                f"times must be one time or an (m,) array of times, got shape {ts.shape}"
-            )
+        ts = as_times("times", times)
         return np.stack([np.interp(ts, self.t, self.q[:, j]) for j in range(6)], axis=1)
 
 
