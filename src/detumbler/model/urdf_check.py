@@ -82,11 +82,7 @@ def read_xml(path: Path, kind: str) -> ET.Element:
     """
     if not path.is_file():
         raise ModelError(f"{kind} not found: {path}")
-    size = path.stat().st_size
-    if size > MAX_XML_BYTES:
-        raise ModelError(
-            f"{kind} {path} is {size / 2**20:.1f} MiB; at most {MAX_XML_BYTES // 2**20} MiB is read"
-        )
+    _refuse_over(path, MAX_XML_BYTES, f"{kind} {path}", "is read")
     with path.open("rb") as f:
         data = f.read(MAX_XML_BYTES + 1)
     if len(data) > MAX_XML_BYTES:  # grew since stat
@@ -195,13 +191,20 @@ def resolve_mesh(uri: str, urdf: Path, package_dirs: Sequence[Path]) -> Path:
 def _checked_file(real: Path, uri: str) -> Path:
     if not real.is_file():
         raise ModelError(f"mesh {uri} is not a regular file ({real})")
-    size = real.stat().st_size
-    if size > MAX_MESH_BYTES:
-        raise ModelError(
-            f"mesh {uri} is {size / 2**20:.1f} MiB; at most {MAX_MESH_BYTES // 2**20} MiB "
-            "is loaded (simplify it, e.g. to a convex hull, for collision checking)"
-        )
+    _refuse_over(
+        real,
+        MAX_MESH_BYTES,
+        f"mesh {uri}",
+        "is loaded (simplify it, e.g. to a convex hull, for collision checking)",
+    )
     return real
+
+
+def _refuse_over(path: Path, limit: int, what: str, done: str) -> None:
+    """Refuse a file of more than ``limit`` bytes, saying what is done with one in bounds."""
+    size = path.stat().st_size
+    if size > limit:
+        raise ModelError(f"{what} is {size / 2**20:.1f} MiB; at most {limit // 2**20} MiB {done}")
 
 
 @dataclass(frozen=True)
