@@ -11,7 +11,7 @@ Importing this module imports meshcat (through :mod:`~detumbler.viewer.viewer`).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -133,9 +133,7 @@ def write_plan_page(
     problem: DeploymentProblem,
     result: PlanResult | None = None,
     trajectory: TimedMotion | None = None,
-    speed: float = 20.0,
-    robot: Robot | None = None,
-    show_trees: bool = False,
+    **page: Any,
 ) -> Path:
     """Write the self-contained page of a planned deployment (``detumbler plan --html``).
 
@@ -146,9 +144,8 @@ def write_plan_page(
         problem: the planning problem (see :func:`plan_page_html`).
         result: the planner's result (see :func:`plan_page_html`).
         trajectory: the timed motion to animate.
-        speed: animation speed-up over real time (> 0).
-        robot: the robot (default: loaded).
-        show_trees: whether the tree and sample layers start switched on.
+        **page: :func:`plan_page_html`'s options (``speed``, ``robot``,
+            ``show_trees``, ``floating``).
 
     Returns:
         The path written.
@@ -158,7 +155,6 @@ def write_plan_page(
             file there that detumbler did not write (checked before any work),
             or inputs of the wrong shape.
     """
-    positive("speed", speed)
     check_page(path)
-    html = plan_page_html(problem, result, trajectory, speed, robot, show_trees)
+    html = plan_page_html(problem, result, trajectory, **page)
     return write_page(path, html)
