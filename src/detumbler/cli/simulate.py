@@ -91,30 +91,13 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "--q0",
-        nargs=6,
-        type=float,
-        default=PAPER_Q0_DEG,
-        metavar="DEG",
-        help="initial joint angles [deg] (default: 0 0 0 90 90 0)",
+    six_joints = (
+        ("--q0", PAPER_Q0_DEG, "DEG", "initial joint angles [deg] (default: 0 0 0 90 90 0)"),
+        ("--v0", (0.0,) * 6, "DEG_S", "initial joint velocities [deg/s] (default: at rest)"),
+        ("--tau", PAPER_TAU, "NM", "constant joint torques [N m] (default: 0.1 on every joint)"),
     )
-    p.add_argument(
-        "--v0",
-        nargs=6,
-        type=float,
-        default=(0.0,) * 6,
-        metavar="DEG_S",
-        help="initial joint velocities [deg/s] (default: at rest)",
-    )
-    p.add_argument(
-        "--tau",
-        nargs=6,
-        type=float,
-        default=PAPER_TAU,
-        metavar="NM",
-        help="constant joint torques [N m] (default: 0.1 on every joint)",
-    )
+    for flag, default, metavar, text in six_joints:
+        p.add_argument(flag, nargs=6, type=float, default=default, metavar=metavar, help=text)
     p.add_argument(
         "--duration",
         type=positive_number,
