@@ -56,8 +56,8 @@ NQ = 6
 DEFAULT_SAMPLES = 201
 #: Default budget of right-hand-side evaluations of one run. The paper's 10 s
 #: run takes about 335 with either model and base; 100 s of it about 8 700.
-#: An evaluation costs 30 us to 1.3 ms (Pinocchio fixed base to hand-derived
-#: floating base), so the budget is spent within 3 s to about 2 minutes.
+#: An evaluation of the hand-derived floating model costs about forty of
+#: Pinocchio's fixed-base ABA, so the budget bounds a run's wall time too.
 DEFAULT_MAX_NFEV = 100_000
 #: Right-hand-side evaluations between two calls of the progress callback.
 PROGRESS_EVERY = 1000

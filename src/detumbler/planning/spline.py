@@ -2,8 +2,8 @@
 
 Equal to ``scipy.interpolate.CubicSpline(t, y, bc_type="clamped")`` to round-off
 (a test compares them) with the same piecewise-polynomial layout (``x``, ``c``),
-but without importing ``scipy.interpolate``, which costs more than a whole
-warm ``detumbler plan`` (about 0.6 s).
+but without importing ``scipy.interpolate``, whose import costs more than a
+whole warm ``detumbler plan`` (``benchmarks/bench_first_plan.py`` measures it).
 """
 
 from __future__ import annotations
