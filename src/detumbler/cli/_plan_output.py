@@ -27,11 +27,10 @@ from detumbler._output import (
     staged,
     write_folder,
 )
+from detumbler.cli._figures import figure, panels, png
 from detumbler.errors import InvalidInputError
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
     from detumbler.dynamics.attitude import PlatformAttitude
     from detumbler.dynamics.loads import Loads
     from detumbler.planning.problem import DeploymentProblem
@@ -198,15 +197,6 @@ def _csv(header: list[str], rows: np.ndarray) -> bytes:
     return buf.getvalue().encode()
 
 
-def _png(fig: Figure) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    return buf.getvalue()
-
-
 def _figure_path(problem: DeploymentProblem, result: PlanResult) -> bytes:
     """Path in (q1, q2, q3) with the valid region (paper fig. 11).
 
@@ -214,13 +204,8 @@ def _figure_path(problem: DeploymentProblem, result: PlanResult) -> bytes:
     eq. (29). Right: its (q2, q3) projection over the valid polygon, where the
     constraints of eqs. (27)-(29) are straight lines.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     pi = math.pi
-    fig = plt.figure(figsize=(11.0, 4.8))
+    fig = figure(figsize=(11.0, 4.8))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     # the valid set (29) is a prism over q1: 0 <= q2 <= pi, 0 <= q2 + q3 <= pi
     g1, g2 = np.meshgrid(np.linspace(-pi, pi, 2), np.linspace(0, pi, 2))
@@ -249,7 +234,7 @@ def _figure_path(problem: DeploymentProblem, result: PlanResult) -> bytes:
     ax2.grid(alpha=0.3)
     ax2.legend(loc="upper right", fontsize=8)
     fig.suptitle(f"path, cost {result.cost:.4f} rad" if result.solved else "no path")
-    return _png(fig)
+    return png(fig)
 
 
 def _figure_trajectory(
@@ -260,12 +245,7 @@ def _figure_trajectory(
     a: NDArray[np.float64],
 ) -> bytes:
     """Joint angle, speed and acceleration against time (paper fig. 12), degrees."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
+    fig, axes = panels(3)
     for ax, y, label in zip(axes, (q, v, a), ("q [deg]", "v [deg/s]", "a [deg/s^2]"), strict=True):
         for j in range(y.shape[1]):
             ax.plot(t, np.degrees(y[:, j]), label=f"q{j + 1}")
@@ -277,17 +257,12 @@ def _figure_trajectory(
     axes[0].legend(ncol=3, fontsize=8)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
-    return _png(fig)
+    return png(fig)
 
 
 def _figure_torques(loads: Loads) -> bytes:
     """Joint torques (fixed and free-floating platform) and the platform reaction."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
+    fig, axes = panels(3)
     for j in range(6):
         axes[0].plot(loads.t, loads.tau[:, j], label=f"tau{j + 1}")
         axes[1].plot(loads.t, loads.tau_floating[:, j], label=f"tau{j + 1}")
@@ -301,17 +276,12 @@ def _figure_torques(loads: Loads) -> bytes:
         ax.legend(ncol=3, fontsize=7)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
-    return _png(fig)
+    return png(fig)
 
 
 def _figure_attitude(att: PlatformAttitude) -> bytes:
     """The free-floating platform's rotation from its start and its rate against time, degrees."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
+    fig, axes = panels(3)
     # rotation vector (axis times angle) of the attitude quaternion, per component
     q = att.quaternion * np.where(att.quaternion[:, 3:] < 0, -1.0, 1.0)
     s = np.linalg.norm(q[:, :3], axis=1)
@@ -334,4 +304,4 @@ def _figure_attitude(att: PlatformAttitude) -> bytes:
         "from its start"
     )
     fig.tight_layout()
-    return _png(fig)
+    return png(fig)

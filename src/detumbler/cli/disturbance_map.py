@@ -13,7 +13,6 @@ per rad of joint motion.
 from __future__ import annotations
 
 import argparse
-import io
 import math
 from pathlib import Path
 from typing import Any
@@ -122,13 +121,12 @@ def _plans(samples: int, weight: float) -> dict[str, Any]:
 
 
 def _figure(dmap: Any, paths: dict[str, Any]) -> bytes:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
 
-    fig, ax = plt.subplots(figsize=(7.0, 8.0))
+    from detumbler.cli._figures import figure, png
+
+    fig = figure(figsize=(7.0, 8.0))
+    ax = fig.add_subplot()
     per_rad = np.degrees(dmap.sigma_max)
     mesh = ax.pcolormesh(dmap.q2, dmap.q3, per_rad, shading="auto", cmap="viridis")
     fig.colorbar(mesh, ax=ax, label="platform rotation, most-turning direction [deg/rad]")
@@ -175,7 +173,4 @@ def _figure(dmap: Any, paths: dict[str, Any]) -> bytes:
         fontsize=9,
     )
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, metadata={"Software": SOFTWARE_TAG})
-    plt.close(fig)
-    return buf.getvalue()
+    return png(fig, SOFTWARE_TAG)

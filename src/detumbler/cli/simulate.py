@@ -26,7 +26,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure
 
     from detumbler.dynamics.simulation import SimulationResult
 
@@ -267,7 +266,7 @@ def _build_outputs(
 
 
 def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[str, bytes]:
-    from matplotlib.figure import Figure
+    from detumbler.cli._figures import figure, png
 
     label = f"Pinocchio ABA ({base} base)"
     pngs: dict[str, bytes] = {}
@@ -275,7 +274,7 @@ def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[s
         ("joint_angles.png", "q", "deg"),
         ("joint_velocities.png", "v", "deg/s"),
     ):
-        fig = Figure(figsize=(8, 5), layout="constrained")
+        fig = figure(figsize=(8, 5), layout="constrained")
         ax = fig.add_subplot()
         for j in range(6):
             line = ax.plot(hand.t, np.rad2deg(getattr(hand, attr)[:, j]), label=f"q{j + 1} hand")
@@ -294,8 +293,8 @@ def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[s
         )
         ax.grid(True, alpha=0.3)
         ax.legend(ncols=2, fontsize="small")
-        pngs[name] = _png(fig)
-    fig = Figure(figsize=(8, 5), layout="constrained")
+        pngs[name] = png(fig)
+    fig = figure(figsize=(8, 5), layout="constrained")
     ax = fig.add_subplot()
     floor = 1e-16
     for j in range(6):
@@ -304,11 +303,5 @@ def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[s
     ax.set(xlabel="t [s]", ylabel="|q_hand - q_pin| [deg]", title=f"Deviation: hand vs {label}")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(ncols=3, fontsize="small")
-    pngs["deviation.png"] = _png(fig)
+    pngs["deviation.png"] = png(fig)
     return pngs
-
-
-def _png(fig: Figure) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return buf.getvalue()
