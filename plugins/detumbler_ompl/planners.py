@@ -10,15 +10,21 @@ planner core :class:`detumbler.planning.bifmt.BiFMTStar` (``FMTstar``:
     ss.setPlanner(planner)
     ss.solve(1.0)
 
-Settings are constructor keywords and plain attributes with the core's names
-(``samples``, ``eta``, ``seed``, ``k_nearest``, ``heuristic``, ``balanced``,
-``termination``; other core keywords, ``variant`` among them, pass through):
-OMPL 2.0.1's Python bindings cannot declare planner parameters (DESIGN.md).
-``og.FMT`` / ``og.BFMT``'s getters and setters (``setNumSamples``,
-``setRadiusMultiplier``, ...) read and write those attributes; values the core
-does not implement raise :class:`~detumbler.errors.UnsupportedSettingError`.
-The core gets a fresh instance with the current settings on every
-:meth:`solve`, which accepts seconds, a callable or a termination condition.
+Settings are one :class:`~detumbler.planning.options.BiFMTOptions`,
+``planner.options``, shared with the core: constructor keywords and attributes
+have the core's names (``samples``, ``eta``, ``seed``, ``neighbourhood``,
+``ordering``, ``balanced``, ``termination``, ...; ``variant`` selects the
+defaults), and setting one replaces ``options``, validated there. OMPL 2.0.1's
+Python bindings cannot declare planner parameters (DESIGN.md): the parameter
+names written to benchmark logs are :meth:`_CorePlanner.settings`'s, which
+keeps the former names ``k_nearest`` and ``heuristic``
+(:data:`~detumbler.planning.options.ALIASES`) next to the fields; they are
+accepted as keywords and attributes too. ``og.FMT`` / ``og.BFMT``'s getters
+and setters (``setNumSamples``, ``setRadiusMultiplier``, ...) read and write
+the same options; values the core does not implement raise
+:class:`~detumbler.errors.UnsupportedSettingError`. The core gets a planner
+with the current options on every :meth:`solve`, which accepts seconds, a
+callable or a termination condition.
 """
 
 from __future__ import annotations
@@ -29,7 +35,6 @@ import numbers
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import MISSING, fields
 from typing import Any, ClassVar
 
 import numpy as np
@@ -47,6 +52,7 @@ from detumbler.errors import (
     UnsupportedSettingError,
 )
 from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar, OpenBox, warm_up
+from detumbler.planning.options import OptionAttributes
 from detumbler.planning.metric import MetricLength
 from detumbler.planning.objectives import PathLength
 from detumbler.protocol import PlanResult, PlanStats, PlanStatus
@@ -57,26 +63,11 @@ from detumbler_ompl.problem import OMPLProblem
 
 logger = logging.getLogger(__name__)
 
-# The core's defaults, by option name.
-_CORE_DEFAULTS = {f.name: f.default for f in fields(BiFMTOptions) if f.default is not MISSING}
-_CORE_DEFAULTS.update(k_nearest=BiFMTOptions().k_nearest, heuristic=BiFMTOptions().heuristic)
-# Core options the OMPL planners take as keywords and attributes of the same
-# names; the objective comes from the problem definition.
-_SETTINGS = ("samples", "eta", "seed", "k_nearest", "heuristic", "balanced", "termination")
-# Settings whose default follows the core's variant (options["variant"]).
-_VARIANT_SETTINGS = ("k_nearest", "heuristic", "balanced", "termination")
-
-
 _NO_FREE_VOLUME = (
     "setFreeSpaceVolume/getFreeSpaceVolume are not supported: the core estimates the free"
     " volume of eq. (20) from the valid fraction of its samples; scale the neighbourhood with"
     " setRadiusMultiplier (or the eta attribute) instead"
 )
-
-
-def _validated(name: str, value: Any) -> Any:
-    """``value`` as the core's option ``name`` stores it; InvalidInputError if out of range."""
-    return getattr(BiFMTStar(**{name: value}), name)
 
 
 def termination_condition(ptc: Any) -> Callable[[], bool]:
@@ -168,38 +159,40 @@ def _kind(core: BiFMTStar, box: OpenBox) -> Any:
 _KERNELS = _Kernels()
 
 
-class _CorePlanner(ob.Planner):
+class _CorePlanner(OptionAttributes, ob.Planner):
     """``ob.Planner`` that hands the problem to a detumbler planner core.
 
     Args:
         si: the ``ob.SpaceInformation`` of a supported space
             (:data:`~detumbler_ompl._spaces.SUPPORTED`).
         samples: number of samples N (start and goal excluded).
-        eta: neighbourhood radius coefficient of eq. (20); ``None`` takes the
-            core's default.
+        eta: neighbourhood coefficient, eq. (20) (OMPL's radius multiplier
+            ``rm = 1 + eta / 2``).
         seed: seed of the core's Halton scrambling; ``None`` draws a fresh one
             on every solve.
-        k_nearest: the core's k-nearest option; ``None`` takes its default.
-        heuristic: the core's A*-ordered open sets (OMPL FMT/BFMT's
-            ``heuristics``); ``None`` takes its default.
-        balanced: expand the tree with the cheaper open set instead of
-            alternating (BFMT's ``setExploration``); ``None`` takes the core's
-            default (alternating).
         batch: use the batch validity fast path when ``si`` carries a
             :class:`~detumbler_ompl.validity.BatchStateValidityChecker`.
-        termination: the core's stop, ``"optimal"``, ``"first-meeting"`` (BFMT's
-            ``setTermination(False)``) or ``"starek"`` (BFMT's OPTIMALITY rule);
-            ``None`` takes the variant's.
-        **options: further keywords of the core's constructor (``variant``,
-            ``neighbourhood``, ``ordering``, ``free_volume``, ...). With
-            ``variant``, the settings left at ``None`` take that variant's
-            values.
+        variant: the core's variant (``"default"`` or ``"paper"``), whose
+            values the settings left out take.
+        **settings: the other fields of
+            :class:`~detumbler.planning.options.BiFMTOptions`: ``neighbourhood``,
+            ``ordering`` (OMPL FMT/BFMT's ``heuristics``), ``balanced`` (BFMT's
+            ``setExploration``), ``termination`` (``"first-meeting"`` is BFMT's
+            ``setTermination(False)``, ``"starek"`` its OPTIMALITY rule),
+            ``epsilon``, ``free_volume``; the former names ``k_nearest`` and
+            ``heuristic`` (:data:`~detumbler.planning.options.ALIASES`). A
+            setting given as ``None`` takes the variant's value.
 
     Attributes:
-        samples, eta, seed, k_nearest, heuristic, balanced, batch, options: as
-            above, settable; OMPL's FMT/BFMT getters and setters
-            (``setNumSamples``, ``setRadiusMultiplier``, ...) read and write
-            the same attributes.
+        options: the :class:`~detumbler.planning.options.BiFMTOptions`; its
+            objective is replaced by the problem definition's at each solve.
+        samples, eta, seed, neighbourhood, ordering, balanced, termination,
+            epsilon, free_volume, k_nearest, heuristic: the settings of
+            ``options``, settable
+            (:class:`~detumbler.planning.options.OptionAttributes`); OMPL's
+            FMT/BFMT getters and setters (``setNumSamples``,
+            ``setRadiusMultiplier``, ...) read and write the same.
+        batch: as above.
         core: the planner core class (class attribute),
             :class:`~detumbler.planning.bifmt.BiFMTStar` or ``FMTStar``.
         last_result: the core's :class:`~detumbler.protocol.PlanResult` of the
@@ -225,31 +218,20 @@ class _CorePlanner(ob.Planner):
         samples: int = 1000,
         eta: float | None = None,
         seed: int | None = None,
-        k_nearest: Any = None,
-        heuristic: Any = None,
-        balanced: Any = None,
         batch: bool = True,
-        termination: Any = None,
-        **options: Any,
+        *,
+        variant: str = "default",
+        **settings: Any,
     ) -> None:
         layout = SpaceLayout(si.getStateSpace())  # UnsupportedSpaceError for another space
         super().__init__(si, self.ompl_name)
         # the space's layout, reused by solve() while it describes the space
         self._layout: SpaceLayout | None = layout
-        self.samples = samples
-        self.eta = _CORE_DEFAULTS["eta"] if eta is None else eta
-        self.seed = seed
-        # the variant's ingredients are the defaults (core's default variant: _CORE_DEFAULTS)
-        base = BiFMTOptions.variant_options(options.get("variant", "default"))
-        given = {
-            "k_nearest": k_nearest, "heuristic": heuristic,
-            "balanced": balanced, "termination": termination,
-        }  # fmt: skip
-        for name in _VARIANT_SETTINGS:
-            value = given[name]
-            setattr(self, name, getattr(base, name) if value is None else value)
+        given = {name: value for name, value in settings.items() if value is not None}
+        if eta is not None:
+            given["eta"] = eta
+        self.options = BiFMTOptions.variant_options(variant, samples=samples, seed=seed, **given)
         self.batch = batch
-        self.options = dict(options)
         self.last_result: PlanResult | None = None
         self.solve_seconds = float("nan")
         self.cost_threshold_met: bool | None = None
@@ -262,13 +244,14 @@ class _CorePlanner(ob.Planner):
         return cls.core
 
     def make_core(self, objective: Any = None) -> BiFMTStar:
-        """A core planner with the current settings (and ``objective`` if given)."""
-        kwargs: dict[str, Any] = {name: getattr(self, name) for name in _SETTINGS}
-        kwargs = {k: v for k, v in kwargs.items() if v is not None or k == "seed"}
-        if objective is not None:
-            kwargs["objective"] = objective
-        kwargs.update(self.options)
-        return self.core(**kwargs)
+        """A core planner with the current options (and ``objective`` if given).
+
+        Raises:
+            InvalidInputError: ``objective`` contradicts a named variant's
+                (:meth:`~detumbler.planning.options.BiFMTOptions.with_objective`).
+        """
+        options = self.options if objective is None else self.options.with_objective(objective)
+        return self.core(options=options)
 
     def setup(self) -> None:
         """OMPL's set-up step; also loads the compiled kernels its settings use.
@@ -433,19 +416,19 @@ class _CorePlanner(ob.Planner):
 
     def setNumSamples(self, num_samples: int) -> None:  # noqa: N802 - OMPL's name
         """Set the number of samples N (``samples``), as FMT's ``setNumSamples``."""
-        self.samples = _validated("samples", num_samples)
+        self.samples = num_samples
 
     def getNumSamples(self) -> int:  # noqa: N802 - OMPL's name
         """The number of samples N (``samples``)."""
         return int(self.samples)
 
     def setNearestK(self, nearest_k: bool) -> None:  # noqa: N802 - OMPL's name
-        """k-nearest neighbours (True) or the eq. (20) ball (False): ``k_nearest``."""
-        self.k_nearest = _validated("k_nearest", nearest_k)
+        """k-nearest neighbours (True) or the eq. (20) ball (False): ``neighbourhood``."""
+        self.k_nearest = nearest_k
 
     def getNearestK(self) -> bool:  # noqa: N802 - OMPL's name
-        """Whether neighbours are the k nearest (``k_nearest``)."""
-        return bool(self.k_nearest)
+        """Whether neighbours are the k nearest (``neighbourhood == "knn"``)."""
+        return self.neighbourhood == "knn"
 
     def setRadiusMultiplier(self, radius_multiplier: float) -> None:  # noqa: N802 - OMPL's name
         """Set OMPL's radius multiplier rm, stored as ``eta = 2 (rm - 1)``.
@@ -468,19 +451,19 @@ class _CorePlanner(ob.Planner):
             raise InvalidInputError(
                 f"radius multiplier must be > 1 (eta = 2 (rm - 1) must be > 0), got {rm!r}"
             )
-        self.eta = _validated("eta", 2.0 * (rm - 1.0))
+        self.eta = 2.0 * (rm - 1.0)
 
     def getRadiusMultiplier(self) -> float:  # noqa: N802 - OMPL's name
         """OMPL's radius multiplier ``rm = 1 + eta / 2``."""
         return 1.0 + float(self.eta) / 2.0
 
     def setHeuristics(self, heuristics: bool) -> None:  # noqa: N802 - OMPL's name
-        """A*-ordered open sets (``heuristic``), as FMT's ``setHeuristics``."""
-        self.heuristic = _validated("heuristic", heuristics)
+        """A*-ordered open sets (``ordering="cost-to-go"``), as FMT's ``setHeuristics``."""
+        self.heuristic = heuristics
 
     def getHeuristics(self) -> bool:  # noqa: N802 - OMPL's name
-        """Whether the open sets are A*-ordered (``heuristic``)."""
-        return bool(self.heuristic)
+        """Whether the open sets are A*-ordered (``ordering == "cost-to-go"``)."""
+        return self.ordering == "cost-to-go"
 
     def setFreeSpaceVolume(self, free_space_volume: float) -> None:  # noqa: N802 - OMPL's name
         """Not supported: the core estimates mu(X_free) itself.
@@ -537,10 +520,13 @@ class _CorePlanner(ob.Planner):
         return False
 
     def settings(self) -> dict[str, Any]:
-        """The current settings, for logs and benchmark tables."""
-        out = {name: getattr(self, name) for name in _SETTINGS}
-        out.update(self.options)
-        return out
+        """The current settings by parameter name, for logs and benchmark tables.
+
+        The fields of :attr:`options` but the objective, and the former names
+        ``k_nearest`` and ``heuristic`` that benchmark logs have carried
+        (:meth:`~detumbler.planning.options.BiFMTOptions.settings`).
+        """
+        return self.options.settings()
 
 
 class BiFMTstar(_CorePlanner):
@@ -555,7 +541,7 @@ class BiFMTstar(_CorePlanner):
 
     def setExploration(self, balanced: bool) -> None:  # noqa: N802 - OMPL's name
         """BFMT's exploration: True expands the cheaper tree (``balanced``), False alternates."""
-        self.balanced = _validated("balanced", balanced)
+        self.balanced = balanced
 
     def getExploration(self) -> bool:  # noqa: N802 - OMPL's name
         """Whether the cheaper tree expands (``balanced``, BFMT's BALANCED)."""

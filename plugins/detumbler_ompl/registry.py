@@ -124,7 +124,7 @@ def make_planner(
     kwargs = dict(settings)
     params = _parameters(cls)
     if samples is not None and (params is None or "samples" in params):
-        kwargs["samples"] = int(samples)
+        kwargs["samples"] = samples
     if seed is not None and (params is None or "seed" in params):
         kwargs["seed"] = seed
     try:

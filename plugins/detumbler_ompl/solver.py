@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from detumbler._checks import as_states, as_vector, positive
 from detumbler.errors import InvalidInputError
+from detumbler.planning.options import sample_count
 from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
 from detumbler_ompl._states import new_state, path_to_array
 from detumbler_ompl._status import from_ompl
@@ -153,7 +154,9 @@ def solve(
             :func:`~detumbler_ompl.registry.available_planners` (OMPL's
             planners in :data:`~detumbler_ompl.registry.OMPL_PLANNERS` and
             the ``detumbler.planners`` entry points such as BiFMTstar).
-        samples: sample count N for the FMT family.
+        samples: sample count N for the FMT family, an integer in [2,
+            :data:`~detumbler.planning.options.MAX_SAMPLES`]
+            (:func:`~detumbler.planning.options.sample_count`).
         seed: seed for detumbler's planners. OMPL's planners have no seed of
             their own: for them a seed reseeds OMPL's process-wide RNG
             (``ompl.util.RNG.setSeed``), so that the same seed gives the same
@@ -167,18 +170,21 @@ def solve(
     Returns:
         A :class:`~detumbler.protocol.PlanResult`: ``path`` ``(k, d)``,
         ``cost`` under the OMPL objective (the same for every planner),
-        ``status``, ``stats`` and ``extra`` with ``planner``,
+        ``status``, ``stats`` (``samples``: the valid samples drawn, as
+        :meth:`~detumbler.planning.bifmt.BiFMTStar.plan` reports them: the
+        core's count for detumbler's planners, N for OMPL's FMT family, 0
+        for the others) and ``extra`` with ``planner``,
         ``ompl_status`` and ``cpu_seconds`` (the calling thread's CPU time
         in the planner's ``solve``, which other processes' load does not
         inflate as it does the wall-clock ``stats.seconds``).
 
     Raises:
         InvalidInputError: unknown planner, objective or setting, or bad
-            numbers (``samples < 2``, ``time_limit <= 0``).
+            numbers (``samples`` not in [2, ``MAX_SAMPLES``], ``time_limit <= 0``).
     """
-    if int(samples) < 2:
-        raise InvalidInputError(f"samples must be an integer >= 2, got {samples!r}")
     positive("time_limit", time_limit)
+    if is_ompl_planner(planner):  # detumbler's own planners check it in their options
+        samples = sample_count(samples)
     ss = setup_for(problem, objective, resolution, objective_options)
     si = ss.getSpaceInformation()
     if seed is not None and is_ompl_planner(planner):
@@ -206,8 +212,12 @@ def solve(
         cost = float(solution.cost(ss.getOptimizationObjective()).value())
     core = getattr(plan, "last_result", None)
     core_stats = core.stats if core is not None else None
+    if hasattr(plan, "last_result"):  # detumbler's planners: the samples their core drew
+        drawn = core_stats.samples if core_stats else 0
+    else:  # OMPL's FMT family draws N valid samples (a stopped run may have drawn fewer)
+        drawn = int(samples) if takes_samples(plan) else 0
     stats = PlanStats(
-        samples=int(samples) if takes_samples(plan) else 0,
+        samples=core_stats.samples if core_stats else drawn,
         collision_checks=(
             core_stats.collision_checks if core_stats else int(si.getCheckedMotionCount())
         ),

@@ -9,7 +9,7 @@ import pytest
 from detumbler.cli.disturbance_map import SOFTWARE_TAG
 from detumbler.cli.main import main
 
-FAST = ["--resolution", "9", "--samples", "100"]
+FAST = ["--grid", "9", "--samples", "100"]
 
 
 @pytest.mark.slow  # end to end
@@ -28,10 +28,11 @@ def test_writes_and_rewrites_its_own_png(
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--resolution", "2"], "--resolution"),
+        (["--grid", "2"], "--grid must be in [3, 1001] grid points, got 2"),
+        (["--resolution", "2"], "--grid must be in [3, 1001] grid points, got 2"),
         (["--q1", "nan"], "--q1"),
         (["--disturbance-weight", "-1"], "--disturbance-weight"),
-        (["--samples", "1"], "--samples"),
+        (["--samples", "1"], "--samples must be an integer in [2, 1000000000], got 1"),
     ],
 )
 def test_bad_options(
@@ -53,3 +54,20 @@ def test_refuses_a_file_it_did_not_write(
     assert out.read_bytes() == b"\x89PNG\r\n\x1a\n user's own picture"
     assert main(["disturbance-map", "--out", str(tmp_path / "map.txt"), *FAST]) == 2
     assert main(["disturbance-map", "--out", str(tmp_path / "nofolder" / "m.png"), *FAST]) == 2
+
+
+def test_resolution_is_a_hidden_alias_of_grid(capsys: pytest.CaptureFixture[str]) -> None:
+    """The former ``--resolution`` (grid points, not plan's motion step [rad]) still works."""
+    import argparse
+
+    from detumbler.cli import disturbance_map
+
+    parser = argparse.ArgumentParser()
+    disturbance_map.add_parser(parser.add_subparsers())
+    args = parser.parse_args(["disturbance-map", "--out", "m.png", "--resolution", "9"])
+    assert args.grid == 9
+    assert parser.parse_args(["disturbance-map", "--out", "m.png"]).grid == 61
+    with pytest.raises(SystemExit):
+        parser.parse_args(["disturbance-map", "--help"])
+    help_text = capsys.readouterr().out
+    assert "--grid" in help_text and "--resolution" not in help_text

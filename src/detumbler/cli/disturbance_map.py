@@ -34,8 +34,14 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--out", required=True, metavar="FILE.png", help="the PNG to write")
     p.add_argument("--q1", type=float, default=0.0, help="fixed q1 [deg] (default 0)")
     p.add_argument(
-        "--resolution", type=int, default=61, help="grid points along q2 (3..1001; default 61)"
+        "--grid",
+        type=int,
+        default=61,
+        metavar="POINTS",
+        help="grid points along q2 and along q3 (3..1001; default 61)",
     )
+    # the former name of --grid (unlike plan's --resolution, a motion step [rad]), hidden
+    p.add_argument("--resolution", dest="grid", type=int, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     p.add_argument(
         "--samples", type=int, default=1000, help="N of the two Bi-FMT* plans drawn (default 1000)"
     )
@@ -69,22 +75,24 @@ def run(args: argparse.Namespace) -> int:
     """Check, compute, plan, draw, write; returns the exit code."""
     from detumbler._output import staged
     from detumbler.errors import InvalidInputError
-    from detumbler.planning.options import MAX_SAMPLES
+    from detumbler.planning.options import sample_count
 
     path = check_out(args.out)
     if not math.isfinite(args.q1):
         raise InvalidInputError(f"--q1 must be a finite angle [deg], got {args.q1}")
-    if not 3 <= args.resolution <= 1001:
-        raise InvalidInputError(f"--resolution must be in [3, 1001], got {args.resolution}")
-    if not 2 <= args.samples <= MAX_SAMPLES:
-        raise InvalidInputError(f"--samples must be in [2, {MAX_SAMPLES}], got {args.samples}")
+    if not 3 <= args.grid <= 1001:
+        raise InvalidInputError(f"--grid must be in [3, 1001] grid points, got {args.grid}")
+    try:
+        sample_count(args.samples)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"--{exc}") from exc
     if not args.disturbance_weight >= 0:
         raise InvalidInputError(
             f"--disturbance-weight must be >= 0 (or inf), got {args.disturbance_weight}"
         )
     from detumbler.dynamics.disturbance_map import disturbance_map
 
-    dmap = disturbance_map(math.radians(args.q1), args.resolution)
+    dmap = disturbance_map(math.radians(args.q1), args.grid)
     paths = _plans(args.samples, args.disturbance_weight)
     data = _figure(dmap, paths)
     with staged(path, data, "disturbance map", _SIGNED):

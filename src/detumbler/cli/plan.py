@@ -18,6 +18,7 @@ from detumbler.errors import InvalidInputError, PlanningError, TrajectoryError
 if TYPE_CHECKING:
     # Annotations only: the planning modules load numba and scipy, which the
     # CLI imports when a command runs, not when it builds its parser.
+    from detumbler.planning.options import BiFMTOptions
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.planning.trajectory import Trajectory
     from detumbler.protocol import PlanResult
@@ -279,9 +280,41 @@ def _check_variant_flags(args: argparse.Namespace) -> None:
             "--ordering cost-to-go needs a lower bound on cost per unit length, which "
             "--objective jacobian-trace does not provide; use --ordering cost"
         )
-    from detumbler.planning.bifmt import BiFMTStar
 
-    BiFMTStar(**core_settings(args))  # the settings' own checks (--epsilon's range, ...)
+
+#: The ``--flag`` of each setting the planning flags give, by option name.
+_SETTING_FLAGS = {"samples": "--samples", "seed": "--seed", "eta": "--eta", **_INGREDIENT_FLAGS}
+
+
+def planner_options(args: argparse.Namespace) -> BiFMTOptions:
+    """The planner's settings from the planning flags, checked once, by :class:`BiFMTOptions`.
+
+    ``--samples``, ``--seed`` and ``--eta`` for every planner (OMPL's FMT
+    family takes the same N); for BiFMTstar/FMTstar also ``--variant`` and
+    the ingredients of :func:`core_settings`.
+
+    Raises:
+        InvalidInputError: a setting out of range; the message names its
+            flag and says what would be valid.
+    """
+    from detumbler.planning.options import BiFMTOptions
+
+    settings: dict[str, Any] = {"samples": args.samples, "seed": args.seed}
+    if args.eta is not None:
+        settings["eta"] = args.eta
+    native = args.planner in NATIVE
+    variant = "default"
+    if native:
+        settings.update(core_settings(args))
+        variant = settings.pop("variant")
+    try:
+        return BiFMTOptions.variant_options(variant, **settings)
+    except InvalidInputError as exc:
+        message = str(exc)
+        for name, flag in _SETTING_FLAGS.items():
+            if message.startswith(f"{name} "):
+                message = flag + message.removeprefix(name)
+        raise InvalidInputError(message) from exc
 
 
 def add_objective_arguments(p: argparse._ActionsContainer) -> list[argparse.Action]:
@@ -330,18 +363,6 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
         InvalidInputError: a number out of range or an unknown planner; the
             message says what would be valid.
     """
-    from detumbler.planning.options import MAX_ETA, MAX_SAMPLES
-
-    if not 2 <= args.samples <= MAX_SAMPLES:
-        raise InvalidInputError(
-            f"--samples must be an integer in [2, {MAX_SAMPLES}], got {args.samples}"
-        )
-    if not 0 <= args.seed < 2**63:
-        raise InvalidInputError(f"--seed must be an integer in [0, 2^63), got {args.seed}")
-    if args.eta is not None and not (math.isfinite(args.eta) and 0 < args.eta <= MAX_ETA):
-        raise InvalidInputError(
-            f"--eta must be a finite number > 0 and <= {MAX_ETA:g}, got {args.eta}"
-        )
     if math.isinf(args.time_limit) and args.time_limit > 0:
         raise InvalidInputError(
             f"--time-limit must be finite, at most {MAX_TIME_LIMIT:.0f} s: OMPL's anytime "
@@ -385,6 +406,7 @@ def check_planning_arguments(args: argparse.Namespace) -> None:
             f"--planner: unknown planner {args.planner!r}; valid: {', '.join(known)}"
         )
     _check_variant_flags(args)
+    planner_options(args)
 
 
 def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
@@ -398,13 +420,11 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
         from detumbler.planning.objectives import make_objective
 
         cls = {c.name: c for c in (BiFMTStar, FMTStar)}[args.planner]
-        kwargs: dict[str, Any] = {"samples": args.samples, "seed": args.seed}
-        kwargs.update(core_settings(args))
+        settings = planner_options(args)
         if options:  # a named objective with options: built here for the problem
-            kwargs["objective"] = make_objective(kwargs["objective"], problem, **options)
-        if args.eta is not None:
-            kwargs["eta"] = args.eta
-        planner = cls(**kwargs)
+            objective = make_objective(settings.objective, problem, **options)
+            settings = settings.with_objective(objective)
+        planner = cls(options=settings)
         warm_up(planner, problem)  # the planning time excludes loading (or compiling) kernels
         deadline = time.perf_counter() + args.time_limit
         return planner.plan(problem, lambda: time.perf_counter() > deadline)
@@ -415,11 +435,12 @@ def solve(args: argparse.Namespace, problem: DeploymentProblem) -> PlanResult:
             f"planner {args.planner!r} runs through OMPL, but the OMPL plugin "
             f"(detumbler_ompl.solver) cannot be imported: {exc}"
         ) from exc
+    settings = planner_options(args)
     return ompl_solve(
         problem,
         planner=args.planner,
-        samples=args.samples,
-        seed=args.seed,
+        samples=settings.samples,
+        seed=settings.seed,
         time_limit=args.time_limit,
         objective=name,
         objective_options=options or None,

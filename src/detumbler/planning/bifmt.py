@@ -21,7 +21,7 @@ start tree only. The steps of table 3:
    at least that sum. This costs more expansions than Starek's "first
    meeting" rule (OMPL's BFMT) and gives better paths at equal N. FMT*
    stops when a goal node reached is no costlier than the smallest open key.
-   With ``heuristic`` on, each tree's open set is ordered A*-like on cost +
+   With ``ordering="cost-to-go"``, each tree's open set is ordered A*-like on cost +
    the straight-line distance to its target (the start tree's is the nearest
    goal node, the goal tree's the start), as OMPL's FMT/BFMT ``heuristics``. The sum
    rule above assumes Dijkstra order, so Bi-FMT* then stops once a meeting
@@ -53,7 +53,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any, ClassVar, Generic, TypeVar, overload
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,7 +66,7 @@ from detumbler.planning._lazy import Graph, Wavefront
 from detumbler.planning.budget import check_memory
 from detumbler.planning.metric import MetricLength, SpaceMetric
 from detumbler.planning.objectives import Objective, PathLength, make_objective
-from detumbler.planning.options import BiFMTOptions
+from detumbler.planning.options import BiFMTOptions, OptionAttributes
 from detumbler.planning.sampling import sample_free
 from detumbler.protocol import PlannerTrees, PlanningProblem, PlanResult, PlanStats, PlanStatus
 
@@ -115,61 +115,15 @@ _TERMINATION_CODES = {
 }  # fmt: skip
 
 _DEFAULT = BiFMTOptions()
-#: ``samples, eta, seed, variant`` when only ``options`` is given.
-_DEFAULT_ARGUMENTS = (_DEFAULT.samples, _DEFAULT.eta, _DEFAULT.seed, "default")
-#: Marks a keyword left out (so that the variant's value applies).
-_UNSET: Any = object()
-#: Former switches, still accepted: name -> (field, value for True, value for False).
-_ALIASES = {
-    "k_nearest": ("neighbourhood", "knn", "ball"),
-    "heuristic": ("ordering", "cost-to-go", "cost"),
-}
 
 
-def _from_alias(name: str, value: object) -> str:
-    """The field value a former switch (``k_nearest``, ``heuristic``) stands for."""
-    if not isinstance(value, bool | np.bool_):
-        raise InvalidInputError(f"{name} must be True or False, got {value!r}")
-    _, on, off = _ALIASES[name]
-    return on if value else off
-
-
-T = TypeVar("T")
-
-
-class _Setting(Generic[T]):
-    """A planner attribute that reads one field of the planner's ``options``.
-
-    Setting it replaces ``options`` by a copy with that field changed, so the
-    value is validated as in :class:`BiFMTOptions`.
-    """
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
-
-    @overload
-    def __get__(self, planner: None, owner: type) -> _Setting[T]: ...
-    @overload
-    def __get__(self, planner: BiFMTStar, owner: type) -> T: ...
-    def __get__(self, planner: BiFMTStar | None, owner: type) -> T | _Setting[T]:
-        if planner is None:
-            return self
-        value: T = getattr(planner.options, self.name)
-        return value
-
-    def __set__(self, planner: BiFMTStar, value: T) -> None:
-        change: dict[str, Any] = {self.name: value}
-        if self.name in _ALIASES:
-            change = {_ALIASES[self.name][0]: _from_alias(self.name, value)}
-        planner.options = replace(planner.options, **change)
-
-
-class BiFMTStar:
+class BiFMTStar(OptionAttributes):
     """Bi-FMT* planner (table 3) on any :class:`~detumbler.protocol.PlanningProblem`.
 
     The settings are one :class:`BiFMTOptions`, ``planner.options``. Each is
     also an attribute with the option's name, readable and settable
-    (``planner.samples = 2000`` stands for
+    (:class:`~detumbler.planning.options.OptionAttributes`:
+    ``planner.samples = 2000`` stands for
     ``planner.options = dataclasses.replace(planner.options, samples=2000)``).
 
     Attributes:
@@ -177,25 +131,13 @@ class BiFMTStar:
         samples, eta, seed, neighbourhood, objective, balanced, ordering,
             termination, free_volume, epsilon: the fields of ``options``.
         k_nearest, heuristic: the former switches, read and set through
-            ``neighbourhood`` and ``ordering``.
+            ``neighbourhood`` and ``ordering``
+            (:data:`~detumbler.planning.options.ALIASES`).
         variant: ``"default"``, ``"paper"`` or ``"custom"``, from the options.
     """
 
     bidirectional: ClassVar[bool] = True
     name: ClassVar[str] = "BiFMTstar"
-
-    samples = _Setting[int]()
-    eta = _Setting[float]()
-    seed = _Setting["int | None"]()
-    neighbourhood = _Setting[str]()
-    objective = _Setting["Objective | str"]()
-    balanced = _Setting[bool]()
-    ordering = _Setting[str]()
-    termination = _Setting[str]()
-    epsilon = _Setting[float]()
-    free_volume = _Setting["float | str"]()
-    k_nearest = _Setting[bool]()
-    heuristic = _Setting[bool]()
 
     def __init__(
         self,
@@ -204,16 +146,9 @@ class BiFMTStar:
         seed: int | None = _DEFAULT.seed,
         *,
         variant: str = "default",
-        neighbourhood: str = _UNSET,
-        ordering: str = _UNSET,
-        termination: str = _UNSET,
-        epsilon: float = _UNSET,
-        free_volume: float | str = _UNSET,
         objective: Objective | str | None = None,
-        balanced: bool = _UNSET,
-        k_nearest: bool = _UNSET,
-        heuristic: bool = _UNSET,
         options: BiFMTOptions | None = None,
+        **settings: Any,
     ) -> None:
         """Set up a planner from a variant and settings, or from ``options`` alone.
 
@@ -225,57 +160,44 @@ class BiFMTStar:
                 path length) or ``"paper"`` (table 3 as written:
                 :data:`~detumbler.planning.options.VARIANTS`). The paper
                 variant refuses an ingredient that departs from it.
-            neighbourhood: ``"knn"`` or ``"ball"`` (eq. 20).
-            ordering: ``"cost-to-go"`` (A*-like) or ``"cost"`` (Dijkstra).
-            termination: ``"optimal"``, ``"first-meeting"`` (table 3, steps
-                5-9) or ``"starek"`` (OMPL BFMT's ``OPTIMALITY``).
-            epsilon: with ``"optimal"``, stop once no later path can be cheaper
-                by more than a factor ``1 + epsilon`` (>= 0; 0: exact).
-            free_volume: mu(X_free) of eq. (20): ``"estimate"``, ``"exact"``
-                or a number [rad^d].
             objective: the edge cost, an objective or a name in
                 :data:`~detumbler.planning.objectives.OBJECTIVES`; ``None``:
                 the variant's (path length; J for the paper).
-            balanced: expand the cheaper tree instead of alternating.
-            k_nearest: former switch, ``neighbourhood="knn"`` (True) or ``"ball"``.
-            heuristic: former switch, ``ordering="cost-to-go"`` (True) or ``"cost"``.
             options: all settings at once; the other arguments must then be
                 left out. Settings left out take the variant's values.
+            **settings: the other fields of :class:`BiFMTOptions` by name:
+                ``neighbourhood`` (``"knn"`` or ``"ball"``, eq. 20),
+                ``ordering`` (``"cost-to-go"``, A*-like, or ``"cost"``,
+                Dijkstra), ``termination`` (``"optimal"``,
+                ``"first-meeting"``: table 3, steps 5-9, or ``"starek"``: OMPL
+                BFMT's ``OPTIMALITY``), ``epsilon`` (with ``"optimal"``, stop
+                once no later path can be cheaper by more than a factor
+                ``1 + epsilon``), ``free_volume`` (mu(X_free) of eq. (20):
+                ``"estimate"``, ``"exact"`` or a number [rad^d]), ``balanced``
+                (expand the cheaper tree instead of alternating); and the
+                former switches ``k_nearest`` and ``heuristic``
+                (:data:`~detumbler.planning.options.ALIASES`).
 
         Raises:
             InvalidInputError: a setting out of range (see
                 :class:`BiFMTOptions`), an alias contradicting its field,
                 an ingredient contradicting ``variant``, or ``options``
                 together with settings.
+            TypeError: a keyword that is not a setting.
         """
-        given: dict[str, Any] = {
-            "neighbourhood": neighbourhood, "objective": objective, "balanced": balanced,
-            "ordering": ordering, "termination": termination, "free_volume": free_volume,
-            "epsilon": epsilon,
-        }  # fmt: skip
-        given = {k: v for k, v in given.items() if v is not _UNSET and v is not None}
-        for alias, value in (("k_nearest", k_nearest), ("heuristic", heuristic)):
-            if value is _UNSET:
-                continue
-            name, mapped = _ALIASES[alias][0], _from_alias(alias, value)
-            if given.setdefault(name, mapped) != mapped:
-                raise InvalidInputError(
-                    f"{alias}={value!r} contradicts {name}={given[name]!r}; give one of them"
-                )
+        if objective is not None:
+            settings["objective"] = objective
         if options is None:
             options = BiFMTOptions.variant_options(
-                variant, samples=samples, eta=eta, seed=seed, **given
+                variant, samples=samples, eta=eta, seed=seed, **settings
             )
-        elif given or (samples, eta, seed, variant) != _DEFAULT_ARGUMENTS:
+        elif settings or (samples, eta, seed, variant) != (
+            _DEFAULT.samples, _DEFAULT.eta, _DEFAULT.seed, "default",
+        ):  # fmt: skip
             raise InvalidInputError("give the settings as keywords or as options=, not both")
         elif not isinstance(options, BiFMTOptions):
             raise InvalidInputError(f"options must be a BiFMTOptions, got {options!r}")
         self.options: BiFMTOptions = options
-
-    @property
-    def variant(self) -> str:
-        """``"paper"``, ``"default"`` or ``"custom"`` (:attr:`BiFMTOptions.variant`)."""
-        return self.options.variant
 
     def plan(
         self,
@@ -320,7 +242,7 @@ class BiFMTStar:
         metric = getattr(problem, "metric", None)
         dim = d if metric is None else metric.dimension
         objective = make_objective(self.objective, problem)
-        pooled = self.k_nearest and metric is None and type(objective) is PathLength
+        pooled = self.neighbourhood == "knn" and metric is None and type(objective) is PathLength
         check_memory(self.samples, d, self._neighbour_count(dim, pooled), ntrees)
         logger.info("%s: sampling %d states in %d-D", type(self).__name__, self.samples, d)
         samples, drawn = sample_free(problem, self.samples, self.seed, should_stop=stop)
@@ -370,7 +292,7 @@ class BiFMTStar:
             tree_cost=float(front.best_cost[0]) if solved else None,
             rounds=front.windows,
             discarded=int(front.run[wf.DISCARDED]),
-            neighbours=graph.k if self.k_nearest else None,
+            neighbours=graph.k if self.neighbourhood == "knn" else None,
             radius=graph.radius,
             free_volume=mu_free,
             free_volume_source=volume_source,
@@ -394,7 +316,7 @@ class BiFMTStar:
         graph (rows computed as reached, :meth:`Graph.lazy`) starts with one
         row per 32 nodes and grows with the nodes the wavefront reaches.
         """
-        if self.k_nearest:
+        if self.neighbourhood == "knn":
             if pooled:
                 return lambda n: -(-min(nearest_count(n, d, self.eta), n - 1) // 32)
             return lambda n: min(nearest_count(n, d, self.eta), n - 1)
@@ -446,7 +368,7 @@ class BiFMTStar:
         its stopping rule hold.
         """
         rate = getattr(objective, "cost_per_length", None)
-        if not self.heuristic or rate is None or not float(rate) > 0.0:
+        if self.ordering != "cost-to-go" or rate is None or not float(rate) > 0.0:
             return np.zeros((trees, X.shape[0])), False
         if ngoals == 1:
             targets = X[[1, 0][:trees]]
@@ -490,19 +412,20 @@ class BiFMTStar:
         space's dimension, not the row width.
         """
         n, d = X.shape[0], (X.shape[1] if metric is None else metric.dimension)
-        k = min(nearest_count(n, d, self.eta), n - 1) if self.k_nearest else 0
+        knn = self.neighbourhood == "knn"
+        k = min(nearest_count(n, d, self.eta), n - 1) if knn else 0
         # first search radius: 1.2 x the k-nearest distance at the mean density
         R0 = 1.2 * (max(k, 1) * mu_free / (n * ball_volume(d))) ** (1.0 / d)
         grid = nb.build_grid(X, lower, upper, R0, R0 / 2.0)
         if metric is not None:
-            r_ball = None if self.k_nearest else radius(n, d, mu_free, self.eta)
+            r_ball = None if knn else radius(n, d, mu_free, self.eta)
             indptr, indices, dist = _metric_neighbours(metric, X, k, r_ball, stop)
             obj = objective
             if dist is None or not (isinstance(obj, MetricLength) and obj.metric == metric):
                 src = np.repeat(np.arange(n), np.diff(indptr))
                 dist = np.ascontiguousarray(obj.edge_costs(X[src], X[indices]), dtype=float)
             return Graph.from_csr(indptr, indices, dist, k, grid, r_ball)
-        if self.k_nearest:
+        if knn:
             if type(objective) is PathLength:
                 return Graph.lazy(n, k, grid)
             indptr = np.arange(0, n * k + 1, k, dtype=np.int64)

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Generic, TypeVar, overload
 
 import numpy as np
 
@@ -37,6 +38,12 @@ a factor ``1 + epsilon``), at the first iteration where the trees meet (table 3,
 ``OPTIMALITY``)."""
 #: Largest ``epsilon``.
 MAX_EPSILON = 1e3
+ALIASES = {
+    "k_nearest": ("neighbourhood", "knn", "ball"),
+    "heuristic": ("ordering", "cost-to-go", "cost"),
+}
+"""Former switches, still accepted at the boundary (planner keywords and attributes,
+OMPL parameter names): name -> (field, its value for True, its value for False)."""
 FREE_VOLUMES = ("estimate", "exact")
 """``free_volume`` names (a number is also accepted): mu(X_free) of eq. (20) from the
 valid fraction of the samples, or the problem's exact volume where it knows one."""
@@ -137,10 +144,10 @@ class BiFMTOptions:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen to its users, not to its own validation
-        set_(self, "samples", _integer("samples", self.samples, 2, MAX_SAMPLES))
+        set_(self, "samples", sample_count(self.samples))
         set_(self, "eta", _positive_float("eta", self.eta, MAX_ETA))
         if self.seed is not None:
-            set_(self, "seed", _integer("seed", self.seed, 0, 2**63 - 1))
+            set_(self, "seed", _integer("seed", self.seed, 0, 2**63 - 1, "[0, 2^63)"))
         if isinstance(self.objective, str):
             if self.objective not in OBJECTIVES:
                 raise InvalidInputError(
@@ -173,13 +180,44 @@ class BiFMTOptions:
 
     @property
     def k_nearest(self) -> bool:
-        """``neighbourhood == "knn"`` (the former switch of that name)."""
+        """Alias (:data:`ALIASES`): ``neighbourhood == "knn"``."""
         return self.neighbourhood == "knn"
 
     @property
     def heuristic(self) -> bool:
-        """``ordering == "cost-to-go"`` (the former switch of that name)."""
+        """Alias (:data:`ALIASES`): ``ordering == "cost-to-go"``."""
         return self.ordering == "cost-to-go"
+
+    def with_settings(self, **changes: Any) -> BiFMTOptions:
+        """These options with ``changes`` (fields, or the :data:`ALIASES`), validated again.
+
+        Raises:
+            InvalidInputError: a value out of range, an alias that is not a
+                bool or that contradicts its field given beside it.
+            TypeError: a name that is neither a field nor an alias.
+        """
+        return replace(self, **from_aliases(changes))
+
+    def with_objective(self, objective: Objective | str) -> BiFMTOptions:
+        """These options with ``objective``; a named variant's options stay that variant.
+
+        Raises:
+            InvalidInputError: ``objective`` is not the variant's (``"paper"``
+                prices J), or not an objective.
+        """
+        variant = self.variant
+        if variant == "custom":
+            return replace(self, objective=objective)
+        values: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        values["objective"] = objective
+        return BiFMTOptions.variant_options(variant, **values)
+
+    def settings(self) -> dict[str, Any]:
+        """The fields (the objective left out) and the aliases, by name, for logs and tables."""
+        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        del out["objective"]
+        out.update({alias: getattr(self, alias) for alias in ALIASES})
+        return out
 
     @property
     def variant(self) -> str:
@@ -202,17 +240,19 @@ class BiFMTOptions:
 
         Args:
             variant: ``"default"`` or ``"paper"``.
-            **settings: other fields. ``samples``, ``eta`` and ``seed`` are
-                free; an ingredient of the variant may only be given its
-                variant's value (a different one is a different variant).
+            **settings: other fields (or :data:`ALIASES`). ``samples``,
+                ``eta`` and ``seed`` are free; an ingredient of the variant may
+                only be given its variant's value (a different one is a
+                different variant).
 
         Raises:
             InvalidInputError: an unknown variant, an ingredient that departs
-                from the variant, or a setting out of range.
+                from the variant, an alias contradicting its field, or a
+                setting out of range.
         """
         _choice("variant", variant, tuple(VARIANTS))
         values = dict(VARIANTS[variant])
-        for name, value in settings.items():
+        for name, value in from_aliases(settings).items():
             if name in values and variant != "default":
                 wanted = values[name]
                 given = objective_name(value) if name == "objective" else value
@@ -239,6 +279,94 @@ def objective_name(objective: object) -> object:
     return objective
 
 
+def from_aliases(settings: dict[str, Any]) -> dict[str, Any]:
+    """``settings`` with each alias of :data:`ALIASES` replaced by its field's value.
+
+    Raises:
+        InvalidInputError: an alias that is not a bool, or that contradicts
+            its field given beside it.
+    """
+    out = {name: value for name, value in settings.items() if name not in ALIASES}
+    for alias in ALIASES.keys() & settings.keys():
+        value = settings[alias]
+        if not isinstance(value, bool | np.bool_):
+            raise InvalidInputError(f"{alias} must be True or False, got {value!r}")
+        name, on, off = ALIASES[alias]
+        mapped = on if value else off
+        if out.setdefault(name, mapped) != mapped:
+            raise InvalidInputError(
+                f"{alias}={value!r} contradicts {name}={out[name]!r}; give one of them"
+            )
+    return out
+
+
+def sample_count(value: object) -> int:
+    """The sample count N as an int in [2, :data:`MAX_SAMPLES`], the one rule for ``samples``.
+
+    Raises:
+        InvalidInputError: a bool, a fraction, NaN, inf, text, or a number out
+            of range; the message gives the range.
+    """
+    return _integer("samples", value, 2, MAX_SAMPLES)
+
+
+T = TypeVar("T")
+
+
+class Setting(Generic[T]):
+    """An attribute of a planner that holds ``options``: one field (or alias) of them.
+
+    Reading it reads ``planner.options``; setting it replaces ``options`` by
+    :meth:`BiFMTOptions.with_settings`, so the value is validated there, once.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, planner: None, owner: type) -> Setting[T]: ...
+    @overload
+    def __get__(self, planner: object, owner: type) -> T: ...
+    def __get__(self, planner: object, owner: type) -> T | Setting[T]:
+        if planner is None:
+            return self
+        value: T = getattr(planner.options, self.name)  # type: ignore[attr-defined]
+        return value
+
+    def __set__(self, planner: Any, value: T) -> None:
+        planner.options = planner.options.with_settings(**{self.name: value})
+
+
+class OptionAttributes:
+    """The settings of a planner's ``options`` (a :class:`BiFMTOptions`) as its attributes.
+
+    ``planner.samples = 2000`` stands for
+    ``planner.options = dataclasses.replace(planner.options, samples=2000)``;
+    ``k_nearest`` and ``heuristic`` (:data:`ALIASES`) read and set
+    ``neighbourhood`` and ``ordering``.
+    """
+
+    options: BiFMTOptions
+
+    samples = Setting[int]()
+    eta = Setting[float]()
+    seed = Setting["int | None"]()
+    neighbourhood = Setting[str]()
+    objective = Setting["Objective | str"]()
+    balanced = Setting[bool]()
+    ordering = Setting[str]()
+    termination = Setting[str]()
+    epsilon = Setting[float]()
+    free_volume = Setting["float | str"]()
+    k_nearest = Setting[bool]()
+    heuristic = Setting[bool]()
+
+    @property
+    def variant(self) -> str:
+        """``"paper"``, ``"default"`` or ``"custom"`` (:attr:`BiFMTOptions.variant`)."""
+        return self.options.variant
+
+
 def _choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
     """Refuse ``value`` unless it is one of ``allowed``, naming them."""
     if not isinstance(value, str) or value not in allowed:
@@ -261,9 +389,10 @@ def _epsilon(value: object, termination: str) -> float:
     return v
 
 
-def _integer(name: str, value: object, lo: int, hi: int) -> int:
-    """``value`` as an int in ``[lo, hi]``; a bool, a fraction, NaN, inf or text is refused."""
-    valid = f"{name} must be an integer in [{lo}, {hi}], got {value!r}"
+def _integer(name: str, value: object, lo: int, hi: int, interval: str = "") -> int:
+    """``value`` as an int in ``[lo, hi]`` (written ``interval``, if given); a bool, a
+    fraction, NaN, inf or text is refused."""
+    valid = f"{name} must be an integer in {interval or f'[{lo}, {hi}]'}, got {value!r}"
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InvalidInputError(valid)
     if not math.isfinite(float(value)) or int(value) != value or not lo <= int(value) <= hi:
@@ -273,7 +402,7 @@ def _integer(name: str, value: object, lo: int, hi: int) -> int:
 
 def _positive_float(name: str, value: object, hi: float) -> float:
     """``value`` as a float in (0, ``hi``]; None, text, NaN and inf are refused."""
-    valid = f"{name} must be a number in (0, {hi:g}], got {value!r}"
+    valid = f"{name} must be a finite number > 0 and <= {hi:g}, got {value!r}"
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InvalidInputError(valid)
     v = float(value)
