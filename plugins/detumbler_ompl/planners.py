@@ -52,7 +52,7 @@ from detumbler.errors import (
     UnsupportedSettingError,
 )
 from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar, OpenBox, warm_up
-from detumbler.planning.options import OptionAttributes
+from detumbler.planning.options import option_attributes
 from detumbler.planning.metric import MetricLength
 from detumbler.planning.objectives import PathLength
 from detumbler.protocol import PlanResult, PlanStats, PlanStatus
@@ -159,7 +159,8 @@ def _kind(core: BiFMTStar, box: OpenBox) -> Any:
 _KERNELS = _Kernels()
 
 
-class _CorePlanner(OptionAttributes, ob.Planner):
+@option_attributes
+class _CorePlanner(ob.Planner):
     """``ob.Planner`` that hands the problem to a detumbler planner core.
 
     Args:
@@ -187,8 +188,8 @@ class _CorePlanner(OptionAttributes, ob.Planner):
         options: the :class:`~detumbler.planning.options.BiFMTOptions`; its
             objective is replaced by the problem definition's at each solve.
         samples, eta, seed, neighbourhood, ordering, balanced, termination,
-            epsilon, free_volume, k_nearest, heuristic: the settings of
-            ``options``, settable
+            epsilon, free_volume, k_nearest, heuristic, variant: the settings
+            of ``options``, settable
             (:class:`~detumbler.planning.options.OptionAttributes`); OMPL's
             FMT/BFMT getters and setters (``setNumSamples``,
             ``setRadiusMultiplier``, ...) read and write the same.

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from detumbler.errors import InvalidInputError
-from detumbler.planning._lazy import Wavefront
+from detumbler.planning._search import Wavefront
 from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, radius
 from detumbler.planning.objectives import OBJECTIVES, JacobianTrace, PathLength, make_objective
 from detumbler.planning.options import VARIANTS, BiFMTOptions

@@ -64,9 +64,11 @@ steps 5-8); stop when no later meeting point can be cheaper
 from __future__ import annotations
 
 import threading
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit, objmode
+from numpy.typing import NDArray
 
 from detumbler.planning._neighbours import knn_row
 
@@ -89,6 +91,99 @@ OPTIMAL, FIRST_MEETING, STAREK = 0, 1, 2
 LOG_TREE, LOG_NODE, LOG_NEW, LOG_COUNT, LOG_NEXT, LOG_MEETING, LOG_EXAMINED = range(7)
 #: Columns of ``assumed``: edge slot, the node it connects, the expansion (log row).
 AS_SLOT, AS_NODE, AS_EXPANSION = range(3)
+
+
+
+class GraphArrays(NamedTuple):
+    """The nodes and neighbour rows :func:`expand` reads (module docstring, "Graph").
+
+    Attributes:
+        row_lo, row_hi: ``(n,)`` row bounds in the pool; ``row_lo[p] == -1``
+            for a row not yet computed.
+        indices: pool of neighbour nodes (int32).
+        w: pool of edge costs (scratch of length ``grid_k`` with ``recompute_w``).
+        edge: pool of edge states (``EDGE_*``).
+        grid_k: ``k`` when rows are computed on first use, else 0.
+        X: ``(n, d)`` nodes.
+        lower: ``(d,)`` lower corner of the grid's box.
+        grid: the neighbour grid (:func:`~detumbler.planning._neighbours.build_grid`).
+        max_row: the longest row.
+        recompute_w: the edge costs are the Euclidean distances, computed when needed.
+    """
+
+    row_lo: NDArray[np.int64]
+    row_hi: NDArray[np.int64]
+    indices: NDArray[np.int32]
+    w: NDArray[np.float64]
+    edge: NDArray[np.int8]
+    grid_k: int
+    X: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    grid: tuple[NDArray[Any], ...]
+    max_row: int
+    recompute_w: bool
+
+
+class TreeArrays(NamedTuple):
+    """The trees and their open-set heaps (module docstring).
+
+    Attributes:
+        cost, parent, state: ``(trees, n)`` cost-to-come, parent, node state.
+        hc, hn: ``(trees, capacity)`` heap keys and nodes.
+        hsize: ``(trees,)`` heap sizes.
+        h: ``(trees, n)`` the cost-to-go part of the heap keys.
+    """
+
+    cost: NDArray[np.float64]
+    parent: NDArray[np.int64]
+    state: NDArray[np.int8]
+    hc: NDArray[np.float64]
+    hn: NDArray[np.int64]
+    hsize: NDArray[np.int64]
+    h: NDArray[np.float64]
+
+
+class WindowArrays(NamedTuple):
+    """The window of assumed edges, its expansion log and the run state (module docstring).
+
+    Attributes:
+        assumed: ``(capacity, 3)`` assumed edges (``AS_*`` columns).
+        log, log_best, log_new: the expansions of the window (``LOG_*``
+            columns), the best cost before each, the nodes each connected.
+        run: the integer run state (``NEXT_TREE`` ... ``CLOSED_IN_BOTH``).
+        best_cost: ``(1,)`` total cost of the best meeting point.
+    """
+
+    assumed: NDArray[np.int64]
+    log: NDArray[np.int64]
+    log_best: NDArray[np.float64]
+    log_new: NDArray[np.int64]
+    run: NDArray[np.int64]
+    best_cost: NDArray[np.float64]
+
+
+class Rules(NamedTuple):
+    """How :func:`expand` grows and stops.
+
+    Attributes:
+        bidirectional: two trees (Bi-FMT*) or one (FMT*).
+        balanced: expand the tree of smaller key instead of alternating.
+        astar: the keys hold a cost-to-go (A* order and its stop rule).
+        termination: OPTIMAL, FIRST_MEETING or STAREK (:func:`_terminated`).
+        epsilon: OPTIMAL's tolerance.
+        ngoals: goal nodes (nodes ``1 .. ngoals``), FMT*'s targets.
+        immediate: check each edge when it is needed (:data:`EDGE_CHECK`)
+            instead of assuming it.
+    """
+
+    bidirectional: bool
+    balanced: bool
+    astar: bool
+    termination: int
+    epsilon: float
+    ngoals: int
+    immediate: bool
+
 
 #: The edge check of the immediate mode: ``EDGE_CHECK.check(x, y) -> bool`` for
 #: the nodes ``x``, ``y``, set by the caller for the thread that runs the loop.
@@ -188,56 +283,23 @@ def _clean_top(hc, hn, hsize, t, cost, h, state):  # type: ignore[no-untyped-def
 
 
 @_loop
-def expand(  # type: ignore[no-untyped-def]
-    row_lo,
-    row_hi,
-    indices,
-    w,
-    edge,
-    grid_k,
-    X,
-    lower,
-    grid,
-    cost,
-    parent,
-    state,
-    hc,
-    hn,
-    hsize,
-    h,
-    assumed,
-    log,
-    log_best,
-    log_new,
-    run,
-    best_cost,
-    bidirectional,
-    balanced,
-    astar,
-    termination,
-    epsilon,
-    max_iter,
-    ngoals,
-    max_row,
-    immediate,
-    recompute_w,
-):
+def expand(graph, trees, window, rules, max_iter):  # type: ignore[no-untyped-def]
     """Run up to ``max_iter`` expansions (table 3, steps 5-11).
 
-    ``run`` and ``best_cost`` are the wavefront's state (module docstring);
-    ``h`` ``(trees, n)`` is the heap keys' cost-to-go part; ``termination``
-    (OPTIMAL, FIRST_MEETING or STAREK) and ``epsilon`` select the stop rule
-    (:func:`_terminated`); ``ngoals`` is the number
-    of goal nodes (nodes ``1 .. ngoals``), FMT*'s targets; ``max_row`` the
-    longest neighbour row; ``immediate`` checks each edge when it is needed
-    (:data:`EDGE_CHECK`) instead of assuming it; ``recompute_w``: the edge
-    costs are the Euclidean distances, computed when needed (``w`` is then
-    scratch for the neighbour search, not a pool). Returns SOLVED when :func:`_terminated` holds,
-    EXHAUSTED when no tree can grow, CHECK when the window is full (at least
-    ``run[HORIZON]`` edges assumed, or the log full), ROOM when the next
-    expansion might not fit in the pool, PAUSED after ``max_iter`` expansions.
-    Before SOLVED or EXHAUSTED is final, the assumed edges must be checked.
+    ``graph`` (:class:`GraphArrays`) is the nodes and neighbour rows,
+    ``trees`` (:class:`TreeArrays`) the trees and heaps, ``window``
+    (:class:`WindowArrays`) the assumed edges, the log and the run state,
+    ``rules`` (:class:`Rules`) how to grow and stop. Returns SOLVED when
+    :func:`_terminated` holds, EXHAUSTED when no tree can grow, CHECK when
+    the window is full (at least ``run[HORIZON]`` edges assumed, or the log
+    full), ROOM when the next expansion might not fit in the pool, PAUSED
+    after ``max_iter`` expansions. Before SOLVED or EXHAUSTED is final, the
+    assumed edges must be checked.
     """
+    row_lo, row_hi, indices, w, edge, grid_k, X, lower, grid, max_row, recompute_w = graph
+    cost, parent, state, hc, hn, hsize, h = trees
+    assumed, log, log_best, log_new, run, best_cost = window
+    bidirectional, balanced, astar, termination, epsilon, ngoals, immediate = rules
     ntrees = hsize.shape[0]
     lazy_rows = grid_k > 0
     it = 0
@@ -287,14 +349,17 @@ def expand(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def rollback(e0, cost, parent, state, hc, hn, hsize, h, log, log_best, log_new, run, best_cost):  # type: ignore[no-untyped-def]
+def rollback(e0, trees, window):  # type: ignore[no-untyped-def]
     """Undo the logged expansions ``e0 ..`` (newest first) and empty the log.
 
     Each undone expansion's new nodes become unvisited again and its node
     open again (pushed back on its heap); the run's counters and best
     meeting point return to their values before expansion ``e0``. The
     expansions before ``e0`` stay: the caller has checked their edges.
+    ``trees`` and ``window`` are :class:`TreeArrays` and :class:`WindowArrays`.
     """
+    cost, parent, state, hc, hn, hsize, h = trees
+    _, log, log_best, log_new, run, best_cost = window
     for e in range(run[LOG] - 1, e0 - 1, -1):
         t = log[e, LOG_TREE]
         z = log[e, LOG_NODE]

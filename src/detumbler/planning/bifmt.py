@@ -35,7 +35,7 @@ start tree only. The steps of table 3:
    checking); a blocked x stays unvisited.
 
 The wavefront runs compiled (:mod:`detumbler.planning._wavefront`) and checks
-edges as lazy FMT* does, in windows (:mod:`detumbler.planning._lazy`): it
+edges as lazy FMT* does, in windows (:mod:`detumbler.planning._search`): it
 assumes unknown edges valid for a window of expansions, the edges are
 checked in lazy FMT*'s order up to the first invalid one, and the
 expansions from the one that assumed it are undone; the wavefront resumes
@@ -62,7 +62,7 @@ from detumbler._checks import as_states
 from detumbler.errors import InvalidInputError, PlanningInterrupted
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf
-from detumbler.planning._lazy import Graph, Wavefront
+from detumbler.planning._search import Graph, Wavefront
 from detumbler.planning.budget import check_memory
 from detumbler.planning.metric import MetricLength, SpaceMetric
 from detumbler.planning.objectives import Objective, PathLength, make_objective

@@ -3,7 +3,7 @@
 The planners hold, per graph node, its coordinates, the trees' costs, parents,
 states and heap entries, its row bounds and the neighbour grid, and per
 neighbour slot an index, an edge cost and an edge state
-(:mod:`detumbler.planning._lazy`). :func:`planner_bytes` adds these up for the
+(:mod:`detumbler.planning._search`). :func:`planner_bytes` adds these up for the
 slots allocated up front: all ``n k`` for a graph built whole, a share of them
 for the k-nearest graph under path length, whose rows are pooled as the
 wavefront reaches nodes (the pool then grows with them).

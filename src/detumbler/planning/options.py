@@ -367,6 +367,21 @@ class OptionAttributes:
         return self.options.variant
 
 
+C = TypeVar("C", bound=type)
+
+
+def option_attributes(cls: C) -> C:
+    """Class decorator: give ``cls`` the attributes of :class:`OptionAttributes`.
+
+    For a class that cannot take it as a base (a nanobind class such as
+    ``ompl.base.Planner`` allows one base only).
+    """
+    for name, value in vars(OptionAttributes).items():
+        if isinstance(value, Setting | property):
+            setattr(cls, name, value)
+    return cls
+
+
 def _choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
     """Refuse ``value`` unless it is one of ``allowed``, naming them."""
     if not isinstance(value, str) or value not in allowed:

@@ -117,7 +117,7 @@ class Graph:
         lo = int(self.row_lo[p])
         return self.indices[lo : int(self.row_hi[p])] if lo >= 0 else self.indices[:0]
 
-    def grow(self, used: int) -> None:
+    def enlarge_pool(self, used: int) -> None:
         """Double the pool (at least room for one more expansion), keeping ``used`` slots."""
         size = max(2 * self.indices.shape[0], used + (self.max_row + 1) * self.lazy_k)
         indices = np.empty(size, dtype=np.int32)
@@ -254,18 +254,16 @@ class Wavefront:
     ) -> tuple[int, bool]:
         """:meth:`grow`'s loop."""
         g = self.graph
+        rules = wf.Rules(bidirectional, balanced, astar, termination, epsilon, self.ngoals,
+                         immediate)  # fmt: skip
         while True:
-            code = wf.expand(
-                g.row_lo, g.row_hi, g.indices, g.w, g.edge, g.lazy_k, self.X,
-                self.lower, g.grid,
-                self.cost, self.parent, self.state, self.hc, self.hn, self.hsize, self.h,
-                self.assumed, self.log, self.log_best, self.log_new, self.run, self.best_cost,
-                bidirectional, balanced, astar, termination, epsilon, CHUNK, self.ngoals,
-                g.max_row,
-                immediate, g.recompute_w,
+            arrays = wf.GraphArrays(
+                g.row_lo, g.row_hi, g.indices, g.w, g.edge, g.lazy_k, self.X, self.lower,
+                g.grid, g.max_row, g.recompute_w,
             )  # fmt: skip
+            code = wf.expand(arrays, self._trees(), self._window(), rules, CHUNK)
             if code == wf.ROOM:
-                g.grow(int(self.run[wf.POOL]))
+                g.enlarge_pool(int(self.run[wf.POOL]))
                 continue
             if code == wf.PAUSED:
                 if stop():
@@ -279,6 +277,16 @@ class Wavefront:
                 return code, False
             if stop():
                 return wf.PAUSED, True
+
+    def _trees(self) -> wf.TreeArrays:
+        """The trees and heaps, as the compiled loop reads them."""
+        return wf.TreeArrays(self.cost, self.parent, self.state, self.hc, self.hn, self.hsize,
+                             self.h)  # fmt: skip
+
+    def _window(self) -> wf.WindowArrays:
+        """The window's arrays and the run state, as the compiled loop reads them."""
+        return wf.WindowArrays(self.assumed, self.log, self.log_best, self.log_new, self.run,
+                               self.best_cost)  # fmt: skip
 
     def check_window(self, problem: PlanningProblem) -> bool:
         """Check the window's assumed edges in order up to the first invalid one.
@@ -303,11 +311,7 @@ class Wavefront:
             run[wf.LOG] = run[wf.NEWUSED] = run[wf.ASSUMED] = 0
             run[wf.HORIZON] = min(2 * int(run[wf.HORIZON]), WINDOW_MAX)
             return True
-        wf.rollback(
-            int(self.assumed[bad, wf.AS_EXPANSION]), self.cost, self.parent, self.state,
-            self.hc, self.hn, self.hsize, self.h, self.log, self.log_best, self.log_new,
-            run, self.best_cost,
-        )  # fmt: skip
+        wf.rollback(int(self.assumed[bad, wf.AS_EXPANSION]), self._trees(), self._window())
         run[wf.HORIZON] = min(max(2 * (bad + 1), WINDOW_MIN), WINDOW_MAX)
         return False
 
