@@ -52,9 +52,9 @@ from detumbler.errors import (
     UnsupportedSettingError,
 )
 from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar, OpenBox, warm_up
-from detumbler.planning.options import option_attributes
 from detumbler.planning.metric import MetricLength
 from detumbler.planning.objectives import PathLength
+from detumbler.planning.options import option_attributes
 from detumbler.protocol import PlanResult, PlanStats, PlanStatus
 from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl._status import to_ompl
@@ -111,8 +111,7 @@ class _Kernels:
     A kind is the core class, the settings that select kernels and the
     space's metric; :meth:`load` plans a warm-up of that kind on an
     :class:`~detumbler.planning.bifmt.OpenBox` (no validity checker called).
-    A fresh install compiles them (seconds), later processes load numba's
-    cache (about 0.1-0.3 s).
+    A fresh install compiles them, later processes load numba's cache.
     """
 
     def __init__(self) -> None:
@@ -258,9 +257,9 @@ class _CorePlanner(ob.Planner):
         """OMPL's set-up step; also loads the compiled kernels its settings use.
 
         ``SimpleSetup.solve`` and ``Benchmark`` call it before ``solve``, so no
-        solve's deadline is spent on them: about 0.1-0.3 s in a process's first
-        set-up, on a fresh install the compiling, several seconds (numba; once
-        per install). Not interruptible.
+        solve's deadline is spent on them: loading numba's cache in a process's
+        first set-up, on a fresh install the compiling (once per install). Not
+        interruptible.
         """
         super().setup()
         _KERNELS.load(*self._warm_up_kind())
@@ -421,7 +420,7 @@ class _CorePlanner(ob.Planner):
 
     def getNumSamples(self) -> int:  # noqa: N802 - OMPL's name
         """The number of samples N (``samples``)."""
-        return int(self.samples)
+        return self.options.samples
 
     def setNearestK(self, nearest_k: bool) -> None:  # noqa: N802 - OMPL's name
         """k-nearest neighbours (True) or the eq. (20) ball (False): ``neighbourhood``."""
@@ -429,7 +428,7 @@ class _CorePlanner(ob.Planner):
 
     def getNearestK(self) -> bool:  # noqa: N802 - OMPL's name
         """Whether neighbours are the k nearest (``neighbourhood == "knn"``)."""
-        return self.neighbourhood == "knn"
+        return self.options.neighbourhood == "knn"
 
     def setRadiusMultiplier(self, radius_multiplier: float) -> None:  # noqa: N802 - OMPL's name
         """Set OMPL's radius multiplier rm, stored as ``eta = 2 (rm - 1)``.
@@ -456,7 +455,7 @@ class _CorePlanner(ob.Planner):
 
     def getRadiusMultiplier(self) -> float:  # noqa: N802 - OMPL's name
         """OMPL's radius multiplier ``rm = 1 + eta / 2``."""
-        return 1.0 + float(self.eta) / 2.0
+        return 1.0 + self.options.eta / 2.0
 
     def setHeuristics(self, heuristics: bool) -> None:  # noqa: N802 - OMPL's name
         """A*-ordered open sets (``ordering="cost-to-go"``), as FMT's ``setHeuristics``."""
@@ -464,7 +463,7 @@ class _CorePlanner(ob.Planner):
 
     def getHeuristics(self) -> bool:  # noqa: N802 - OMPL's name
         """Whether the open sets are A*-ordered (``ordering == "cost-to-go"``)."""
-        return self.ordering == "cost-to-go"
+        return self.options.ordering == "cost-to-go"
 
     def setFreeSpaceVolume(self, free_space_volume: float) -> None:  # noqa: N802 - OMPL's name
         """Not supported: the core estimates mu(X_free) itself.
@@ -546,7 +545,7 @@ class BiFMTstar(_CorePlanner):
 
     def getExploration(self) -> bool:  # noqa: N802 - OMPL's name
         """Whether the cheaper tree expands (``balanced``, BFMT's BALANCED)."""
-        return bool(self.balanced)
+        return self.options.balanced
 
     def setTermination(self, optimality: bool) -> None:  # noqa: N802 - OMPL's name
         """BFMT's termination, the core's ``termination``.
@@ -569,7 +568,7 @@ class BiFMTstar(_CorePlanner):
 
     def getTermination(self) -> bool:  # noqa: N802 - OMPL's name
         """False for the first-meeting stop (BFMT's FEASIBILITY), True for the others."""
-        return self.termination != "first-meeting"
+        return self.options.termination != "first-meeting"
 
 
 class FMTstar(_CorePlanner):

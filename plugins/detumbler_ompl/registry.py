@@ -39,8 +39,8 @@ OMPL_PLANNERS: tuple[str, ...] = (
 def plugin_planners() -> dict[str, Any]:
     """Entry points of the ``detumbler.planners`` group, by name (not loaded).
 
-    Read once per process: scanning every installed distribution's metadata
-    costs 20-30 ms a time (``plugin_planners.cache_clear()`` reads them again).
+    Read once per process, as scanning every installed distribution's metadata
+    is slow (``plugin_planners.cache_clear()`` reads them again).
     """
     return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
 

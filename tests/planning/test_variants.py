@@ -320,3 +320,20 @@ def test_objective_registry() -> None:
     )
     with pytest.raises(InvalidInputError, match="objective must be one of"):
         make_objective("nope", problem)
+
+
+def test_options_map_the_former_switches_and_keep_a_variant() -> None:
+    o = BiFMTOptions().with_settings(k_nearest=False, heuristic=False)
+    assert (o.neighbourhood, o.ordering) == ("ball", "cost")
+    with pytest.raises(InvalidInputError, match="contradicts"):
+        BiFMTOptions().with_settings(k_nearest=True, neighbourhood="ball")
+    with pytest.raises(InvalidInputError, match="k_nearest must be True or False"):
+        BiFMTOptions().with_settings(k_nearest="yes")
+    paper = BiFMTOptions.variant_options("paper")
+    assert paper.with_objective(JacobianTrace()).variant == "paper"
+    with pytest.raises(InvalidInputError, match="variant 'paper' uses objective"):
+        paper.with_objective(PathLength())
+    assert BiFMTOptions().with_objective("jacobian-trace").variant == "custom"
+    settings = BiFMTOptions().settings()
+    assert settings["k_nearest"] is True and settings["neighbourhood"] == "knn"
+    assert settings["heuristic"] is True and "objective" not in settings

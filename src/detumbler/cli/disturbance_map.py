@@ -41,7 +41,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="grid points along q2 and along q3 (3..1001; default 61)",
     )
     # the former name of --grid (unlike plan's --resolution, a motion step [rad]), hidden
-    p.add_argument("--resolution", dest="grid", type=int, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    hidden = argparse.SUPPRESS
+    p.add_argument("--resolution", dest="grid", type=int, default=hidden, help=hidden)
     p.add_argument(
         "--samples", type=int, default=1000, help="N of the two Bi-FMT* plans drawn (default 1000)"
     )

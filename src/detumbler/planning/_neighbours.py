@@ -7,8 +7,8 @@ overlap the cube ``[x - R, x + R]``; if fewer than ``k`` lie within ``R``,
 ``R`` grows (to where ``k`` points are expected at the density just seen)
 and the query repeats, so the answer is exact. ``R``
 starts at ``R0``, a little above the expected k-nearest distance; cells
-farther than ``R`` from the query are skipped. A cell side of ``R0 / 2``
-measured fastest (about 6 us per query at k = 54-67 in 3-D here).
+farther than ``R`` from the query are skipped. The cell side is ``R0 / 2``
+(the side that measured fastest).
 
 A row is ``k`` slots from offsets the caller chooses:
 ``indices[base:base+k]`` and Euclidean distances ``dist[dbase:dbase+k]``

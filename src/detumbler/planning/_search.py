@@ -1,7 +1,10 @@
-"""The wavefront's Python side: its arrays, and lazy FMT*'s edge checks in windows.
+"""The search over the neighbour graph: :class:`Graph` and :class:`Wavefront`.
 
+:class:`Graph` holds the neighbour rows in a pool; :class:`Wavefront` holds
+the trees and drives the compiled loop over them. This module is the one
+that explains lazy FMT* in windows (the planners point here):
 :mod:`detumbler.planning._wavefront` runs expansions compiled and assumes the
-edges it needs valid; :class:`Wavefront` holds its arrays and drives it. After
+edges it needs valid; :class:`Wavefront` checks them. After
 each window of expansions the edges assumed are checked in the order lazy
 FMT* would have checked them, up to the first invalid one
 (:meth:`Wavefront.check_window`), in chunks of ``motions_valid`` that double

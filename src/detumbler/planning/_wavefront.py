@@ -28,16 +28,13 @@ locally best open neighbour is checked, once (``edge[s]`` is ``EDGE_UNKNOWN``,
 ``EDGE_VALID``, ``EDGE_INVALID`` or ``EDGE_ASSUMED``; a slot whose reverse
 slot is known takes its answer). The loop never calls back into Python: it
 assumes unknown edges valid and lists them in ``assumed`` (slot, node,
-expansion) in the order lazy FMT* would check them, and logs each expansion
-in ``log``/``log_best``/``log_new`` (what it changed). After a window of
-expansions (CHECK) the caller checks the assumed edges in that order up to
-the first invalid one, and :func:`rollback` undoes the expansions from the
-one that assumed it; the wavefront then resumes from there, with the edge
-known. The expansions kept and the edges checked are those of lazy FMT*; the
-wavefront never restarts. A problem that checks motions one at a time (a
-Python checker called per state) gains nothing from batches: in the
-immediate mode the loop leaves compiled code for each edge when lazy FMT*
-needs it (numba's ``objmode``, :data:`EDGE_CHECK`), with no window at all.
+expansion) in the order lazy FMT* would check them, logs each expansion in
+``log``/``log_best``/``log_new`` (what it changed), and returns CHECK when a
+window is full; :func:`rollback` undoes the expansions from a given one.
+How the windows are checked and why the result is lazy FMT*'s is explained
+in :mod:`detumbler.planning._search`. In the immediate mode the loop leaves
+compiled code for each edge when lazy FMT* needs it (numba's ``objmode``,
+:data:`EDGE_CHECK`), with no window at all.
 
 The integer state ``run`` has the slots ``NEXT_TREE`` (the tree that expands
 next when alternating), ``ITERATIONS`` (expansions kept), ``MEETING`` (the
@@ -91,7 +88,6 @@ OPTIMAL, FIRST_MEETING, STAREK = 0, 1, 2
 LOG_TREE, LOG_NODE, LOG_NEW, LOG_COUNT, LOG_NEXT, LOG_MEETING, LOG_EXAMINED = range(7)
 #: Columns of ``assumed``: edge slot, the node it connects, the expansion (log row).
 AS_SLOT, AS_NODE, AS_EXPANSION = range(3)
-
 
 
 class GraphArrays(NamedTuple):
@@ -197,7 +193,7 @@ def _edge_check(x: int, y: int) -> bool:
 
 @njit(cache=True)
 def _check_now(x, y):  # type: ignore[no-untyped-def]
-    """Leave the compiled loop to check one edge (about 0.5 us besides the check)."""
+    """Leave the compiled loop to check one edge (numba's ``objmode``)."""
     with objmode(ok="boolean"):
         ok = _edge_check(x, y)
     return ok

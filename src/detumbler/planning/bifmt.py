@@ -34,16 +34,12 @@ start tree only. The steps of table 3:
    its locally best open neighbour, checking only that edge (lazy collision
    checking); a blocked x stays unvisited.
 
-The wavefront runs compiled (:mod:`detumbler.planning._wavefront`) and checks
-edges as lazy FMT* does, in windows (:mod:`detumbler.planning._search`): it
-assumes unknown edges valid for a window of expansions, the edges are
-checked in lazy FMT*'s order up to the first invalid one, and the
-expansions from the one that assumed it are undone; the wavefront resumes
-there, never from scratch. Its expansions, trees and edge checks are lazy
-FMT*'s (``tests/planning/test_lazy_reference.py`` cross-checks them against a
-plain Python lazy FMT*). Neighbour rows are computed as the wavefront reaches
-nodes and stored in a pool, so memory grows with the nodes reached, not
-with n k.
+The wavefront runs compiled (:mod:`detumbler.planning._wavefront`) and
+checks edges as lazy FMT* does, in windows of assumed edges (explained once,
+in :mod:`detumbler.planning._search`); ``tests/planning/test_lazy_reference.py``
+cross-checks its expansions, trees and edge checks against a plain Python
+lazy FMT*. Neighbour rows are computed as the wavefront reaches nodes and
+stored in a pool, so memory grows with the nodes reached, not with n k.
 """
 
 from __future__ import annotations
@@ -435,7 +431,7 @@ class BiFMTStar(OptionAttributes):
             r = None
         else:
             r = radius(n, d, mu_free, self.eta)
-            from scipy.spatial import cKDTree  # the ball alone needs it (0.5-1 s to import)
+            from scipy.spatial import cKDTree  # the ball alone needs it (slow to import)
 
             pairs = cKDTree(X).query_pairs(r, output_type="ndarray")
             rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
@@ -477,8 +473,8 @@ def warm_up(planner: BiFMTStar | None = None, problem: PlanningProblem | None = 
 
     Plans a :data:`WARM_UP_SAMPLES`-sample copy of ``planner`` (default
     ``BiFMTStar()``) on ``problem`` (default the paper's query), so that a
-    timed plan after it excludes loading numba's cache (about 0.1-0.3 s) or,
-    on a fresh install, compiling what that plan needs (seconds): only the
+    timed plan after it excludes loading numba's cache or, on a fresh
+    install, compiling what that plan needs: only the
     kernels of the planner's settings are touched (the eq. (20) ball's, for
     instance, only with ``neighbourhood="ball"``).
     """

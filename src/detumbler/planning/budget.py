@@ -117,8 +117,8 @@ def _status() -> dict[str, int]:
 
 
 #: Estimates up to this are accepted without asking the machine [bytes]: reading its
-#: free memory (``/proc/meminfo``) cost 10-40 us, a large part of a small plan's fixed
-#: overhead, and a process that has loaded numpy, scipy and numba already uses more.
+#: free memory (``/proc/meminfo``) is a large part of a small plan's fixed overhead,
+#: and a process that has loaded numpy, scipy and numba already uses more.
 ALWAYS_FITS = 64 * 2**20
 
 

@@ -405,8 +405,10 @@ def _epsilon(value: object, termination: str) -> float:
 
 
 def _integer(name: str, value: object, lo: int, hi: int, interval: str = "") -> int:
-    """``value`` as an int in ``[lo, hi]`` (written ``interval``, if given); a bool, a
-    fraction, NaN, inf or text is refused."""
+    """``value`` as an int in ``[lo, hi]``; a bool, a fraction, NaN, inf or text is refused.
+
+    The message writes the range as ``interval`` when given (``"[0, 2^63)"``).
+    """
     valid = f"{name} must be an integer in {interval or f'[{lo}, {hi}]'}, got {value!r}"
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise InvalidInputError(valid)

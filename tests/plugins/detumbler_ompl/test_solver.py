@@ -105,3 +105,27 @@ def test_a_problem_with_goals_gives_goal_states(name: str, disc_problem) -> None
     problem.goals = np.zeros((0, 2))
     with pytest.raises(InvalidInputError, match="goals"):
         setup_for(problem)
+
+
+@pytest.mark.parametrize("name", ["BiFMTstar", "FMTstar"])
+def test_both_paths_report_the_samples_drawn(name: str, disc_problem) -> None:
+    """solve() reports the samples the core drew, as the native planner does."""
+    from detumbler.planning.bifmt import BiFMTStar, FMTStar
+
+    core = {"BiFMTstar": BiFMTStar, "FMTstar": FMTStar}[name]
+    problem = disc_problem()
+    native = core(samples=300, seed=3).plan(problem)
+    through_ompl = solve(problem, planner=name, samples=300, seed=3, time_limit=5.0)
+    assert through_ompl.stats.samples == native.stats.samples == 300
+    problem.start = np.zeros(2)  # inside the disc: nothing is sampled
+    native = core(samples=300, seed=3).plan(problem)
+    through_ompl = solve(problem, planner=name, samples=300, seed=3, time_limit=5.0)
+    assert native.status is through_ompl.status is PlanStatus.INVALID_START
+    assert through_ompl.stats.samples == native.stats.samples == 0
+
+
+def test_samples_are_checked_by_the_one_rule(disc_problem) -> None:
+    """OMPL's FMT and our planners refuse a bad N with the same message."""
+    for name in ("FMT", "BiFMTstar"):
+        with pytest.raises(InvalidInputError, match=r"samples must be an integer in \[2, 10+\]"):
+            solve(disc_problem(), planner=name, samples=1)
