@@ -303,13 +303,10 @@ class Wavefront:
         Returns:
             True when every assumed edge was valid.
         """
-        run, g = self.run, self.graph
+        run = self.run
         count = int(run[wf.ASSUMED])
         self.windows += count > 0
-        slots = self.assumed[:count, wf.AS_SLOT]
-        A = self.X[self.assumed[:count, wf.AS_NODE]]
-        B = self.X[g.indices[slots]]
-        bad = self._first_invalid(problem, A, B, slots)
+        bad = self._first_invalid(problem, count)
         if bad < 0:
             run[wf.LOG] = run[wf.NEWUSED] = run[wf.ASSUMED] = 0
             run[wf.HORIZON] = min(2 * int(run[wf.HORIZON]), WINDOW_MAX)
@@ -318,19 +315,17 @@ class Wavefront:
         run[wf.HORIZON] = min(max(2 * (bad + 1), WINDOW_MIN), WINDOW_MAX)
         return False
 
-    def _first_invalid(
-        self,
-        problem: PlanningProblem,
-        A: NDArray[np.float64],
-        B: NDArray[np.float64],
-        slots: NDArray[np.int64],
-    ) -> int:
-        """Index of the first invalid motion ``A[i] -> B[i]`` (-1: none), answers stored.
+    def _first_invalid(self, problem: PlanningProblem, m: int) -> int:
+        """Index of the first invalid one of the ``m`` assumed edges (-1: none), answers stored.
 
         Edges checked get VALID or INVALID in ``edge``; those after the
         checked ones become unknown again.
         """
-        edge, m = self.graph.edge, slots.shape[0]
+        g = self.graph
+        slots = self.assumed[:m, wf.AS_SLOT]
+        A = self.X[self.assumed[:m, wf.AS_NODE]]
+        B = self.X[g.indices[slots]]
+        edge = g.edge
         expansion = self.assumed[:m, wf.AS_EXPANSION]
         lo, size = 0, CHECK_CHUNK_FIRST
         while lo < m:

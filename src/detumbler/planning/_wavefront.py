@@ -61,11 +61,10 @@ steps 5-8); stop when no later meeting point can be cheaper
 from __future__ import annotations
 
 import threading
-from typing import Any, NamedTuple
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, objmode
-from numpy.typing import NDArray
 
 from detumbler.planning._neighbours import knn_row
 
@@ -90,96 +89,27 @@ LOG_TREE, LOG_NODE, LOG_NEW, LOG_COUNT, LOG_NEXT, LOG_MEETING, LOG_EXAMINED = ra
 AS_SLOT, AS_NODE, AS_EXPANSION = range(3)
 
 
-class GraphArrays(NamedTuple):
-    """The nodes and neighbour rows :func:`expand` reads (module docstring, "Graph").
-
-    Attributes:
-        row_lo, row_hi: ``(n,)`` row bounds in the pool; ``row_lo[p] == -1``
-            for a row not yet computed.
-        indices: pool of neighbour nodes (int32).
-        w: pool of edge costs (scratch of length ``grid_k`` with ``recompute_w``).
-        edge: pool of edge states (``EDGE_*``).
-        grid_k: ``k`` when rows are computed on first use, else 0.
-        X: ``(n, d)`` nodes.
-        lower: ``(d,)`` lower corner of the grid's box.
-        grid: the neighbour grid (:func:`~detumbler.planning._neighbours.build_grid`).
-        max_row: the longest row.
-        recompute_w: the edge costs are the Euclidean distances, computed when needed.
-    """
-
-    row_lo: NDArray[np.int64]
-    row_hi: NDArray[np.int64]
-    indices: NDArray[np.int32]
-    w: NDArray[np.float64]
-    edge: NDArray[np.int8]
-    grid_k: int
-    X: NDArray[np.float64]
-    lower: NDArray[np.float64]
-    grid: tuple[NDArray[Any], ...]
-    max_row: int
-    recompute_w: bool
-
-
-class TreeArrays(NamedTuple):
-    """The trees and their open-set heaps (module docstring).
-
-    Attributes:
-        cost, parent, state: ``(trees, n)`` cost-to-come, parent, node state.
-        hc, hn: ``(trees, capacity)`` heap keys and nodes.
-        hsize: ``(trees,)`` heap sizes.
-        h: ``(trees, n)`` the cost-to-go part of the heap keys.
-    """
-
-    cost: NDArray[np.float64]
-    parent: NDArray[np.int64]
-    state: NDArray[np.int8]
-    hc: NDArray[np.float64]
-    hn: NDArray[np.int64]
-    hsize: NDArray[np.int64]
-    h: NDArray[np.float64]
-
-
-class WindowArrays(NamedTuple):
-    """The window of assumed edges, its expansion log and the run state (module docstring).
-
-    Attributes:
-        assumed: ``(capacity, 3)`` assumed edges (``AS_*`` columns).
-        log, log_best, log_new: the expansions of the window (``LOG_*``
-            columns), the best cost before each, the nodes each connected.
-        run: the integer run state (``NEXT_TREE`` ... ``CLOSED_IN_BOTH``).
-        best_cost: ``(1,)`` total cost of the best meeting point.
-    """
-
-    assumed: NDArray[np.int64]
-    log: NDArray[np.int64]
-    log_best: NDArray[np.float64]
-    log_new: NDArray[np.int64]
-    run: NDArray[np.int64]
-    best_cost: NDArray[np.float64]
-
-
-class Rules(NamedTuple):
-    """How :func:`expand` grows and stops.
-
-    Attributes:
-        bidirectional: two trees (Bi-FMT*) or one (FMT*).
-        balanced: expand the tree of smaller key instead of alternating.
-        astar: the keys hold a cost-to-go (A* order and its stop rule).
-        termination: OPTIMAL, FIRST_MEETING or STAREK (:func:`_terminated`).
-        epsilon: OPTIMAL's tolerance.
-        ngoals: goal nodes (nodes ``1 .. ngoals``), FMT*'s targets.
-        immediate: check each edge when it is needed (:data:`EDGE_CHECK`)
-            instead of assuming it.
-    """
-
-    bidirectional: bool
-    balanced: bool
-    astar: bool
-    termination: int
-    epsilon: float
-    ngoals: int
-    immediate: bool
-
+#: :func:`expand`'s arguments, named tuples of arrays so that call sites read by name.
+#: The nodes and neighbour rows (module docstring, "Graph"): row bounds ``(n,)`` in the
+#: pool, the pools of neighbours (int32), edge costs and edge states (``EDGE_*``);
+#: ``grid_k``, k when rows are computed on first use (else 0); the nodes ``X``
+#: ``(n, d)``, the grid's ``lower`` corner and the ``grid``
+#: (:func:`~detumbler.planning._neighbours.build_grid`); the longest row; whether
+#: the edge costs are Euclidean distances computed when needed (``w`` is then scratch).
+GraphArrays = namedtuple(
+    "GraphArrays", "row_lo row_hi indices w edge grid_k X lower grid max_row recompute_w"
+)
+#: The trees: ``(trees, n)`` cost-to-come, parent and node state; the open-set heaps
+#: (keys ``hc``, nodes ``hn``, sizes ``hsize``); ``h``, the keys' cost-to-go part.
+TreeArrays = namedtuple("TreeArrays", "cost parent state hc hn hsize h")
+#: The window: the assumed edges (``AS_*`` columns), the expansion log (``LOG_*``
+#: columns, the best cost before each expansion, the nodes each connected), the run
+#: state ``run`` and ``best_cost``, the best meeting point's total cost ``(1,)``.
+WindowArrays = namedtuple("WindowArrays", "assumed log log_best log_new run best_cost")
+#: How the loop grows and stops: two trees or one, balanced or alternating, A* keys,
+#: the stop rule (OPTIMAL, FIRST_MEETING, STAREK) and its epsilon, the goal nodes
+#: (``1 .. ngoals``), and whether each edge is checked when needed (:data:`EDGE_CHECK`).
+Rules = namedtuple("Rules", "bidirectional balanced astar termination epsilon ngoals immediate")
 
 #: The edge check of the immediate mode: ``EDGE_CHECK.check(x, y) -> bool`` for
 #: the nodes ``x``, ``y``, set by the caller for the thread that runs the loop.
