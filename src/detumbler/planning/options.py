@@ -287,7 +287,7 @@ def from_aliases(settings: dict[str, Any]) -> dict[str, Any]:
             its field given beside it.
     """
     out = {name: value for name, value in settings.items() if name not in ALIASES}
-    for alias in ALIASES.keys() & settings.keys():
+    for alias in (alias for alias in ALIASES if alias in settings):
         value = settings[alias]
         if not isinstance(value, bool | np.bool_):
             raise InvalidInputError(f"{alias} must be True or False, got {value!r}")
