@@ -1,7 +1,10 @@
-"""The wavefront's Python side: its arrays, and lazy FMT*'s edge checks in windows.
+"""The search over the neighbour graph: :class:`Graph` and :class:`Wavefront`.
 
+:class:`Graph` holds the neighbour rows in a pool; :class:`Wavefront` holds
+the trees and drives the compiled loop over them. This module is the one
+that explains lazy FMT* in windows (the planners point here):
 :mod:`detumbler.planning._wavefront` runs expansions compiled and assumes the
-edges it needs valid; :class:`Wavefront` holds its arrays and drives it. After
+edges it needs valid; :class:`Wavefront` checks them. After
 each window of expansions the edges assumed are checked in the order lazy
 FMT* would have checked them, up to the first invalid one
 (:meth:`Wavefront.check_window`), in chunks of ``motions_valid`` that double
@@ -117,7 +120,7 @@ class Graph:
         lo = int(self.row_lo[p])
         return self.indices[lo : int(self.row_hi[p])] if lo >= 0 else self.indices[:0]
 
-    def grow(self, used: int) -> None:
+    def enlarge_pool(self, used: int) -> None:
         """Double the pool (at least room for one more expansion), keeping ``used`` slots."""
         size = max(2 * self.indices.shape[0], used + (self.max_row + 1) * self.lazy_k)
         indices = np.empty(size, dtype=np.int32)
@@ -254,18 +257,16 @@ class Wavefront:
     ) -> tuple[int, bool]:
         """:meth:`grow`'s loop."""
         g = self.graph
+        rules = wf.Rules(bidirectional, balanced, astar, termination, epsilon, self.ngoals,
+                         immediate)  # fmt: skip
         while True:
-            code = wf.expand(
-                g.row_lo, g.row_hi, g.indices, g.w, g.edge, g.lazy_k, self.X,
-                self.lower, g.grid,
-                self.cost, self.parent, self.state, self.hc, self.hn, self.hsize, self.h,
-                self.assumed, self.log, self.log_best, self.log_new, self.run, self.best_cost,
-                bidirectional, balanced, astar, termination, epsilon, CHUNK, self.ngoals,
-                g.max_row,
-                immediate, g.recompute_w,
+            arrays = wf.GraphArrays(
+                g.row_lo, g.row_hi, g.indices, g.w, g.edge, g.lazy_k, self.X, self.lower,
+                g.grid, g.max_row, g.recompute_w,
             )  # fmt: skip
+            code = wf.expand(arrays, self._trees(), self._window(), rules, CHUNK)
             if code == wf.ROOM:
-                g.grow(int(self.run[wf.POOL]))
+                g.enlarge_pool(int(self.run[wf.POOL]))
                 continue
             if code == wf.PAUSED:
                 if stop():
@@ -280,6 +281,16 @@ class Wavefront:
             if stop():
                 return wf.PAUSED, True
 
+    def _trees(self) -> wf.TreeArrays:
+        """The trees and heaps, as the compiled loop reads them."""
+        return wf.TreeArrays(self.cost, self.parent, self.state, self.hc, self.hn, self.hsize,
+                             self.h)  # fmt: skip
+
+    def _window(self) -> wf.WindowArrays:
+        """The window's arrays and the run state, as the compiled loop reads them."""
+        return wf.WindowArrays(self.assumed, self.log, self.log_best, self.log_new, self.run,
+                               self.best_cost)  # fmt: skip
+
     def check_window(self, problem: PlanningProblem) -> bool:
         """Check the window's assumed edges in order up to the first invalid one.
 
@@ -292,38 +303,29 @@ class Wavefront:
         Returns:
             True when every assumed edge was valid.
         """
-        run, g = self.run, self.graph
+        run = self.run
         count = int(run[wf.ASSUMED])
         self.windows += count > 0
-        slots = self.assumed[:count, wf.AS_SLOT]
-        A = self.X[self.assumed[:count, wf.AS_NODE]]
-        B = self.X[g.indices[slots]]
-        bad = self._first_invalid(problem, A, B, slots)
+        bad = self._first_invalid(problem, count)
         if bad < 0:
             run[wf.LOG] = run[wf.NEWUSED] = run[wf.ASSUMED] = 0
             run[wf.HORIZON] = min(2 * int(run[wf.HORIZON]), WINDOW_MAX)
             return True
-        wf.rollback(
-            int(self.assumed[bad, wf.AS_EXPANSION]), self.cost, self.parent, self.state,
-            self.hc, self.hn, self.hsize, self.h, self.log, self.log_best, self.log_new,
-            run, self.best_cost,
-        )  # fmt: skip
+        wf.rollback(int(self.assumed[bad, wf.AS_EXPANSION]), self._trees(), self._window())
         run[wf.HORIZON] = min(max(2 * (bad + 1), WINDOW_MIN), WINDOW_MAX)
         return False
 
-    def _first_invalid(
-        self,
-        problem: PlanningProblem,
-        A: NDArray[np.float64],
-        B: NDArray[np.float64],
-        slots: NDArray[np.int64],
-    ) -> int:
-        """Index of the first invalid motion ``A[i] -> B[i]`` (-1: none), answers stored.
+    def _first_invalid(self, problem: PlanningProblem, m: int) -> int:
+        """Index of the first invalid one of the ``m`` assumed edges (-1: none), answers stored.
 
         Edges checked get VALID or INVALID in ``edge``; those after the
         checked ones become unknown again.
         """
-        edge, m = self.graph.edge, slots.shape[0]
+        g = self.graph
+        slots = self.assumed[:m, wf.AS_SLOT]
+        A = self.X[self.assumed[:m, wf.AS_NODE]]
+        B = self.X[g.indices[slots]]
+        edge = g.edge
         expansion = self.assumed[:m, wf.AS_EXPANSION]
         lo, size = 0, CHECK_CHUNK_FIRST
         while lo < m:
