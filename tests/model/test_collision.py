@@ -16,7 +16,7 @@ def checker() -> CollisionChecker:
 
 
 def test_paper_start_and_goal_are_collision_free(checker: CollisionChecker) -> None:
-    assert checker.is_valid(np.array([START, GOAL])).all()
+    assert checker.states_free(np.array([START, GOAL])).all()
 
 
 def test_arm_into_the_deck_collides(checker: CollisionChecker) -> None:
@@ -40,8 +40,8 @@ def test_obstacle_blocks(checker: CollisionChecker) -> None:
     blocked = CollisionChecker(
         checker.robot, [mast, Sphere(0.2, (3, 3, 3)), Box((1, 1, 1), (5, 5, 5))]
     )
-    assert not blocked.is_valid(GOAL)[0]  # the upright arm passes through the beam
-    assert blocked.is_valid(START)[0]
+    assert not blocked.states_free(GOAL[None, :])[0]  # the upright arm passes through the beam
+    assert blocked.states_free(START[None, :])[0]
 
 
 def test_bad_obstacles() -> None:

@@ -16,6 +16,7 @@ from detumbler.model.collision import Box, CollisionChecker, Cylinder, Sphere
 from detumbler.model.kernel import COLLIDING, FREE, UNCERTAIN, CollisionKernel, kernel_support
 from detumbler.model.primitives import BOX, CAPSULE, CYLINDER, SPHERE, classify_pair
 from detumbler.model.robot import load_robot
+from detumbler.model.segments import Segments, visiting_order
 from detumbler.model.urdfgen import PENETRATION_TOLERANCE
 
 TOL = PENETRATION_TOLERANCE
@@ -124,13 +125,13 @@ def _bisected(checker: CollisionChecker, n: int, seed: int) -> np.ndarray:
     """States within 1e-9 rad of coal's boundary, found between a free and a colliding state."""
     rng = np.random.default_rng(seed)
     Q = rng.uniform(-np.pi, np.pi, (4 * n, 6))
-    ok = checker.coal_is_valid(Q)
+    ok = checker.coal_states_free(Q)
     free, hit = Q[ok][:n], Q[~ok][:n]
     m = min(len(free), len(hit))
     a, b = free[:m].copy(), hit[:m].copy()
     for _ in range(32):
         mid = 0.5 * (a + b)
-        good = checker.coal_is_valid(mid)
+        good = checker.coal_states_free(mid)
         a[good] = mid[good]
         b[~good] = mid[~good]
     return np.vstack([a, b])
@@ -144,12 +145,12 @@ def _cross_check(checker: CollisionChecker, Q: np.ndarray, boundary: bool = Fals
     so only the kernel's proofs are compared.
     """
     assert checker.kernel is not None
-    codes = checker.kernel.classify(Q)
-    ref = checker.coal_is_valid(Q)
+    codes = checker.kernel.classify_states(np.ascontiguousarray(Q))
+    ref = checker.coal_states_free(Q)
     assert not np.any((codes == FREE) & ~ref), Q[(codes == FREE) & ~ref][:3]
     assert not np.any((codes == COLLIDING) & ref), Q[(codes == COLLIDING) & ref][:3]
     if not boundary:
-        np.testing.assert_array_equal(checker.is_valid(Q), ref)
+        np.testing.assert_array_equal(checker.states_free(Q), ref)
     return float(np.mean(codes == UNCERTAIN))
 
 
@@ -192,17 +193,20 @@ def test_robot_kernel_agrees_with_coal_large(checker: CollisionChecker) -> None:
 
 def test_scalar_entry_matches_the_batch(checker: CollisionChecker) -> None:
     Q = np.random.default_rng(7).uniform(-3, 3, (600, 6))
-    want = checker.is_valid(Q)
+    want = checker.states_free(Q)
     np.testing.assert_array_equal([checker.state_free(list(q)) for q in Q], want)
     np.testing.assert_array_equal([not checker.in_collision(q) for q in Q], want)
 
 
-def test_kernel_refuses_bad_configurations(checker: CollisionChecker) -> None:
-    assert checker.kernel is not None
+def test_checked_entries_refuse_bad_configurations(checker: CollisionChecker) -> None:
+    # The kernel and the checker's batch entries take what a problem checked;
+    # the checker's own checked entries refuse the rest.
     with pytest.raises(InvalidInputError, match=r"\(n, 6\)"):
-        checker.kernel.classify(np.zeros((3, 5)))
+        checker.coal_states_free(np.zeros((3, 5)))
     with pytest.raises(InvalidInputError, match="finite"):
-        checker.kernel.classify(np.full((1, 6), np.nan))
+        checker.coal_states_free(np.full((1, 6), np.nan))
+    with pytest.raises(InvalidInputError, match="finite"):
+        checker.in_collision(np.full(6, np.nan))
 
 
 def test_backends_select_and_refuse() -> None:
@@ -257,26 +261,22 @@ def test_kernel_takes_the_active_pairs_of_the_geometry_model() -> None:
         gmodel.addCollisionPair(pin.CollisionPair(a, b))
     without_deck = CollisionChecker(replace(robot, collision_model=gmodel))
     assert without_deck.backend == "kernel"
-    assert without_deck.is_valid(np.array(deck_only)).all()
-    assert not full.is_valid(np.array(deck_only)).any()
+    assert without_deck.states_free(np.array(deck_only)).all()
+    assert not full.states_free(np.array(deck_only)).any()
 
 
-def test_segment_order_visits_every_state_once() -> None:
-    from detumbler.model.collision import segment_order
-
+def test_visiting_order_visits_every_state_once() -> None:
     for n in range(1, 70):
         for start in (True, False):
-            order = segment_order(n, start)
+            order = visiting_order(n, start)
             assert order[0] == n
             assert sorted(order) == list(range(0 if start else 1, n + 1))
-    assert segment_order(9, False) == (9, 8, 4, 2, 6, 1, 3, 5, 7)
+    assert visiting_order(9, False) == (9, 8, 4, 2, 6, 1, 3, 5, 7)
 
 
 @pytest.mark.parametrize("backend", ["kernel", "coal"])
 def test_segments_free_is_every_state_free_and_in_bounds(backend: str) -> None:
     """The early-exit motion check against checking every interpolated state."""
-    from detumbler.model.collision import segment_states
-
     checker = CollisionChecker(obstacles=OBSTACLES, backend=backend)
     rng = np.random.default_rng(11)
     m = 150 if backend == "kernel" else 60
@@ -288,36 +288,33 @@ def test_segments_free_is_every_state_free_and_in_bounds(backend: str) -> None:
     upper = np.array([np.pi, np.pi, np.pi, np.inf, np.inf, 2.5])  # some leave the bounds
     for start in (True, False):
         for exact in (True, False):
-            got = checker.segments_free(A, B, counts, lower, upper, start, exact)
+            segments = Segments.checked(A, B, counts, start, exact)
+            got = checker.segments_free(segments, lower, upper)
             want = [
-                bool(np.all((S >= lower) & (S <= upper)) and checker.coal_is_valid(S).all())
-                for S in (
-                    segment_states(A[i], B[i], int(counts[i]), start, exact) for i in range(m)
-                )
+                bool(np.all((S >= lower) & (S <= upper)) and checker.coal_states_free(S).all())
+                for S in (segments.segment(i) for i in range(m))
             ]
             assert 0.1 < np.mean(want) < 0.9
             np.testing.assert_array_equal(got, want)
 
 
-def test_segments_free_checks_its_arguments(checker: CollisionChecker) -> None:
-    A, B, lo, hi = np.zeros((2, 6)), np.ones((2, 6)), np.full(6, -4.0), np.full(6, 4.0)
+def test_segments_are_checked_once_at_the_boundary() -> None:
+    A, B = np.zeros((2, 6)), np.ones((2, 6))
     with pytest.raises(InvalidInputError, match="counts"):
-        checker.segments_free(A, B, [1, 0], lo, hi)
+        Segments.checked(A, B, [1, 0])
     with pytest.raises(InvalidInputError, match="counts"):
-        checker.segments_free(A, B, [1], lo, hi)
+        Segments.checked(A, B, [1])
     with pytest.raises(InvalidInputError, match="counts"):
-        checker.segments_free(A, B, [1.5, 2.0], lo, hi)
+        Segments.checked(A, B, [1.5, 2.0])
     with pytest.raises(InvalidInputError, match="equal shapes"):
-        checker.segments_free(A, B[:1], [1, 1], lo, hi)
-    with pytest.raises(InvalidInputError, match="finite"):
-        checker.segments_free(A, np.full((2, 6), np.nan), [1, 1], lo, hi)
-    with pytest.raises(InvalidInputError, match="NaN"):
-        checker.segments_free(A, B, [1, 1], np.full(6, np.nan), hi)
+        Segments.checked(A, B[:1], [1, 1])
+    with pytest.raises(InvalidInputError, match=r"\(n, 6\)"):
+        Segments.checked(A, np.ones((2, 5)), [1, 1], dim=6)
 
 
 def test_scalar_entry_takes_any_real_numbers(checker: CollisionChecker) -> None:
     q = [0, 1, 0, 0, 1, 0]  # ints
-    want = bool(checker.is_valid(np.array(q, dtype=float))[0])
+    want = bool(checker.states_free(np.array([q], dtype=float))[0])
     assert checker.state_free(q) == want
     assert checker.state_free((np.float32(0.0), 1.0, 0, 0.0, 1, 0)) == want
     assert checker.state_free(np.array(q, dtype=float)) == want

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -37,6 +36,7 @@ from detumbler.model.kernel import (
 )
 from detumbler.model.primitives import CONTACT_GAP
 from detumbler.model.robot import Robot, load_robot
+from detumbler.model.segments import Segments, visiting_order
 from detumbler.model.urdfgen import PENETRATION_TOLERANCE
 
 
@@ -134,12 +134,19 @@ def obstacle_placement(obstacle: Obstacle) -> Any:
     return pin.SE3(R, np.asarray(obstacle.position, dtype=float))
 
 
-#: How far the kernel's collision proofs erode each shape [m].
-_KERNEL_EROSION = 0.5 * (PENETRATION_TOLERANCE + DEFAULT_MARGIN + CONTACT_GAP)
+def _kernel_erosion(tolerance: float) -> float:
+    """How far the kernel's collision proofs erode each shape at ``tolerance`` [m]."""
+    return 0.5 * (tolerance + DEFAULT_MARGIN + CONTACT_GAP)
 
 
 class CollisionChecker:
-    """Batch collision checker for the arm's six joint angles.
+    """Batch collision checker of a robot's configurations: three checks, two backends.
+
+    :meth:`states_free` (a batch), :meth:`state_free` (one state) and
+    :meth:`segments_free` (straight segments, each stopping at its first
+    colliding state) answer alike with either backend; they take their
+    arguments as a problem checked them (:meth:`in_collision` and
+    :meth:`coal_states_free` check theirs).
 
     Args:
         robot: a fixed-base :class:`~detumbler.model.robot.Robot` (default: loaded).
@@ -149,6 +156,7 @@ class CollisionChecker:
     Attributes:
         backend: the backend in use, ``"coal"`` or ``"kernel"``.
         kernel: the :class:`~detumbler.model.kernel.CollisionKernel`, or ``None``.
+        nq: configuration size.
         checks: states checked so far.
         coal_checks: states of those that coal decided.
 
@@ -167,14 +175,12 @@ class CollisionChecker:
         import pinocchio as pin
 
         choice("backend", backend, BACKENDS)
-
         self.robot = robot if robot is not None else load_robot("fixed")
         if self.robot.base != "fixed":
             raise InvalidInputError(
                 f"CollisionChecker needs load_robot('fixed'), got base={self.robot.base!r}"
             )
         self.obstacles = tuple(obstacles)
-        model = self.robot.model
         gmodel = self.robot.collision_model.copy()
         arm = [i for i, g in enumerate(gmodel.geometryObjects) if g.parentJoint > 0]
         for k, obstacle in enumerate(self.obstacles):
@@ -184,12 +190,55 @@ class CollisionChecker:
             index = gmodel.addGeometryObject(geom)
             for a in arm:
                 gmodel.addCollisionPair(pin.CollisionPair(a, index))
+        self._setup(self.robot.model, gmodel, PENETRATION_TOLERANCE, backend)
+
+    @classmethod
+    def for_geometry(
+        cls, model: Any, geometry_model: Any, padding: float = 0.0, backend: str = "auto"
+    ) -> CollisionChecker:
+        """A checker of any Pinocchio model and its collision model, pairs set.
+
+        Args:
+            model: the ``pin.Model``.
+            geometry_model: its ``pin.GeometryModel``, obstacles and collision
+                pairs included (used as it is, not copied).
+            padding: collision margin [m], >= 0: geometries closer than this
+                collide. The kernel checks only at zero padding (it proves
+                penetration depths, not distances).
+            backend: ``"auto"``, ``"coal"`` or ``"kernel"``.
+
+        Returns:
+            A :class:`CollisionChecker` whose :attr:`robot` is ``None``.
+
+        Raises:
+            InvalidInputError: an unknown backend, or ``"kernel"`` for geometry
+                or padding the kernel cannot check.
+        """
+        choice("backend", backend, BACKENDS)
+        checker = cls.__new__(cls)
+        checker.robot = None  # type: ignore[assignment]
+        checker.obstacles = ()
+        if padding > 0.0 and backend == "kernel":
+            raise InvalidInputError(
+                f"backend='kernel' cannot check padding={padding!r} m; use 'coal' or 'auto'"
+            )
+        checker._setup(model, geometry_model, -padding, "coal" if padding > 0.0 else backend)
+        return checker
+
+    def _setup(self, model: Any, gmodel: Any, tolerance: float, backend: str) -> None:
+        """Coal's data and, unless ``backend`` is ``"coal"``, the kernel where it can check.
+
+        ``tolerance`` [m]: penetration up to it is contact (negative: a padding).
+        """
+        import pinocchio as pin
+
+        self.nq = int(model.nq)
         self._model = model
         self._data = model.createData()
         self._gmodel = gmodel
         self._gdata = pin.GeometryData(gmodel)
         for request in self._gdata.collisionRequests:
-            request.security_margin = -PENETRATION_TOLERANCE
+            request.security_margin = -tolerance
         self.checks = 0
         self.coal_checks = 0
         self.kernel: CollisionKernel | None = None
@@ -201,9 +250,9 @@ class CollisionChecker:
                 for p, on in zip(gmodel.collisionPairs, active, strict=True)
                 if on
             ]
-            reason = kernel_support(model, gmodel, pairs, _KERNEL_EROSION)
+            reason = kernel_support(model, gmodel, pairs, _kernel_erosion(tolerance))
             if reason is None:
-                self.kernel = CollisionKernel(model, gmodel, pairs, PENETRATION_TOLERANCE)
+                self.kernel = CollisionKernel(model, gmodel, pairs, tolerance)
                 self.backend = "kernel"
             elif backend == "kernel":
                 raise InvalidInputError(
@@ -216,21 +265,21 @@ class CollisionChecker:
         return self._gmodel
 
     def in_collision(self, q: ArrayLike) -> bool:
-        """True when configuration ``q`` ``(6,)`` [rad] collides."""
-        qv = as_vector("q", q, 6)
+        """True when configuration ``q`` ``(nq,)`` [rad] collides (``q`` is checked)."""
+        qv = as_vector("q", q, self.nq)
         return not self.state_free(qv)
 
     def state_free(self, q: Sequence[float] | NDArray[np.float64]) -> bool:
-        """True when one configuration is collision-free, without argument checks.
+        """True when one configuration is collision-free.
 
         The scalar entry for per-state callers (OMPL's planners): ``q`` must
-        hold six finite angles [rad]; :meth:`in_collision` checks them.
+        hold ``nq`` finite angles [rad]; :meth:`in_collision` checks them.
         """
         import pinocchio as pin
 
         self.checks += 1
         if self.kernel is not None:
-            code = self.kernel.classify_one(q)
+            code = self.kernel.classify_state(q)
             if code != UNCERTAIN:
                 return code == FREE
         self.coal_checks += 1
@@ -243,7 +292,7 @@ class CollisionChecker:
         """Names of the geometry pairs in collision at ``q`` (for diagnostics)."""
         import pinocchio as pin
 
-        qv = as_vector("q", q, 6)
+        qv = as_vector("q", q, self.nq)
         pin.computeCollisions(self._model, self._data, self._gmodel, self._gdata, qv, False)
         names = [g.name for g in self._gmodel.geometryObjects]
         return [
@@ -252,159 +301,99 @@ class CollisionChecker:
             if r.isCollision()
         ]
 
-    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Collision-free flags of configurations.
 
         Args:
-            Q: ``(n, 6)`` joint angles [rad] (a single ``(6,)`` row is accepted).
+            Q: ``(n, nq)`` finite C-contiguous float array of joint angles
+                [rad], as the problem checked it.
 
         Returns:
             ``(n,)`` bool array, True where collision-free.
         """
-        Qm = as_matrix("Q", Q, 6)
-        return self.free_unchecked(np.ascontiguousarray(Qm))
-
-    def free_unchecked(self, Qm: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """:meth:`is_valid` of a finite C-contiguous ``(n, 6)`` float array, without checks."""
-        self.checks += len(Qm)
+        self.checks += len(Q)
         if self.kernel is None:
-            return self._coal_free(Qm)
-        codes = self.kernel.classify_unchecked(Qm)
+            return self._coal_free(Q)
+        codes = self.kernel.classify_states(Q)
         out = codes == FREE
         unsure = np.flatnonzero(codes == UNCERTAIN)
         if unsure.size:
-            out[unsure] = self._coal_free(Qm[unsure])
+            out[unsure] = self._coal_free(Q[unsure])
         return out
+
+    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Old name of :meth:`states_free`, checking ``Q`` (``(n, nq)`` or one ``(nq,)`` row)."""
+        return self.states_free(np.ascontiguousarray(as_matrix("Q", Q, self.nq)))
 
     def segments_free(
         self,
-        A: ArrayLike,
-        B: ArrayLike,
-        counts: ArrayLike,
-        lower: ArrayLike,
-        upper: ArrayLike,
-        include_start: bool = True,
-        exact_end: bool = False,
+        segments: Segments,
+        lower: NDArray[np.float64],
+        upper: NDArray[np.float64],
     ) -> NDArray[np.bool_]:
-        """Whether every interpolated state of each straight segment is free and in bounds.
+        """Whether every state of each straight segment is free and in bounds.
 
-        Segment ``i``'s states are ``A[i] + (j / n) (B[i] - A[i])`` for ``j
-        = 0 .. n`` (``j = 1 .. n`` without the start), ``n = counts[i]``;
-        with ``exact_end`` the last one is ``B[i]`` itself. The answer is
-        :meth:`is_valid` on those states together with the bounds, but a
-        segment stops at its first colliding state: the end first, then the
-        start, then the interior coarse to fine
-        (:func:`segment_order`), with either backend. The kernel hands a
-        segment with undecided states and none colliding to
-        :meth:`is_valid` whole.
+        The answer is :meth:`states_free` on the segments' states
+        (:class:`~detumbler.model.segments.Segments`) together with the
+        bounds, but a segment stops at its first colliding state, visited in
+        :func:`~detumbler.model.segments.visiting_order` with either backend.
+        The kernel hands a segment with undecided states and none colliding
+        to :meth:`states_free` whole.
 
         Args:
-            A: ``(m, 6)`` segment starts [rad].
-            B: ``(m, 6)`` segment ends [rad].
-            counts: ``(m,)`` integer steps per segment, each >= 1.
-            lower: ``(6,)`` lowest valid angles [rad] (``-inf`` for none).
-            upper: ``(6,)`` highest valid angles [rad] (``inf`` for none).
-            include_start: check ``j = 0`` too.
-            exact_end: the end state is ``B[i]``, not the interpolation at 1.
+            segments: finite ``(m, nq)`` segments, as the problem checked them.
+            lower: ``(nq,)`` C-contiguous lowest valid angles [rad] (``-inf`` for none).
+            upper: ``(nq,)`` C-contiguous highest valid angles [rad] (``inf`` for none).
 
         Returns:
             ``(m,)`` bool array.
-
-        Raises:
-            InvalidInputError: arrays of the wrong shapes, shapes that
-                differ, non-finite segments, or a count below 1.
-        """
-        Am = np.ascontiguousarray(as_matrix("A", A, 6), dtype=float)
-        Bm = np.ascontiguousarray(as_matrix("B", B, 6), dtype=float)
-        if Am.shape != Bm.shape:
-            raise InvalidInputError(f"A and B must have equal shapes, got {Am.shape}, {Bm.shape}")
-        raw = np.asarray(counts)
-        n = np.ascontiguousarray(raw.reshape(-1), dtype=np.int64)
-        whole = np.issubdtype(raw.dtype, np.integer)
-        if not whole or raw.ndim != 1 or n.shape[0] != Am.shape[0] or (n.size and n.min() < 1):
-            raise InvalidInputError(
-                f"counts must hold {Am.shape[0]} integers >= 1, got {np.asarray(counts)!r}"
-            )
-        if not (np.all(np.isfinite(Am)) and np.all(np.isfinite(Bm))):
-            raise InvalidInputError("segment ends must be finite")
-        lo = np.ascontiguousarray(lower, dtype=float)
-        hi = np.ascontiguousarray(upper, dtype=float)
-        if lo.shape != (6,) or hi.shape != (6,) or np.isnan(lo).any() or np.isnan(hi).any():
-            raise InvalidInputError(
-                f"lower and upper must be 6 numbers each (inf allowed, no NaN), got {lo!r}, {hi!r}"
-            )
-        return self.segments_free_unchecked(Am, Bm, n, lo, hi, include_start, exact_end)
-
-    def segments_free_unchecked(
-        self,
-        Am: NDArray[np.float64],
-        Bm: NDArray[np.float64],
-        n: NDArray[np.int64],
-        lo: NDArray[np.float64],
-        hi: NDArray[np.float64],
-        include_start: bool,
-        exact_end: bool,
-    ) -> NDArray[np.bool_]:
-        """:meth:`segments_free` without its argument checks.
-
-        ``Am`` and ``Bm`` must be finite C-contiguous ``(m, 6)`` float
-        arrays, ``n`` ``(m,)`` int64 counts >= 1, ``lo`` and ``hi`` ``(6,)``
-        C-contiguous floats without NaN.
         """
         if self.kernel is not None:
-            codes, checked = self.kernel.classify_segments(
-                Am, Bm, n, lo, hi, include_start, exact_end
-            )
+            codes, checked = self.kernel.classify_segments(segments, lower, upper)
             self.checks += checked
             out = codes == FREE
             for i in np.flatnonzero(codes == UNCERTAIN):
-                S = segment_states(Am[i], Bm[i], int(n[i]), include_start, exact_end)
-                inside = bool(np.all((S >= lo) & (S <= hi)))
-                out[i] = inside and bool(self.is_valid(S).all())
+                S = segments.segment(int(i))
+                inside = bool(np.all((S >= lower) & (S <= upper)))
+                out[i] = inside and bool(self.states_free(S).all())
             return out
         return np.array(
-            [
-                self._coal_segment_free(Am[i], Bm[i], int(n[i]), lo, hi, include_start, exact_end)
-                for i in range(Am.shape[0])
-            ],
+            [self._coal_segment_free(segments, i, lower, upper) for i in range(len(segments))],
             dtype=bool,
         )
 
     def _coal_segment_free(
-        self,
-        a: NDArray[np.float64],
-        b: NDArray[np.float64],
-        n: int,
-        lo: NDArray[np.float64],
-        hi: NDArray[np.float64],
-        include_start: bool,
-        exact_end: bool,
+        self, segments: Segments, i: int, lo: NDArray[np.float64], hi: NDArray[np.float64]
     ) -> bool:
-        """One segment with coal, in :func:`segment_order`, stopping at a collision."""
+        """Segment ``i`` with coal, in :func:`visiting_order`, stopping at a collision."""
         import pinocchio as pin
 
-        S = segment_states(a, b, n, include_start, exact_end)
+        S = segments.segment(i)
         if not np.all((S >= lo) & (S <= hi)):
             return False
-        first = 0 if include_start else 1
+        first = segments.first
         model, data, gmodel, gdata = self._model, self._data, self._gmodel, self._gdata
-        for j in segment_order(n, include_start):
+        for j in visiting_order(int(segments.counts[i]), segments.include_start):
             self.checks += 1
             self.coal_checks += 1
             if pin.computeCollisions(model, data, gmodel, gdata, S[j - first], True):
                 return False
         return True
 
-    def coal_is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+    def coal_states_free(self, Q: ArrayLike) -> NDArray[np.bool_]:
         """Collision-free flags from coal alone, whatever the backend (the reference).
 
         Args:
-            Q: ``(n, 6)`` joint angles [rad] (a single ``(6,)`` row is accepted).
+            Q: ``(n, nq)`` joint angles [rad] (a single ``(nq,)`` row is accepted).
 
         Returns:
             ``(n,)`` bool array, True where collision-free.
         """
-        return self._coal_free(as_matrix("Q", Q, 6))
+        return self._coal_free(as_matrix("Q", Q, self.nq))
+
+    def coal_is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Old name of :meth:`coal_states_free`."""
+        return self.coal_states_free(Q)
 
     def _coal_free(self, Qm: NDArray[np.float64]) -> NDArray[np.bool_]:
         import pinocchio as pin
@@ -415,33 +404,3 @@ class CollisionChecker:
             out[i] = not pin.computeCollisions(model, data, gmodel, gdata, q, True)
         self.coal_checks += len(Qm)
         return out
-
-
-def segment_states(
-    a: NDArray[np.float64], b: NDArray[np.float64], n: int, include_start: bool, exact_end: bool
-) -> NDArray[np.float64]:
-    """States ``a + (j / n) (b - a)``, ``j = 0 (1 without the start) .. n`` (``b`` at ``n``)."""
-    j = np.arange(0 if include_start else 1, n + 1)
-    S = a + (j / n)[:, None] * (b - a)
-    if exact_end:
-        S[-1] = b
-    return S
-
-
-@lru_cache(maxsize=256)
-def segment_order(n: int, include_start: bool) -> tuple[int, ...]:
-    """The order in which :meth:`CollisionChecker.segments_free` checks a segment's states.
-
-    The end ``n``, the start ``0`` (when included), then the interior coarse
-    to fine: the multiples of the largest power of two below ``n``, then the
-    odd multiples of each half of it, down to the odd numbers
-    (:func:`~detumbler.model.primitives.classify_segments`, the same order).
-    """
-    order = [n] + ([0] if include_start else [])
-    level = 1
-    while 2 * level < n:
-        level *= 2
-    while level > 0:
-        order.extend(range(level, n, 2 * level))
-        level //= 2
-    return tuple(order)

@@ -9,8 +9,13 @@ exp(axis q)`` per joint, ``oMg = oMi * placement`` per object) and the pair
 tests of :mod:`detumbler.model.primitives` (a bounding-sphere and a
 world-axis box test per pair first, both directions of the free proof),
 stopping at a state's first proven collision. Motions are classified in one
-call too (:meth:`CollisionKernel.classify_segments`): the states are
-interpolated in numba and a segment stops at its first colliding state.
+call too (:meth:`CollisionKernel.classify_segments`, on the
+:class:`~detumbler.model.segments.Segments` a problem checked): the states
+are interpolated in numba and a segment stops at its first colliding state.
+The three entries, :meth:`~CollisionKernel.classify_states`,
+:meth:`~CollisionKernel.classify_state` and
+:meth:`~CollisionKernel.classify_segments`, take their arguments as the
+problem checked them.
 
 Each state comes back :data:`FREE` (every pair proven to penetrate by less
 than the contact tolerance), :data:`COLLIDING` (a pair proven to penetrate by
@@ -28,20 +33,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler._checks import as_states
 from detumbler.errors import InvalidInputError, ModelError
-from detumbler.model.primitives import (
-    BOX,
-    CAPSULE,
-    CONTACT_GAP,
-    CYLINDER,
-    SPHERE,
-    classify_batch,
-    classify_segments,
-    classify_state,
-    pack,
-    place_state,
-)
+from detumbler.model import primitives
+from detumbler.model.kernel_arrays import KernelModel, PackedKernel, pack
+from detumbler.model.primitives import BOX, CAPSULE, CONTACT_GAP, CYLINDER, SPHERE
+from detumbler.model.segments import Segments
 
 FREE = 0
 COLLIDING = 1
@@ -138,7 +134,7 @@ class CollisionKernel:
 
     Attributes:
         nq: configuration size.
-        pairs: ``(m, 2)`` int array of the checked pairs.
+        model: the :class:`~detumbler.model.kernel_arrays.KernelModel` read.
 
     Raises:
         ModelError: geometry or joints the kernel cannot represent
@@ -159,26 +155,43 @@ class CollisionKernel:
             raise ModelError(f"the collision kernel cannot check this model: {reason}")
         nj = model.njoints
         self.nq = int(model.nq)
-        self._parent = np.array([model.parents[j] for j in range(nj)], dtype=np.int64)
-        self._idx_q = np.array([model.joints[j].idx_q for j in range(nj)], dtype=np.int64)
-        self._jR = np.stack([np.asarray(model.jointPlacements[j].rotation) for j in range(nj)])
-        self._jp = np.stack([np.asarray(model.jointPlacements[j].translation) for j in range(nj)])
         axes = [(0.0, 0.0, 0.0)] + [_joint_axis(model.joints[j]) for j in range(1, nj)]
-        self._axis = np.array(axes, dtype=float)
         objects = geometry_model.geometryObjects
         shapes = [_shape(g.geometry) or (SPHERE, (0.0, 0.0, 0.0)) for g in objects]
-        self._kind = np.array([k for k, _ in shapes], dtype=np.int64)
-        self._dims = np.array([d for _, d in shapes], dtype=float)
-        self._bound = np.array([_bound(k, d) for k, d in shapes], dtype=float)
-        self._gjoint = np.array([g.parentJoint for g in objects], dtype=np.int64)
-        self._gR = np.stack([np.asarray(g.placement.rotation) for g in objects])
-        self._gp = np.stack([np.asarray(g.placement.translation) for g in objects])
-        self.pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
-        self.tolerance = float(tolerance)
-        self.margin = float(margin)
-        self._packed = pack(*self._args())
+        self.model = KernelModel(
+            parent=np.array([model.parents[j] for j in range(nj)], dtype=np.int64),
+            idx_q=np.array([model.joints[j].idx_q for j in range(nj)], dtype=np.int64),
+            jR=np.stack([np.asarray(model.jointPlacements[j].rotation) for j in range(nj)]),
+            jp=np.stack([np.asarray(model.jointPlacements[j].translation) for j in range(nj)]),
+            axis=np.array(axes, dtype=float),
+            kind=np.array([k for k, _ in shapes], dtype=np.int64),
+            dims=np.array([d for _, d in shapes], dtype=float),
+            bound=np.array([_bound(k, d) for k, d in shapes], dtype=float),
+            gjoint=np.array([g.parentJoint for g in objects], dtype=np.int64),
+            gR=np.stack([np.asarray(g.placement.rotation) for g in objects]),
+            gp=np.stack([np.asarray(g.placement.translation) for g in objects]),
+            pairs=np.array(pairs, dtype=np.int64).reshape(-1, 2),
+            tolerance=float(tolerance),
+            margin=float(margin),
+        )
+        self._packed: PackedKernel = pack(self.model)
         self._order_pairs()
         self._compile()
+
+    @property
+    def pairs(self) -> NDArray[np.int64]:
+        """``(p, 2)`` int array of the checked pairs, in checking order."""
+        return self.model.pairs
+
+    @property
+    def tolerance(self) -> float:
+        """Contact tolerance [m]."""
+        return self.model.tolerance
+
+    @property
+    def margin(self) -> float:
+        """Proof margin [m]."""
+        return self.model.margin
 
     def _compile(self) -> None:
         """Compile (or load from numba's cache) the segment and one-state entries now.
@@ -187,8 +200,9 @@ class CollisionKernel:
         other two would compile inside a plan's time limit on a fresh machine.
         """
         q = np.zeros((1, self.nq))
-        self.classify_segments(q, q, np.ones(1, dtype=np.int64), q[0] - 1.0, q[0] + 1.0)
-        self.classify_one(q[0])
+        one = Segments(q, q, np.ones(1, dtype=np.int64))
+        self.classify_segments(one, q[0] - 1.0, q[0] + 1.0)
+        self.classify_state(q[0])
 
     def _order_pairs(self, samples: int = 2000) -> None:
         """Order the pairs by how often they collide on seeded random states.
@@ -196,68 +210,39 @@ class CollisionKernel:
         A state stops at its first colliding pair, so the frequent ones go
         first; the order changes the cost, never the answer.
         """
-        if self.pairs.shape[0] < 2:
+        pairs = self.model.pairs
+        if pairs.shape[0] < 2:
             return
         rng = np.random.default_rng(0)
         Q = rng.uniform(-np.pi, np.pi, (samples, self.nq))
-        hits = np.zeros(self.pairs.shape[0])
-        for k in range(self.pairs.shape[0]):
-            args = list(self._args())
-            args[11] = self.pairs[k : k + 1]
+        hits = np.zeros(pairs.shape[0])
+        for k in range(pairs.shape[0]):
             codes = np.empty(samples, dtype=np.int8)
-            ints, mats, vecs, scal = pack(*args)
-            classify_batch(Q, ints, mats, vecs, scal, codes)
+            alone = pack(self.model._replace(pairs=pairs[k : k + 1]))
+            primitives.classify_batch(Q, *alone, codes)
             hits[k] = np.count_nonzero(codes == COLLIDING)
-        self.pairs = self.pairs[np.argsort(-hits, kind="stable")]
-        self._packed = pack(*self._args())
+        self.model = self.model._replace(pairs=pairs[np.argsort(-hits, kind="stable")])
+        self._packed = pack(self.model)
 
-    def _args(self) -> tuple[Any, ...]:
-        return (
-            self._parent,
-            self._idx_q,
-            self._jR,
-            self._jp,
-            self._axis,
-            self._kind,
-            self._dims,
-            self._bound,
-            self._gjoint,
-            self._gR,
-            self._gp,
-            self.pairs,
-            self.tolerance,
-            self.margin,
-        )
-
-    def classify(self, Q: NDArray[np.float64]) -> NDArray[np.int8]:
+    def classify_states(self, Q: NDArray[np.float64]) -> NDArray[np.int8]:
         """Classify configurations.
 
         Args:
-            Q: ``(n, nq)`` array of joint angles [rad].
+            Q: ``(n, nq)`` finite C-contiguous float array of joint angles
+                [rad], as the problem checked it.
 
         Returns:
             ``(n,)`` int8 array of :data:`FREE`, :data:`COLLIDING`, :data:`UNCERTAIN`.
-
-        Raises:
-            InvalidInputError: ``Q`` is not an ``(n, nq)`` array of finite numbers.
         """
-        Qc = np.ascontiguousarray(as_states("Q", Q, self.nq), dtype=float)
-        if not np.all(np.isfinite(Qc)):
-            raise InvalidInputError("Q must be finite: the kernel has no answer for NaN or inf")
-        return self.classify_unchecked(Qc)
-
-    def classify_unchecked(self, Q: NDArray[np.float64]) -> NDArray[np.int8]:
-        """:meth:`classify` of a finite C-contiguous ``(n, nq)`` float array, without checks."""
         out = np.empty(Q.shape[0], dtype=np.int8)
-        ints, mats, vecs, scal = self._packed
-        classify_batch(Q, ints, mats, vecs, scal, out)
+        primitives.classify_batch(Q, *self._packed, out)
         return out
 
-    def classify_one(self, q: Any) -> int:
+    def classify_state(self, q: Any) -> int:
         """Classify one configuration ``q``: ``nq`` finite real numbers [rad].
 
-        The scalar entry for per-state callers: only the length is checked
-        (:meth:`classify` checks its input), the numbers are taken as floats.
+        The scalar entry for per-state callers: only the length is checked,
+        the numbers are taken as floats.
 
         Raises:
             InvalidInputError: ``q`` does not hold ``nq`` numbers.
@@ -266,36 +251,24 @@ class CollisionKernel:
         t = tuple(map(float, q))
         if len(t) != self.nq:  # numba reads tuples unchecked
             raise InvalidInputError(f"q must hold {self.nq} angles, got {len(t)}")
-        ints, mats, vecs, scal = self._packed
-        return int(classify_state(t, ints, mats, vecs, scal))
+        return int(primitives.classify_state(t, *self._packed))
 
     def classify_segments(
         self,
-        A: NDArray[np.float64],
-        B: NDArray[np.float64],
-        counts: NDArray[np.int64],
+        segments: Segments,
         lower: NDArray[np.float64],
         upper: NDArray[np.float64],
-        include_start: bool = True,
-        exact_end: bool = False,
     ) -> tuple[NDArray[np.int8], int]:
-        """Classify straight segments by their interpolated states, unchecked.
+        """Classify straight segments by their interpolated states.
 
-        Segment ``i``'s states are ``A[i] + (j / n) (B[i] - A[i])``, ``n =
-        counts[i]``, ``j = 0 .. n`` (``j = 1 .. n`` without the start;
-        ``exact_end``: ``B[i]`` at ``j = n``); a state outside ``[lower,
-        upper]`` counts as colliding. The segment stops at its first
-        colliding state (:func:`~detumbler.model.primitives.classify_segments`
-        gives the order).
+        A state outside ``[lower, upper]`` counts as colliding. The segment
+        stops at its first colliding state, visiting its states in
+        :func:`~detumbler.model.segments.visiting_order`.
 
         Args:
-            A: ``(m, nq)`` finite segment starts [rad], C-contiguous floats.
-            B: ``(m, nq)`` finite segment ends [rad], likewise.
-            counts: ``(m,)`` int64 steps per segment, each >= 1.
-            lower: ``(nq,)`` lowest valid angles [rad].
-            upper: ``(nq,)`` highest valid angles [rad].
-            include_start: check ``j = 0`` too.
-            exact_end: the end state is ``B[i]`` exactly.
+            segments: ``(m, nq)`` finite segments, as the problem checked them.
+            lower: ``(nq,)`` C-contiguous lowest valid angles [rad].
+            upper: ``(nq,)`` C-contiguous highest valid angles [rad].
 
         Returns:
             ``(m,)`` int8 array: :data:`FREE` (every state proven free),
@@ -303,11 +276,10 @@ class CollisionKernel:
             or :data:`UNCERTAIN` (neither); and the number of states
             classified.
         """
-        out = np.empty(A.shape[0], dtype=np.int8)
-        first = 0 if include_start else 1
-        ints, mats, vecs, scal = self._packed
-        checked = classify_segments(
-            A, B, counts, first, exact_end, lower, upper, ints, mats, vecs, scal, out
+        s = segments
+        out = np.empty(len(s), dtype=np.int8)
+        checked = primitives.classify_segments(
+            s.A, s.B, s.counts, s.first, s.exact_end, lower, upper, *self._packed, out
         )
         return out, int(checked)
 
@@ -317,5 +289,4 @@ class CollisionKernel:
         Returns:
             ``(ng, 3, 3)`` rotations and ``(ng, 3)`` translations [m].
         """
-        ints, mats, vecs, scal = self._packed
-        return place_state(np.asarray(q, dtype=float), ints, mats, vecs, scal)
+        return primitives.place_state(np.asarray(q, dtype=float), *self._packed)

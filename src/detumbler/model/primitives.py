@@ -359,47 +359,6 @@ def _local_search(K, R, D, a, b, d0, d1, d2, thr, best, m0, m1, m2):  # type: ig
     return 2
 
 
-def pack(parent, idx_q, jR, jp, axis, kind, dims, bound, gjoint, gR, gp, pairs, tol, margin):  # type: ignore[no-untyped-def]
-    """The arrays :func:`classify_batch` reads and writes: ``(ints, mats, vecs, scal)``.
-
-    Plain numpy, C-contiguous and fresh: ``mats`` (3 x 3 matrices), ``vecs``
-    (3-vectors) and ``scal`` (numbers) hold the model and the scratch space
-    of the placements, so that no call allocates or reshapes (numba's
-    reshape costs more than a state's arithmetic here).
-    """
-    nj, ng = parent.shape[0], kind.shape[0]
-    ident = np.array([np.array_equal(r, np.eye(3)) for r in gR], dtype=np.int64).reshape(-1)
-    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
-    ints = np.concatenate(
-        [
-            np.array([nj, ng, pairs.shape[0]], dtype=np.int64),
-            parent,
-            idx_q,
-            kind,
-            gjoint,
-            ident,
-            pairs[:, 0],
-            pairs[:, 1],
-            np.array([-1], dtype=np.int64),
-        ]
-    ).astype(np.int64)
-    # mats: jR, gR, then the scratch oR, R, L; vecs: jp, axis, gp, dims,
-    # then the scratch op, p, ext; scal: tol, margin, the placed flag,
-    # bound, then the scratch last angles and changed flags.
-    mats = np.zeros((3 * nj + 2 * ng, 3, 3))
-    mats[:nj] = jR
-    mats[nj : nj + ng] = gR
-    vecs = np.zeros((3 * nj + 4 * ng, 3))
-    vecs[:nj] = jp
-    vecs[nj : 2 * nj] = axis
-    vecs[2 * nj : 2 * nj + ng] = gp
-    vecs[2 * nj + ng : 2 * nj + 2 * ng] = dims
-    scal = np.zeros(3 + ng + 2 * nj)
-    scal[0], scal[1] = tol, margin
-    scal[3 : 3 + ng] = bound
-    return ints, mats, vecs, scal
-
-
 @njit(cache=True, inline="always")
 def _forward_cached(q, parent, idx_q, jR, jp, axis, last, L, changed, oR, op, fresh):  # type: ignore[no-untyped-def]
     """Joint placements ``oMi = oMparent * jointPlacement * exp(axis q)``, written out.
@@ -472,7 +431,7 @@ def _extents(K, R, D, ext, g):  # type: ignore[no-untyped-def]
 
 @njit(cache=True, inline="always")
 def _unpack(ints, mats, vecs, scal):  # type: ignore[no-untyped-def]
-    """Views of the packed model and scratch space (:func:`pack`): slices, no reshapes."""
+    """Views of the packed model and scratch space (``PackedKernel``): slices, no reshapes."""
     nj = ints[0]
     ng = ints[1]
     npairs = ints[2]
@@ -609,10 +568,10 @@ def classify_batch(Q, ints, mats, vecs, scal, out):  # type: ignore[no-untyped-d
 
     ``out`` is an int8 array of ``len(Q)`` entries, the caller's, so that
     one-state calls allocate nothing. The model and the scratch space come
-    packed in four arrays (:func:`pack`; they keep the placements between
-    calls): numba's dispatch costs per argument, and the scalar entry pays
-    it on every state. The last entry of ``ints`` keeps the last colliding
-    pair.
+    packed in four arrays (:func:`~detumbler.model.kernel_arrays.pack`;
+    they keep the placements between calls): numba's dispatch costs per
+    argument, and the scalar entry pays it on every state. The last entry
+    of ``ints`` keeps the last colliding pair.
     """
     model = _unpack(ints, mats, vecs, scal)
     tol = scal[0]
@@ -646,10 +605,10 @@ def classify_segments(A, B, counts, first, exact_end, lo, hi, ints, mats, vecs, 
         exact_end: the end state is ``B[i]``, not the interpolation at 1.
         lo: ``(nq,)`` lowest valid angles [rad].
         hi: ``(nq,)`` highest valid angles [rad].
-        ints: :func:`pack`'s integers.
-        mats: :func:`pack`'s matrices.
-        vecs: :func:`pack`'s vectors.
-        scal: :func:`pack`'s numbers.
+        ints: ``PackedKernel``'s integers.
+        mats: ``PackedKernel``'s matrices.
+        vecs: ``PackedKernel``'s vectors.
+        scal: ``PackedKernel``'s numbers.
         out: ``(m,)`` int8 output.
 
     Returns:
