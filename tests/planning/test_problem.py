@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from detumbler.errors import InvalidInputError, InvalidStateError
+from detumbler.model.segments import segments_at_resolution
 from detumbler.params import PAPER_GOAL, PAPER_START
-from detumbler.planning.problem import DEFAULT_TOLERANCE, DeploymentProblem, segments_valid
+from detumbler.planning.problem import DEFAULT_TOLERANCE, DeploymentProblem
 from detumbler.protocol import PlanningProblem
 
 PI = math.pi
@@ -32,9 +33,9 @@ def test_start_lies_on_the_boundary_and_tolerance_decides() -> None:
     # start has q2 = 0 and q2 + q3 = pi: valid exactly, and within 1e-9 of it
     p = DeploymentProblem.paper()
     eps = np.array([0.0, -0.5e-9, 0.0])
-    assert p.is_valid(np.vstack([PAPER_START, START + eps])).all()
-    assert not p.is_valid(START - [0.0, 2e-9, 0.0])[0]
-    assert not p.is_valid(START + [0.0, 0.0, 2e-9])[0]
+    assert p.states_free(np.vstack([PAPER_START, START + eps])).all()
+    assert not p.states_free(START - [0.0, 2e-9, 0.0])[0]
+    assert not p.states_free(START + [0.0, 0.0, 2e-9])[0]
 
 
 def test_analytic_validity_eqs_27_to_29() -> None:
@@ -50,11 +51,11 @@ def test_analytic_validity_eqs_27_to_29() -> None:
             [0.0, np.nan, 0.0],  # NaN is invalid, not an error
         ]
     )
-    np.testing.assert_array_equal(p.is_valid(Q), [1, 1, 0, 0, 0, 0, 0])
+    np.testing.assert_array_equal(p.states_free(Q), [1, 1, 0, 0, 0, 0, 0])
     # eq. (27)'s -2 q2 <= q3 is implied by the others on the whole box
     rng = np.random.default_rng(0)
     R = p.lower + rng.random((5000, 3)) * (p.upper - p.lower)
-    ok = p.is_valid(R)
+    ok = p.states_free(R)
     assert np.all(R[ok, 2] >= -2 * R[ok, 1] - 1e-12)
 
 
@@ -69,8 +70,8 @@ def test_motions_interpolate_at_resolution() -> None:
     p = DeploymentProblem.paper()
     A = np.array([[0.0, 0.2, 0.2], [0.0, 0.2, 0.2], [0.0, 1.0, 0.1]])
     B = np.array([[0.0, 2.0, 0.2], [0.0, 3.0, 0.2], [0.0, 1.0, 0.1]])
-    np.testing.assert_array_equal(p.motions_valid(A, B), [True, False, True])
-    assert p.motion_valid(A[0], B[0]) and not p.motion_valid(A[1], B[1])
+    np.testing.assert_array_equal(p.segments_free(A, B), [True, False, True])
+    assert p.segment_free(A[0], B[0]) and not p.segment_free(A[1], B[1])
 
 
 def test_segments_valid_catches_an_obstacle_between_valid_ends() -> None:
@@ -79,9 +80,9 @@ def test_segments_valid_catches_an_obstacle_between_valid_ends() -> None:
         return np.abs(Q[:, 0] - 0.5) > 0.01
 
     A, B = np.array([[0.0, 0.0]]), np.array([[1.0, 0.0]])
-    assert not segments_valid(free, A, B, 0.01)[0]
-    assert segments_valid(free, A, B, 0.4)[0]  # too coarse to see it: resolution matters
-    assert segments_valid(free, np.zeros((0, 2)), np.zeros((0, 2)), 0.01).shape == (0,)
+    assert not segments_at_resolution(free, A, B, 0.01)[0]
+    assert segments_at_resolution(free, A, B, 0.4)[0]  # too coarse to see it: resolution matters
+    assert segments_at_resolution(free, np.zeros((0, 2)), np.zeros((0, 2)), 0.01).shape == (0,)
 
 
 # --- shapes: (n, dim) or one (dim,) state, never reshaped (issue 9, item 5) ----------------
@@ -101,10 +102,10 @@ def test_wrong_state_shapes_are_errors_naming_both_shapes(
 
 def test_one_state_is_one_row() -> None:
     p = DeploymentProblem.paper()
-    assert p.is_valid(GOAL).shape == (1,) and p.is_valid(GOAL)[0]
+    assert p.states_free(GOAL).shape == (1,) and p.states_free(GOAL)[0]
     assert p.in_bounds(GOAL).shape == (1,)
     np.testing.assert_array_equal(p.to_full(GOAL), p.to_full(GOAL[None, :]))
-    assert p.is_valid(np.zeros((0, 3))).shape == (0,)
+    assert p.states_free(np.zeros((0, 3))).shape == (0,)
     assert p.to_full(np.zeros((0, 3))).shape == (0, 6)
 
 
@@ -112,31 +113,31 @@ def test_wrong_segment_shapes_are_errors() -> None:
     p = DeploymentProblem.paper()
     A = np.zeros((2, 3))
     with pytest.raises(InvalidInputError, match=r"A must be an \(n, 3\) array, got shape \(2, 6\)"):
-        p.motions_valid(np.zeros((2, 6)), A)
+        p.segments_free(np.zeros((2, 6)), A)
     with pytest.raises(InvalidInputError, match=r"B must be an \(n, 3\) array, got shape \(3,\)"):
-        p.motions_valid(A[:1], GOAL)  # one segment is motion_valid's
+        p.segments_free(A[:1], GOAL)  # one segment is motion_valid's
     with pytest.raises(
         InvalidInputError, match=r"equal shapes \(m, 3\), got \(2, 3\) and \(1, 3\)"
     ):
-        p.motions_valid(A, A[:1])
+        p.segments_free(A, A[:1])
     with pytest.raises(InvalidInputError, match=r"a must be one \(3,\) state, got shape \(1, 3\)"):
-        p.motion_valid(A[:1], GOAL)
+        p.segment_free(A[:1], GOAL)
     with pytest.raises(InvalidInputError, match=r"b must be one \(3,\) state, got shape \(6,\)"):
-        p.motion_valid(GOAL, np.zeros(6))
-    assert p.motions_valid(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0,)
+        p.segment_free(GOAL, np.zeros(6))
+    assert p.segments_free(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0,)
 
 
 def test_segments_valid_checks_its_arrays_and_the_answer() -> None:
     free = lambda Q: np.ones(len(Q), dtype=bool)  # noqa: E731
     A = np.zeros((2, 2))
     with pytest.raises(InvalidInputError, match=r"A must be an \(n, d\) array, got shape \(2,\)"):
-        segments_valid(free, np.zeros(2), np.zeros(2), 0.1)
+        segments_at_resolution(free, np.zeros(2), np.zeros(2), 0.1)
     with pytest.raises(InvalidInputError, match=r"B must be an \(n, 2\) array, got shape \(2, 3\)"):
-        segments_valid(free, A, np.zeros((2, 3)), 0.1)
+        segments_at_resolution(free, A, np.zeros((2, 3)), 0.1)
     with pytest.raises(InvalidInputError, match="resolution"):
-        segments_valid(free, A, A, 0.0)
+        segments_at_resolution(free, A, A, 0.0)
     with pytest.raises(InvalidInputError, match=r"is_valid must return one bool per state"):
-        segments_valid(lambda Q: np.ones((len(Q), 1), bool), A, A + 1.0, 0.1)
+        segments_at_resolution(lambda Q: np.ones((len(Q), 1), bool), A, A + 1.0, 0.1)
 
 
 def test_a_validity_function_must_answer_once_per_state() -> None:
@@ -152,7 +153,7 @@ def test_a_validity_function_must_answer_once_per_state() -> None:
 
     p = DeploymentProblem(PAPER_START, GOAL, validity=late)
     with pytest.raises(InvalidInputError, match=r"shape \(2,\), got shape \(2, 1\)"):
-        p.is_valid(np.vstack([GOAL, GOAL]))
+        p.states_free(np.vstack([GOAL, GOAL]))
 
 
 @pytest.mark.parametrize(
@@ -194,7 +195,7 @@ def test_custom_validity_callable() -> None:
 
     p = DeploymentProblem([0.0, 0.5, 0.5], [0.3, 1.0, 0.0], validity=no_q1_positive)
     assert p.validity == "custom"
-    np.testing.assert_array_equal(p.is_valid([[0.0, 1.0, 1.0], [1.0, 1.0, 1.0]]), [1, 0])
+    np.testing.assert_array_equal(p.states_free([[0.0, 1.0, 1.0], [1.0, 1.0, 1.0]]), [1, 0])
     with pytest.raises(InvalidStateError, match="validity function"):
         DeploymentProblem([1.0, 0.5, 0.5], [0.3, 1.0, 0.0], validity=no_q1_positive)
 
@@ -225,8 +226,8 @@ def test_analytic_set_is_collision_free(collision_problem: DeploymentProblem) ->
     collision-free, and agreement stays near the measured fraction.
     """
     Q = grid()
-    va = DeploymentProblem.paper().is_valid(Q)
-    vc = collision_problem.is_valid(Q)
+    va = DeploymentProblem.paper().states_free(Q)
+    vc = collision_problem.states_free(Q)
     assert not np.any(va & ~vc)
     assert (va == vc).mean() > 0.65
     s = Q[vc & ~va, 1] + Q[vc & ~va, 2]
@@ -243,9 +244,9 @@ def test_known_platform_and_panel_hits_are_invalid_under_both(
             [0.0, PI, 1.05],  # reaches down onto the left panel
         ]
     )
-    assert not collision_problem.is_valid(hits).any()
-    assert not DeploymentProblem.paper().is_valid(hits).any()
-    assert collision_problem.is_valid(np.vstack([PAPER_START, GOAL])).all()
+    assert not collision_problem.states_free(hits).any()
+    assert not DeploymentProblem.paper().states_free(hits).any()
+    assert collision_problem.states_free(np.vstack([PAPER_START, GOAL])).all()
 
 
 def test_free_wrist_and_obstacles() -> None:
@@ -278,9 +279,9 @@ def test_scalar_twin_agrees_with_the_batch(kwargs: dict[str, object]) -> None:
     Q = rng.uniform(p.lower - 0.2, p.upper + 0.2, (600, p.dim))
     Q[:5, 0] = np.nan
     Q[5:10, 1] = p.lower[1] - 0.5 * p.tolerance  # inside the bound's slack
-    want = p.is_valid(Q)
+    want = p.states_free(Q)
     assert 0 < want.sum() < len(want)
-    np.testing.assert_array_equal([p.is_valid_state(list(q)) for q in Q], want)
+    np.testing.assert_array_equal([p.state_free(list(q)) for q in Q], want)
 
 
 def test_long_segments_are_checked_coarse_to_fine() -> None:
@@ -304,7 +305,7 @@ def test_long_segments_are_checked_coarse_to_fine() -> None:
     )
     assert 0 < every.sum() < every.size  # some blocked, some free
     checked.clear()
-    np.testing.assert_array_equal(segments_valid(free, A, B, 0.005), every)
+    np.testing.assert_array_equal(segments_at_resolution(free, A, B, 0.005), every)
     assert len(checked) == 2 and sum(checked) < (steps + 1).sum()
 
 
@@ -326,20 +327,20 @@ def test_motions_at_step_counts_check_every_state(kwargs: dict[str, object]) -> 
     B = np.clip(A + rng.normal(0.0, 0.5, (m, p.dim)), p.lower - 0.3, p.upper + 0.3)
     counts = rng.integers(1, 20, m)
     for start, exact in ((True, False), (False, True)):
-        got = p.motions_valid_at(A, B, counts, include_start=start, exact_end=exact)
+        got = p.segments_free_at(A, B, counts, include_start=start, exact_end=exact)
         want = []
         for a, b, n in zip(A, B, counts, strict=True):
             j = np.arange(0 if start else 1, n + 1)
             S = a + (j / n)[:, None] * (b - a)
             if exact:
                 S[-1] = b
-            want.append(bool(p.is_valid(S).all()))
+            want.append(bool(p.states_free(S).all()))
         assert 0.1 < np.mean(want) < 0.9
         np.testing.assert_array_equal(got, want)
     steps = np.maximum(np.ceil(np.linalg.norm(B - A, axis=1) / p.resolution), 1).astype(int)
-    np.testing.assert_array_equal(p.motions_valid(A, B), p.motions_valid_at(A, B, steps))
+    np.testing.assert_array_equal(p.segments_free(A, B), p.segments_free_at(A, B, steps))
     np.testing.assert_array_equal(
-        p.motions_valid(A, B), segments_valid(p.is_valid, A, B, p.resolution)
+        p.segments_free(A, B), segments_at_resolution(p.states_free, A, B, p.resolution)
     )
 
 
@@ -348,4 +349,4 @@ def test_motions_at_step_counts_check_the_counts() -> None:
     A = np.zeros((2, 3)) + [0.0, 1.0, 0.0]
     for bad in ([1, 0], [1], [1.0, 2.0]):
         with pytest.raises(InvalidInputError, match="counts"):
-            p.motions_valid_at(A, A, np.array(bad))
+            p.segments_free_at(A, A, np.array(bad))

@@ -55,7 +55,7 @@ def test_obstacle_collisions_match_the_geometry(arm: Path) -> None:
     p = RobotProblem.from_urdf(arm, obstacles=[Sphere(0.1, (0.0, 0.6, 0.0))], start=[0.0, 0.0])
     angles = np.linspace(-2.5, 2.5, 501)
     Q = np.column_stack([angles, np.zeros_like(angles)])
-    got = p.is_valid(Q)
+    got = p.states_free(Q)
     # independent: distance from the sphere centre to the bar's axis segment
     # [0.2, 1.0] x (cos, sin); with the elbow straight the fore bar lies beyond 1.1 m
     c = np.array([0.0, 0.6])
@@ -66,13 +66,13 @@ def test_obstacle_collisions_match_the_geometry(arm: Path) -> None:
     near = np.abs(dist - 0.125) < 0.03  # the box's corners: skip a thin band
     assert np.array_equal(got[~near], expected[~near])
     assert not expected.all() and expected.any()
-    assert all(p.is_valid_state(list(q)) == g for q, g in zip(Q[::25], got[::25], strict=True))
+    assert all(p.state_free(list(q)) == g for q, g in zip(Q[::25], got[::25], strict=True))
 
 
 def test_padding_is_a_collision_margin(arm: Path) -> None:
     # the upper bar's top face is at z = 0.025; a ball of r 0.05 at z = 0.125 clears it by 0.05
     ball = [Sphere(0.05, (0.6, 0.0, 0.125))]
-    assert RobotProblem.from_urdf(arm, obstacles=ball, padding=0.04).is_valid([[0.0, 0.0]])[0]
+    assert RobotProblem.from_urdf(arm, obstacles=ball, padding=0.04).states_free([[0.0, 0.0]])[0]
     with pytest.raises(InvalidStateError, match="upper_0 - obstacle_0"):
         RobotProblem.from_urdf(arm, obstacles=ball, padding=0.06)
     with pytest.raises(InvalidInputError, match="padding"):
@@ -84,7 +84,7 @@ def test_obstacle_in_a_moving_frame_moves_with_it(arm: Path) -> None:
     # elbow folded back (pi) it lands at 0.2 m on the upper bar
     ball = Sphere(0.05, (0.3, 0.0, 0.0))
     p = RobotProblem.from_urdf(arm, base_frame="tool", obstacles=[ball], start=[0.0, 0.0])
-    assert p.is_valid([[0.0, 0.0], [1.0, 1.0]]).all()
+    assert p.states_free([[0.0, 0.0], [1.0, 1.0]]).all()
     ball_joint = p.collision_model.geometryObjects[-1].parentJoint
     assert ball_joint == p.model.getJointId("elbow")
     assert ("upper_0", "obstacle_0") in p.colliding_pairs([0.0, math.pi])
@@ -124,7 +124,7 @@ def test_planners_time_path_and_torques_take_it(ur5: RobotProblem) -> None:
     p = ur5.with_query([0.0, -1.6, 1.2, 0.0, 0.0, 0.0], [1.4, -1.2, 1.0, 0.3, 0.0, 0.0])
     result = detumbler.BiFMTStar(samples=300, seed=0).plan(p)
     assert result.solved
-    assert p.motions_valid(result.path[:-1], result.path[1:]).all()
+    assert p.segments_free(result.path[:-1], result.path[1:]).all()
     traj = detumbler.time_path(result.path, timing="min-time", problem=p)
     # the URDF's velocity limits and the acceleration table bound it, and one is tight
     _, v, a = traj.sample(traj.grid())
@@ -192,7 +192,7 @@ def test_ompl_planner_takes_it(ur5: RobotProblem) -> None:
     p = ur5.with_query([0.0, -1.6, 1.2, 0.0, 0.0, 0.0], [1.4, -1.2, 1.0, 0.3, 0.0, 0.0])
     result = solver.solve(p, "RRTConnect", seed=1, time_limit=5.0)
     assert result.solved
-    assert p.motions_valid(result.path[:-1], result.path[1:]).all()
+    assert p.segments_free(result.path[:-1], result.path[1:]).all()
 
 
 # errors ----------------------------------------------------------------
@@ -229,8 +229,8 @@ def test_mesh_found_in_package_dir_and_mesh_obstacle(tmp_path: Path) -> None:
     urdf.write_text(ARM.replace('<box size="0.2 0.2 0.2"/>', mesh))
     obstacle = Mesh(stl, (0.0, 0.7, 0.0))
     p = RobotProblem.from_urdf(urdf, package_dirs=[tmp_path], obstacles=[obstacle])
-    assert p.is_valid([[0.0, 0.0]])[0]
-    assert not p.is_valid([[math.pi / 2, 0.0]])[0]  # the upper bar through the mesh
+    assert p.states_free([[0.0, 0.0]])[0]
+    assert not p.states_free([[math.pi / 2, 0.0]])[0]  # the upper bar through the mesh
     with pytest.raises(InvalidInputError, match="not found"):
         Mesh(tmp_path / "none.stl", (0.0, 0.0, 0.0))
 

@@ -6,6 +6,7 @@ import math
 import re
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -114,7 +115,7 @@ def test_problem_wraps_a_callable_and_skips_out_of_bounds_rows() -> None:
     p = DeploymentProblem(PAPER_START, PAPER_GOAL, validity=everything)
     assert isinstance(p.validity_checker, CustomValidity) and p.validity == "custom"
     seen.clear()
-    np.testing.assert_array_equal(p.is_valid([[0.0, 1.0, 1.0], [4.0, 1.0, 1.0]]), [1, 0])
+    np.testing.assert_array_equal(p.states_free([[0.0, 1.0, 1.0], [4.0, 1.0, 1.0]]), [1, 0])
     np.testing.assert_array_equal(seen[0], [[0.0, 1.0, 1.0]])
 
 
@@ -168,10 +169,10 @@ def test_collision_backends_agree_and_are_reported() -> None:
     assert "collision_backend='coal'" in repr(coal.validity_checker)
     rng = np.random.default_rng(11)
     Q = rng.uniform(-PI, PI, (2000, 6))
-    np.testing.assert_array_equal(kernel.is_valid(Q), coal.is_valid(Q))
+    np.testing.assert_array_equal(kernel.states_free(Q), coal.states_free(Q))
     # Motion checks: every interpolated state of all edges in one kernel call.
     A, B = rng.uniform(-PI, PI, (2, 300, 6)) * 0.3 + np.array(kernel.start)
-    np.testing.assert_array_equal(kernel.motions_valid(A, B), coal.motions_valid(A, B))
+    np.testing.assert_array_equal(kernel.segments_free(A, B), coal.segments_free(A, B))
 
 
 def test_collision_backend_needs_collision_validity(collision: CollisionValidity) -> None:
@@ -208,16 +209,17 @@ def test_problem_with_an_analytic_instance_equals_the_named_one() -> None:
     named = DeploymentProblem.paper()
     given = DeploymentProblem.paper(validity=AnalyticValidity())
     assert isinstance(named.validity_checker, AnalyticValidity) and given.validity == "analytic"
-    np.testing.assert_array_equal(named.is_valid(Q), given.is_valid(Q))
+    np.testing.assert_array_equal(named.states_free(Q), given.states_free(Q))
 
 
-def test_a_subclass_is_a_strategy() -> None:
-    class HalfSpace(Validity):
-        name = "half-space"
-        constraint = "q1 <= 0"
+@pytest.mark.parametrize("method", ["states_free", "is_valid"])
+def test_a_subclass_is_a_strategy(method: str) -> None:
+    # ``is_valid``: a strategy written for the old name.
+    def check(self: Validity, Q: object) -> np.ndarray:
+        return np.asarray(Q, dtype=float)[:, 0] <= 0.0
 
-        def is_valid(self, Q: object) -> np.ndarray:
-            return np.asarray(Q, dtype=float)[:, 0] <= 0.0
+    body = {"name": "half-space", "constraint": "q1 <= 0", method: check}
+    HalfSpace = types.new_class("HalfSpace", (Validity,), exec_body=lambda ns: ns.update(body))
 
     p = DeploymentProblem([-0.5, 0.5, 0.5], [0.0, 1.0, 0.0], validity=HalfSpace())
     assert p.validity == "half-space"
@@ -229,7 +231,7 @@ def test_analytic_problems_do_not_import_coal() -> None:
     code = (
         "import sys\n"
         "from detumbler.planning.problem import DeploymentProblem\n"
-        "DeploymentProblem.paper().is_valid([[0.0, 1.0, 1.0]])\n"
+        "DeploymentProblem.paper().states_free([[0.0, 1.0, 1.0]])\n"
         "print(sorted({'coal', 'pinocchio'} & set(sys.modules)))\n"
     )
     out = subprocess.run(

@@ -15,8 +15,11 @@ It checks its box bounds and leaves the rest of validity to a strategy from
   :class:`~detumbler.planning.validity.CustomValidity`;
 * a :class:`~detumbler.planning.validity.Validity` instance.
 
-Motions are checked by interpolating each segment at ``resolution`` [rad]
-(:func:`segments_valid`), so the same check serves non-convex validity.
+Its space (bounds, tolerance, resolution) and query (start, goal) come from
+:class:`~detumbler.planning.box_problem.BoxProblem`, with the three checks
+(``states_free``, ``state_free``, ``segments_free``). Motions are checked by
+interpolating each segment at ``resolution`` [rad]
+(:mod:`detumbler.model.segments`), so the same check serves non-convex validity.
 """
 
 from __future__ import annotations
@@ -26,11 +29,11 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_flags, as_state, as_states, as_vector, choice, positive
-from detumbler.errors import InvalidInputError, InvalidStateError
+from detumbler._checks import as_states, choice, positive
+from detumbler.errors import InvalidStateError
+from detumbler.model.segments import COARSE_STRIDE, Segments, segments_at_resolution
 from detumbler.params import (
     PAPER_DOMEGA_MAX,
     PAPER_GOAL,
@@ -38,12 +41,14 @@ from detumbler.params import (
     PAPER_START,
     lock_wrist,
 )
+from detumbler.planning.box_problem import BoxProblem
 from detumbler.planning.validity import (
     DEFAULT_TOLERANCE,
     AnalyticValidity,
     CollisionValidity,
     Validity,
     as_tolerance,
+    bounded_states_free,
     make_validity,
 )
 from detumbler.protocol import BatchValidity
@@ -52,7 +57,13 @@ if TYPE_CHECKING:
     from detumbler.model.collision import Obstacle
     from detumbler.model.robot import Robot
 
-__all__ = ["DEFAULT_RESOLUTION", "DEFAULT_TOLERANCE", "DeploymentProblem", "segments_valid"]
+__all__ = [
+    "COARSE_STRIDE",
+    "DEFAULT_RESOLUTION",
+    "DEFAULT_TOLERANCE",
+    "DeploymentProblem",
+    "segments_valid",
+]
 
 #: Default motion-check resolution [rad]: the largest step between checked states
 #: (about half of OMPL's default 1 % of the space extent, 0.094 rad here).
@@ -60,103 +71,11 @@ DEFAULT_RESOLUTION = 0.05
 
 _NAMES = ("q1", "q2", "q3", "q4", "q5", "q6")
 
-
-#: Stride of the coarse pass of :func:`segments_valid` [steps].
-COARSE_STRIDE = 8
-
-
-def segments_valid(
-    is_valid: BatchValidity,
-    A: ArrayLike,
-    B: ArrayLike,
-    resolution: float,
-) -> NDArray[np.bool_]:
-    """Check straight segments ``A[i] -> B[i]`` by interpolation, in one batch.
-
-    Each segment is split into ``ceil(|B - A| / resolution)`` equal steps and
-    every step end (both endpoints included) is checked by ``is_valid``. Long
-    segments (:data:`COARSE_STRIDE` steps or more on average) are checked
-    coarse to fine, in two calls: first every :data:`COARSE_STRIDE`-th state
-    and the ends, then the other states of the segments still valid, so a
-    blocked segment costs a fraction of its states. The verdicts are those of
-    checking every state.
-
-    Args:
-        is_valid: batch state validity, ``(n, d) -> (n,)`` bools.
-        A: segment starts, ``(m, d)`` array [rad].
-        B: segment ends, ``(m, d)`` array [rad], the shape of ``A``.
-        resolution: largest step between checked states [rad], > 0.
-
-    Returns:
-        ``(m,)`` bool array, True where every checked state is valid.
-
-    Raises:
-        InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, their
-            shapes differ, ``resolution`` is not > 0, or ``is_valid`` does not
-            return one bool per state.
-    """
-    A, B = _segments(A, B, None)
-    resolution = positive("resolution", resolution)
-    if A.shape[0] == 0:
-        return np.zeros(0, dtype=bool)
-    A = np.ascontiguousarray(A)
-    B = np.ascontiguousarray(B)
-    steps = np.maximum(np.ceil(np.linalg.norm(B - A, axis=1) / resolution), 1.0).astype(np.int64)
-    offsets = np.zeros(steps.shape[0] + 1, dtype=np.int64)
-    np.cumsum(steps + 1, out=offsets[1:])
-    P = _interpolate_from(A, B, steps, offsets, 0, False)
-    m, total = A.shape[0], P.shape[0]
-    if total < (COARSE_STRIDE + 1) * m:
-        ok = as_flags("is_valid", is_valid(P), total)
-        return np.logical_and.reduceat(ok, offsets[:-1])
-    seg = np.repeat(np.arange(m), steps + 1)
-    j = np.arange(total) - offsets[seg]
-    coarse = (j % COARSE_STRIDE == 0) | (j == steps[seg])
-    first = np.flatnonzero(coarse)
-    ok_first = as_flags("is_valid", is_valid(P[first]), first.size)
-    valid = np.bincount(seg[first[~ok_first]], minlength=m) == 0
-    rest = np.flatnonzero(~coarse & valid[seg])
-    if rest.size:
-        ok_rest = as_flags("is_valid", is_valid(P[rest]), rest.size)
-        valid &= np.bincount(seg[rest[~ok_rest]], minlength=m) == 0
-    return valid
+#: Old name of :func:`detumbler.model.segments.segments_at_resolution`.
+segments_valid = segments_at_resolution
 
 
-def _segments(
-    A: ArrayLike, B: ArrayLike, dim: int | None
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Segment starts and ends as two ``(m, dim)`` float arrays of one shape."""
-    Am = as_states("A", A, dim)
-    Bm = as_states("B", B, Am.shape[1])
-    if Am.shape != Bm.shape:
-        raise InvalidInputError(
-            f"A and B must have equal shapes (m, {Am.shape[1]}), got {Am.shape} and {Bm.shape}"
-        )
-    return Am, Bm
-
-
-@njit(cache=True)
-def _interpolate_from(A, B, steps, offsets, first, exact_end):  # type: ignore[no-untyped-def]
-    """States ``A[i] + j / steps[i] (B[i] - A[i])``, ``j = first..steps[i]``, stacked.
-
-    With ``exact_end`` row ``steps[i]`` is ``B[i]`` itself.
-    """
-    d = A.shape[1]
-    P = np.empty((offsets[-1], d))
-    for i in range(A.shape[0]):
-        k = steps[i]
-        for j in range(first, k + 1):
-            s = j / k
-            r = offsets[i] + j - first
-            for c in range(d):
-                if exact_end and j == k:
-                    P[r, c] = B[i, c]
-                else:
-                    P[r, c] = A[i, c] + s * (B[i, c] - A[i, c])
-    return P
-
-
-class DeploymentProblem:
+class DeploymentProblem(BoxProblem):
     """Single-query deployment problem: start, goal, box bounds and validity.
 
     Attributes:
@@ -224,17 +143,14 @@ class DeploymentProblem:
                 message names the violated constraint and its value.
         """
         self.wrist = choice("wrist", wrist, ("locked", "free"))
-        self.dim = 3 if self.wrist == "locked" else 6
-        tol = self.tolerance = as_tolerance(tolerance)
-        self.resolution = positive("resolution", resolution)
+        tol = as_tolerance(tolerance)
+        step = positive("resolution", resolution)
         self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
         pi = math.pi
         if self.wrist == "locked":
-            self.lower = np.array([-pi, 0.0, -pi])
-            self.upper = np.array([pi, pi, pi])
+            self._set_box(np.array([-pi, 0.0, -pi]), np.array([pi, pi, pi]), tol, step)
         else:
-            self.lower = np.full(6, -pi)
-            self.upper = np.full(6, pi)
+            self._set_box(np.full(6, -pi), np.full(6, pi), tol, step)
         self._validity = make_validity(
             validity,
             wrist=self.wrist,
@@ -247,10 +163,7 @@ class DeploymentProblem:
             self.obstacles = self._validity.obstacles
         self.velocity_limits = np.full(self.dim, PAPER_OMEGA_MAX)
         self.acceleration_limits = np.full(self.dim, PAPER_DOMEGA_MAX)
-        self.start = as_vector("start", start, self.dim)
-        self.goal = as_vector("goal", goal, self.dim)
-        self._check_state("start", self.start)
-        self._check_state("goal", self.goal)
+        self._set_query(start, goal)
 
     @classmethod
     def paper(
@@ -291,185 +204,22 @@ class DeploymentProblem:
         """The validity strategy (:mod:`detumbler.planning.validity`)."""
         return self._validity
 
-    def in_bounds(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Box-bound check (with ``tolerance``) of each state.
+    def _states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """In bounds and valid under :attr:`validity_checker`, for checked rows."""
+        return bounded_states_free(self._validity, Q, self._lo, self._hi)
 
-        Args:
-            Q: ``(n, dim)`` array of configurations [rad], or one ``(dim,)``
-                configuration (then ``n = 1``). NaN rows are out of bounds.
+    def _state_free(self, q: Sequence[float]) -> bool:
+        """The strategy's one-state check (collision validity: the kernel's scalar entry)."""
+        return self._validity.state_free(q)
 
-        Returns:
-            ``(n,)`` bool array.
+    def _segments_free(self, segments: Segments) -> NDArray[np.bool_]:
+        """The strategy's segment check of checked segments.
 
-        Raises:
-            InvalidInputError: ``Q`` has another shape.
+        Collision validity checks all segments in one call, each stopping at
+        its first invalid state; other strategies check the states in one or
+        two batches, coarse to fine.
         """
-        return self._in_bounds(as_states("Q", Q, self.dim, single=True))
-
-    def _in_bounds(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        tol = self.tolerance
-        ok = (Q[:, 0] >= self.lower[0] - tol) & (Q[:, 0] <= self.upper[0] + tol)
-        for i in range(1, self.dim):
-            ok &= (Q[:, i] >= self.lower[i] - tol) & (Q[:, i] <= self.upper[i] + tol)
-        return ok
-
-    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Validity of each row: in bounds and valid under :attr:`validity_checker`.
-
-        Args:
-            Q: ``(n, dim)`` array of configurations [rad], or one ``(dim,)``
-                configuration (then ``n = 1``). NaN rows are invalid.
-
-        Returns:
-            ``(n,)`` bool array.
-
-        Raises:
-            InvalidInputError: ``Q`` has another shape (nothing is reshaped:
-                ``(n, 2 dim)`` or ``(dim, n)`` is an error), or the strategy
-                does not return one bool per state.
-        """
-        Q = as_states("Q", Q, self.dim, single=True)
-        ok = self._in_bounds(Q)
-        checker = self._validity
-        if checker.cheap:  # no need to skip out-of-bounds rows
-            return ok & as_flags(checker.name + " validity", checker.is_valid(Q), Q.shape[0])
-        if np.any(ok):
-            idx = np.flatnonzero(ok)
-            if isinstance(checker, CollisionValidity):  # rows in bounds are finite
-                ok[idx] = checker.is_valid_unchecked(Q[idx])
-            else:
-                ok[idx] = as_flags(checker.name + " validity", checker.is_valid(Q[idx]), idx.size)
-        return ok
-
-    def is_valid_state(self, q: Sequence[float]) -> bool:
-        """Validity of one state, the scalar twin of :meth:`is_valid`.
-
-        For per-state callers such as OMPL's planners (through
-        ``detumbler_ompl``): the bounds in plain Python, then the strategy's
-        :meth:`~detumbler.planning.validity.Validity.state_valid` (collision
-        validity: the kernel's scalar entry), with none of the batch path's
-        array checks.
-
-        Args:
-            q: ``dim`` floats [rad]; NaN is invalid.
-
-        Returns:
-            True when ``is_valid(q)`` is.
-        """
-        tol = self.tolerance
-        for x, lo, hi in zip(q, self.lower, self.upper, strict=True):
-            if not lo - tol <= x <= hi + tol:
-                return False
-        return self._validity.state_valid(q)
-
-    def motions_valid(self, A: ArrayLike, B: ArrayLike) -> NDArray[np.bool_]:
-        """Validity of straight segments ``A[i] -> B[i]`` at ``resolution``.
-
-        Args:
-            A: ``(m, dim)`` segment starts [rad] (for one segment, see
-                :meth:`motion_valid`).
-            B: ``(m, dim)`` segment ends [rad].
-
-        Returns:
-            ``(m,)`` bool array (see :func:`segments_valid`).
-
-        Raises:
-            InvalidInputError: ``A`` or ``B`` is not an ``(m, dim)`` array, or
-                their shapes differ.
-        """
-        Am, Bm = _segments(A, B, self.dim)
-        if not isinstance(self._validity, CollisionValidity):
-            return segments_valid(self.is_valid, Am, Bm, self.resolution)
-        norms = np.linalg.norm(Bm - Am, axis=1)
-        steps = np.maximum(np.ceil(norms / self.resolution), 1.0).astype(np.int64)
-        return self._motions_at(Am, Bm, steps, True, False)
-
-    def motions_valid_at(
-        self,
-        A: ArrayLike,
-        B: ArrayLike,
-        counts: ArrayLike,
-        include_start: bool = True,
-        exact_end: bool = False,
-    ) -> NDArray[np.bool_]:
-        """Validity of straight segments at given step counts.
-
-        Segment ``i`` is valid when :meth:`is_valid` holds at every state
-        ``A[i] + (j / n) (B[i] - A[i])``, ``n = counts[i]``, ``j = 0 .. n``
-        (``j = 1 .. n`` without the start; with ``exact_end`` the last state
-        is ``B[i]`` itself, as OMPL's motion validator checks it).
-        :meth:`motions_valid` is this at ``ceil(|B - A| / resolution)``
-        steps. Collision validity checks all segments in one call of
-        :meth:`~detumbler.planning.validity.CollisionValidity.segments_valid`,
-        each stopping at its first invalid state; other strategies check
-        every state in one batch.
-
-        Args:
-            A: ``(m, dim)`` segment starts [rad].
-            B: ``(m, dim)`` segment ends [rad].
-            counts: ``(m,)`` integer steps per segment, each >= 1.
-            include_start: check the start states too.
-            exact_end: the last state is ``B[i]``, not the interpolation at 1.
-
-        Returns:
-            ``(m,)`` bool array.
-
-        Raises:
-            InvalidInputError: ``A`` or ``B`` is not an ``(m, dim)`` array,
-                their shapes differ, or ``counts`` is not ``m`` integers >= 1.
-        """
-        Am, Bm = _segments(A, B, self.dim)
-        raw = np.asarray(counts)
-        if (
-            raw.shape != (Am.shape[0],)
-            or not np.issubdtype(raw.dtype, np.integer)
-            or (raw.size and raw.min() < 1)
-        ):
-            raise InvalidInputError(f"counts must be {Am.shape[0]} integers >= 1, got {raw!r}")
-        n = np.ascontiguousarray(raw, dtype=np.int64)
-        return self._motions_at(Am, Bm, n, include_start, exact_end)
-
-    def _motions_at(
-        self,
-        Am: NDArray[np.float64],
-        Bm: NDArray[np.float64],
-        n: NDArray[np.int64],
-        include_start: bool,
-        exact_end: bool,
-    ) -> NDArray[np.bool_]:
-        """:meth:`motions_valid_at` on checked arrays (``n`` int64, each >= 1)."""
-        checker = self._validity
-        if isinstance(checker, CollisionValidity):
-            tol = self.tolerance
-            return checker.segments_valid_unchecked(
-                Am, Bm, n, self.lower - tol, self.upper + tol, include_start, exact_end
-            )
-        if Am.shape[0] == 0:
-            return np.zeros(0, dtype=bool)
-        first = 0 if include_start else 1
-        offsets = np.zeros(n.shape[0] + 1, dtype=np.int64)
-        np.cumsum(n + 1 - first, out=offsets[1:])
-        P = _interpolate_from(
-            np.ascontiguousarray(Am), np.ascontiguousarray(Bm), n, offsets, first, exact_end
-        )
-        ok = self.is_valid(P)
-        return np.logical_and.reduceat(ok, offsets[:-1])
-
-    def motion_valid(self, a: ArrayLike, b: ArrayLike) -> bool:
-        """Validity of one straight segment ``a -> b`` at ``resolution``.
-
-        Args:
-            a: segment start, ``(dim,)`` [rad].
-            b: segment end, ``(dim,)`` [rad].
-
-        Returns:
-            True when every checked state is valid.
-
-        Raises:
-            InvalidInputError: ``a`` or ``b`` is not a ``(dim,)`` state.
-        """
-        av, bv = as_state("a", a, self.dim), as_state("b", b, self.dim)
-        return bool(self.motions_valid(av[None, :], bv[None, :])[0])
+        return self._validity.segments_free(segments, self._lo, self._hi)
 
     def free_volume(self) -> float | None:
         """Exact Lebesgue measure of the valid part of the box, mu(X_free) of eq. (20) [rad^3].

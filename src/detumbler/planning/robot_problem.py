@@ -11,8 +11,14 @@ other joints are held at fixed values.
 Validity of a state: inside the joint limits, and no collision between the
 geometry pairs of the collision model (self-collision on every pair of
 geometries on different bodies, minus the SRDF's disabled link pairs, see
-:mod:`detumbler.model.urdf_model`) nor between the robot and the obstacles,
-checked by coal through ``pin.computeCollisions``, one state after another.
+:mod:`detumbler.model.urdf_model`) nor between the robot and the obstacles.
+The checks go through the same stack as our robot's: a
+:class:`~detumbler.model.collision.CollisionChecker` on the model, which uses
+the compiled kernel where every joint is revolute, every checked object a
+sphere, capsule, cylinder or box and the padding zero (motions then stop at
+their first colliding state, in one call), and coal through
+``pin.computeCollisions`` otherwise. The space and the query come from
+:class:`~detumbler.planning.box_problem.BoxProblem`.
 
 Continuous joints (no limits; Pinocchio stores them as (cos, sin)) are planned
 as an angle bounded to [-pi, pi]: the core has no wrap-around metric yet, so a
@@ -32,7 +38,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_state, as_states, as_vector, positive
 from detumbler.errors import InvalidInputError, InvalidStateError, ModelError
-from detumbler.model.collision import Box, Cylinder, Sphere
+from detumbler.model.collision import Box, CollisionChecker, Cylinder, Sphere
+from detumbler.model.segments import Segments
 from detumbler.model.urdf_check import MAX_MESH_BYTES
 from detumbler.model.urdf_model import (
     ROBOT_DATA,
@@ -41,7 +48,8 @@ from detumbler.model.urdf_model import (
     robot_data_files,
     srdf_pose,
 )
-from detumbler.planning.problem import DEFAULT_RESOLUTION, segments_valid
+from detumbler.planning.box_problem import BoxProblem
+from detumbler.planning.problem import DEFAULT_RESOLUTION
 
 __all__ = ["DEFAULT_ACCELERATION", "Mesh", "RobotObstacle", "RobotProblem"]
 
@@ -106,7 +114,7 @@ def _placement(obstacle: RobotObstacle) -> Any:
     return pin.SE3(R, np.asarray(obstacle.position, dtype=float))
 
 
-class RobotProblem:
+class RobotProblem(BoxProblem):
     """Single-query planning problem of a URDF arm over chosen joints (PlanningProblem).
 
     Build one with :meth:`from_urdf` or :meth:`from_robot_data`.
@@ -132,6 +140,9 @@ class RobotProblem:
             the robot's); ``robot_collision_model`` the robot's alone.
         q_hold: the full configuration ``(nq,)`` the held joints take.
         validity: ``"collision"``.
+        checker: the :class:`~detumbler.model.collision.CollisionChecker`
+            of :attr:`collision_model`.
+        tolerance: 0: the joint limits hold exactly.
     """
 
     validity = "collision"
@@ -150,6 +161,7 @@ class RobotProblem:
         resolution: float = DEFAULT_RESOLUTION,
         acceleration_limits: ArrayLike | None = None,
         gravity: ArrayLike = (0.0, 0.0, -9.81),
+        collision_backend: str = "auto",
     ) -> None:
         """Set up a problem on loaded models (see :meth:`from_urdf` for the arguments).
 
@@ -170,16 +182,16 @@ class RobotProblem:
         self._xml = models.xml
         self.model = model = models.model
         model.gravity.linear[:] = as_vector("gravity", gravity, 3)
-        self.resolution = positive("resolution", resolution)
+        step = positive("resolution", resolution)
         pad = float(padding)
         if not math.isfinite(pad) or pad < 0.0:
             raise InvalidInputError(f"padding must be a finite number >= 0 [m], got {padding!r}")
         self.padding = pad
         self._joints = self._active(model, joints)
         self.joints = tuple(j.name for j in self._joints)
-        self.dim = len(self._joints)
+        self.dim = len(self._joints)  # _bounds reads it
         self.q_hold = self._hold(model, hold)
-        self.lower, self.upper = self._bounds(model)
+        self._set_box(*self._bounds(model), 0.0, step)
         v_idx = [j.idx_v for j in self._joints]
         self.velocity_limits = np.asarray(model.velocityLimit, dtype=float)[v_idx].copy()
         self.effort_limits = np.asarray(model.effortLimit, dtype=float)[v_idx].copy()
@@ -195,17 +207,18 @@ class RobotProblem:
         self.collision_model = self._with_obstacles(models.collision_model)
         self.visual_model = models.visual_model
         self.robot_collision_model = models.collision_model
-        self._data = model.createData()
-        self._gdata = pin.GeometryData(self.collision_model)
-        for request in self._gdata.collisionRequests:
-            request.security_margin = self.padding
-        self.checks = 0
+        self.checker = CollisionChecker.for_geometry(
+            model, self.collision_model, self.padding, collision_backend
+        )
+        # Bounds of the full configuration, for the kernel's segments (held joints free).
+        self._full_lo = np.full(model.nq, -np.inf)
+        self._full_hi = np.full(model.nq, np.inf)
+        q_idx = [j.idx_q for j in self._joints]
+        self._full_lo[q_idx], self._full_hi[q_idx] = self.lower, self.upper
         self._floating: Any = None
         held = self._held_state()
-        self.start = held if start is None else as_vector("start", start, self.dim)
-        self.goal = self.start.copy() if goal is None else as_vector("goal", goal, self.dim)
-        self._check_state("start", self.start)
-        self._check_state("goal", self.goal)
+        start_q = held if start is None else as_vector("start", start, self.dim)
+        self._set_query(start_q, start_q.copy() if goal is None else goal)
 
     # construction -------------------------------------------------------
 
@@ -226,6 +239,7 @@ class RobotProblem:
         resolution: float = DEFAULT_RESOLUTION,
         acceleration_limits: ArrayLike | None = None,
         gravity: ArrayLike = (0.0, 0.0, -9.81),
+        collision_backend: str = "auto",
     ) -> RobotProblem:
         """A problem for the arm of a URDF.
 
@@ -251,6 +265,10 @@ class RobotProblem:
             acceleration_limits: ``(dim,)`` joint acceleration limits;
                 default :data:`DEFAULT_ACCELERATION` each.
             gravity: gravity in the world frame [m/s^2], for torques.
+            collision_backend: ``"auto"`` (the compiled kernel where it can
+                check the model: revolute joints, primitive geometry, zero
+                padding; else coal), ``"kernel"`` or ``"coal"``; both give
+                coal's answer (:mod:`detumbler.model.collision`).
 
         Returns:
             A :class:`RobotProblem`.
@@ -273,6 +291,7 @@ class RobotProblem:
             resolution=resolution,
             acceleration_limits=acceleration_limits,
             gravity=gravity,
+            collision_backend=collision_backend,
         )
 
     @classmethod
@@ -300,21 +319,6 @@ class RobotProblem:
             kwargs["hold"] = srdf_pose(srdf, entry.pose)
         dirs = [share, *kwargs.pop("package_dirs", ())]
         return cls.from_urdf(urdf, srdf, package_dirs=dirs, **kwargs)
-
-    def with_query(self, start: ArrayLike, goal: ArrayLike) -> RobotProblem:
-        """A shallow copy with another start and goal (checked like the constructor's).
-
-        Raises:
-            InvalidStateError: start or goal outside the limits or in collision.
-        """
-        import copy
-
-        other = copy.copy(self)
-        other.start = as_vector("start", start, self.dim)
-        other.goal = as_vector("goal", goal, self.dim)
-        other._check_state("start", other.start)
-        other._check_state("goal", other.goal)
-        return other
 
     @staticmethod
     def _active(model: Any, joints: Sequence[str] | None) -> list[_Joint]:
@@ -472,65 +476,49 @@ class RobotProblem:
         """Indices of the active joints in Pinocchio's velocity vector."""
         return [j.idx_v for j in self._joints]
 
-    def in_bounds(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Joint-limit check of each row of ``(n, dim)`` (NaN rows are out)."""
-        Qm = as_states("Q", Q, self.dim, single=True)
-        ok: NDArray[np.bool_] = np.all((Qm >= self.lower) & (Qm <= self.upper), axis=1)
-        return ok
+    @property
+    def collision_backend(self) -> str:
+        """The checker's backend: ``"kernel"`` or ``"coal"``."""
+        return self.checker.backend
 
-    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Within the limits and collision-free, for each row of ``(n, dim)``; ``(n,)`` bools.
+    @property
+    def checks(self) -> int:
+        """States checked for collision so far (shared with copies by :meth:`with_query`)."""
+        return self.checker.checks
 
-        Raises:
-            InvalidInputError: ``Q`` is not ``(n, dim)`` or ``(dim,)``.
-        """
-        Qm = as_states("Q", Q, self.dim, single=True)
-        ok = self.in_bounds(Qm)
+    def _states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Within the limits and collision-free, for each checked row of ``(n, dim)``."""
+        ok = self._in_limits(Q)
         idx = np.flatnonzero(ok)
         if idx.size:
-            full = self.to_full(Qm[idx])
-            compute = self._pin.computeCollisions
-            args = (self.model, self._data, self.collision_model, self._gdata)
-            for r, q in zip(idx, full, strict=True):
-                ok[r] = not compute(*args, q, True)
-            self.checks += idx.size
+            ok[idx] = self.checker.states_free(self.to_full(Q[idx]))
         return ok
 
-    def is_valid_state(self, q: Sequence[float]) -> bool:
-        """:meth:`is_valid` of one state, for OMPL's per-state calls."""
-        for x, a, b in zip(q, self.lower, self.upper, strict=True):
-            if not a <= x <= b:
-                return False
-        full = self.to_full(np.asarray(q, dtype=float))[0]
-        self.checks += 1
-        return not self._pin.computeCollisions(
-            self.model, self._data, self.collision_model, self._gdata, full, True
+    def _in_limits(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        ok: NDArray[np.bool_] = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
+        return ok
+
+    def _state_free(self, q: Sequence[float]) -> bool:
+        return self.checker.state_free(self.to_full(np.asarray(q, dtype=float))[0])
+
+    def _segments_free(self, segments: Segments) -> NDArray[np.bool_]:
+        """The kernel's segment check where it checks the model, else the states coarse to fine.
+
+        With the kernel every joint is revolute, so a full configuration is
+        the state's coordinates among held values: interpolating the full
+        ends gives the full configurations of the interpolated states.
+        """
+        if self.checker.kernel is None:
+            return super()._segments_free(segments)
+        return self.checker.segments_free(
+            segments.map_ends(self.to_full), self._full_lo, self._full_hi
         )
-
-    def motions_valid(self, A: ArrayLike, B: ArrayLike) -> NDArray[np.bool_]:
-        """Validity of straight segments ``A[i] -> B[i]`` checked every :attr:`resolution`."""
-        Am = as_states("A", A, self.dim)
-        Bm = as_states("B", B, self.dim)
-        return segments_valid(self.is_valid, Am, Bm, self.resolution)
-
-    def motion_valid(self, a: ArrayLike, b: ArrayLike) -> bool:
-        """Validity of one straight segment ``a -> b``."""
-        av, bv = as_state("a", a, self.dim), as_state("b", b, self.dim)
-        return bool(self.motions_valid(av[None, :], bv[None, :])[0])
 
     # diagnostics --------------------------------------------------------
 
     def colliding_pairs(self, q: ArrayLike) -> list[tuple[str, str]]:
         """Names of the geometry pairs in collision at state ``q`` ``(dim,)``."""
-        full = self.to_full(as_state("q", q, self.dim))[0]
-        gm, gd = self.collision_model, self._gdata
-        self._pin.computeCollisions(self.model, self._data, gm, gd, full, False)
-        names = [g.name for g in gm.geometryObjects]
-        return [
-            (names[p.first], names[p.second])
-            for p, r in zip(gm.collisionPairs, gd.collisionResults, strict=True)
-            if r.isCollision()
-        ]
+        return self.checker.colliding_pairs(self.to_full(as_state("q", q, self.dim))[0])
 
     def _check_state(self, name: str, q: NDArray[np.float64]) -> None:
         for k, j in enumerate(self._joints):

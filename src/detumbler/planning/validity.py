@@ -13,9 +13,13 @@ itself and asks one :class:`Validity` strategy about the rest:
   (``collision_backend``);
 * :class:`CustomValidity`: a user's batch function ``(n, d) -> (n,)`` bools.
 
-Each strategy checks a batch (:meth:`Validity.is_valid`) and explains why one
-state fails (:meth:`Validity.explain`), which the problem turns into an
-:class:`~detumbler.errors.InvalidStateError` for an invalid start or goal.
+Each strategy answers the three checks of every layer of the stack (a batch
+:meth:`Validity.states_free`, one state :meth:`Validity.state_free`, straight
+segments :meth:`Validity.segments_free`) on arguments the problem checked,
+and explains why one state fails (:meth:`Validity.explain`), which the
+problem turns into an :class:`~detumbler.errors.InvalidStateError` for an
+invalid start or goal. :func:`bounded_states_free` is the problem's state
+check: its bounds, then the strategy on the rows within them.
 """
 
 from __future__ import annotations
@@ -31,7 +35,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_flags, as_state, as_states, choice
 from detumbler.errors import InvalidInputError
-from detumbler.params import LOCKED_WRIST, lock_wrist
+from detumbler.model.segments import Segments, segments_free_by_states
+from detumbler.params import LOCKED_WRIST
 from detumbler.protocol import BatchValidity
 
 if TYPE_CHECKING:
@@ -74,51 +79,82 @@ class Violation:
 
 
 class Validity(abc.ABC):
-    """A state validity strategy: a batch check and an explanation of a failure.
+    """A state validity strategy: states, one state, segments, and why a state fails.
 
-    Box bounds are the problem's business; a strategy checks everything else.
+    Box bounds are the problem's business; a strategy checks everything else,
+    on arguments the problem checked.
 
     Attributes:
         name: short name, reported as ``DeploymentProblem.validity``.
-        cheap: True when :meth:`is_valid` is cheap and defined on every row
+        cheap: True when :meth:`states_free` is cheap and defined on every row
             (out of bounds or NaN), so that the problem checks all rows at once
             instead of only the in-bounds ones.
         constraint: what a valid state satisfies, as text, for
             :meth:`explain`'s default.
+        dim: the state size the strategy takes (``None``: any).
     """
 
     name: ClassVar[str]
     cheap: ClassVar[bool] = False
     constraint: ClassVar[str]
+    dim: int | None = None
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        # A strategy written for the old name answers the new one.
+        if "is_valid" in cls.__dict__ and "states_free" not in cls.__dict__:
+            cls.states_free = cls.__dict__["is_valid"]  # type: ignore[method-assign]
 
     @abc.abstractmethod
-    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each row.
 
         Args:
-            Q: ``(n, d)`` array of configurations [rad]; a single state is
-                ``(1, d)`` here (the problem's ``is_valid`` also takes ``(d,)``).
+            Q: ``(n, d)`` float array of configurations [rad], as the problem
+                checked it (rows within the bounds, unless :attr:`cheap`).
 
         Returns:
             ``(n,)`` bool array.
-
-        Raises:
-            InvalidInputError: ``Q`` is not an ``(n, d)`` array.
         """
 
-    def state_valid(self, q: Sequence[float]) -> bool:
+    def state_free(self, q: Sequence[float]) -> bool:
         """Validity of one state, for per-state callers (OMPL's planners).
 
-        The default asks :meth:`is_valid` about one row; strategies override
-        it where a scalar path is cheaper.
+        The default asks :meth:`states_free` about one row; strategies
+        override it where a scalar path is cheaper.
 
         Args:
-            q: ``d`` finite floats [rad], unchecked.
+            q: ``d`` finite floats [rad], within the bounds.
 
         Returns:
             The row's flag.
         """
-        return bool(self.is_valid(np.asarray(q, dtype=float)[None, :])[0])
+        return bool(self.states_free(np.asarray(q, dtype=float)[None, :])[0])
+
+    def segments_free(
+        self, segments: Segments, lower: NDArray[np.float64], upper: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        """Whether every state of each segment is within ``[lower, upper]`` and valid.
+
+        The default checks the segments' states with
+        :func:`bounded_states_free`, coarse to fine
+        (:func:`~detumbler.model.segments.segments_free_by_states`).
+
+        Args:
+            segments: ``(m, d)`` segments, as the problem checked them.
+            lower: ``(d,)`` lowest valid values [rad] (the bounds less the tolerance).
+            upper: ``(d,)`` highest valid values [rad].
+
+        Returns:
+            ``(m,)`` bool array.
+        """
+        return segments_free_by_states(
+            lambda P: bounded_states_free(self, P, lower, upper), segments
+        )
+
+    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """Old name of :meth:`states_free`; checks that ``Q`` is an ``(n, d)`` array."""
+        return self.states_free(as_states("Q", Q, self.dim))
 
     def explain(self, q: ArrayLike) -> Violation | None:
         """Why ``q`` is invalid, or ``None`` when it is valid.
@@ -134,7 +170,7 @@ class Validity(abc.ABC):
             InvalidInputError: ``q`` is not one ``(d,)`` state.
         """
         qv = as_state("q", q)
-        if self.is_valid(qv[None, :])[0]:
+        if self.states_free(qv[None, :])[0]:
             return None
         return Violation(self.constraint, f"q = {np.round(qv, 6).tolist()} is invalid")
 
@@ -159,29 +195,26 @@ class AnalyticValidity(Validity):
     name = "analytic"
     cheap = True
     constraint = "0 <= q2+q3 <= pi (eq. 28)"
+    dim = 3
 
     def __init__(self, tolerance: float = DEFAULT_TOLERANCE) -> None:
         self.tolerance = as_tolerance(tolerance)
 
-    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Eq. (28) with the tolerance for each row.
 
         Args:
-            Q: ``(n, 3)`` array of (q1, q2, q3) [rad]; NaN rows are invalid.
+            Q: ``(n, 3)`` float array of (q1, q2, q3) [rad]; NaN rows are invalid.
 
         Returns:
             ``(n,)`` bool array.
-
-        Raises:
-            InvalidInputError: ``Q`` is not an ``(n, 3)`` array.
         """
-        Qm = as_states("Q", Q, 3)
-        s = Qm[:, 1] + Qm[:, 2]
+        s = Q[:, 1] + Q[:, 2]
         tol = self.tolerance
         ok: NDArray[np.bool_] = (s >= -tol) & (s <= math.pi + tol)
         return ok
 
-    def state_valid(self, q: Sequence[float]) -> bool:
+    def state_free(self, q: Sequence[float]) -> bool:
         """Eq. (28) with the tolerance for one state ``(q1, q2, q3)`` [rad], in plain Python."""
         s = q[1] + q[2]
         return -self.tolerance <= s <= math.pi + self.tolerance
@@ -264,108 +297,65 @@ class CollisionValidity(Validity):
         """The backend in use: ``"kernel"`` or ``"coal"``."""
         return self.checker.backend
 
-    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Collision-free flags of each row.
 
         Args:
-            Q: ``(n, dim)`` array of states [rad].
+            Q: ``(n, dim)`` finite float array of states [rad], as the problem
+                checked it; the locked wrist (eq. 26) is appended when ``dim``
+                is 3.
 
         Returns:
             ``(n,)`` bool array.
-
-        Raises:
-            InvalidInputError: ``Q`` is not an ``(n, dim)`` array.
         """
-        Qm = as_states("Q", Q, self.dim)
-        full = lock_wrist(Qm) if self.dim == 3 else Qm
-        return np.asarray(self.checker.is_valid(full), dtype=bool)
+        return self.checker.states_free(self._full(Q))
 
-    def is_valid_unchecked(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """:meth:`is_valid` of a finite ``(n, dim)`` float array, without its checks."""
-        full = _append_wrist(Q) if self.dim == 3 else np.ascontiguousarray(Q, dtype=float)
-        return self.checker.free_unchecked(full)
-
-    def segments_valid(
-        self,
-        A: NDArray[np.float64],
-        B: NDArray[np.float64],
-        counts: NDArray[np.int64],
-        lower: NDArray[np.float64],
-        upper: NDArray[np.float64],
-        include_start: bool = True,
-        exact_end: bool = False,
+    def segments_free(
+        self, segments: Segments, lower: NDArray[np.float64], upper: NDArray[np.float64]
     ) -> NDArray[np.bool_]:
-        """Whether each segment's interpolated states are all in bounds and collision-free.
+        """Whether each segment's states are all in bounds and collision-free.
 
-        :meth:`~detumbler.model.collision.CollisionChecker.segments_free`
-        on the full configurations (the locked wrist, eq. 26, appended when
-        ``dim`` is 3): one call for all segments, each stopping at its first
-        colliding state.
+        :meth:`~detumbler.model.collision.CollisionChecker.segments_free` on
+        the full configurations (the locked wrist, eq. 26, appended when
+        ``dim`` is 3, which keeps every interpolated state's image): one
+        call for all segments, each stopping at its first colliding state.
 
         Args:
-            A: ``(m, dim)`` segment starts [rad].
-            B: ``(m, dim)`` segment ends [rad].
-            counts: ``(m,)`` steps per segment, each >= 1.
+            segments: finite ``(m, dim)`` segments, as the problem checked them.
             lower: ``(dim,)`` lowest valid angles [rad].
             upper: ``(dim,)`` highest valid angles [rad].
-            include_start: check the start states too.
-            exact_end: the last state of segment ``i`` is ``B[i]`` itself.
 
         Returns:
             ``(m,)`` bool array.
-
-        Raises:
-            InvalidInputError: arrays of the wrong shapes, non-finite
-                segments, or counts that are not integers >= 1.
-        """
-        Am = as_states("A", A, self.dim)
-        Bm = as_states("B", B, self.dim)
-        lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
-        if self.dim == 3:
-            Am, Bm = lock_wrist(Am), lock_wrist(Bm)
-            lo = np.concatenate([lo, np.full(3, -np.inf)])
-            hi = np.concatenate([hi, np.full(3, np.inf)])
-        return self.checker.segments_free(Am, Bm, counts, lo, hi, include_start, exact_end)
-
-    def segments_valid_unchecked(
-        self,
-        A: NDArray[np.float64],
-        B: NDArray[np.float64],
-        counts: NDArray[np.int64],
-        lower: NDArray[np.float64],
-        upper: NDArray[np.float64],
-        include_start: bool,
-        exact_end: bool,
-    ) -> NDArray[np.bool_]:
-        """:meth:`segments_valid` without its argument checks, for the problem's motion checks.
-
-        ``A`` and ``B`` must be finite ``(m, dim)`` float arrays, ``counts``
-        ``(m,)`` int64 values >= 1, ``lower`` and ``upper`` ``(dim,)`` floats.
         """
         if self.dim == 3:
-            A, B = _append_wrist(A), _append_wrist(B)
             lower = np.concatenate([lower, _NO_BOUND_LO])
             upper = np.concatenate([upper, _NO_BOUND_HI])
-        return self.checker.segments_free_unchecked(
-            np.ascontiguousarray(A),
-            np.ascontiguousarray(B),
-            counts,
+        return self.checker.segments_free(
+            segments.map_ends(self._full),
             np.ascontiguousarray(lower, dtype=float),
             np.ascontiguousarray(upper, dtype=float),
-            include_start,
-            exact_end,
         )
 
-    def state_valid(self, q: Sequence[float]) -> bool:
+    def state_free(self, q: Sequence[float]) -> bool:
         """Collision-free flag of one state: the kernel's scalar entry (or coal).
 
         Args:
-            q: ``dim`` finite floats [rad], unchecked; the locked wrist
-                (eq. 26) is appended when ``dim`` is 3.
+            q: ``dim`` finite floats [rad]; the locked wrist (eq. 26) is
+                appended when ``dim`` is 3.
         """
         if self.dim == 3:
             return self.checker.state_free((q[0], q[1], q[2], *LOCKED_WRIST))
         return self.checker.state_free(q)
+
+    def _full(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Full C-contiguous ``(n, 6)`` configurations of finite ``(n, dim)`` float states."""
+        if self.dim == 6:
+            return np.ascontiguousarray(Q, dtype=float)
+        out = np.empty((Q.shape[0], 6))
+        out[:, :3] = Q
+        out[:, 3:] = LOCKED_WRIST
+        return out
 
     def __repr__(self) -> str:
         return (
@@ -376,14 +366,6 @@ class CollisionValidity(Validity):
 
 _NO_BOUND_LO = np.full(3, -np.inf)
 _NO_BOUND_HI = np.full(3, np.inf)
-
-
-def _append_wrist(Q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``lock_wrist`` for a checked ``(n, 3)`` float array, without its checks."""
-    out = np.empty((Q.shape[0], 6))
-    out[:, :3] = Q
-    out[:, 3:] = LOCKED_WRIST
-    return out
 
 
 class CustomValidity(Validity):
@@ -407,24 +389,58 @@ class CustomValidity(Validity):
             raise InvalidInputError(f"CustomValidity needs a callable, got {fn!r}")
         self.fn = fn
 
-    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """``fn(Q)`` as an ``(n,)`` bool array.
 
         Args:
-            Q: ``(n, d)`` array of states [rad], passed to ``fn`` as floats.
+            Q: ``(n, d)`` float array of states [rad], as the problem checked it.
 
         Returns:
             ``(n,)`` bool array.
 
         Raises:
-            InvalidInputError: ``Q`` is not an ``(n, d)`` array, or ``fn``
-                does not return one bool per row.
+            InvalidInputError: ``fn`` does not return one bool per row.
         """
-        Qm = as_states("Q", Q)
-        return as_flags("the validity function", self.fn(Qm), Qm.shape[0])
+        return as_flags("the validity function", self.fn(Q), Q.shape[0])
 
     def __repr__(self) -> str:
         return f"CustomValidity({self.fn!r})"
+
+
+def bounded_states_free(
+    strategy: Validity,
+    Q: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """Within ``[lower, upper]`` and valid under ``strategy``, for each row.
+
+    A strategy that is not :attr:`~Validity.cheap` sees only the rows within
+    the bounds (finite ones).
+
+    Args:
+        strategy: the validity strategy.
+        Q: ``(n, d)`` float array [rad], as the problem checked it; NaN rows
+            are out of bounds.
+        lower: ``(d,)`` lowest valid values [rad].
+        upper: ``(d,)`` highest valid values [rad].
+
+    Returns:
+        ``(n,)`` bool array.
+
+    Raises:
+        InvalidInputError: the strategy does not return one bool per state.
+    """
+    ok = (Q[:, 0] >= lower[0]) & (Q[:, 0] <= upper[0])
+    for i in range(1, Q.shape[1]):
+        ok &= (Q[:, i] >= lower[i]) & (Q[:, i] <= upper[i])
+    label = strategy.name + " validity"
+    if strategy.cheap:  # no need to skip out-of-bounds rows
+        return ok & as_flags(label, strategy.states_free(Q), Q.shape[0])
+    if np.any(ok):
+        idx = np.flatnonzero(ok)
+        ok[idx] = as_flags(label, strategy.states_free(Q[idx]), idx.size)
+    return ok
 
 
 def make_validity(
