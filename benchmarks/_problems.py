@@ -1,9 +1,9 @@
 """Problems shared by the planner benchmarks, each with a batch and a scalar validity.
 
-``PROBLEMS[name]()`` gives a :class:`Problem`: the core's protocol (``is_valid``
-and ``motions_valid`` on arrays, ``motions_valid`` by
-:func:`~detumbler.planning.problem.segments_valid` at ``resolution``) and
-``is_valid_state`` (one state, plain Python, for OMPL's per-state checker).
+``PROBLEMS[name]()`` gives a :class:`Problem`: the core's protocol (``states_free``
+and ``segments_free`` on arrays, ``segments_free`` by
+:func:`~detumbler.model.segments.segments_at_resolution` at ``resolution``) and
+``state_free`` (one state, plain Python, for OMPL's per-state checker).
 Both validities define the same set.
 
 - ``paper``: the paper query, analytic validity (eqs. 27-29), 0.05 rad.
@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler.planning.problem import DeploymentProblem, segments_valid
+from detumbler.model.segments import segments_at_resolution
+from detumbler.planning.problem import DeploymentProblem
 
 
 @dataclass
@@ -39,15 +40,15 @@ class Problem:
     goal: NDArray[np.float64]
     resolution: float
     batch: Callable[[NDArray[np.float64]], NDArray[np.bool_]]
-    is_valid_state: Callable[[list[float]], bool]
+    state_free: Callable[[list[float]], bool]
 
-    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Batch validity of the rows of ``Q``."""
         return self.batch(np.asarray(Q, dtype=float))
 
-    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def segments_free(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Batch validity of the segments ``A[i] -> B[i]`` at ``resolution``."""
-        return segments_valid(self.is_valid, A, B, self.resolution)
+        return segments_at_resolution(self.states_free, A, B, self.resolution)
 
 
 def _paper(cylinder: bool) -> Problem:

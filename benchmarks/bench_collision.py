@@ -5,7 +5,7 @@ Usage::
     python benchmarks/bench_collision.py [--states 10000] [--seeds 5] [--queries 5]
 
 1. Per-state cost on our robot with the deck mast, wrist free (6-D): a batch
-   of ``--states`` seeded random states through ``CollisionChecker.is_valid``,
+   of ``--states`` seeded random states through ``CollisionChecker.states_free``,
    and one state at a time through ``CollisionChecker.state_free`` (the
    scalar entry OMPL's per-state calls use), for ``backend="kernel"`` and
    ``backend="coal"``, interleaved, five repeats, medians. The kernel's
@@ -65,11 +65,11 @@ def per_state(n: int) -> None:
     batch: dict[str, list[float]] = {b: [] for b in BACKENDS}
     single: dict[str, list[float]] = {b: [] for b in BACKENDS}
     for c in checkers.values():  # warm up
-        c.is_valid(Q[:10])
+        c.states_free(Q[:10])
     for _ in range(5):
         for b, c in checkers.items():
             t = time.perf_counter()
-            c.is_valid(Q)
+            c.states_free(Q)
             batch[b].append((time.perf_counter() - t) / n)
             t = time.perf_counter()
             for q in rows:
@@ -77,10 +77,10 @@ def per_state(n: int) -> None:
             single[b].append((time.perf_counter() - t) / len(rows))
     kernel = checkers["kernel"].kernel
     assert kernel is not None
-    codes = kernel.classify(Q)
+    codes = kernel.classify_states(Q)
     unsure = float(np.mean(codes == 2))
-    ref = checkers["coal"].is_valid(Q)
-    same = bool(np.array_equal(checkers["kernel"].is_valid(Q), ref))
+    ref = checkers["coal"].states_free(Q)
+    same = bool(np.array_equal(checkers["kernel"].states_free(Q), ref))
     # Were undecided states called invalid instead of asking coal: the
     # coal-free states that would be lost.
     lost = int(np.count_nonzero((codes == 2) & ref))
@@ -108,7 +108,7 @@ def _coal_path_ok(checker: CollisionChecker, query: Any, path: np.ndarray) -> bo
     S = np.vstack(states)
     tol = query.base.tolerance
     inside = np.all((S >= query.lower - tol) & (S <= query.upper + tol))
-    return bool(inside and checker.coal_is_valid(query.base.to_full(S)).all())
+    return bool(inside and checker.coal_states_free(query.base.to_full(S)).all())
 
 
 def planning(seeds: int, queries: int, samples: int, time_limit: float) -> None:

@@ -56,7 +56,7 @@ class _Query:
         self.start, self.goal = np.asarray(start, float), np.asarray(goal, float)
         self.lower, self.upper = base.lower, base.upper
         self.resolution = base.resolution
-        self.is_valid, self.motions_valid = base.is_valid, base.motions_valid
+        self.states_free, self.segments_free = base.states_free, base.segments_free
         self.to_full = base.to_full
 
 

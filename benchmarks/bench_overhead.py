@@ -73,7 +73,7 @@ def paper_spec() -> Spec:
     query = Query(base, base.start, base.goal)
     return (
         base.lower.tolist(), base.upper.tolist(), base.start.tolist(), base.goal.tolist(),
-        query.is_valid_state, 0.05,
+        query.state_free, 0.05,
     )  # fmt: skip
 
 
@@ -235,15 +235,15 @@ def core_probes(probes: Probes, problem: Any | None) -> None:
     probes.wrap(bifmt, "_trace_path", "path")
     probes.wrap(bifmt, "_result", "result")
     if problem is not None:
-        probes.wrap(problem, "is_valid", "validity: states")
-        probes.wrap(problem, "motions_valid", "validity: motions")
+        probes.wrap(problem, "states_free", "validity: states")
+        probes.wrap(problem, "segments_free", "validity: motions")
         probes.wrap(problem, "check_motion", "validity: motions")
 
 
 def adapter_probes(probes: Probes) -> None:
     """Wrap what ``_CorePlanner.solve`` calls besides the core (the adapter's phases)."""
-    probes.wrap(pm.OMPLProblem, "is_valid", "validity: states")
-    probes.wrap(pm.OMPLProblem, "motions_valid", "validity: motions")
+    probes.wrap(pm.OMPLProblem, "states_free", "validity: states")
+    probes.wrap(pm.OMPLProblem, "segments_free", "validity: motions")
     probes.wrap(pm.OMPLProblem, "_first_invalid_motion", "validity: motions")
     probes.wrap(op, "termination_condition", "adapter: termination")
     probes.wrap(op, "OMPLProblem", "adapter: OMPLProblem")
@@ -305,11 +305,11 @@ class OpenBox:
     start = np.full(3, 0.1)
     goal = np.full(3, 0.9)
 
-    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Every state is valid."""
         return np.ones(np.shape(Q)[0], dtype=bool)
 
-    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def segments_free(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Every motion is valid."""
         return np.ones(np.shape(A)[0], dtype=bool)
 

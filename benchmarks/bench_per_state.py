@@ -45,7 +45,7 @@ def setup(problem: str) -> tuple[Any, dict[str, Any]]:
     p = PROBLEMS[problem]()
     lower, upper = p.lower.tolist(), p.upper.tolist()
     start, goal = p.start.tolist(), p.goal.tolist()
-    valid, resolution = p.is_valid_state, p.resolution
+    valid, resolution = p.state_free, p.resolution
     dim = len(lower)
     space = ob.RealVectorStateSpace(dim)
     bounds = ob.RealVectorBounds(dim)

@@ -72,7 +72,7 @@ def make_ompl_bfmt(
     """Build a runner of OMPL's BFMT on the paper query, if OMPL is installed.
 
     The state space is the paper problem's box; validity is a plain-Python
-    per-state function for the same set as ``DeploymentProblem.is_valid``
+    per-state function for the same set as ``DeploymentProblem.states_free``
     (eqs. 27-29, with the problem's tolerance); motions are checked at the
     problem's resolution [rad] (OMPL takes it as a fraction of the space's
     maximum extent). OMPL's RNG is seeded with 1 by the first runner built.
@@ -108,7 +108,7 @@ def make_ompl_bfmt(
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
 
-    def valid(s: object) -> bool:  # the same set as DeploymentProblem.is_valid
+    def valid(s: object) -> bool:  # the same set as DeploymentProblem.states_free
         q1, q2, q3 = s[0], s[1], s[2]  # type: ignore[index]
         return bool(
             -pi - tol <= q1 <= pi + tol

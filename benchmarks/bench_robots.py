@@ -10,7 +10,7 @@ The ``ur5`` and ``panda`` benchmark experiments
 seeded random queries whose straight segment is blocked). Every planner runs
 through ``detumbler_ompl.solver.solve`` on the same problem: the same validity
 function (coal through Pinocchio; OMPL's planners call the scalar twin
-``is_valid_state`` per state, ours the batch ``is_valid``), the same motion
+``state_free`` per state, ours the batch ``states_free``), the same motion
 resolution (the problem's, 0.05 rad, set on OMPL's ``SpaceInformation``), and
 the same neighbour count for the FMT family (k-nearest with radius multiplier
 1.1: our eta = 0.2, FMT's default, BFMT set to 1.1), cost-to-go heuristics on
@@ -82,9 +82,9 @@ def validity_table(robots: list[str]) -> None:
     for robot in robots:
         base = experiments.arm_problem(robot)
         Q = np.random.default_rng(0).uniform(base.lower, base.upper, (2000, base.dim))
-        base.is_valid(Q[:10])
+        base.states_free(Q[:10])
         t0 = time.perf_counter()
-        want = base.is_valid(Q)
+        want = base.states_free(Q)
         batch = (time.perf_counter() - t0) / len(Q)
         ss = setup_for(base)
         si = ss.getSpaceInformation()

@@ -101,7 +101,7 @@ def run_ours(problem_name: str, n: int, seed: int, termination: str) -> dict[str
     bifmt.sample_free = timed("sampling", sampling.sample_free)
     bifmt.BiFMTStar._graph = timed("graph", bifmt.BiFMTStar._graph, keep="graph")
     bifmt.BiFMTStar._cost_to_go = timed("heuristic", bifmt.BiFMTStar._cost_to_go)
-    problem.motions_valid = timed("edge validity", problem.motions_valid)  # type: ignore[method-assign]
+    problem.segments_free = timed("edge validity", problem.segments_free)  # type: ignore[method-assign]
     for k in spent:
         spent[k] = 0.0
     counts["states"] = 0
@@ -152,7 +152,7 @@ def run_bfmt(problem_name: str, n: int, seed: int) -> dict[str, Any]:
         bounds.setHigh(i, float(problem.upper[i]))
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    valid = problem.is_valid_state
+    valid = problem.state_free
     counts = [0]
 
     def check(state: Any) -> bool:

@@ -50,8 +50,8 @@ PARTS = (
         "    neighbour grid (its k-NN rows are filled inside the expansion)",
         ("_neighbours.py", "build_grid"),
     ),
-    ("    motion checks (OMPL adapter)", ("detumbler_ompl/problem.py", "motions_valid")),
-    ("    motion checks (DeploymentProblem)", ("planning/problem.py", "motions_valid")),
+    ("    motion checks (OMPL adapter)", ("detumbler_ompl/problem.py", "segments_free")),
+    ("    motion checks (DeploymentProblem)", ("planning/problem.py", "segments_free")),
     ("      of which kernel classify_segments", ("primitives.py", "classify_segments")),
     ("      of which coal (undecided states)", ("collision.py", "_coal_free")),
 )
@@ -67,7 +67,7 @@ class KernelMeter:
         self.motions = 0
         self.invalid = 0
         kernel = kernel_module.CollisionKernel
-        batch, segments = kernel.classify_unchecked, kernel.classify_segments
+        batch, segments = kernel.classify_states, kernel.classify_segments
 
         def timed_batch(k: Any, Q: Any) -> Any:
             t = time.perf_counter()
@@ -85,7 +85,7 @@ class KernelMeter:
             self.invalid += int((codes == 1).sum())
             return codes, checked
 
-        kernel.classify_unchecked = timed_batch  # type: ignore[method-assign]
+        kernel.classify_states = timed_batch  # type: ignore[method-assign]
         kernel.classify_segments = timed_segments  # type: ignore[method-assign]
 
     def reset(self) -> None:

@@ -53,7 +53,7 @@ import numpy as np
 from sweep import real_vector_si, solve_fmt
 
 from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, warm_up
-from detumbler.planning.problem import segments_valid
+from detumbler.model.segments import segments_at_resolution
 
 RESOLUTION = 0.01
 OBSTACLE_RADIUS = 0.25
@@ -81,7 +81,7 @@ class StudyProblem:
         if not obstacle:
             self.optimum = 1.0
 
-    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
         """Inside the box and (with the obstacle) strictly outside the ball; ``(n,)`` bools."""
         Q = np.asarray(Q, dtype=float)
         ok = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
@@ -89,7 +89,7 @@ class StudyProblem:
             ok &= np.sum(Q * Q, axis=1) > OBSTACLE_RADIUS**2
         return ok
 
-    def is_valid_state(self, q: list[float]) -> bool:
+    def state_free(self, q: list[float]) -> bool:
         """The same set as :meth:`is_valid`, one state at a time, for OMPL."""
         if not -1.5 <= q[0] <= 1.5:
             return False
@@ -100,9 +100,9 @@ class StudyProblem:
             r2 += x * x
         return not self.obstacle or r2 > OBSTACLE_RADIUS**2
 
-    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         """Segments ``A[i] -> B[i]`` checked every :data:`RESOLUTION`; ``(m,)`` bools."""
-        return segments_valid(self.is_valid, A, B, self.resolution)
+        return segments_at_resolution(self.states_free, A, B, self.resolution)
 
 
 def ours(cls: type[BiFMTStar], problem: StudyProblem, n: int, seed: int, ordering: str,

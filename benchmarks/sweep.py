@@ -44,7 +44,7 @@ def paper_problem() -> Any:
     """The paper query (d = 3, analytic validity, eqs. 27-29) set up for the sweep.
 
     Returns:
-        ``DeploymentProblem.paper()`` with two attributes added: ``is_valid_state``,
+        ``DeploymentProblem.paper()`` with two attributes added: ``state_free``,
         a plain-Python per-state check of the same set for OMPL, and ``optimum``,
         the analytic optimal cost pi sqrt(21) / 4.
     """
@@ -61,7 +61,7 @@ def paper_problem() -> Any:
             and -tol <= q2 + q3 <= pi + tol
         )
 
-    problem.is_valid_state = valid  # type: ignore[attr-defined]
+    problem.state_free = valid  # type: ignore[attr-defined]
     problem.optimum = math.pi * math.sqrt(21) / 4  # type: ignore[attr-defined]
     return problem
 
@@ -95,12 +95,12 @@ def ours(cls: type[BiFMTStar], problem: Any, n: int, seed: int, limit: float) ->
 def ompl_runner(problem: Any) -> Any:
     """Set up OMPL on ``problem`` and return a runner of its FMT and BFMT.
 
-    The validity checker calls ``problem.is_valid_state`` per state; the motion
+    The validity checker calls ``problem.state_free`` per state; the motion
     resolution is ``problem.resolution`` as a fraction of the box diagonal.
 
     Args:
         problem: a problem with ``lower``, ``upper``, ``start``, ``goal``,
-            ``resolution`` and ``is_valid_state``.
+            ``resolution`` and ``state_free``.
 
     Returns:
         ``run(name, n, seed, limit) -> dict``: for ``name`` ``"FMT"`` (heuristics
@@ -138,7 +138,7 @@ def real_vector_si(problem: Any, resolution: float) -> Any:
         bounds.setHigh(i, float(problem.upper[i]))
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
-    check = problem.is_valid_state
+    check = problem.state_free
     si.setStateValidityChecker(lambda s: check([s[i] for i in range(d)]))
     si.setStateValidityCheckingResolution(resolution)
     si.setup()

@@ -12,7 +12,7 @@ import detumbler
 import detumbler_ompl
 
 reveal_type(detumbler.BiFMTStar)
-reveal_type(detumbler.DeploymentProblem.paper().is_valid)
+reveal_type(detumbler.DeploymentProblem.paper().states_free)
 reveal_type(detumbler.load_robot)
 reveal_type(detumbler_ompl.solve)
 """

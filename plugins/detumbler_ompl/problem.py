@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -34,7 +33,9 @@ from detumbler.errors import (
     PlanningInterrupted,
     UnrecognizedGoalError,
 )
+from detumbler.model.segments import Segments, bisection_order
 from detumbler.planning.metric import SpaceMetric
+from detumbler.protocol import MotionChecks
 from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl._states import goal_states, start_states
 from detumbler_ompl.validity import BatchMotionValidator, BatchStateValidityChecker
@@ -91,6 +92,11 @@ class OMPLProblem:
             state checker and OMPL's own motion validator, or a
             :class:`BatchMotionValidator`); False when every motion goes
             through ``si.checkMotion`` (a user's ``ob.MotionValidator``).
+        motion_checks: how the planner core checks motions:
+            :attr:`~detumbler.protocol.MotionChecks.BATCHES` of
+            :meth:`segments_free` with ``fast_motions``, else
+            :attr:`~detumbler.protocol.MotionChecks.ONE_AT_A_TIME` through
+            :meth:`check_motion`, when lazy FMT* asks for an edge.
         should_stop: as above, settable.
 
     Raises:
@@ -101,9 +107,6 @@ class OMPLProblem:
         UnrecognizedGoalError: no goal, or one that cannot be sampled.
         InvalidGoalError: the goal gave no valid state within the bounds.
     """
-
-    #: Set (to :meth:`_check_motion`) only when motions are checked one at a time.
-    check_motion: Callable[[NDArray[np.float64], NDArray[np.float64]], bool]
 
     def __init__(
         self,
@@ -159,8 +162,10 @@ class OMPLProblem:
         own_validator = type(motions) is not ob.MotionValidator
         self._own_validator = own_validator
         self.fast_motions = self._batch_motions is not None or (self.fast and not own_validator)
-        if not self.fast_motions:  # motions one at a time: the core checks each when needed
-            self.check_motion = self._check_motion
+        # motions one at a time: the core checks each when needed
+        self.motion_checks = (
+            MotionChecks.BATCHES if self.fast_motions else MotionChecks.ONE_AT_A_TIME
+        )
         self._a = space.allocState()
         self._b = space.allocState()
         self._c = space.allocState()
@@ -173,7 +178,7 @@ class OMPLProblem:
         self._known.update(_row_keys(self.goals))
         self._edges: dict[bytes, bool] = {}
 
-    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each state; a state outside the bounds is invalid, as for OMPL's samplers.
 
         Args:
@@ -197,9 +202,9 @@ class OMPLProblem:
         rows = Q if every else Q[inside]
         if self._batch is not None:
             if every:
-                return self._batch.is_valid_batch(rows)
+                return self._batch.states_free(rows)
             out = np.zeros(Q.shape[0], dtype=bool)
-            out[inside] = self._batch.is_valid_batch(rows)
+            out[inside] = self._batch.states_free(rows)
             return out
         state, valid, known = self._a, self._is_valid_state, self._known
         fill = None if self.layout.euclidean else self.layout.fill_list
@@ -230,7 +235,15 @@ class OMPLProblem:
         out[inside] = result
         return out
 
+    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Old name of :meth:`states_free`."""
+        return self.states_free(Q)
+
     def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Old name of :meth:`segments_free`."""
+        return self.segments_free(A, B)
+
+    def segments_free(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of the motions ``A[i] -> B[i]``; returns ``(m,)`` bools.
 
         Per-state mode with OMPL's default motion validator: the states
@@ -243,9 +256,11 @@ class OMPLProblem:
         motion (the space's ``interpolate``: straight in a real vector space,
         the shorter arc for SO2, slerp for SO3), with
         ``nd = factor * ceil(distance(A, B) / resolution)``; not the start state.
-        In a real vector space, a batch checker with a ``segments_valid``
-        twin checks those states itself, stopping each motion at its first
-        invalid state.
+        In a real vector space these are the states of
+        :class:`~detumbler.model.segments.Segments` without the start and
+        with the exact end, and a batch checker with a ``segments_valid``
+        twin checks them itself, stopping each motion at its first invalid
+        state.
 
         Args:
             A: ``(m, d)`` segment starts.
@@ -261,7 +276,7 @@ class OMPLProblem:
         """
         A, B = self._segments(A, B)
         if self._batch_motions is not None:
-            return self._batch_motions.motions_valid_batch(A, B, self._poll)
+            return self._batch_motions.segments_free(A, B, self._poll)
         if self._batch is None and not self._own_validator:
             return self._motions_per_state(A, B)
         if self._batch is None or not self.fast_motions:
@@ -283,8 +298,10 @@ class OMPLProblem:
                 if lo > 0:
                     self._poll()
                 hi = lo + _MOTION_CHUNK
-                out[lo:hi] = self._batch.segments_valid_batch(A[lo:hi], B[lo:hi], counts[lo:hi])
+                out[lo:hi] = self._batch.segments_free(A[lo:hi], B[lo:hi], counts[lo:hi])
             return out
+        if self.metric is None:
+            return self._segments_by_states(Segments(A, B, counts, False, True))
         # Per edge: fractions j/nd for j = 1..nd (nd itself is the end state).
         edge = np.repeat(np.arange(m), counts)
         first = np.cumsum(counts) - counts
@@ -296,22 +313,42 @@ class OMPLProblem:
                 self._poll()
             e = edge[lo : lo + _CHUNK]
             f = frac[lo : lo + _CHUNK, None]
-            if self.metric is None:
-                pts = A[e] + f * (B[e] - A[e])
-            else:
-                pts = self.metric.interpolate(A[e], B[e], f[:, 0])
+            pts = self.metric.interpolate(A[e], B[e], f[:, 0])
             pts[f[:, 0] == 1.0] = B[e[f[:, 0] == 1.0]]
             # As OMPL's motion validator: the checker alone, no bounds check.
-            ok = self._batch.is_valid_batch(pts)
+            ok = self._batch.states_free(pts)
             bad = np.unique(e[~ok])
             out[bad] = False
         return out
 
-    def _check_motion(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
+    def _segments_by_states(self, segments: Segments) -> NDArray[np.bool_]:
+        """Real vector space: the segments' states through the batch checker, in chunks.
+
+        As OMPL's motion validator: the checker alone, no bounds check.
+        """
+        assert self._batch is not None
+        m = len(segments)
+        ends = np.cumsum(segments.counts)
+        out = np.empty(m, dtype=bool)
+        lo = 0
+        while lo < m:
+            if lo > 0:
+                self._poll()
+            before = int(ends[lo - 1]) if lo else 0
+            hi = max(lo + 1, int(np.searchsorted(ends, before + _CHUNK, side="right")))
+            part = Segments(
+                segments.A[lo:hi], segments.B[lo:hi], segments.counts[lo:hi], False, True
+            )
+            ok = self._batch.states_free(part.states())
+            out[lo:hi] = np.logical_and.reduceat(ok, part.offsets()[:-1])
+            lo = hi
+        return out
+
+    def check_motion(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
         """Validity of one motion ``a -> b``, as ``si.checkMotion`` with OMPL's validator.
 
         The planner core's per-edge check (lazy FMT*'s, from its compiled
-        loop), set as ``check_motion`` when motions go to OMPL one at a time:
+        loop) when :attr:`motion_checks` says motions go to OMPL one at a time:
         one ``si.checkMotion`` (a user's ``ob.MotionValidator``, or OMPL's
         ``DiscreteMotionValidator``: the end state, then the interior states
         in bisection order, in C++, the checker called per state). The core
@@ -373,7 +410,7 @@ class OMPLProblem:
                     if ka != filled_a:
                         fill(sa, flat_a[e * w : e * w + w])
                         filled_a = ka
-                    for j in _bisection_order(nd):
+                    for j in bisection_order(nd):
                         space.interpolate(sa, sb, j / nd, st)
                         if not valid(st):
                             ok = False
@@ -445,28 +482,6 @@ def _row_keys(Q: NDArray[np.float64]) -> list[bytes]:
     raw = np.ascontiguousarray(Q, dtype=np.float64).tobytes()
     width = 8 * Q.shape[1]
     return [raw[i : i + width] for i in range(0, len(raw), width)]
-
-
-@lru_cache(maxsize=256)
-def _bisection_order(nd: int) -> tuple[int, ...]:
-    """The interior indices ``1 .. nd - 1`` in ``DiscreteMotionValidator``'s order.
-
-    OMPL checks the middle of the queue's front range ``(lo, hi)`` first and
-    queues its two halves, breadth first.
-    """
-    order: list[int] = []
-    ranges = [(1, nd - 1)] if nd >= 2 else []
-    head = 0
-    while head < len(ranges):
-        lo, hi = ranges[head]
-        head += 1
-        mid = (lo + hi) // 2
-        order.append(mid)
-        if lo < mid:
-            ranges.append((lo, mid - 1))
-        if hi > mid:
-            ranges.append((mid + 1, hi))
-    return tuple(order)
 
 
 def _goal_arrays(pdef: Any, read: Callable[[Any], NDArray[np.float64]]) -> NDArray[np.float64]:

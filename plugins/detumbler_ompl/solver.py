@@ -26,7 +26,18 @@ from numpy.typing import NDArray
 
 from detumbler._checks import as_states, as_vector, positive
 from detumbler.errors import InvalidInputError
-from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
+from detumbler.protocol import (
+    ChecksOneState,
+    ChecksSegmentsAt,
+    HasGoals,
+    HasObjective,
+    HasResolution,
+    PlanningProblem,
+    PlanResult,
+    PlanStats,
+    PlanStatus,
+    as_planning_problem,
+)
 from detumbler_ompl._states import new_state, path_to_array
 from detumbler_ompl._status import from_ompl
 from detumbler_ompl.objectives import ompl_objective
@@ -60,10 +71,10 @@ def setup_for(
         The ``og.SimpleSetup`` with its ``SpaceInformation`` set up (no planner:
         ``ss.setup()`` would build OMPL's default one, drawing from OMPL's RNG);
         its ``getStateValidityChecker()`` is a
-        :class:`BatchStateValidityChecker` around ``problem.is_valid`` (and
-        ``problem.is_valid_state(q) -> bool``, a scalar twin for OMPL's
+        :class:`BatchStateValidityChecker` around ``problem.states_free`` (and
+        ``problem.state_free(q) -> bool``, a scalar twin for OMPL's
         per-state calls, when the problem has one, and its
-        ``motions_valid_at(A, B, counts, include_start, exact_end)`` at OMPL's
+        ``segments_free_at(A, B, counts, include_start, exact_end)`` at OMPL's
         discretisation for the batch motion checks, when it has that). Its goal is an
         ``ob.GoalStates`` of ``problem.goals`` ``(g, d)`` when the problem
         has that attribute, else the ``ob.GoalState`` of ``problem.goal``.
@@ -83,19 +94,20 @@ def setup_for(
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     si = ss.getSpaceInformation()
-    state_valid = getattr(problem, "is_valid_state", None)
-    at = getattr(problem, "motions_valid_at", None)
+    problem = as_planning_problem(problem)
+    state_valid = problem.state_free if isinstance(problem, ChecksOneState) else None
+    at = problem.segments_free_at if isinstance(problem, ChecksSegmentsAt) else None
     segments = None if at is None else _ompl_segments(at)
     ss.setStateValidityChecker(
-        BatchStateValidityChecker(si, problem.is_valid, state_valid, segments)
+        BatchStateValidityChecker(si, problem.states_free, state_valid, segments)
     )
-    if resolution is None:
-        resolution = getattr(problem, "resolution", None)
+    if resolution is None and isinstance(problem, HasResolution):
+        resolution = problem.resolution
     if resolution is not None:
         extent = float(np.linalg.norm(upper - lower))
         si.setStateValidityCheckingResolution(positive("resolution", resolution) / extent)
     start = new_state(space, as_vector("problem.start", problem.start, dim))
-    goals = getattr(problem, "goals", None)
+    goals = problem.goals if isinstance(problem, HasGoals) else None
     if goals is None:
         goal = new_state(space, as_vector("problem.goal", problem.goal, dim))
         ss.setStartAndGoalStates(start, goal)
@@ -112,9 +124,9 @@ def setup_for(
         ss.setGoal(goal_set)
         kept += (goal_set,)
     if objective is None:
-        objective = str(getattr(problem, "objective", "length"))
-        if objective_options is None:
-            objective_options = dict(getattr(problem, "objective_options", {}))
+        objective = str(problem.objective) if isinstance(problem, HasObjective) else "length"
+        if objective_options is None and isinstance(problem, HasObjective):
+            objective_options = dict(problem.objective_options)
     options = objective_options or {}
     ss.setOptimizationObjective(ompl_objective(si, objective, problem, **options))
     si.setup()
@@ -126,7 +138,7 @@ def setup_for(
 def _ompl_segments(
     at: Callable[..., Any],
 ) -> Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]], Any]:
-    """``motions_valid_at`` at OMPL's motion discretisation: no start state, the exact end."""
+    """``segments_free_at`` at OMPL's motion discretisation: no start state, the exact end."""
 
     def segments(A: NDArray[np.float64], B: NDArray[np.float64], counts: NDArray[np.int64]) -> Any:
         return at(A, B, counts, include_start=False, exact_end=True)

@@ -21,7 +21,7 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
 
     OMPL's planners call :meth:`isValid` one state at a time; detumbler's
     planners see this checker on the ``SpaceInformation`` and call
-    :meth:`is_valid_batch` on whole arrays instead (the fast path of
+    :meth:`states_free` on whole arrays instead (the fast path of
     :class:`~detumbler_ompl.problem.OMPLProblem`). Both go through the same
     function, so every planner in a benchmark uses the same validity.
 
@@ -29,13 +29,13 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         si: the ``ob.SpaceInformation`` of a supported space (a real vector
             space, SO2, SO3, SE2, SE3 or a compound of these).
         is_valid: batch validity, ``(n, d)`` array -> ``(n,)`` bool array,
-            for example ``DeploymentProblem.is_valid``. Rows are the space's
+            for example ``DeploymentProblem.states_free``. Rows are the space's
             array form (:mod:`detumbler_ompl._spaces`: SE2 ``x, y, yaw``;
             SE3 ``x, y, z`` and a quaternion ``x, y, z, w``; ...).
         state_valid: optional scalar twin of ``is_valid`` for OMPL's
             per-state calls, ``tuple of d floats -> bool``. A batch function
             called on one row pays numpy's per-call overhead (about 30 us for
-            ``DeploymentProblem.is_valid`` with analytic validity, against
+            ``DeploymentProblem.states_free`` with analytic validity, against
             0.4 us for the C++ -> Python call itself); give this when the
             validity is cheap, so that OMPL's planners are not slowed by it.
             It must agree with ``is_valid`` on every state.
@@ -44,7 +44,7 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
             ``is_valid`` holds at every state OMPL's motion validator checks
             on ``A[i] -> B[i]`` in a real vector space (``A[i] + (j / n)
             (B[i] - A[i])`` for ``j = 1 .. n - 1`` and ``B[i]`` itself, ``n =
-            counts[i]``), for example ``DeploymentProblem.motions_valid_at``
+            counts[i]``), for example ``DeploymentProblem.segments_free_at``
             with ``include_start=False, exact_end=True``. It may stop a motion
             at its first invalid state; it must agree with ``is_valid``.
 
@@ -100,7 +100,7 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         row[0, :] = self._read(state)
         return bool(as_flags("is_valid", self._is_valid(row), 1)[0])
 
-    def is_valid_batch(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each row.
 
         Args:
@@ -117,7 +117,11 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         self.state_checks += Q.shape[0]
         return as_flags("is_valid", self._is_valid(Q), Q.shape[0])
 
-    def segments_valid_batch(
+    def is_valid_batch(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Old name of :meth:`states_free`."""
+        return self.states_free(Q)
+
+    def segments_free(
         self, A: NDArray[np.float64], B: NDArray[np.float64], counts: NDArray[np.int64]
     ) -> NDArray[np.bool_]:
         """``segments_valid(A, B, counts)`` as an ``(m,)`` bool array (it must be set).
@@ -170,9 +174,9 @@ class BatchMotionValidator(ob.MotionValidator):
         """Validity of one motion (called from C++); ``last_valid`` is not filled in."""
         a = self._layout.to_array(s1)[None, :]
         b = self._layout.to_array(s2)[None, :]
-        return bool(self.motions_valid_batch(a, b)[0])
+        return bool(self.segments_free(a, b)[0])
 
-    def motions_valid_batch(
+    def segments_free(
         self,
         A: NDArray[np.float64],
         B: NDArray[np.float64],

@@ -39,9 +39,9 @@ def test_robot_plan_json_reports_urdf_limits_and_torques(
         start=out["path"][0],
         goal=out["path"][-1],
     )
-    assert blocked.motion_valid(blocked.start, blocked.goal)
-    assert not walled.motion_valid(walled.start, walled.goal)
-    assert walled.is_valid(q).all()
+    assert blocked.segment_free(blocked.start, blocked.goal)
+    assert not walled.segment_free(walled.start, walled.goal)
+    assert walled.states_free(q).all()
     v = np.abs(np.array(out["trajectory"]["v"])).max(axis=0)
     assert np.all(v <= problem.velocity_limits * (1 + 1e-6))
     assert out["effort"]["limit"] == problem.effort_limits.tolist()

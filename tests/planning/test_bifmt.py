@@ -11,9 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from detumbler.errors import InvalidInputError
+from detumbler.model.segments import segments_at_resolution
 from detumbler.planning.bifmt import BiFMTOptions, BiFMTStar, FMTStar, nearest_count, radius
 from detumbler.planning.objectives import JacobianTrace
-from detumbler.planning.problem import DeploymentProblem, segments_valid
+from detumbler.planning.problem import DeploymentProblem
 from detumbler.protocol import PlanningProblem, PlanStatus
 
 OPTIMUM = math.pi * math.sqrt(21) / 4  # the straight segment; the valid set is convex
@@ -35,7 +36,7 @@ class BoxProblem:
         self.lower, self.upper = np.zeros(d), np.ones(d)
         self.spheres, self.wall = spheres, wall
 
-    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
         Q = np.asarray(Q, float)
         ok = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
         for c, r in self.spheres:
@@ -44,12 +45,12 @@ class BoxProblem:
             ok &= ~((Q[:, 0] > self.wall[0]) & (Q[:, 0] < self.wall[1]))
         return ok
 
-    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        return segments_valid(self.is_valid, A, B, 0.01)
+    def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        return segments_at_resolution(self.states_free, A, B, 0.01)
 
 
 def edges_valid(problem: PlanningProblem, path: np.ndarray) -> bool:
-    return bool(segments_valid(problem.is_valid, path[:-1], path[1:], FINE).all())
+    return bool(segments_at_resolution(problem.states_free, path[:-1], path[1:], FINE).all())
 
 
 @pytest.fixture(scope="module")
@@ -288,4 +289,4 @@ def test_six_dof_collision_problem() -> None:
     problem = DeploymentProblem.paper(validity="collision", wrist="free")
     r = BiFMTStar(samples=60, seed=0).plan(problem)
     assert r.solved and r.path.shape[1] == 6
-    assert bool(segments_valid(problem.is_valid, r.path[:-1], r.path[1:], 0.01).all())
+    assert bool(segments_at_resolution(problem.states_free, r.path[:-1], r.path[1:], 0.01).all())

@@ -11,8 +11,8 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from detumbler.errors import InvalidInputError
+from detumbler.model.segments import segments_at_resolution
 from detumbler.planning.bifmt import BiFMTStar, FMTStar
-from detumbler.planning.problem import segments_valid
 from detumbler.protocol import PlanResult, PlanStatus
 
 FINE = 0.005  # [rad] motion check step
@@ -32,14 +32,14 @@ class WallProblem:
             self.goals = np.array(goals, dtype=float)
         self.lower, self.upper = np.zeros(2), np.ones(2)
 
-    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
         wall = (Q[:, 0] > 0.3) & (Q[:, 0] < 0.35) & (Q[:, 1] < 0.85)
         return inside & ~wall
 
-    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        return segments_valid(self.is_valid, A, B, FINE)
+    def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        return segments_at_resolution(self.states_free, A, B, FINE)
 
 
 def graph_optimum(problem: WallProblem, result: PlanResult) -> np.ndarray:
@@ -52,7 +52,7 @@ def graph_optimum(problem: WallProblem, result: PlanResult) -> np.ndarray:
     X, k, n = result.trees.samples, result.trees.neighbours, result.trees.samples.shape[0]
     _, idx = cKDTree(X).query(X, k + 1)
     src, dst = np.repeat(np.arange(n), k), idx[:, 1:].ravel()
-    ok = problem.motions_valid(X[src], X[dst])
+    ok = problem.segments_free(X[src], X[dst])
     w = np.linalg.norm(X[src] - X[dst], axis=1)
     graph = csr_matrix((w[ok], (src[ok], dst[ok])), shape=(n, n))
     dist: np.ndarray = dijkstra(graph.maximum(graph.T), indices=0)
@@ -68,7 +68,9 @@ def test_path_ends_at_the_cheapest_goal_not_the_nearest(cls: type[BiFMTStar], or
     assert result.status is PlanStatus.EXACT_SOLUTION
     np.testing.assert_array_equal(result.path[0], problem.start)
     np.testing.assert_array_equal(result.path[-1], BEST)
-    assert segments_valid(problem.is_valid, result.path[:-1], result.path[1:], FINE).all()
+    assert segments_at_resolution(
+        problem.states_free, result.path[:-1], result.path[1:], FINE
+    ).all()
     trees = result.trees
     assert trees is not None and trees.parents is not None and trees.goal_count == 3
     np.testing.assert_array_equal(trees.samples[1:4], goals)
@@ -94,7 +96,9 @@ def test_first_meeting_stop_with_several_goals(cls: type[BiFMTStar]) -> None:
     result = cls(samples=500, seed=2, termination="first-meeting").plan(problem)
     assert result.solved
     assert any(np.array_equal(result.path[-1], g) for g in (NEAR, BEST))
-    assert segments_valid(problem.is_valid, result.path[:-1], result.path[1:], FINE).all()
+    assert segments_at_resolution(
+        problem.states_free, result.path[:-1], result.path[1:], FINE
+    ).all()
 
 
 @pytest.mark.parametrize("cls", [BiFMTStar, FMTStar])

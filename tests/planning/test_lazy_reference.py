@@ -17,9 +17,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from detumbler.model.segments import segments_at_resolution
 from detumbler.planning.bifmt import BiFMTStar, FMTStar
 from detumbler.planning.objectives import PathLength
-from detumbler.planning.problem import segments_valid
+from detumbler.protocol import MotionChecks
 from tests.planning.reference_lazy_fmt import knn_rows, lazy_fmt
 
 RESOLUTION = 0.004
@@ -42,7 +43,7 @@ class Clutter:
         self.ids: dict[bytes, int] = {}
         self.checked: list[frozenset[int]] = []
 
-    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
         Q = np.asarray(Q, float)
         ok = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
         for lo, hi in self.walls:
@@ -51,9 +52,9 @@ class Clutter:
             ok &= np.linalg.norm(Q - c, axis=1) > r
         return ok
 
-    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
         self._record(A, B)
-        return segments_valid(self.is_valid, A, B, RESOLUTION)
+        return segments_at_resolution(self.states_free, A, B, RESOLUTION)
 
     def _record(self, A: np.ndarray, B: np.ndarray) -> None:
         if self.ids:
@@ -64,9 +65,11 @@ class Clutter:
 class OneAtATime(Clutter):
     """The problem with ``check_motion``: the planner checks each edge when it needs it."""
 
+    motion_checks = MotionChecks.ONE_AT_A_TIME
+
     def check_motion(self, a: np.ndarray, b: np.ndarray) -> bool:
         self._record(a[None, :], b[None, :])
-        return bool(segments_valid(self.is_valid, a[None, :], b[None, :], RESOLUTION)[0])
+        return bool(segments_at_resolution(self.states_free, a[None, :], b[None, :], RESOLUTION)[0])
 
 
 def floor_plan(cls: type[Clutter]) -> Clutter:
@@ -130,7 +133,7 @@ def _reference(planner: BiFMTStar, problem: Clutter, result: Any) -> Any:
     h, astar = planner._cost_to_go(X, 2 if planner.bidirectional else 1, PathLength(), None, ngoals)
 
     def motion_valid(x: int, y: int) -> bool:
-        return bool(segments_valid(problem.is_valid, X[[x]], X[[y]], RESOLUTION)[0])
+        return bool(segments_at_resolution(problem.states_free, X[[x]], X[[y]], RESOLUTION)[0])
 
     return lazy_fmt(
         rows, wrows, h, ngoals, motion_valid,

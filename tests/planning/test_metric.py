@@ -141,11 +141,11 @@ class _WithMetric:
         self.lower, self.upper = problem.lower, problem.upper
         self.metric = SpaceMetric.euclidean(problem.lower, problem.upper)
 
-    def is_valid(self, Q: np.ndarray) -> np.ndarray:
-        return self.problem.is_valid(Q)
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
+        return self.problem.states_free(Q)
 
-    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        return self.problem.motions_valid(A, B)
+    def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        return self.problem.segments_free(A, B)
 
 
 @pytest.mark.parametrize("k_nearest", [True, False])
@@ -176,7 +176,7 @@ def test_sample_free_draws_uniform_states_of_a_metric_space() -> None:
         lower, upper = SE3.lower, SE3.upper
 
         @staticmethod
-        def is_valid(Q: np.ndarray) -> np.ndarray:
+        def states_free(Q: np.ndarray) -> np.ndarray:
             return Q[:, 0] > 0.0  # half the box
 
     S, drawn = sample_free(Space(), 500, seed=3)

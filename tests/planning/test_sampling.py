@@ -43,7 +43,7 @@ def test_sample_free_counts_valid_samples() -> None:
     p = DeploymentProblem.paper()
     S, drawn = sample_free(p, 1000, seed=0)
     assert S.shape == (1000, 3)
-    assert p.is_valid(S).all()
+    assert p.states_free(S).all()
     # the valid set is half the box (2 pi^3 of 4 pi^3)
     assert 1800 < drawn < 2400
 

@@ -77,18 +77,18 @@ def test_too_short_T_plan_reports_the_shortest_that_works() -> None:
 def test_spline_checked_against_the_problem() -> None:
     problem = DeploymentProblem.paper()
     tr = time_path(PATH, problem=problem)
-    assert problem.is_valid(tr.sample(tr.grid(50))[0]).all()
+    assert problem.states_free(tr.sample(tr.grid(50))[0]).all()
 
     class Tight:  # only points within 1e-3 of the polyline PATH[0] -> PATH[1] are valid
         start, goal = PATH[0], PATH[1]
         lower, upper = problem.lower, problem.upper
 
-        def is_valid(self, Q: np.ndarray) -> np.ndarray:
+        def states_free(self, Q: np.ndarray) -> np.ndarray:
             d = PATH[1] - PATH[0]
             s = np.clip((Q - PATH[0]) @ d / (d @ d), 0, 1)
             return np.linalg.norm(Q - PATH[0] - s[:, None] * d, axis=1) < 1e-3
 
-        def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
             return np.ones(len(A), bool)
 
     # collinear knots: the spline stays on the segment, and is accepted

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from detumbler.errors import InvalidInputError
+from detumbler.model.segments import segments_at_resolution
 from detumbler.planning._lazy import Wavefront
 from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, radius
 from detumbler.planning.objectives import OBJECTIVES, JacobianTrace, PathLength, make_objective
 from detumbler.planning.options import VARIANTS, BiFMTOptions
-from detumbler.planning.problem import DeploymentProblem, segments_valid
+from detumbler.planning.problem import DeploymentProblem
 from detumbler.planning.sampling import sample_free
 from detumbler.protocol import PlanningProblem
 
@@ -27,16 +28,16 @@ class BoxProblem:
         d = self.start.shape[0]
         self.lower, self.upper = np.zeros(d), np.ones(d)
 
-    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
         Q = np.asarray(Q, float)
         return np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
 
-    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        return segments_valid(self.is_valid, A, B, 0.01)
+    def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        return segments_at_resolution(self.states_free, A, B, 0.01)
 
 
 def edges_valid(problem: PlanningProblem, path: np.ndarray) -> bool:
-    return bool(segments_valid(problem.is_valid, path[:-1], path[1:], FINE).all())
+    return bool(segments_at_resolution(problem.states_free, path[:-1], path[1:], FINE).all())
 
 
 def _tree_cost(X: np.ndarray, parent: np.ndarray, node: int, root: int) -> float:
@@ -66,9 +67,9 @@ class TwoGaps(BoxProblem):
     def __init__(self) -> None:
         super().__init__(np.array([0.35, 0.05]), np.array([0.9, 0.95]))
 
-    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
         Q = np.asarray(Q, float)
-        ok = super().is_valid(Q)
+        ok = super().states_free(Q)
         in_wall = (Q[:, 0] > 0.45) & (Q[:, 0] < 0.55)
         in_gap = ((Q[:, 1] > 0.0) & (Q[:, 1] < 0.1)) | ((Q[:, 1] > 0.85) & (Q[:, 1] < 0.95))
         return ok & ~(in_wall & ~in_gap)
@@ -217,7 +218,7 @@ def test_exact_free_volume_matches_monte_carlo() -> None:
         n = 400_000
         Q = problem.lower + rng.random((n, 3)) * (problem.upper - problem.lower)
         box = float(np.prod(problem.upper - problem.lower))
-        p = float(np.mean(problem.is_valid(Q)))
+        p = float(np.mean(problem.states_free(Q)))
         assert abs(box * p - exact) <= 4 * box * math.sqrt(p * (1 - p) / n)
     assert DeploymentProblem.paper().free_volume() == pytest.approx(2 * math.pi**3, rel=1e-8)
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from detumbler.planning.problem import segments_valid
+from detumbler.model.segments import segments_at_resolution
 
 
 class BallProblem:
@@ -25,7 +25,7 @@ class BallProblem:
         self.optimum = 2 * t + radius * (math.pi - 2 * math.acos(radius / h))
         assert self.optimum > dist
 
-    def is_valid(self, Q: np.ndarray) -> np.ndarray:
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
         """Batch validity: inside the box and strictly outside the ball.
 
         Args:
@@ -38,11 +38,11 @@ class BallProblem:
         inside = np.all((Q >= self.lower) & (Q <= self.upper), axis=1)
         return inside & (np.sum((Q - self.centre) ** 2, axis=1) > self.radius**2)
 
-    def is_valid_state(self, q: list[float]) -> bool:
+    def state_free(self, q: list[float]) -> bool:
         """Plain-Python validity of one state, for OMPL's per-state checker.
 
         Hard-codes the unit box and its centre (0.5, ..., 0.5): the same set as
-        :meth:`is_valid`, one state ``(d,)`` at a time.
+        :meth:`states_free`, one state ``(d,)`` at a time.
         """
         r2 = 0.0
         for x in q:
@@ -51,8 +51,8 @@ class BallProblem:
             r2 += (x - 0.5) * (x - 0.5)
         return r2 > self.radius * self.radius
 
-    def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        """Check segments ``A[i] -> B[i]`` at ``resolution`` with :func:`segments_valid`.
+    def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        """Check segments ``A[i] -> B[i]`` at ``resolution`` (:mod:`detumbler.model.segments`).
 
         Args:
             A: segment starts ``(m, d)``.
@@ -61,4 +61,4 @@ class BallProblem:
         Returns:
             ``(m,)`` bools, True where every checked state is valid.
         """
-        return segments_valid(self.is_valid, A, B, self.resolution)
+        return segments_at_resolution(self.states_free, A, B, self.resolution)

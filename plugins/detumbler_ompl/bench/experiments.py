@@ -12,7 +12,6 @@ workspace and queries whose straight segment is blocked.
 from __future__ import annotations
 
 import importlib
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,7 +21,12 @@ from numpy.typing import NDArray
 
 from detumbler._checks import choice
 from detumbler.errors import InvalidInputError, PlanningError
-from detumbler.params import LOCKED_WRIST
+from detumbler.protocol import (
+    ChecksOneState,
+    ChecksSegmentsAt,
+    HasResolution,
+    as_planning_problem,
+)
 
 #: OMPL FMT/BFMT radius multiplier matching our default ``eta = 0.2`` (``eta = 2 (rm - 1)``).
 OMPL_RADIUS_MULTIPLIER = 1.1
@@ -67,9 +71,9 @@ class Query:
             benchmark checks motions at it).
         start, goal: ``(d,)`` configurations [rad].
         optimum: best known cost of this query (``None`` if unknown).
-        state_valid: scalar twin of ``base.is_valid`` for OMPL's per-state
-            calls (``is_valid_state``); by default the analytic one for
-            analytic validity, else ``base.is_valid_state`` if it exists.
+        state_valid: one-state check for OMPL's per-state calls
+            (``state_free``); by default the base problem's ``state_free``
+            if it has one.
 
     Raises:
         InvalidInputError: ``base`` has no ``resolution``.
@@ -83,7 +87,7 @@ class Query:
         optimum: float | None = None,
         state_valid: Callable[[list[float]], bool] | None = None,
     ) -> None:
-        self.base = base
+        self.base = as_planning_problem(base)
         self.start = np.asarray(start, dtype=float)
         self.goal = np.asarray(goal, dtype=float)
         self.lower = np.asarray(base.lower, dtype=float)
@@ -91,7 +95,7 @@ class Query:
         self.optimum = optimum
         #: ``"kernel"`` or ``"coal"`` for collision validity, else ``None``.
         self.collision_backend: str | None = getattr(base, "collision_backend", None)
-        if getattr(base, "resolution", None) is None:
+        if not isinstance(base, HasResolution) or base.resolution is None:
             raise InvalidInputError(
                 f"benchmark query base {type(base).__name__} has no motion-check resolution;"
                 " give a problem with a positive `resolution` [rad], so every planner checks"
@@ -99,78 +103,21 @@ class Query:
             )
         #: motion-check step [rad], set on every planner's space by ``setup_for``.
         self.resolution = float(base.resolution)
-        if state_valid is None and getattr(base, "validity", None) == "analytic":
-            state_valid = _analytic_state_check(base)
-        if state_valid is None:
-            state_valid = getattr(base, "is_valid_state", None)
+        if state_valid is None and isinstance(base, ChecksOneState):
+            state_valid = base.state_free
         if state_valid is not None:
-            self.is_valid_state = state_valid
-        at = getattr(base, "motions_valid_at", None)
-        if at is not None:
+            self.state_free = state_valid
+        if isinstance(base, ChecksSegmentsAt):
             #: the base problem's motion check at given step counts (OMPL's fast path).
-            self.motions_valid_at = at
+            self.segments_free_at = base.segments_free_at
 
-    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of each row of an ``(n, d)`` array (the base problem's)."""
-        return np.asarray(self.base.is_valid(np.atleast_2d(Q)), dtype=bool)
+        return np.asarray(self.base.states_free(np.atleast_2d(Q)), dtype=bool)
 
-    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def segments_free(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of the segments ``A[i] -> B[i]`` (the base problem's)."""
-        return np.asarray(self.base.motions_valid(A, B), dtype=bool)
-
-
-def _analytic_state_check(base: Any) -> Callable[[list[float]], bool]:
-    """Scalar twin of ``DeploymentProblem.is_valid`` with analytic validity.
-
-    The box bounds and ``0 <= q2 + q3 <= pi`` (eqs. 27-29), each with the
-    problem's tolerance, in plain Python: OMPL's planners check states one at
-    a time, and the batch function costs about 30 us per one-row call.
-    """
-    lo = [float(x) - base.tolerance for x in base.lower]
-    hi = [float(x) + base.tolerance for x in base.upper]
-    s_lo, s_hi = -base.tolerance, math.pi + base.tolerance
-
-    def valid(q: list[float]) -> bool:
-        q1, q2, q3 = q
-        return (
-            lo[0] <= q1 <= hi[0]
-            and lo[1] <= q2 <= hi[1]
-            and lo[2] <= q3 <= hi[2]
-            and s_lo <= q2 + q3 <= s_hi
-        )
-
-    return valid
-
-
-def collision_state_check(base: Any, robot: Any = None) -> Callable[[list[float]], bool]:
-    """Scalar twin of ``DeploymentProblem.is_valid`` with collision validity.
-
-    A :class:`detumbler.model.collision.CollisionChecker` on the same robot,
-    obstacles and backend (the kernel's scalar entry, or coal), called on one
-    configuration: the batch function costs about three times the coal query
-    itself per one-row call, which would slow OMPL's per-state checks and not
-    ours.
-
-    Args:
-        base: a ``DeploymentProblem`` with ``validity="collision"``.
-        robot: the robot ``base`` was built with (``None``: ``load_robot()``).
-    """
-    from detumbler.model.collision import CollisionChecker
-
-    backend = getattr(base, "collision_backend", None) or "auto"
-    checker = CollisionChecker(robot, obstacles=base.obstacles, backend=backend)
-    lo = [float(x) - base.tolerance for x in base.lower]
-    hi = [float(x) + base.tolerance for x in base.upper]
-    wrist = () if base.dim == 6 else tuple(LOCKED_WRIST)  # eq. (26)
-    bounds = list(zip(lo, hi, strict=True))
-
-    def valid(q: list[float]) -> bool:
-        for x, (a, b) in zip(q, bounds, strict=True):
-            if not a <= x <= b:
-                return False
-        return checker.state_free((*q, *wrist))
-
-    return valid
+        return np.asarray(self.base.segments_free(A, B), dtype=bool)
 
 
 @dataclass(frozen=True)
@@ -237,11 +184,11 @@ def random_queries(
     out: list[Query] = []
     for _ in range(2000):
         X = rng.uniform(lower, upper, (100, lower.shape[0]))
-        X = X[base.is_valid(X)]
+        X = X[base.states_free(X)]
         for a, b in zip(X[0::2], X[1::2], strict=False):
             if np.linalg.norm(b - a) < min_dist:
                 continue
-            straight = bool(base.motions_valid(a[None], b[None])[0])
+            straight = bool(base.segments_free(a[None], b[None])[0])
             if blocked and straight:
                 continue
             # Without obstacles in the way the straight segment is optimal.
@@ -286,12 +233,12 @@ def _paper_random(n: int, seed: int) -> list[Query]:
 
 def _deck(n: int, seed: int, backend: str = "auto") -> list[Query]:
     p = _deployment(validity="collision", obstacles=deck_obstacles(), collision_backend=backend)
-    return [Query(p, p.start, p.goal, state_valid=collision_state_check(p))]
+    return [Query(p, p.start, p.goal)]
 
 
 def _deck_random(n: int, seed: int, backend: str = "auto") -> list[Query]:
     p = _deployment(validity="collision", obstacles=deck_obstacles(), collision_backend=backend)
-    return random_queries(p, n, seed, blocked=True, state_valid=collision_state_check(p))
+    return random_queries(p, n, seed, blocked=True)
 
 
 def _deck_coal(n: int, seed: int) -> list[Query]:
@@ -304,7 +251,7 @@ def _deck_random_coal(n: int, seed: int) -> list[Query]:
 
 def _arm6(n: int, seed: int) -> list[Query]:
     base = _deployment(validity="collision", wrist="free")
-    return random_queries(base, n, seed, state_valid=collision_state_check(base))
+    return random_queries(base, n, seed)
 
 
 #: Pillars [m] (size, centre) in each arm's base frame, in front of the arm.
@@ -343,7 +290,7 @@ def _ball6(n: int, seed: int) -> list[Query]:
     from detumbler_ompl.bench.ball import BallProblem
 
     p = BallProblem()
-    return [Query(p, p.start, p.goal, p.optimum, p.is_valid_state)]
+    return [Query(p, p.start, p.goal, p.optimum)]
 
 
 #: Objectives compared by the ``*-disturbance`` experiments, in query order.
@@ -362,7 +309,7 @@ def with_objective(query: Query, objective: str, options: dict[str, Any]) -> Que
     experiment minimises that objective on this query. The known optimum is
     kept for the length objective only.
     """
-    state_valid = getattr(query, "is_valid_state", None)
+    state_valid = getattr(query, "state_free", None)
     optimum = query.optimum if objective == "length" else None
     out = Query(query.base, query.start, query.goal, optimum, state_valid)
     out.objective = objective  # type: ignore[attr-defined]
@@ -389,7 +336,7 @@ def _paper_disturbance(n: int, seed: int) -> list[Query]:
 def _arm6_disturbance(n: int, seed: int) -> list[Query]:
     k = -(-n // len(DISTURBANCE_OBJECTIVES))
     base = _deployment(validity="collision", wrist="free")
-    return _objectives_on(random_queries(base, k, seed, state_valid=collision_state_check(base)), n)
+    return _objectives_on(random_queries(base, k, seed), n)
 
 
 _QUICK = {"queries": 1, "runs": 2, "time_limit": 0.05, "samples": 200}

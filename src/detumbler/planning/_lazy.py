@@ -4,7 +4,7 @@
 edges it needs valid; :class:`Wavefront` holds its arrays and drives it. After
 each window of expansions the edges assumed are checked in the order lazy
 FMT* would have checked them, up to the first invalid one
-(:meth:`Wavefront.check_window`), in chunks of ``motions_valid`` that double
+(:meth:`Wavefront.check_window`), in chunks of ``segments_free`` that double
 while they pass, each ending with the last edge of an expansion. The
 expansions from the one that assumed the invalid edge are undone
 (:func:`~detumbler.planning._wavefront.rollback`) and the wavefront
@@ -36,13 +36,13 @@ from numpy.typing import NDArray
 
 from detumbler.errors import PlanningInterrupted
 from detumbler.planning import _wavefront as wf
-from detumbler.protocol import PlanningProblem
+from detumbler.protocol import ChecksMotionsOneAtATime, MotionChecks, PlanningProblem
 
 #: Expansions between two polls of ``should_stop``.
 CHUNK = 1024
 #: Window sizes (assumed edges before a check): first, smallest, largest.
 WINDOW_FIRST, WINDOW_MIN, WINDOW_MAX = 64, 16, 1 << 15
-#: First chunk of an in-order check with ``motions_valid``.
+#: First chunk of an in-order check with ``segments_free``.
 CHECK_CHUNK_FIRST = 1
 #: Rows of the expansion log, and entries of its list of new nodes.
 LOG_ROWS, LOG_NEW_ENTRIES = 1 << 14, 1 << 17
@@ -211,7 +211,8 @@ class Wavefront:
         """Expand until solved, exhausted or stopped, every edge of the trees checked.
 
         Args:
-            problem: its ``motions_valid`` (or ``check_motion``) checks edges.
+            problem: its ``segments_free`` checks edges (``check_motion`` one
+                at a time, when its ``motion_checks`` says so).
             stop: polled every :data:`CHUNK` expansions and after each window.
             bidirectional: two trees (Bi-FMT*) or one (FMT*).
             balanced: expand the tree of smaller key instead of alternating.
@@ -225,10 +226,12 @@ class Wavefront:
             PAUSED) and whether ``stop`` ended it (or the problem raised
             :class:`~detumbler.errors.PlanningInterrupted` while checking).
         """
-        check_motion: Callable[..., bool] | None = getattr(problem, "check_motion", None)
-        immediate = callable(check_motion)
-        if check_motion is not None and immediate:
-            X, check = self.X, check_motion
+        immediate = (
+            isinstance(problem, ChecksMotionsOneAtATime)
+            and problem.motion_checks is MotionChecks.ONE_AT_A_TIME
+        )
+        if immediate:
+            X, check = self.X, problem.check_motion  # type: ignore[attr-defined]
             wf.EDGE_CHECK.check = lambda x, y: check(X[x], X[y])
         try:
             return self._grow(problem, stop, immediate, bidirectional, balanced, astar,
@@ -330,7 +333,7 @@ class Wavefront:
             # a chunk ends with an expansion: its edges are all checked by lazy FMT*
             # if the edges before them are valid (one expansion's edges are independent)
             hi = int(np.searchsorted(expansion, expansion[min(m, lo + size) - 1], side="right"))
-            ok = np.asarray(problem.motions_valid(A[lo:hi], B[lo:hi]), dtype=bool)
+            ok = np.asarray(problem.segments_free(A[lo:hi], B[lo:hi]), dtype=bool)
             edge[slots[lo:hi]] = np.where(ok, wf.EDGE_VALID, wf.EDGE_INVALID)
             self.checks += hi - lo
             if not ok.all():

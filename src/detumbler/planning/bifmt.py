@@ -68,7 +68,17 @@ from detumbler.planning.metric import MetricLength, SpaceMetric
 from detumbler.planning.objectives import Objective, PathLength, make_objective
 from detumbler.planning.options import BiFMTOptions
 from detumbler.planning.sampling import sample_free
-from detumbler.protocol import PlannerTrees, PlanningProblem, PlanResult, PlanStats, PlanStatus
+from detumbler.protocol import (
+    HasFreeVolume,
+    HasGoals,
+    HasMetric,
+    PlannerTrees,
+    PlanningProblem,
+    PlanResult,
+    PlanStats,
+    PlanStatus,
+    as_planning_problem,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -302,11 +312,12 @@ class BiFMTStar:
             ``radius``; ``None`` for an invalid start or goal).
         """
         t0 = time.perf_counter()
+        problem = as_planning_problem(problem)
         start = np.asarray(problem.start, dtype=float)
         d = start.shape[0]
         all_goals = _goal_rows(problem, d)
         stop = should_stop if should_stop is not None else _never
-        ends_ok = np.asarray(problem.is_valid(np.vstack([start, all_goals])), dtype=bool)
+        ends_ok = np.asarray(problem.states_free(np.vstack([start, all_goals])), dtype=bool)
         ends_checks = ends_ok.shape[0]
         goals = all_goals[ends_ok[1:]]
         if not ends_ok[0] or goals.shape[0] == 0:
@@ -317,7 +328,7 @@ class BiFMTStar:
 
         ntrees = 2 if self.bidirectional else 1
         # a non-Euclidean space's metric (detumbler.planning.metric.SpaceMetric), if any
-        metric = getattr(problem, "metric", None)
+        metric = problem.metric if isinstance(problem, HasMetric) else None
         dim = d if metric is None else metric.dimension
         objective = make_objective(self.objective, problem)
         pooled = self.k_nearest and metric is None and type(objective) is PathLength
@@ -420,8 +431,7 @@ class BiFMTStar:
         if not isinstance(self.free_volume, str):
             return float(self.free_volume), "given"
         if self.free_volume == "exact":
-            exact = getattr(problem, "free_volume", None)
-            value = exact() if callable(exact) else None
+            value = problem.free_volume() if isinstance(problem, HasFreeVolume) else None
             if value is not None:
                 return float(value), "exact"
         measure = float(np.prod(upper - lower))
@@ -597,11 +607,11 @@ class OpenBox:
         at: NDArray[np.float64] = self.metric.from_unit(np.full((1, self.metric.dimension), u))
         return at[0]
 
-    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """All valid: ``(n,)`` True."""
         return np.ones(np.asarray(Q).shape[0], dtype=bool)
 
-    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def segments_free(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """All valid: ``(m,)`` True."""
         return np.ones(np.asarray(A).shape[0], dtype=bool)
 
@@ -636,7 +646,7 @@ def _goal_rows(problem: PlanningProblem, d: int) -> NDArray[np.float64]:
         InvalidInputError: ``goals`` is not a non-empty ``(g, d)`` array
             (without ``goals``: ``goal`` is not a ``(d,)`` state).
     """
-    goals = getattr(problem, "goals", None)
+    goals = problem.goals if isinstance(problem, HasGoals) else None
     if goals is None:
         return as_states("problem.goal", problem.goal, d, single=True)
     rows = as_states("problem.goals", goals, d)

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from detumbler._checks import as_states
 from detumbler.errors import InvalidInputError
 from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
+from detumbler.protocol import HasFloatingModel, HasFullConfigurations
 
 Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
@@ -197,7 +198,7 @@ class JacobianTrace(AdditiveObjective):
     @classmethod
     def for_problem(cls, problem: object, **kwargs: object) -> JacobianTrace:
         """The paper's objective on a problem's states, lifted by its ``to_full`` if any."""
-        lift = getattr(problem, "to_full", None)
+        lift = problem.to_full if isinstance(problem, HasFullConfigurations) else None
         return cls(lift=lift, **kwargs)  # type: ignore[arg-type]
 
     def trace(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -341,12 +342,12 @@ class PlatformDisturbance(AdditiveObjective):
         (:func:`~detumbler.dynamics.generalized_jacobian.pinocchio_base_jacobians`);
         other problems, detumbler's arm.
         """
-        floating = getattr(problem, "floating_model", None)
-        if callable(floating) and "batch_jacobian" not in kwargs:
+        if isinstance(problem, HasFloatingModel) and "batch_jacobian" not in kwargs:
             from detumbler.dynamics.generalized_jacobian import pinocchio_base_jacobians
 
-            kwargs["batch_jacobian"] = pinocchio_base_jacobians(floating())
-        return cls(lift=getattr(problem, "to_full", None), **kwargs)
+            kwargs["batch_jacobian"] = pinocchio_base_jacobians(problem.floating_model())
+        lift = problem.to_full if isinstance(problem, HasFullConfigurations) else None
+        return cls(lift=lift, **kwargs)
 
     def _joints(self, Q: NDArray[np.float64]) -> NDArray[np.float64]:
         if self._lift is None:

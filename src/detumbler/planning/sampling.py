@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler._checks import as_vector
 from detumbler.errors import InvalidInputError
-from detumbler.protocol import PlanningProblem
+from detumbler.protocol import HasMetric, PlanningProblem
 
 #: Most points drawn and checked between two polls of ``should_stop``.
 SAMPLE_BATCH = 65536
@@ -256,7 +256,7 @@ def sample_free(
 
     Like OMPL's FMT ``num_samples``, ``n`` counts valid samples: the sequence
     is drawn in batches (sized from the valid fraction seen so far), each
-    batch checked with one ``is_valid`` call, until ``n`` are valid or
+    batch checked with one ``states_free`` call, until ``n`` are valid or
     ``max_draws`` points (default ``100 n``) have been drawn.
 
     Args:
@@ -276,7 +276,7 @@ def sample_free(
     """
     # a non-Euclidean space (detumbler.planning.metric.SpaceMetric): uniform random
     # points of its unit cube, mapped to uniformly spread states
-    metric = getattr(problem, "metric", None)
+    metric = problem.metric if isinstance(problem, HasMetric) else None
     sampler: HaltonSampler | UniformSampler
     if metric is None:
         sampler = HaltonSampler(problem.lower, problem.upper, seed)
@@ -292,7 +292,7 @@ def sample_free(
         P = sampler.draw(min(batch, cap - sampler.drawn, SAMPLE_BATCH))
         if metric is not None:
             P = metric.from_unit(P)
-        P = P[np.asarray(problem.is_valid(P), dtype=bool)]
+        P = P[np.asarray(problem.states_free(P), dtype=bool)]
         kept.append(P)
         have += P.shape[0]
         frac = max(have / sampler.drawn, 0.01)

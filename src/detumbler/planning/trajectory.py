@@ -43,7 +43,7 @@ from detumbler._checks import as_flags, as_numbers, as_states, choice, positive
 from detumbler.errors import InvalidInputError, TrajectoryError
 from detumbler.params import PAPER_DOMEGA_MAX, PAPER_OMEGA_MAX
 from detumbler.planning.spline import ClampedSpline
-from detumbler.protocol import PlanningProblem
+from detumbler.protocol import HasJointLimits, PlanningProblem, as_planning_problem
 
 logger = logging.getLogger(__name__)
 
@@ -231,9 +231,13 @@ def time_path(
     T_plan = _within("T_plan", positive("T_plan", T_plan), MIN_T_PLAN, MAX_T_PLAN, "s")
     d = P.shape[1]
     if omega_max is None:
-        omega_max = getattr(problem, "velocity_limits", PAPER_OMEGA_MAX)
+        omega_max = PAPER_OMEGA_MAX
+        if isinstance(problem, HasJointLimits):
+            omega_max = problem.velocity_limits
     if domega_max is None:
-        domega_max = getattr(problem, "acceleration_limits", PAPER_DOMEGA_MAX)
+        domega_max = PAPER_DOMEGA_MAX
+        if isinstance(problem, HasJointLimits):
+            domega_max = problem.acceleration_limits
     omegas = _rates("omega_max", omega_max, d, "rad/s")
     domegas = _rates("domega_max", domega_max, d, "rad/s^2")
     choice("timing", timing, ("paper", "min-time"))
@@ -338,9 +342,10 @@ def _first_invalid(
 ) -> tuple[NDArray[np.float64], float] | None:
     if problem is None:
         return None
+    problem = as_planning_problem(problem)
     t = traj.grid(per_step)
     q = traj.spline(t)
-    ok = as_flags("problem.is_valid", problem.is_valid(q), q.shape[0])
+    ok = as_flags("problem.states_free", problem.states_free(q), q.shape[0])
     if ok.all():
         return None
     i = int(np.flatnonzero(~ok)[0])

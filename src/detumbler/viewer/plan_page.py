@@ -18,6 +18,7 @@ import numpy as np
 from detumbler._checks import positive
 from detumbler._output import check_page, write_page
 from detumbler.model.robot import Robot
+from detumbler.protocol import HasObstacles
 from detumbler.viewer.motion import TimedMotion, densify
 from detumbler.viewer.viewer import Viewer
 
@@ -56,7 +57,7 @@ def add_plan(
     start = to_full(np.asarray(problem.start, dtype=float))[0]
     goal = to_full(np.asarray(problem.goal, dtype=float))[0]
     viewer.add_start_goal(start, goal)
-    viewer.add_obstacles(tuple(getattr(problem, "obstacles", ())))
+    viewer.add_obstacles(tuple(problem.obstacles) if isinstance(problem, HasObstacles) else ())
     viewer.show(start)
     trees = getattr(result, "trees", None)
     if trees is not None:

@@ -26,14 +26,14 @@ class DiscProblem:
         self.start[0], self.goal[0] = -0.8, 0.8
         self.r = r
 
-    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         Q = np.atleast_2d(Q)
         return np.linalg.norm(Q, axis=1) > self.r
 
-    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def segments_free(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         t = np.linspace(0.0, 1.0, 50)[None, :, None]
         pts = A[:, None, :] + t * (B - A)[:, None, :]
-        return self.is_valid(pts.reshape(-1, A.shape[1])).reshape(A.shape[0], -1).all(axis=1)
+        return self.states_free(pts.reshape(-1, A.shape[1])).reshape(A.shape[0], -1).all(axis=1)
 
 
 def _simple_setup(problem: DiscProblem, checker: str = "batch") -> og.SimpleSetup:
@@ -49,10 +49,10 @@ def _simple_setup(problem: DiscProblem, checker: str = "batch") -> og.SimpleSetu
     ss = og.SimpleSetup(space)
     si = ss.getSpaceInformation()
     if checker == "batch":
-        ss.setStateValidityChecker(BatchStateValidityChecker(si, problem.is_valid))
+        ss.setStateValidityChecker(BatchStateValidityChecker(si, problem.states_free))
     else:
         ss.setStateValidityChecker(
-            lambda s: bool(problem.is_valid(np.array([[s[i] for i in range(d)]]))[0])
+            lambda s: bool(problem.states_free(np.array([[s[i] for i in range(d)]]))[0])
         )
     start, goal = space.allocState(), space.allocState()
     for i in range(d):

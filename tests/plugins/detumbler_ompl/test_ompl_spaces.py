@@ -289,7 +289,7 @@ def test_batch_motion_validator_on_the_fast_path_and_for_ompl() -> None:
     calls: list[int] = []
     failing: list[int] = []
 
-    def motions_valid(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    def segments_free(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         calls.append(A.shape[0])
         ok = _short(A, B) & p.valid_rows(B)
         failing.append(int(not ok.all()))
@@ -299,7 +299,7 @@ def test_batch_motion_validator_on_the_fast_path_and_for_ompl() -> None:
         calls.clear()
         ss = p.setup(batch=True)
         si = ss.getSpaceInformation()
-        validator = BatchMotionValidator(si, motions_valid)
+        validator = BatchMotionValidator(si, segments_free)
         si.setMotionValidator(validator)
         if planner_class == "ours":
             planner: Any = BiFMTstar(si, samples=800, seed=1)

@@ -77,7 +77,7 @@ def test_motion_checks_are_ompl_check_motion_state_for_state(make) -> None:
         expected = si.checkMotion(a, b)
         ompl_states = list(seen)
         seen.clear()
-        got = problem.motions_valid(A[i : i + 1], B[i : i + 1])[0]
+        got = problem.segments_free(A[i : i + 1], B[i : i + 1])[0]
         assert got == expected
         assert seen == ompl_states
 
@@ -88,14 +88,14 @@ def test_no_state_or_edge_is_checked_twice() -> None:
     ss, seen = _recording_setup(space, read, [-0.8, 0.0], [0.8, 0.0], fill)
     problem = OMPLProblem(ss.getSpaceInformation(), ss.getProblemDefinition(), batch=False)
     seen.clear()  # PlannerInputStates checked the start and goal once
-    assert problem.is_valid(np.array([[-0.8, 0.0], [0.8, 0.0]])).all()
+    assert problem.states_free(np.array([[-0.8, 0.0], [0.8, 0.0]])).all()
     assert seen == []
     A = np.array([[-0.8, 0.0], [-0.8, 0.0], [0.5, 0.5]])
     B = np.array([[-0.5, 0.5], [0.8, 0.0], [-0.5, 0.5]])
-    first = problem.motions_valid(A, B)
+    first = problem.segments_free(A, B)
     np.testing.assert_array_equal(first, [True, False, True])
     count = len(seen)
-    again = problem.motions_valid(B[::-1], A[::-1])  # reversed and repeated
+    again = problem.segments_free(B[::-1], A[::-1])  # reversed and repeated
     np.testing.assert_array_equal(again, first[::-1])
     assert len(seen) == count
     assert len(set(seen)) == len(seen)

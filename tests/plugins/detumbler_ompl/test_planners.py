@@ -156,7 +156,7 @@ def test_many_problem_definitions_come_and_go(disc_problem, simple_setup) -> Non
             # The start state was read intact; every waypoint avoids the disc.
             np.testing.assert_array_equal(path[0], problem.start)
             np.testing.assert_array_equal(path[-1], problem.goal)
-            assert problem.is_valid(path).all()
+            assert problem.states_free(path).all()
             solved += 1
         del ss
         if k % 10 == 0:

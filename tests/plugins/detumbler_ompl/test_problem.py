@@ -49,15 +49,15 @@ def test_fast_path_matches_ompl_state_by_state(problems) -> None:
     fast, slow = problems()
     rng = np.random.default_rng(3)
     Q = rng.uniform(-1.2, 1.2, (400, 2))  # some outside the bounds
-    np.testing.assert_array_equal(fast.is_valid(Q), slow.is_valid(Q))
+    np.testing.assert_array_equal(fast.states_free(Q), slow.states_free(Q))
 
 
 @pytest.mark.parametrize("lo, hi", [(-1.0, 1.0), (-1.2, 1.2), (1.1, 1.5)])
 def test_states_outside_the_bounds_are_invalid(problems, disc_problem, lo, hi) -> None:
     Q = np.random.default_rng(5).uniform(lo, hi, (60, 2))  # all, some, none inside
-    want = np.all(np.abs(Q) <= 1.0, axis=1) & disc_problem().is_valid(Q)
+    want = np.all(np.abs(Q) <= 1.0, axis=1) & disc_problem().states_free(Q)
     for problem in problems():
-        got = problem.is_valid(Q)
+        got = problem.states_free(Q)
         assert got.dtype == bool and got.shape == (60,)
         np.testing.assert_array_equal(got, want)
 
@@ -69,7 +69,7 @@ def test_fast_motion_checks_match_ompl_check_motion(problems) -> None:
     B = rng.uniform(-1.0, 1.0, (300, 2))
     # Grazing segments: tangent lines to the disc, where discretisation matters.
     B[:50] = A[:50] + rng.normal(0.0, 0.05, (50, 2))
-    got, want = fast.motions_valid(A, B), slow.motions_valid(A, B)
+    got, want = fast.segments_free(A, B), slow.segments_free(A, B)
     assert 0 < want.sum() < len(want)
     np.testing.assert_array_equal(got, want)
 
@@ -104,18 +104,18 @@ def test_wrong_shapes_are_errors(problems, batch: bool) -> None:
     problem = problems()[0 if batch else 1]
     for shape in [(2, 4), (3, 3), (2, 2, 1), (3,)]:
         with pytest.raises(InvalidInputError, match=rf"got shape {re.escape(str(shape))}"):
-            problem.is_valid(np.zeros(shape))
+            problem.states_free(np.zeros(shape))
     A = np.zeros((2, 2))
     with pytest.raises(InvalidInputError, match=r"A must be an \(n, 2\) array, got shape \(2,\)"):
-        problem.motions_valid(np.zeros(2), np.ones(2))
+        problem.segments_free(np.zeros(2), np.ones(2))
     with pytest.raises(
         InvalidInputError, match=r"B must be an \(n, 2\) array, got shape \(2, 1, 2\)"
     ):
-        problem.motions_valid(A, A[:, None, :])
+        problem.segments_free(A, A[:, None, :])
     with pytest.raises(
         InvalidInputError, match=r"equal shapes \(m, 2\), got \(2, 2\) and \(1, 2\)"
     ):
-        problem.motions_valid(A, A[:1])
+        problem.segments_free(A, A[:1])
     with pytest.raises(InvalidInputError, match="equal shapes"):
         problem.segment_counts(A, A[:1])
 
@@ -123,9 +123,9 @@ def test_wrong_shapes_are_errors(problems, batch: bool) -> None:
 def test_one_state_is_one_row(problems) -> None:
     fast, slow = problems()
     for problem in (fast, slow):
-        np.testing.assert_array_equal(problem.is_valid(problem.start), [True])
-        np.testing.assert_array_equal(problem.is_valid(np.zeros(2)), [False])  # in the disc
-        assert problem.motions_valid(np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
+        np.testing.assert_array_equal(problem.states_free(problem.start), [True])
+        np.testing.assert_array_equal(problem.states_free(np.zeros(2)), [False])  # in the disc
+        assert problem.segments_free(np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
 
 
 def test_segment_twin_gives_ompl_motion_checks() -> None:
@@ -144,9 +144,9 @@ def test_segment_twin_gives_ompl_motion_checks() -> None:
     rng = np.random.default_rng(5)
     A = rng.uniform(problem.lower, problem.upper, (200, 3))
     B = A + rng.normal(0.0, 0.4, (200, 3))
-    got = fast.motions_valid(A, B)
-    want = slow.motions_valid(A, B)
+    got = fast.segments_free(A, B)
+    want = slow.segments_free(A, B)
     assert 0.1 < want.mean() < 0.9
     np.testing.assert_array_equal(got, want)
     checker.segments_valid = None  # the interpolating fast path
-    np.testing.assert_array_equal(fast.motions_valid(A, B), want)
+    np.testing.assert_array_equal(fast.segments_free(A, B), want)

@@ -31,7 +31,7 @@ class StraightLine(ob.Planner):
     def solve(self, ptc: Any) -> Any:  # noqa: ARG002 - OMPL's signature
         si = self.getSpaceInformation()
         problem = OMPLProblem(si, self.getProblemDefinition())
-        if not problem.motions_valid(problem.start[None], problem.goal[None])[0]:
+        if not problem.segments_free(problem.start[None], problem.goal[None])[0]:
             return ob.PlannerStatus(ob.PlannerStatus.TIMEOUT)
         path = og.PathGeometric(si)
         state = si.allocState()

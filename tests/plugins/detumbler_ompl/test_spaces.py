@@ -190,9 +190,9 @@ def test_fast_path_motion_checks_equal_ompl_check_motion(name: str) -> None:
     A = fast.metric.from_unit(rng.random((300, fast.metric.dimension)))
     B = fast.metric.from_unit(rng.random((300, fast.metric.dimension)))
     B[:150] = fast.metric.interpolate(A[:150], B[:150], 0.1)  # short motions too
-    expected = slow.motions_valid(A, B)
+    expected = slow.segments_free(A, B)
     assert 0.1 < expected.mean() < 0.9  # both outcomes occur
-    np.testing.assert_array_equal(fast.motions_valid(A, B), expected)
+    np.testing.assert_array_equal(fast.segments_free(A, B), expected)
 
 
 def test_a_layout_describes_a_real_vector_space_of_its_bounds_only() -> None:

@@ -12,10 +12,10 @@ FINE = 0.005  # [rad] judging step, 10x finer than the problems' motion checks
 
 
 def _blocked(query: experiments.Query) -> bool:
-    from detumbler.planning.problem import segments_valid
+    from detumbler.model.segments import segments_at_resolution
 
     a, b = query.start[None], query.goal[None]
-    return not bool(segments_valid(query.is_valid, a, b, FINE)[0])
+    return not bool(segments_at_resolution(query.states_free, a, b, FINE)[0])
 
 
 def test_paper_query_is_the_papers_with_the_straight_optimum() -> None:
@@ -23,7 +23,7 @@ def test_paper_query_is_the_papers_with_the_straight_optimum() -> None:
     np.testing.assert_allclose(q.start, [math.pi / 4, 0.0, math.pi])
     np.testing.assert_allclose(q.goal, [0.0, math.pi / 2, 0.0])
     assert q.optimum == pytest.approx(math.pi * math.sqrt(21) / 4)
-    assert q.is_valid(np.vstack([q.start, q.goal])).all() and not _blocked(q)
+    assert q.states_free(np.vstack([q.start, q.goal])).all() and not _blocked(q)
 
 
 def test_paper_random_queries_are_valid_and_seeded() -> None:
@@ -31,7 +31,7 @@ def test_paper_random_queries_are_valid_and_seeded() -> None:
     queries = exp.build(exp.queries, exp.seed)
     assert len(queries) == 20
     for q in queries:
-        assert q.is_valid(np.vstack([q.start, q.goal])).all()
+        assert q.states_free(np.vstack([q.start, q.goal])).all()
         # The valid set is convex: the straight segment is valid and optimal.
         assert not _blocked(q)
         assert q.optimum == pytest.approx(np.linalg.norm(q.goal - q.start))
@@ -46,21 +46,21 @@ def test_analytic_state_twin_agrees_with_the_batch_validity() -> None:
     # States on the boundaries, where the tolerance decides.
     Q[:500, 1] = rng.choice([0.0, math.pi, -1e-10, 1e-8], 500)
     Q[500:1000, 2] = rng.choice([0.0, math.pi], 500) - Q[500:1000, 1]
-    want = q.is_valid(Q)
-    got = np.array([q.is_valid_state(list(x)) for x in Q])
+    want = q.states_free(Q)
+    got = np.array([q.state_free(list(x)) for x in Q])
     np.testing.assert_array_equal(got, want)
 
 
 def test_deck_mast_blocks_the_paper_segment_and_keeps_its_ends_valid() -> None:
     (q,) = experiments.get("deck-obstacle").build(1, 2)
-    assert q.is_valid(np.vstack([q.start, q.goal])).all()
+    assert q.states_free(np.vstack([q.start, q.goal])).all()
     assert _blocked(q)
-    assert q.base.motions_valid(q.start[None], q.goal[None]).tolist() == [False]
+    assert q.base.segments_free(q.start[None], q.goal[None]).tolist() == [False]
     # Without the mast the same segment is collision-free: the mast blocks it.
     from detumbler.planning.problem import DeploymentProblem
 
     free = DeploymentProblem.paper(validity="collision")
-    assert free.motions_valid(q.start[None], q.goal[None]).tolist() == [True]
+    assert free.segments_free(q.start[None], q.goal[None]).tolist() == [True]
 
 
 def test_deck_experiments_name_their_collision_backend() -> None:
@@ -77,7 +77,7 @@ def test_deck_random_queries_are_valid_and_blocked() -> None:
     queries = exp.build(exp.queries, exp.seed)
     assert len(queries) == 20
     for q in queries:
-        assert q.is_valid(np.vstack([q.start, q.goal])).all()
+        assert q.states_free(np.vstack([q.start, q.goal])).all()
         assert _blocked(q)
 
 
@@ -88,9 +88,9 @@ def test_arm6_has_a_usable_valid_set_and_valid_queries() -> None:
     assert q.lower.shape == (6,)
     Q = np.random.default_rng(1).uniform(q.lower, q.upper, (400, 6))
     # 0.9 % while the SRDF kept the always-touching wrist-housing/brush pair
-    assert q.is_valid(Q).mean() > 0.2
+    assert q.states_free(Q).mean() > 0.2
     for q in queries:
-        assert q.is_valid(np.vstack([q.start, q.goal])).all()
+        assert q.states_free(np.vstack([q.start, q.goal])).all()
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda"])
@@ -99,9 +99,9 @@ def test_arm_queries_are_valid_and_blocked(name: str) -> None:
     queries = exp.build(exp.queries, exp.seed)
     assert len(queries) == exp.queries
     for q in queries:
-        assert q.is_valid(np.vstack([q.start, q.goal])).all()
+        assert q.states_free(np.vstack([q.start, q.goal])).all()
         assert _blocked(q)
-        assert q.base.motions_valid(q.start[None], q.goal[None]).tolist() == [False]
+        assert q.base.segments_free(q.start[None], q.goal[None]).tolist() == [False]
 
 
 @pytest.mark.parametrize("name", ["deck-obstacle", "deck-obstacle-coal", "arm6", "ur5", "panda"])
@@ -109,21 +109,21 @@ def test_collision_state_twin_agrees_with_the_batch_validity(name: str) -> None:
     exp = experiments.get(name)
     q = exp.build(exp.queries, exp.seed)[0]
     Q = np.random.default_rng(3).uniform(q.lower - 0.1, q.upper + 0.1, (150, q.lower.shape[0]))
-    want = q.is_valid(Q)
+    want = q.states_free(Q)
     assert 0 < want.sum() < len(want)
-    np.testing.assert_array_equal([q.is_valid_state(list(x)) for x in Q], want)
+    np.testing.assert_array_equal([q.state_free(list(x)) for x in Q], want)
 
 
 def test_ball6_is_the_sweeps_problem_with_its_scalar_twin() -> None:
     (q,) = experiments.get("ball6").build(1, 0)
-    assert q.start.shape == (6,) and q.is_valid(np.vstack([q.start, q.goal])).all()
+    assert q.start.shape == (6,) and q.states_free(np.vstack([q.start, q.goal])).all()
     assert _blocked(q)  # the ball sits on the diagonal
     # The optimum goes around the ball: longer than the straight segment.
     assert q.optimum > np.linalg.norm(q.goal - q.start)
     X = np.random.default_rng(0).uniform(-0.1, 1.1, (2000, 6))
-    batch = q.is_valid(X)
+    batch = q.states_free(X)
     assert 0 < batch.sum() < len(X)
-    assert [q.is_valid_state(list(x)) for x in X] == batch.tolist()
+    assert [q.state_free(list(x)) for x in X] == batch.tolist()
 
 
 def test_paper_disturbance_puts_three_objectives_on_the_same_queries() -> None:

@@ -77,7 +77,7 @@ def test_a_query_without_a_resolution_is_refused() -> None:
         lower = np.zeros(2)
         upper = np.ones(2)
 
-        def is_valid(self, q):
+        def states_free(self, q):
             return np.ones(len(q), dtype=bool)
 
     with pytest.raises(InvalidInputError, match="resolution"):
