@@ -44,7 +44,7 @@ PARTS = (
     ),
     ("  planner core plan()", ("bifmt.py", "plan")),
     ("    sampling, state batches (sample_free)", ("sampling.py", "sample_free")),
-    ("      of which kernel classify_batch", ("primitives.py", "classify_batch")),
+    ("      of which kernel classify_batch", ("classify.py", "classify_batch")),
     ("    wavefront expansion (numba)", ("_wavefront.py", "expand")),
     (
         "    neighbour grid (its k-NN rows are filled inside the expansion)",
@@ -52,7 +52,7 @@ PARTS = (
     ),
     ("    motion checks (OMPL adapter)", ("detumbler_ompl/problem.py", "segments_free")),
     ("    motion checks (DeploymentProblem)", ("planning/problem.py", "segments_free")),
-    ("      of which kernel classify_segments", ("primitives.py", "classify_segments")),
+    ("      of which kernel classify_segments", ("classify.py", "classify_segments")),
     ("      of which coal (undecided states)", ("collision.py", "_coal_free")),
 )
 

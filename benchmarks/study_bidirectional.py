@@ -52,8 +52,8 @@ from typing import Any
 import numpy as np
 from sweep import real_vector_si, solve_fmt
 
-from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, warm_up
 from detumbler.model.segments import segments_at_resolution
+from detumbler.planning.bifmt import BiFMTStar, FMTStar, nearest_count, warm_up
 
 RESOLUTION = 0.01
 OBSTACLE_RADIUS = 0.25

@@ -320,3 +320,19 @@ def test_scalar_entry_takes_any_real_numbers(checker: CollisionChecker) -> None:
     assert checker.state_free(np.array(q, dtype=float)) == want
     with pytest.raises(InvalidInputError, match="6 angles"):
         checker.state_free(q[:5])
+
+
+def test_compiled_modules_name_the_sources_they_inline() -> None:
+    # numba's on-disk cache notices edits to a function's own file only: a
+    # module compiling another's functions into its own names that file's
+    # digest, so that editing it means editing this one too.
+    import hashlib
+    from pathlib import Path
+
+    from detumbler.model import classify, placements
+
+    for module in (placements, classify):
+        here = Path(module.__file__).parent
+        for name, digest in module.INLINES.items():
+            now = hashlib.sha256((here / name).read_bytes()).hexdigest()
+            assert now == digest, f"{module.__name__}.INLINES[{name!r}]: update to {now}"

@@ -4,7 +4,8 @@
 a ``pin.GeometryModel`` whose checked objects are spheres, capsules,
 cylinders or boxes: its active collision pairs, every object's shape, parent
 joint and placement. It then classifies whole arrays of configurations in one
-numba call: batched forward kinematics (``oMi = oMparent * jointPlacement *
+numba call (:mod:`detumbler.model.classify`): batched forward kinematics
+(:mod:`detumbler.model.placements`: ``oMi = oMparent * jointPlacement *
 exp(axis q)`` per joint, ``oMg = oMi * placement`` per object) and the pair
 tests of :mod:`detumbler.model.primitives` (a bounding-sphere and a
 world-axis box test per pair first, both directions of the free proof),
@@ -34,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from detumbler.errors import InvalidInputError, ModelError
-from detumbler.model import primitives
+from detumbler.model import classify, placements
 from detumbler.model.kernel_arrays import KernelModel, PackedKernel, pack
 from detumbler.model.primitives import BOX, CAPSULE, CONTACT_GAP, CYLINDER, SPHERE
 from detumbler.model.segments import Segments
@@ -219,7 +220,7 @@ class CollisionKernel:
         for k in range(pairs.shape[0]):
             codes = np.empty(samples, dtype=np.int8)
             alone = pack(self.model._replace(pairs=pairs[k : k + 1]))
-            primitives.classify_batch(Q, *alone, codes)
+            classify.classify_batch(Q, *alone, codes)
             hits[k] = np.count_nonzero(codes == COLLIDING)
         self.model = self.model._replace(pairs=pairs[np.argsort(-hits, kind="stable")])
         self._packed = pack(self.model)
@@ -235,7 +236,7 @@ class CollisionKernel:
             ``(n,)`` int8 array of :data:`FREE`, :data:`COLLIDING`, :data:`UNCERTAIN`.
         """
         out = np.empty(Q.shape[0], dtype=np.int8)
-        primitives.classify_batch(Q, *self._packed, out)
+        classify.classify_batch(Q, *self._packed, out)
         return out
 
     def classify_state(self, q: Any) -> int:
@@ -251,7 +252,7 @@ class CollisionKernel:
         t = tuple(map(float, q))
         if len(t) != self.nq:  # numba reads tuples unchecked
             raise InvalidInputError(f"q must hold {self.nq} angles, got {len(t)}")
-        return int(primitives.classify_state(t, *self._packed))
+        return int(classify.classify_state(t, *self._packed))
 
     def classify_segments(
         self,
@@ -278,7 +279,7 @@ class CollisionKernel:
         """
         s = segments
         out = np.empty(len(s), dtype=np.int8)
-        checked = primitives.classify_segments(
+        checked = classify.classify_segments(
             s.A, s.B, s.counts, s.first, s.exact_end, lower, upper, *self._packed, out
         )
         return out, int(checked)
@@ -289,4 +290,4 @@ class CollisionKernel:
         Returns:
             ``(ng, 3, 3)`` rotations and ``(ng, 3)`` translations [m].
         """
-        return primitives.place_state(np.asarray(q, dtype=float), *self._packed)
+        return placements.place_state(np.asarray(q, dtype=float), *self._packed)

@@ -4,7 +4,7 @@
 reads from a Pinocchio model once (joints, geometry objects, pairs, the
 tolerance); :func:`pack` lays them out, with the scratch space of the
 placements, in the four arrays of :class:`PackedKernel` that the compiled
-entries of :mod:`detumbler.model.primitives` take (numba's dispatch costs per
+entries of :mod:`detumbler.model.classify` take (numba's dispatch costs per
 argument, and the scalar entry pays it on every state).
 """
 
@@ -79,7 +79,7 @@ def pack(model: KernelModel) -> PackedKernel:
     hold the model and the scratch space of the placements, so that no call
     allocates or reshapes (numba's reshape costs more than a state's
     arithmetic here); the layout is the one ``_unpack`` of
-    :mod:`detumbler.model.primitives` reads.
+    :mod:`detumbler.model.placements` reads.
     """
     nj, ng = model.parent.shape[0], model.kind.shape[0]
     ident = np.array([np.array_equal(r, np.eye(3)) for r in model.gR], dtype=np.int64).reshape(-1)

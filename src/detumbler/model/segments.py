@@ -200,7 +200,7 @@ def visiting_order(n: int, include_start: bool) -> tuple[int, ...]:
     The end ``n``, the start ``0`` (when included), then the interior coarse
     to fine: the multiples of the largest power of two below ``n``, then the
     odd multiples of each half of it, down to the odd numbers. The kernel's
-    compiled ``classify_segments`` (:mod:`detumbler.model.primitives`) visits
+    compiled ``classify_segments`` (:mod:`detumbler.model.classify`) visits
     the same order.
     """
     order = [n] + ([0] if include_start else [])
