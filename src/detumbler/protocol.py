@@ -241,9 +241,9 @@ class _OldNames:
 def as_planning_problem(problem: Any) -> PlanningProblem:
     """``problem`` itself, or, written for the old names, a view with the new ones.
 
-    A problem with ``is_valid`` and ``motions_valid`` but no ``states_free``
-    and ``segments_free`` (the protocol before they were renamed) is wrapped
-    so that the planners see :class:`PlanningProblem`.
+    A problem with ``is_valid`` (and ``motions_valid``) but no
+    ``states_free`` (the protocol before they were renamed) is wrapped so
+    that the planners see :class:`PlanningProblem`.
 
     Args:
         problem: a planning problem.
@@ -251,9 +251,7 @@ def as_planning_problem(problem: Any) -> PlanningProblem:
     Returns:
         A :class:`PlanningProblem`.
     """
-    if isinstance(problem, PlanningProblem) or not (
-        hasattr(problem, "is_valid") and hasattr(problem, "motions_valid")
-    ):
+    if hasattr(problem, "states_free") or not hasattr(problem, "is_valid"):
         return problem
     view: PlanningProblem = _OldNames(problem)
     return view

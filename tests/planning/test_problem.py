@@ -10,7 +10,7 @@ import pytest
 from detumbler.errors import InvalidInputError, InvalidStateError
 from detumbler.model.segments import segments_at_resolution
 from detumbler.params import PAPER_GOAL, PAPER_START
-from detumbler.planning.problem import DEFAULT_TOLERANCE, DeploymentProblem
+from detumbler.planning.problem import DEFAULT_TOLERANCE, DeploymentProblem, segments_valid
 from detumbler.protocol import PlanningProblem
 
 PI = math.pi
@@ -350,3 +350,45 @@ def test_motions_at_step_counts_check_the_counts() -> None:
     for bad in ([1, 0], [1], [1.0, 2.0]):
         with pytest.raises(InvalidInputError, match="counts"):
             p.segments_free_at(A, A, np.array(bad))
+
+
+def test_old_names_still_answer_and_plan_alike() -> None:
+    from detumbler.planning.bifmt import BiFMTStar
+
+    p = DeploymentProblem.paper()
+    rng = np.random.default_rng(2)
+    Q = rng.uniform(p.lower, p.upper, (200, 3))
+    A, B = Q[:100], Q[100:]
+    np.testing.assert_array_equal(p.is_valid(Q), p.states_free(Q))
+    np.testing.assert_array_equal(p.motions_valid(A, B), p.segments_free(A, B))
+    np.testing.assert_array_equal(
+        p.motions_valid_at(A, B, np.full(100, 7), False, True),
+        p.segments_free_at(A, B, np.full(100, 7), False, True),
+    )
+    assert [p.is_valid_state(list(q)) for q in Q] == [p.state_free(list(q)) for q in Q]
+    assert p.motion_valid(A[0], B[0]) == p.segment_free(A[0], B[0])
+    assert segments_valid is segments_at_resolution
+
+    class OldNames:  # a user's problem written for the protocol before the rename
+        start, goal, lower, upper = p.start, p.goal, p.lower, p.upper
+
+        def is_valid(self, Q: np.ndarray) -> np.ndarray:
+            return p.states_free(Q)
+
+        def motions_valid(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+            return p.segments_free(A, B)
+
+    old = BiFMTStar(samples=300, seed=3).plan(OldNames())  # type: ignore[arg-type]
+    new = BiFMTStar(samples=300, seed=3).plan(p)
+    assert old.solved and new.solved
+    np.testing.assert_array_equal(old.path, new.path)
+
+
+def test_with_query_keeps_the_space_and_checks_the_query() -> None:
+    p = DeploymentProblem.paper()
+    q = p.with_query([0.0, 1.0, 0.5], [0.5, 0.5, 0.5])
+    assert q.validity_checker is p.validity_checker and q.resolution == p.resolution
+    np.testing.assert_array_equal(q.start, [0.0, 1.0, 0.5])
+    np.testing.assert_array_equal(p.start, DeploymentProblem.paper().start)
+    with pytest.raises(InvalidStateError, match="goal violates 0 <= q2\\+q3 <= pi"):
+        p.with_query([0.0, 1.0, 0.5], [0.0, 0.5, 3.0])

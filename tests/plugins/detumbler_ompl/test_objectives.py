@@ -138,7 +138,7 @@ def test_setup_takes_the_objective_of_a_benchmark_query() -> None:
 
     class Query:
         lower, upper, start, goal = problem.lower, problem.upper, problem.start, problem.goal
-        is_valid, to_full = problem.states_free, problem.to_full
+        states_free, to_full = problem.states_free, problem.to_full
         objective, objective_options = "platform-disturbance", {"weight": 2.0}
 
     objective = setup_for(Query()).getOptimizationObjective()
