@@ -235,14 +235,6 @@ class OMPLProblem:
         out[inside] = result
         return out
 
-    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Old name of :meth:`states_free`."""
-        return self.states_free(Q)
-
-    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Old name of :meth:`segments_free`."""
-        return self.segments_free(A, B)
-
     def segments_free(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Validity of the motions ``A[i] -> B[i]``; returns ``(m,)`` bools.
 
@@ -320,6 +312,11 @@ class OMPLProblem:
             bad = np.unique(e[~ok])
             out[bad] = False
         return out
+
+    #: Old name of :meth:`states_free`.
+    is_valid = states_free
+    #: Old name of :meth:`segments_free`.
+    motions_valid = segments_free
 
     def _segments_by_states(self, segments: Segments) -> NDArray[np.bool_]:
         """Real vector space: the segments' states through the batch checker, in chunks.

@@ -117,9 +117,8 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
         self.state_checks += Q.shape[0]
         return as_flags("is_valid", self._is_valid(Q), Q.shape[0])
 
-    def is_valid_batch(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Old name of :meth:`states_free`."""
-        return self.states_free(Q)
+    #: Old name of :meth:`states_free`.
+    is_valid_batch = states_free
 
     def segments_free(
         self, A: NDArray[np.float64], B: NDArray[np.float64], counts: NDArray[np.int64]

@@ -288,7 +288,7 @@ def test_segments_free_is_every_state_free_and_in_bounds(backend: str) -> None:
     upper = np.array([np.pi, np.pi, np.pi, np.inf, np.inf, 2.5])  # some leave the bounds
     for start in (True, False):
         for exact in (True, False):
-            segments = Segments.checked(A, B, counts, start, exact)
+            segments = Segments.checked(A, B, counts, include_start=start, exact_end=exact)
             got = checker.segments_free(segments, lower, upper)
             want = [
                 bool(np.all((S >= lower) & (S <= upper)) and checker.coal_states_free(S).all())

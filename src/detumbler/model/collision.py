@@ -391,9 +391,8 @@ class CollisionChecker:
         """
         return self._coal_free(as_matrix("Q", Q, self.nq))
 
-    def coal_is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Old name of :meth:`coal_states_free`."""
-        return self.coal_states_free(Q)
+    #: Old name of :meth:`coal_states_free`.
+    coal_is_valid = coal_states_free
 
     def _coal_free(self, Qm: NDArray[np.float64]) -> NDArray[np.bool_]:
         import pinocchio as pin

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from detumbler.errors import InvalidInputError, ModelError
 from detumbler.model import classify, placements
-from detumbler.model.kernel_arrays import KernelModel, PackedKernel, pack
+from detumbler.model.kernel_arrays import Joints, KernelModel, Mounts, PackedKernel, Shapes, pack
 from detumbler.model.primitives import BOX, CAPSULE, CONTACT_GAP, CYLINDER, SPHERE
 from detumbler.model.segments import Segments
 
@@ -135,7 +135,8 @@ class CollisionKernel:
 
     Attributes:
         nq: configuration size.
-        model: the :class:`~detumbler.model.kernel_arrays.KernelModel` read.
+        model: the :class:`~detumbler.model.kernel_arrays.KernelModel` read
+            (its ``pairs`` in checking order).
 
     Raises:
         ModelError: geometry or joints the kernel cannot represent
@@ -159,40 +160,29 @@ class CollisionKernel:
         axes = [(0.0, 0.0, 0.0)] + [_joint_axis(model.joints[j]) for j in range(1, nj)]
         objects = geometry_model.geometryObjects
         shapes = [_shape(g.geometry) or (SPHERE, (0.0, 0.0, 0.0)) for g in objects]
-        self.model = KernelModel(
+        placements = [model.jointPlacements[j] for j in range(nj)]
+        joints = Joints(
             parent=np.array([model.parents[j] for j in range(nj)], dtype=np.int64),
             idx_q=np.array([model.joints[j].idx_q for j in range(nj)], dtype=np.int64),
-            jR=np.stack([np.asarray(model.jointPlacements[j].rotation) for j in range(nj)]),
-            jp=np.stack([np.asarray(model.jointPlacements[j].translation) for j in range(nj)]),
+            jR=np.stack([np.asarray(m.rotation) for m in placements]),
+            jp=np.stack([np.asarray(m.translation) for m in placements]),
             axis=np.array(axes, dtype=float),
+        )
+        kinds = Shapes(
             kind=np.array([k for k, _ in shapes], dtype=np.int64),
             dims=np.array([d for _, d in shapes], dtype=float),
             bound=np.array([_bound(k, d) for k, d in shapes], dtype=float),
+        )
+        mounts = Mounts(
             gjoint=np.array([g.parentJoint for g in objects], dtype=np.int64),
             gR=np.stack([np.asarray(g.placement.rotation) for g in objects]),
             gp=np.stack([np.asarray(g.placement.translation) for g in objects]),
-            pairs=np.array(pairs, dtype=np.int64).reshape(-1, 2),
-            tolerance=float(tolerance),
-            margin=float(margin),
         )
+        pair_array = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        self.model = KernelModel(joints, kinds, mounts, pair_array, float(tolerance), float(margin))
         self._packed: PackedKernel = pack(self.model)
         self._order_pairs()
         self._compile()
-
-    @property
-    def pairs(self) -> NDArray[np.int64]:
-        """``(p, 2)`` int array of the checked pairs, in checking order."""
-        return self.model.pairs
-
-    @property
-    def tolerance(self) -> float:
-        """Contact tolerance [m]."""
-        return self.model.tolerance
-
-    @property
-    def margin(self) -> float:
-        """Proof margin [m]."""
-        return self.model.margin
 
     def _compile(self) -> None:
         """Compile (or load from numba's cache) the segment and one-state entries now.

@@ -74,9 +74,9 @@ class Segments:
         A: ArrayLike,
         B: ArrayLike,
         counts: ArrayLike,
+        dim: int | None = None,
         include_start: bool = True,
         exact_end: bool = False,
-        dim: int | None = None,
     ) -> Segments:
         """Segments from user arrays, checked once.
 
@@ -84,9 +84,9 @@ class Segments:
             A: ``(m, d)`` segment starts.
             B: ``(m, d)`` segment ends.
             counts: ``(m,)`` integer steps per segment, each >= 1.
+            dim: the required ``d`` (``None``: any).
             include_start: check the start states too.
             exact_end: the last state is ``B[i]`` itself.
-            dim: the required ``d`` (``None``: any).
 
         Returns:
             A :class:`Segments`.

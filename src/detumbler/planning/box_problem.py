@@ -50,14 +50,6 @@ class BoxProblem(abc.ABC):
         resolution: largest step between states checked along a motion.
     """
 
-    start: NDArray[np.float64]
-    goal: NDArray[np.float64]
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    dim: int
-    tolerance: float
-    resolution: float
-
     def _set_box(
         self,
         lower: NDArray[np.float64],
@@ -164,8 +156,7 @@ class BoxProblem(abc.ABC):
             ``(m,)`` bool array.
 
         Raises:
-            InvalidInputError: ``A`` or ``B`` is not an ``(m, dim)`` array, or
-                their shapes differ.
+            InvalidInputError: the ends are not two ``(m, dim)`` arrays of one shape.
         """
         Am, Bm = ends(A, B, self.dim)
         return self._segments_free(Segments.at_resolution(Am, Bm, self.resolution))
@@ -200,7 +191,9 @@ class BoxProblem(abc.ABC):
             InvalidInputError: ``A`` or ``B`` is not an ``(m, dim)`` array,
                 their shapes differ, or ``counts`` is not ``m`` integers >= 1.
         """
-        segments = Segments.checked(A, B, counts, include_start, exact_end, self.dim)
+        segments = Segments.checked(
+            A, B, counts, dim=self.dim, include_start=include_start, exact_end=exact_end
+        )
         return self._segments_free(segments)
 
     def segment_free(self, a: ArrayLike, b: ArrayLike) -> bool:
@@ -230,31 +223,14 @@ class BoxProblem(abc.ABC):
     def _check_state(self, name: str, q: NDArray[np.float64]) -> None:
         """Raise :class:`~detumbler.errors.InvalidStateError` if ``q`` is invalid or outside."""
 
-    # old names, kept for users: nothing inside the project calls them -----
-
-    def is_valid(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        """Old name of :meth:`states_free`."""
-        return self.states_free(Q)
-
-    def is_valid_state(self, q: Sequence[float]) -> bool:
-        """Old name of :meth:`state_free`."""
-        return self.state_free(q)
-
-    def motions_valid(self, A: ArrayLike, B: ArrayLike) -> NDArray[np.bool_]:
-        """Old name of :meth:`segments_free`."""
-        return self.segments_free(A, B)
-
-    def motions_valid_at(
-        self,
-        A: ArrayLike,
-        B: ArrayLike,
-        counts: ArrayLike,
-        include_start: bool = True,
-        exact_end: bool = False,
-    ) -> NDArray[np.bool_]:
-        """Old name of :meth:`segments_free_at`."""
-        return self.segments_free_at(A, B, counts, include_start, exact_end)
-
-    def motion_valid(self, a: ArrayLike, b: ArrayLike) -> bool:
-        """Old name of :meth:`segment_free`."""
-        return self.segment_free(a, b)
+    # Old names, kept for users (nothing inside the project calls them):
+    #: Old name of :meth:`states_free`.
+    is_valid = states_free
+    #: Old name of :meth:`state_free`.
+    is_valid_state = state_free
+    #: Old name of :meth:`segments_free`.
+    motions_valid = segments_free
+    #: Old name of :meth:`segments_free_at`.
+    motions_valid_at = segments_free_at
+    #: Old name of :meth:`segment_free`.
+    motion_valid = segment_free

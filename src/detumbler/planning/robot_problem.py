@@ -142,6 +142,7 @@ class RobotProblem(BoxProblem):
         validity: ``"collision"``.
         checker: the :class:`~detumbler.model.collision.CollisionChecker`
             of :attr:`collision_model`.
+        collision_backend: its backend, ``"kernel"`` or ``"coal"``.
         tolerance: 0: the joint limits hold exactly.
     """
 
@@ -210,6 +211,7 @@ class RobotProblem(BoxProblem):
         self.checker = CollisionChecker.for_geometry(
             model, self.collision_model, self.padding, collision_backend
         )
+        self.collision_backend = self.checker.backend
         # Bounds of the full configuration, for the kernel's segments (held joints free).
         self._full_lo = np.full(model.nq, -np.inf)
         self._full_hi = np.full(model.nq, np.inf)
@@ -475,11 +477,6 @@ class RobotProblem(BoxProblem):
     def v_indices(self) -> list[int]:
         """Indices of the active joints in Pinocchio's velocity vector."""
         return [j.idx_v for j in self._joints]
-
-    @property
-    def collision_backend(self) -> str:
-        """The checker's backend: ``"kernel"`` or ``"coal"``."""
-        return self.checker.backend
 
     @property
     def checks(self) -> int:
