@@ -431,8 +431,7 @@ class OMPLProblem:
             ``(m,)`` int array.
 
         Raises:
-            InvalidInputError: ``A`` or ``B`` is not an ``(m, d)`` array, or
-                their shapes differ.
+            InvalidInputError: the ends are not two ``(m, d)`` arrays of one shape.
         """
         A, B = self._segments(A, B)
         return self._segment_counts(A, B)
