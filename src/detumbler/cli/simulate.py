@@ -26,7 +26,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-
     from detumbler.dynamics.simulation import SimulationResult
 
 PAPER_Q0_DEG = (0.0, 0.0, 0.0, 90.0, 90.0, 0.0)
