@@ -33,10 +33,10 @@ from typing import Any
 
 import numpy as np
 import ompl.util as ou
-from detumbler_ompl.bench import experiments
 from detumbler_ompl.solver import solve
 
 from detumbler.model.collision import CollisionChecker
+from detumbler_bench import experiments
 
 #: OMPL FMT/BFMT radius multiplier: the k of our eta = 0.2 (BFMT's default is 1.0).
 RM = experiments.OMPL_RADIUS_MULTIPLIER

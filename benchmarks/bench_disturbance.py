@@ -6,7 +6,7 @@ Usage::
         [--sizes 1000 4000] [--queries 20] [--weights 0 10 30 100 300 1000 inf]
 
 Queries: the paper's query and ``--queries`` seeded random valid queries
-(``detumbler_ompl.bench.experiments.random_queries``, seed 1, as the
+(``detumbler_bench.experiments.random_queries``, seed 1, as the
 ``paper-random`` experiment), analytic validity (eqs. 27-29). For every query
 and N, our BiFMTStar (k-nearest graph, heuristic on, seed 0; the same samples
 for every objective) plans with each objective, interleaved per query:
@@ -68,7 +68,7 @@ def arm6_query() -> _Query:
 
 def queries(count: int) -> list[_Query]:
     """The paper query, then ``count`` random valid ones (seed 1)."""
-    from detumbler_ompl.bench.experiments import random_queries
+    from detumbler_bench.experiments import random_queries
 
     base = DeploymentProblem.paper(validity="analytic")
     out = [_Query(base, base.start, base.goal)]

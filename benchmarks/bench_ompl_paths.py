@@ -30,11 +30,11 @@ import argparse
 import statistics
 
 import ompl.util as ou
-from detumbler_ompl.bench import settings as fair
-from detumbler_ompl.bench.experiments import OMPL_RADIUS_MULTIPLIER, Query
 from detumbler_ompl.solver import solve
 
 from detumbler.planning.problem import DeploymentProblem
+from detumbler_bench import settings as fair
+from detumbler_bench.experiments import OMPL_RADIUS_MULTIPLIER, Query
 
 CONFIGS = (
     ("BFMT", "BFMT", {"radius_multiplier": OMPL_RADIUS_MULTIPLIER}),

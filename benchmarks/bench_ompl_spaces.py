@@ -6,7 +6,8 @@ Usage::
         [--runs 5] [--first-run 0] [--modes per-state,fast] [--time-limit 60]
         [--planners BFMT,FMT,BiFMTstar]
 
-Problems (``detumbler_ompl.bench.spaces``): ``se2`` a rod among two discs
+Problems (``tests/plugins/detumbler_ompl/spaces.py``, the OMPL adapter's test
+problems; run from a checkout): ``se2`` a rod among two discs
 (SE2StateSpace), ``se3`` a rod turning through a window in a wall
 (SE3StateSpace), ``arm7`` a planar arm of 7 continuous joints (a
 CompoundStateSpace of 7 SO2StateSpace) swinging past three discs.
@@ -39,13 +40,17 @@ import argparse
 import json
 import math
 import statistics
+import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import ompl.geometric as og
 import ompl.util as ou
 from detumbler_ompl import BiFMTstar
-from detumbler_ompl.bench.spaces import problem
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the checkout: tests/
+from tests.plugins.detumbler_ompl.spaces import problem  # noqa: E402
 
 RESOLUTION = 0.005
 

@@ -52,13 +52,13 @@ import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
-from detumbler_ompl.bench.experiments import Query
 from detumbler_ompl.planners import BiFMTstar, FMTstar
 from numpy.typing import NDArray
 
 from detumbler.planning import _wavefront as wf
 from detumbler.planning import bifmt
 from detumbler.planning.problem import DeploymentProblem
+from detumbler_bench.experiments import Query
 
 CORES = {"BiFMTStar": bifmt.BiFMTStar, "FMTStar": bifmt.FMTStar}
 #: (lower, upper, start, goal, scalar validity of a list of floats, resolution [rad])

@@ -8,7 +8,7 @@ Usage::
 An OMPL user's setup: a ``RealVectorStateSpace``, a plain Python validity
 function (one C++ -> Python call per state), OMPL's default
 ``DiscreteMotionValidator`` at a resolution set explicitly. Problems
-(``benchmarks/_problems.py``): the paper query (analytic validity, eqs.
+(:mod:`detumbler_bench.problems`): the paper query (analytic validity, eqs.
 27-29, 0.05 rad), the paper query blocked by a cylinder, the 6-D ball and a
 2-D walled floor plan (1300 x 800 pixels, three walls forming a zig-zag
 corridor, one-pixel resolution). Planners, all at the same neighbour count:
@@ -36,8 +36,9 @@ from typing import Any
 import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
-from _problems import PROBLEMS
 from detumbler_ompl.planners import BiFMTstar, FMTstar
+
+from detumbler_bench.problems import PROBLEMS
 
 
 def setup(problem: str) -> tuple[Any, dict[str, Any]]:

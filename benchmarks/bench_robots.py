@@ -6,7 +6,7 @@ Usage::
         [--queries 2] [--runs 2] [--time-limit 30] [--anytime-limit 5]
 
 The ``ur5`` and ``panda`` benchmark experiments
-(:mod:`detumbler_ompl.bench.experiments`: the arm's SRDF pairs, a pillar,
+(:mod:`detumbler_bench.experiments`: the arm's SRDF pairs, a pillar,
 seeded random queries whose straight segment is blocked). Every planner runs
 through ``detumbler_ompl.solver.solve`` on the same problem: the same validity
 function (coal through Pinocchio; OMPL's planners call the scalar twin
@@ -30,8 +30,9 @@ import time
 
 import numpy as np
 import ompl.util as ou
-from detumbler_ompl.bench import experiments
 from detumbler_ompl.solver import setup_for, solve
+
+from detumbler_bench import experiments
 
 FMT_FAMILY = (
     ("BiFMTstar", "BiFMTstar", {"heuristic": True}),

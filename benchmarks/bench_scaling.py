@@ -5,7 +5,7 @@ Usage::
     python benchmarks/bench_scaling.py [--sizes 1000 10000 100000 1000000]
         [--runs 5 3 3 1] [--problems paper cylinder floor-plan] [--json FILE]
 
-Problems (``benchmarks/_problems.py``): the paper query, the paper query with
+Problems (:mod:`detumbler_bench.problems`): the paper query, the paper query with
 a cylinder blocking the straight line, and the walled 2-D floor plan.
 Planners, at the same neighbour count (our ``eta = 0.2``, OMPL's radius
 multiplier 1.1) and the same validity and motion resolution:
@@ -68,10 +68,9 @@ def _refill() -> Any:
 
 def run_ours(problem_name: str, n: int, seed: int, termination: str) -> dict[str, Any]:
     """One plan by the core, with its phases and counts."""
-    from _problems import PROBLEMS
-
     import detumbler.planning.bifmt as bifmt
     from detumbler.planning import sampling
+    from detumbler_bench.problems import PROBLEMS
 
     problem = PROBLEMS[problem_name]()
     counts = {"states": 0}
@@ -139,7 +138,8 @@ def run_bfmt(problem_name: str, n: int, seed: int) -> dict[str, Any]:
     import ompl.base as ob
     import ompl.geometric as og
     import ompl.util as ou
-    from _problems import PROBLEMS
+
+    from detumbler_bench.problems import PROBLEMS
 
     ou.setLogLevel(ou.LOG_ERROR)
     ou.RNG.setSeed(seed + 1)

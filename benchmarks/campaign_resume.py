@@ -100,7 +100,7 @@ def main() -> None:
     p.add_argument("--fraction", type=float, default=0.5, help="kill after this share of runs")
     args = p.parse_args()
     sys.path[:0] = [str(REPO / "src"), str(REPO / "plugins")]
-    from detumbler_ompl.bench.campaign import load
+    from detumbler_bench.campaign import load
 
     name, variants = load(args.file)
     plan = {

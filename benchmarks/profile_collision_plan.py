@@ -29,11 +29,11 @@ from collections.abc import Callable
 from typing import Any
 
 import ompl.util as ou
-from detumbler_ompl.bench import experiments
 from detumbler_ompl.solver import solve
 
 from detumbler.model import kernel as kernel_module
 from detumbler.planning.bifmt import BiFMTStar
+from detumbler_bench import experiments
 
 #: (label, file name ending, function): cumulative times printed, in this order.
 PARTS = (

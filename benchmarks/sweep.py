@@ -32,10 +32,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from detumbler_ompl.bench.ball import BallProblem
 
 from detumbler.planning.bifmt import BiFMTStar, FMTStar, warm_up
 from detumbler.planning.problem import DeploymentProblem
+from detumbler_bench.ball import BallProblem
 
 SIZES = (250, 500, 1000, 2000, 4000, 8000, 16000, 32000, 64000)
 

@@ -28,15 +28,14 @@ def _no_work(*args: Any, **kwargs: Any) -> Any:
 @pytest.fixture()
 def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
     """Make planning, simulating, benchmarking and building a scene fail the test."""
-    import detumbler_ompl.bench.runner
-
     import detumbler.cli.plan
     import detumbler.dynamics.simulation
     import detumbler.viewer.viewer
+    import detumbler_bench.runner
 
     monkeypatch.setattr(detumbler.cli.plan, "solve", _no_work)
     monkeypatch.setattr(detumbler.dynamics.simulation, "simulate", _no_work)
-    monkeypatch.setattr(detumbler_ompl.bench.runner, "run_experiment", _no_work)
+    monkeypatch.setattr(detumbler_bench.runner, "run_experiment", _no_work)
     monkeypatch.setattr(detumbler.viewer.viewer, "Viewer", _no_work)
 
 

@@ -155,7 +155,7 @@ def _cross_check(checker: CollisionChecker, Q: np.ndarray, boundary: bool = Fals
 
 def _benchmark_states() -> np.ndarray:
     """Start and goal of every deck query, and their straight segments at 0.01 rad."""
-    from detumbler_ompl.bench import experiments
+    from detumbler_bench import experiments
 
     rows = [START, GOAL]
     for name in ("deck-obstacle", "deck-random"):
@@ -176,7 +176,7 @@ def test_robot_kernel_agrees_with_coal(checker: CollisionChecker) -> None:
 
 
 def test_benchmark_queries_agree_with_coal() -> None:
-    from detumbler_ompl.bench.experiments import deck_obstacles
+    from detumbler_bench.experiments import deck_obstacles
 
     deck = CollisionChecker(obstacles=deck_obstacles())
     assert deck.backend == "kernel"

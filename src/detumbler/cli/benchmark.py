@@ -81,11 +81,15 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 
 def check_cluster_arguments(args: argparse.Namespace) -> None:
-    """Refuse a bad ``--jobs`` or ``--scheduler``; fill the scheduler in from the environment.
+    """Refuse a missing Dask, a bad ``--jobs`` or ``--scheduler``; fill the scheduler in.
 
     Raises:
+        BenchmarkError: Dask, the ``bench`` extra, is not installed.
         InvalidInputError: the message says what would be valid.
     """
+    from detumbler_bench.engine import check_dask, check_scheduler
+
+    check_dask()  # first: without it no benchmark runs, whatever the flags
     if args.jobs < 1:
         raise InvalidInputError(f"--jobs must be an integer >= 1, got {args.jobs}")
     if args.scheduler is None:
@@ -93,8 +97,6 @@ def check_cluster_arguments(args: argparse.Namespace) -> None:
     if args.scheduler is not None and not args.scheduler.strip():
         raise InvalidInputError("--scheduler: empty address; give one such as tcp://host:8786")
     if args.scheduler is not None:
-        from detumbler_ompl.bench.engine import check_scheduler
-
         check_scheduler(args.scheduler)  # the scheme and form; the peer is probed on connecting
 
 
@@ -160,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the experiment and print where the results are."""
     check_arguments(args)
     warn_jobs(args)
-    runner = importlib.import_module("detumbler_ompl.bench.runner")
+    runner = importlib.import_module("detumbler_bench.runner")
     outcome = runner.run_experiment(
         args.experiment,
         runs=args.runs,

@@ -44,8 +44,8 @@ def run(args: argparse.Namespace) -> int:
     from detumbler._output import check_folder_path
 
     check_cluster_arguments(args)
-    campaign = importlib.import_module("detumbler_ompl.bench.campaign")
-    runner = importlib.import_module("detumbler_ompl.bench.runner")
+    campaign = importlib.import_module("detumbler_bench.campaign")
+    runner = importlib.import_module("detumbler_bench.runner")
     name, variants = campaign.load(args.file)
     out = Path(args.out) if args.out is not None else Path(DEFAULT_ROOT) / name
     check_folder_path(out, "--out")

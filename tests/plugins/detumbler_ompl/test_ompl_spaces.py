@@ -21,9 +21,9 @@ import ompl.geometric as og
 import pytest
 from detumbler_ompl import BatchMotionValidator, BiFMTstar, FMTstar
 from detumbler_ompl._spaces import SpaceLayout
-from detumbler_ompl.bench.spaces import PROBLEMS
 
 from detumbler.planning import bifmt
+from tests.plugins.detumbler_ompl.spaces import PROBLEMS
 
 RUNS = 5
 

@@ -13,13 +13,13 @@ import ompl.geometric as og
 import pytest
 from detumbler_ompl import registry
 from detumbler_ompl._states import fill_state
-from detumbler_ompl.bench import runner
 from detumbler_ompl.problem import OMPLProblem
 
 from detumbler.cli import plan as cli_plan
 from detumbler.cli.main import main
 from detumbler.errors import InvalidInputError
 from detumbler.planning.bifmt import BiFMTStar, FMTStar
+from detumbler_bench import runner
 
 
 class StraightLine(ob.Planner):

@@ -12,10 +12,10 @@ import ompl.geometric as og
 import pytest
 from detumbler_ompl import BiFMTstar, OMPLProblem
 from detumbler_ompl._spaces import SpaceLayout
-from detumbler_ompl.bench.spaces import PROBLEMS
 from detumbler_ompl.validity import BatchStateValidityChecker
 
 from detumbler.errors import UnsupportedSpaceError
+from tests.plugins.detumbler_ompl.spaces import PROBLEMS
 
 
 def _box(n: int, lo: float = -1.0, hi: float = 1.0) -> Any:

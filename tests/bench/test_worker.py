@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from detumbler_ompl.bench.worker import _value, run_record
 
 from detumbler.protocol import PlannerTrees, PlanResult, PlanStats, PlanStatus
+from detumbler_bench.worker import _value, run_record
 
 
 def test_settings_are_written_as_ompl_writes_its_parameters() -> None:

@@ -38,7 +38,7 @@ OMPL_RADIUS_MULTIPLIER = 1.1
 #: OMPL's FMT and BFMT run at radius multiplier 1.1 (BFMT's default is 1.0), which
 #: gives the k of our planners' default ``eta = 0.2 = 2 (rm - 1)``: every k-nearest
 #: FMT-family planner here sees the same neighbour count
-#: (:func:`detumbler_ompl.bench.settings.neighbour_count`). Every planner checks
+#: (:func:`detumbler_bench.settings.neighbour_count`). Every planner checks
 #: motions at the query's ``resolution`` (set on the space by ``setup_for``).
 PLANNERS: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("BiFMTstar", "BiFMTstar", {"heuristic": True}),
@@ -340,7 +340,7 @@ def _panda(n: int, seed: int) -> list[Query]:
 
 
 def _ball6(n: int, seed: int) -> list[Query]:
-    from detumbler_ompl.bench.ball import BallProblem
+    from detumbler_bench.ball import BallProblem
 
     p = BallProblem()
     return [Query(p, p.start, p.goal, p.optimum, p.is_valid_state)]

@@ -1,7 +1,7 @@
 """Benchmark jobs as Dask tasks: what a job is, and the task a worker runs.
 
 A job is one (experiment, query, planner, chunk of runs). Its spec is a
-JSON-able dict, the same one :func:`detumbler_ompl.bench.worker.run_job`
+JSON-able dict, the same one :func:`detumbler_bench.worker.run_job`
 reads; :func:`execute` runs it in the worker process and returns the OMPL
 log and side file as text, so workers on other machines need no shared
 folder with the command.
@@ -51,7 +51,7 @@ def execute(spec: dict[str, Any]) -> dict[str, Any]:
         file}`` where the side file is what the worker writes beside the log
         (``{"runs": [...], "reports_progress": bool, ...}``).
     """
-    from detumbler_ompl.bench import worker
+    from detumbler_bench import worker
 
     _remove_leftovers()
     worker.prepare(spec)

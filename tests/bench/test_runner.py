@@ -7,11 +7,11 @@ import sqlite3
 from pathlib import Path
 
 import pytest
-from detumbler_ompl.bench import logs
-from detumbler_ompl.bench.runner import run_experiment
 
 from detumbler.errors import InvalidInputError
 from detumbler.planning.bifmt import nearest_count
+from detumbler_bench import logs
+from detumbler_bench.runner import run_experiment
 
 pytestmark = pytest.mark.slow  # Dask clusters of worker processes
 

@@ -12,11 +12,11 @@ import sys
 from pathlib import Path
 
 import pytest
-from detumbler_ompl.bench import folder
-from detumbler_ompl.bench.runner import run_experiment
 
 from detumbler._output import MARKER
 from detumbler.errors import InvalidInputError
+from detumbler_bench import folder
+from detumbler_bench.runner import run_experiment
 
 PLAN = {"database": "paper", "variants": [{"name": "paper", "runs": 2}]}
 
@@ -467,9 +467,8 @@ def test_a_full_disk_mid_run_is_one_line_saying_what_is_stored(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """The issue's 2 MB tmpfs filling mid-run gave a raw traceback (exit 1)."""
-    from detumbler_ompl.bench import runner
-
     from detumbler.cli.main import main
+    from detumbler_bench import runner
 
     write = folder.write_json
     stored: list[str] = []
@@ -509,7 +508,7 @@ def test_a_full_disk_mid_run_is_one_line_saying_what_is_stored(
 
 def test_the_committed_results_carry_their_marker() -> None:
     """``benchmark EXPERIMENT --overwrite`` may replace the committed tables, nothing else."""
-    results = Path(__file__).resolve().parents[4] / "benchmarks" / "results"
+    results = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
     marked = sorted(p.parent.name for p in results.glob(f"*/{MARKER}"))
     assert marked == ["arm6", "deck-obstacle", "deck-random", "paper", "paper-random", "ur5"]
     for name in marked:

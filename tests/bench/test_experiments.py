@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from detumbler_ompl.bench import experiments
+
+from detumbler_bench import experiments
 
 FINE = 0.005  # [rad] judging step, 10x finer than the problems' motion checks
 

@@ -1,4 +1,4 @@
-"""Problems shared by the planner benchmarks, each with a batch and a scalar validity.
+"""Problems of the planner benchmark scripts, each with a batch and a scalar validity.
 
 ``PROBLEMS[name]()`` gives a :class:`Problem`: the core's protocol (``is_valid``
 and ``motions_valid`` on arrays, ``motions_valid`` by
@@ -11,7 +11,8 @@ Both validities define the same set.
   (axis along q1, radius 0.5 rad, through the straight segment's middle),
   so the straight line is blocked.
 - ``ball6``: [0, 1]^6 minus a ball of radius 0.35 at the centre, corner to
-  corner, resolution 0.01 (the N sweep's problem).
+  corner, resolution 0.01 (the N sweep's problem,
+  :class:`~detumbler_bench.ball.BallProblem`, also the experiment ``ball6``).
 - ``floor-plan``: a 2-D floor plan in pixels (1300 x 800), three 20-pixel
   walls with alternate gaps (a zig-zag corridor), one-pixel resolution.
 """
@@ -78,23 +79,13 @@ def _paper(cylinder: bool) -> Problem:
 
 
 def _ball6() -> Problem:
-    d, radius = 6, 0.35
+    from detumbler_bench.ball import BallProblem
 
-    def batch(Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        inside = np.all((Q >= 0.0) & (Q <= 1.0), axis=1)
-        return inside & (np.sum((Q - 0.5) ** 2, axis=1) > radius**2)
-
-    def scalar(q: list[float]) -> bool:
-        r2 = 0.0
-        for x in q:
-            if not 0.0 <= x <= 1.0:
-                return False
-            r2 += (x - 0.5) * (x - 0.5)
-        return r2 > radius * radius
-
+    ball = BallProblem()
     return Problem(
-        "ball6", np.zeros(d), np.ones(d), np.full(d, 0.1), np.full(d, 0.9), 0.01, batch, scalar
-    )
+        "ball6", ball.lower, ball.upper, ball.start, ball.goal, ball.resolution,
+        ball.is_valid, ball.is_valid_state,
+    )  # fmt: skip
 
 
 #: The floor plan's walls, (x0, y0, x1, y1) [pixels]: gaps alternately at the top and bottom.

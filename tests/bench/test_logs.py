@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from detumbler_ompl.bench import logs
 
 from detumbler.errors import BenchmarkError
+from detumbler_bench import logs
 
 
 def _job_log(planner: str, start: str, seed: int, runs: int, spent: float) -> str:

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from detumbler_ompl.bench import settings
+from detumbler_bench import settings
 
 
 def load_runs(database: Path) -> list[dict[str, Any]]:
@@ -94,13 +94,13 @@ def write(
     """Write ``results.md`` (a table per variant) and the PNG plots into ``root``.
 
     Each variant's results table is followed by its planners' settings
-    (:mod:`detumbler_ompl.bench.settings`): neighbour count k at the
+    (:mod:`detumbler_bench.settings`): neighbour count k at the
     variant's N and the setting giving it, motion resolution, termination.
 
     Args:
         database: the benchmark database.
         root: the folder to write into.
-        variants: the :class:`~detumbler_ompl.bench.runner.Variant` objects
+        variants: the :class:`~detumbler_bench.runner.Variant` objects
             the database holds (``name``, ``experiment``, ``planners``).
         crashes: crashed runs per planner label (unused: the table counts
             the runs with status Crash).

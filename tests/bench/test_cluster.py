@@ -13,9 +13,10 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from detumbler_ompl.bench import folder, logs
-from detumbler_ompl.bench.campaign import parse
-from detumbler_ompl.bench.runner import (
+
+from detumbler_bench import folder, logs
+from detumbler_bench.campaign import parse
+from detumbler_bench.runner import (
     BenchmarkInterrupted,
     make_variant,
     run_experiment,
@@ -197,7 +198,7 @@ def _running(pid: int) -> bool:
 
 def _interrupted(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen[str], Path]:
     """`detumbler benchmark` with busy workers, once its first job is stored."""
-    repo = Path(__file__).resolve().parents[4]
+    repo = Path(__file__).resolve().parents[2]
     env = {**os.environ, "PYTHONPATH": f"{repo / 'src'}{os.pathsep}{repo / 'plugins'}"}
     cmd = [sys.executable, "-m", "detumbler", "benchmark", "paper-random", "--quick",
            "--out", str(tmp_path), "--jobs", "2", "--planners", "RRTstar", "PRMstar",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from detumbler_ompl.bench.progress import Progress
+from detumbler_bench.progress import Progress
 
 
 class _Terminal(io.StringIO):

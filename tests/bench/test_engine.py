@@ -9,10 +9,10 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
 import pytest
-from detumbler_ompl.bench import engine
 
 from detumbler.cli.main import main
 from detumbler.errors import InvalidInputError
+from detumbler_bench import engine
 
 #: Safety net for the probes below; each ends at its own timeout long before.
 SHORT = 0.5

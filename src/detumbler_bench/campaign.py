@@ -20,8 +20,8 @@ A variant is named after its experiment (or the entry's ``name``), with
 list of several values; its queries are ``VARIANT-qNN`` in the database.
 
 Everything is checked before any work: values are bounded as
-``detumbler benchmark`` bounds its flags (:func:`~detumbler_ompl.bench.runner.make_variant`),
-names must be usable as file names (:func:`~detumbler_ompl.bench.runner.check_name`),
+``detumbler benchmark`` bounds its flags (:func:`~detumbler_bench.runner.make_variant`),
+names must be usable as file names (:func:`~detumbler_bench.runner.check_name`),
 a campaign declares at most :data:`MAX_VARIANTS` variants, and its file is at
 most :data:`MAX_FILE_BYTES` long.
 """
@@ -36,7 +36,7 @@ from typing import Any
 from detumbler._output import read_head
 from detumbler.cli.benchmark import MAX_NAME_LENGTH
 from detumbler.errors import InvalidInputError
-from detumbler_ompl.bench.runner import Variant, check_name, make_variant
+from detumbler_bench.runner import Variant, check_name, make_variant
 
 if sys.version_info >= (3, 11):
     import tomllib

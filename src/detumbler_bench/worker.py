@@ -1,7 +1,7 @@
 """One benchmark job: one planner, some queries, some runs.
 
 :func:`run_job` (called in a Dask worker process by
-:func:`detumbler_ompl.bench.tasks.execute`) runs ``ompl.tools.Benchmark``
+:func:`detumbler_bench.tasks.execute`) runs ``ompl.tools.Benchmark``
 and writes the OMPL log named in the spec plus a JSON side file with our
 planners' per-run solution time, cost and graph counts. OMPL 2.0.1's Python
 bindings cannot declare parameters, record progress properties or override
@@ -34,7 +34,6 @@ def run_job(spec: dict[str, Any]) -> None:
     """
     import ompl.tools as ot
     import ompl.util as ou
-
     from detumbler_ompl.registry import make_planner
     from detumbler_ompl.solver import setup_for
 
@@ -64,7 +63,6 @@ def prepare(spec: dict[str, Any]) -> None:
     """
     import ompl.tools  # noqa: F401
     import ompl.util  # noqa: F401
-
     from detumbler_ompl.registry import is_ompl_planner, make_planner
     from detumbler_ompl.solver import setup_for
 
@@ -80,7 +78,7 @@ def prepare(spec: dict[str, Any]) -> None:
 @functools.lru_cache(maxsize=8)
 def _queries(name: str, quick: bool) -> list[Any]:
     """The experiment's queries, built once per worker process."""
-    from detumbler_ompl.bench import experiments
+    from detumbler_bench import experiments
 
     exp = experiments.get(name, quick=quick)
     return exp.build(exp.queries, exp.seed)
@@ -199,7 +197,7 @@ def planner_settings(planner: Any, records: list[dict[str, Any]]) -> dict[str, s
 
 def _patch_log(path: Path, label: str, settings: dict[str, str], records: list[Any]) -> None:
     """Write our planner's settings and graph counts into its OMPL log."""
-    from detumbler_ompl.bench import logs
+    from detumbler_bench import logs
 
     log = logs.parse(path)
     block = next(b for b in log.planners if b.name.removeprefix("geometric_") == label)

@@ -1,10 +1,10 @@
 """Run experiments on Dask into a results folder: jobs, finished runs, database, report.
 
 An experiment with its settings is a :class:`Variant`; a benchmark runs one,
-a campaign (:mod:`detumbler_ompl.bench.campaign`) several into one folder.
+a campaign (:mod:`detumbler_bench.campaign`) several into one folder.
 Each (variant, query, planner) pair is one job of all its runs, a Dask task
-(:mod:`detumbler_ompl.bench.engine`). Every finished job is stored in the
-folder's ``runs/`` as it arrives (:mod:`detumbler_ompl.bench.folder`), so an
+(:mod:`detumbler_bench.engine`). Every finished job is stored in the
+folder's ``runs/`` as it arrives (:mod:`detumbler_bench.folder`), so an
 interrupted run is continued with ``resume`` without redoing finished runs;
 the merged logs, the database and the report are then rebuilt from all
 stored jobs and moved into place by rename. Jobs are seeded by their
@@ -28,13 +28,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, TextIO
 
+from detumbler_ompl.registry import available_planners
+
 from detumbler.cli.benchmark import MAX_NAME_LENGTH, MAX_RUNS
 from detumbler.cli.plan import MAX_TIME_LIMIT
 from detumbler.errors import BenchmarkError, InvalidInputError
 from detumbler.planning.options import MAX_SAMPLES
-from detumbler_ompl.bench import experiments, folder, logs, tasks
-from detumbler_ompl.bench.progress import Progress
-from detumbler_ompl.registry import available_planners
+from detumbler_bench import experiments, folder, logs, tasks
+from detumbler_bench.progress import Progress
 
 log = logging.getLogger(__name__)
 
@@ -306,16 +307,18 @@ def run_variants(
             3 x runs x time limit.
 
     Raises:
+        BenchmarkError: Dask (the ``bench`` extra) is not installed (nothing written).
         InvalidInputError: bad arguments or a refused folder (nothing written).
         BenchmarkInterrupted: Ctrl-C; finished runs are kept for ``resume``.
     """
+    from detumbler_bench.engine import check_dask, probe_scheduler
+
     t0 = time.perf_counter()
+    check_dask()
     _check_int("jobs", jobs, 1)
     if scheduler is not None and not str(scheduler).strip():
         raise InvalidInputError("--scheduler: empty address; give one such as tcp://host:8786")
     if scheduler is not None:
-        from detumbler_ompl.bench.engine import probe_scheduler
-
         probe_scheduler(scheduler)  # before the folder is touched
     names = [v.name for v in variants]
     if not variants or len(set(names)) != len(names):
@@ -383,7 +386,7 @@ def _execute(
     stream: TextIO | None,
 ) -> dict[str, int]:
     """Run ``todo`` on Dask; returns the jobs whose worker died, per planner label."""
-    from detumbler_ompl.bench import engine
+    from detumbler_bench import engine
 
     with engine.connect(jobs, scheduler) as eng:
         if stream is not None:
@@ -446,7 +449,7 @@ def build(
     Raises:
         BenchmarkError: a query of which every run crashed.
     """
-    from detumbler_ompl.bench import report
+    from detumbler_bench import report
 
     record = record or folder.Record.of(root, {})
     tmp = root / f".build-{os.getpid()}-{secrets.token_hex(4)}"

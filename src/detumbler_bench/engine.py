@@ -1,6 +1,6 @@
 """Running benchmark jobs on Dask: an embedded local cluster or an existing scheduler.
 
-Each job (:mod:`detumbler_ompl.bench.tasks`) is one Dask task. The embedded
+Each job (:mod:`detumbler_bench.tasks`) is one Dask task. The embedded
 cluster is a ``LocalCluster`` of worker processes with one thread each, so
 runs never share a process's time. A planner that kills its worker process
 (a segfault, an abort) costs that worker only: its nanny starts a new one,
@@ -36,9 +36,9 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from detumbler.errors import InvalidInputError
-from detumbler_ompl.bench import tasks
-from detumbler_ompl.bench.progress import Progress
+from detumbler.errors import BenchmarkError, InvalidInputError
+from detumbler_bench import tasks
+from detumbler_bench.progress import Progress
 
 log = logging.getLogger(__name__)
 
@@ -69,6 +69,30 @@ TLS_SETTINGS = (
     "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT",
     "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY",
 )
+
+
+#: How to install what the benchmark framework needs beyond the core (Dask).
+INSTALL_BENCH = 'pip install "detumbler[bench]"'
+
+
+def check_dask() -> None:
+    """Refuse, in one line, to run benchmarks where Dask is not installed.
+
+    Dask (``dask[distributed]``) is the ``bench`` extra: planning does not need
+    it. Checked before anything is written; nothing is imported.
+
+    Raises:
+        BenchmarkError: ``dask`` or ``distributed`` is missing; the message says
+            what to install.
+    """
+    import importlib.util
+
+    missing = [name for name in ("dask", "distributed") if importlib.util.find_spec(name) is None]
+    if missing:
+        raise BenchmarkError(
+            f"benchmarks run on Dask, and {' and '.join(missing)} "
+            f"{'is' if len(missing) == 1 else 'are'} not installed: {INSTALL_BENCH}"
+        )
 
 
 def check_scheduler(address: str) -> tuple[str, str, int]:

@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from detumbler_ompl.bench import experiments, settings
 from detumbler_ompl.registry import make_planner
 from detumbler_ompl.solver import setup_for
 
 from detumbler.errors import InvalidInputError
 from detumbler.planning.bifmt import nearest_count
 from detumbler.planning.options import BiFMTOptions
+from detumbler_bench import experiments, settings
 
 OMPL_FMT_FAMILY = ("FMT", "BFMT")
 

@@ -1,4 +1,4 @@
-"""Planning problems on OMPL's non-Euclidean state spaces, for tests and benchmarks.
+"""Planning problems on OMPL's non-Euclidean state spaces, for the OMPL adapter's tests.
 
 Each problem is a state space, obstacles, a start and a goal, with its
 validity written twice: a plain Python function of one state (what OMPL users
@@ -27,11 +27,11 @@ from typing import Any
 import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
+from detumbler_ompl._spaces import SpaceLayout
+from detumbler_ompl.validity import BatchStateValidityChecker
 from numpy.typing import NDArray
 
 from detumbler.errors import InvalidInputError
-from detumbler_ompl._spaces import SpaceLayout
-from detumbler_ompl.validity import BatchStateValidityChecker
 
 Rows = NDArray[np.float64]
 

@@ -65,7 +65,7 @@ def aborting_planner(
         "HangingFMT = abortplug:HangingFMT\n"
     )
     monkeypatch.syspath_prepend(str(root))
-    repo = Path(__file__).resolve().parents[4]
+    repo = Path(__file__).resolve().parents[2]
     paths = [str(root), str(repo / "src"), str(repo / "plugins"), os.environ.get("PYTHONPATH", "")]
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(p for p in paths if p))
     from detumbler_ompl import registry

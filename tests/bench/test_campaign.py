@@ -5,12 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from detumbler_ompl.bench.campaign import load, parse
-from detumbler_ompl.bench.experiments import PLANNERS
 
 from detumbler.errors import InvalidInputError
+from detumbler_bench.campaign import load, parse
+from detumbler_bench.experiments import PLANNERS
 
-CAMPAIGNS = Path(__file__).resolve().parents[4] / "benchmarks" / "campaigns"
+CAMPAIGNS = Path(__file__).resolve().parents[2] / "benchmarks" / "campaigns"
 
 
 def test_lists_give_one_variant_per_combination() -> None:
@@ -124,10 +124,9 @@ def test_campaign_values_are_bounded_like_benchmarks_flags(doc: dict, match: str
 
 
 def test_a_variant_name_of_the_most_characters_names_its_files(tmp_path: Path) -> None:
-    from detumbler_ompl.bench import folder, tasks
-    from detumbler_ompl.bench.runner import make_jobs
-
     from detumbler.cli.benchmark import MAX_NAME_LENGTH
+    from detumbler_bench import folder, tasks
+    from detumbler_bench.runner import make_jobs
 
     name, variants = parse(_entry(name="n" * MAX_NAME_LENGTH, planners=["InformedRRTstar"]), "c")
     for spec in make_jobs(variants):
@@ -153,7 +152,7 @@ def test_a_hostile_file_is_one_line(tmp_path: Path, text: str) -> None:
 
 
 def test_a_huge_file_or_a_device_is_not_read(tmp_path: Path) -> None:
-    from detumbler_ompl.bench.campaign import MAX_FILE_BYTES
+    from detumbler_bench.campaign import MAX_FILE_BYTES
 
     huge = tmp_path / "huge.toml"
     with open(huge, "wb") as f:
