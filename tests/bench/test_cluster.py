@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import json
 import os
 import re
 import signal
@@ -10,6 +12,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -108,58 +111,110 @@ def test_a_resumed_campaign_gives_the_uninterrupted_database(
     assert _rows(resumed.database) == _rows(whole.database)
 
 
+#: Grace a ``dask worker`` or ``dask scheduler`` of the fixture gets after SIGTERM before
+#: it is killed [s]; the tests are over by then, so a kill loses nothing.
+GRACE = 30
+
+
+@dataclass
+class Scheduler:
+    """A ``dask scheduler`` process the :func:`scheduler` fixture started."""
+
+    address: str
+    process: subprocess.Popen[bytes]
+    log: Path
+
+    def check_alive(self) -> None:
+        """Fail at once, with the scheduler's log, if the scheduler process has ended."""
+        code = self.process.poll()
+        if code is not None:
+            tail = self.log.read_text(errors="replace")[-3000:] if self.log.exists() else ""
+            raise AssertionError(f"the dask scheduler exited with status {code}; its log:\n{tail}")
+
+
+def _start(cmd: list[str], env: dict[str, str], cwd: Path, log: Path) -> subprocess.Popen[bytes]:
+    """Start ``cmd`` in a session of its own (so a kill takes its children), stderr to ``log``."""
+    with log.open("wb") as err:
+        return subprocess.Popen(
+            cmd, env=env, stdout=subprocess.DEVNULL, stderr=err, cwd=cwd, start_new_session=True
+        )
+
+
+def _stop(proc: subprocess.Popen[bytes]) -> None:
+    """SIGTERM to ``proc`` (as a user stops it), then SIGKILL to what is left of its group.
+
+    The kill comes after :data:`GRACE` seconds, or at once when ``proc`` has
+    ended: a nanny killed by the grace's end leaves its worker process behind.
+    """
+    proc.terminate()
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        proc.wait(timeout=GRACE)
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
 @pytest.fixture
-def scheduler(tmp_path: Path, aborting_planner: Path) -> Iterator[str]:
-    """A ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1 (random port)."""
+def scheduler(tmp_path: Path, aborting_planner: Path) -> Iterator[Scheduler]:
+    """A ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1 (random port).
+
+    The workers are stopped before the scheduler: a worker whose process its
+    nanny is restarting (a planner aborted it) needs the scheduler to end; with
+    both stopped at once such a worker waited for the gone scheduler until the
+    teardown's safety net killed it.
+    """
     env = {**os.environ, "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"}
     env["DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION"] = "1.0"
     file = tmp_path / "scheduler.json"
-    cli = [sys.executable, "-m", "distributed.cli"]
-    procs = [
-        subprocess.Popen(
-            [*cli[:2], "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
-             "--no-dashboard", "--scheduler-file", str(file)],
-            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path,
-        )
-    ]  # fmt: skip
+    cli = [sys.executable, "-m"]
+    log = tmp_path / "scheduler.log"
+    process = _start(
+        [*cli, "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+         "--no-dashboard", "--scheduler-file", str(file)],
+        env, tmp_path, log,
+    )  # fmt: skip
+    workers: list[subprocess.Popen[bytes]] = []
     try:
         deadline = time.monotonic() + PATIENCE
-        while not file.exists() and time.monotonic() < deadline:
+        address = None
+        while address is None:
+            Scheduler("", process, log).check_alive()
+            assert time.monotonic() < deadline, "the dask scheduler wrote no scheduler file"
+            with contextlib.suppress(OSError, ValueError, KeyError):  # not yet, or half written
+                address = json.loads(file.read_text())["address"]
             time.sleep(0.1)
-        import json
-
-        address = json.loads(file.read_text())["address"]
-        for _ in range(2):
-            procs.append(
-                subprocess.Popen(
-                    [*cli[:2], "distributed.cli.dask_worker", address, "--nthreads", "1",
+        sched = Scheduler(address, process, log)
+        for i in range(2):
+            workers.append(
+                _start(
+                    [*cli, "distributed.cli.dask_worker", sched.address, "--nthreads", "1",
                      "--no-dashboard", "--host", "127.0.0.1"],
-                    env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path,
+                    env, tmp_path, tmp_path / f"worker{i}.log",
                 )
             )  # fmt: skip
         from distributed import Client
 
-        with Client(address, timeout=f"{PATIENCE}s") as client:
-            client.wait_for_workers(2, timeout=PATIENCE)
-        yield address
+        with Client(sched.address, timeout=f"{PATIENCE}s") as client:
+            while len(client.scheduler_info()["workers"]) < 2:
+                sched.check_alive()
+                assert time.monotonic() < deadline, "the two dask workers did not join"
+                time.sleep(0.1)
+        yield sched
     finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in reversed(procs):
-            try:
-                p.wait(timeout=PATIENCE)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        for worker in workers:
+            worker.terminate()  # both at once; _stop waits for each
+        for worker in workers:
+            _stop(worker)
+        _stop(process)
 
 
-def test_a_separately_started_scheduler_runs_the_jobs(tmp_path: Path, scheduler: str) -> None:
-    assert re.fullmatch(r"tcp://127\.0\.0\.1:\d+", scheduler)
+def test_a_separately_started_scheduler_runs_the_jobs(tmp_path: Path, scheduler: Scheduler) -> None:
+    assert re.fullmatch(r"tcp://127\.0\.0\.1:\d+", scheduler.address)
     outcome = run_experiment(
         "paper",
         quick=True,
         out=tmp_path / "out",
-        scheduler=scheduler,
+        scheduler=scheduler.address,
         planners=["AbortingFMT", "BiFMTstar", "RRTConnect"],
     )
     assert _crash_rows(outcome.database) == {
@@ -196,13 +251,20 @@ def _running(pid: int) -> bool:
     return state != "Z"
 
 
-def _interrupted(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen[str], Path]:
-    """`detumbler benchmark` with busy workers, once its first job is stored."""
+def _interrupted(
+    tmp_path: Path, scheduler: Scheduler | None = None
+) -> tuple[subprocess.Popen[str], Path]:
+    """`detumbler benchmark` with busy workers, once its first job is stored.
+
+    With ``scheduler`` it runs there (``--scheduler``) and fails at once if that ends.
+    """
     repo = Path(__file__).resolve().parents[2]
     env = {**os.environ, "PYTHONPATH": f"{repo / 'src'}{os.pathsep}{repo / 'plugins'}"}
     cmd = [sys.executable, "-m", "detumbler", "benchmark", "paper-random", "--quick",
            "--out", str(tmp_path), "--jobs", "2", "--planners", "RRTstar", "PRMstar",
-           "--time-limit", "4", *extra]  # fmt: skip
+           "--time-limit", "4"]  # fmt: skip
+    if scheduler is not None:
+        cmd += ["--scheduler", scheduler.address]
     # Ctrl-C as in a terminal, even where this test runs as a background job (SIGINT ignored)
     proc = subprocess.Popen(
         cmd, env=env, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
@@ -211,11 +273,27 @@ def _interrupted(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen[str], Pa
     runs = tmp_path / "paper-random" / "runs"
     deadline = time.monotonic() + PATIENCE
     while not (runs.is_dir() and any(runs.glob("*.json"))):
+        if scheduler is not None and scheduler.process.poll() is not None:
+            proc.kill()
+            scheduler.check_alive()
         if proc.poll() is not None or time.monotonic() > deadline:
             proc.kill()
             raise AssertionError(f"no job finished: {proc.communicate()[1]}")
         time.sleep(0.1)
     return proc, runs
+
+
+def _finish(proc: subprocess.Popen[str], scheduler: Scheduler | None = None) -> tuple[int, str]:
+    """Wait for ``proc`` to end; its exit status and stderr. Fails at once if the scheduler ends."""
+    deadline = time.monotonic() + PATIENCE
+    while True:
+        try:
+            _, err = proc.communicate(timeout=1.0)
+            return proc.returncode, err
+        except subprocess.TimeoutExpired:
+            if scheduler is not None:
+                scheduler.check_alive()
+            assert time.monotonic() < deadline, "the benchmark did not end after Ctrl-C"
 
 
 LAST_LINE = (
@@ -224,19 +302,16 @@ LAST_LINE = (
 )
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="open: in a clean-clone .ci/run the separate scheduler exited and the test waited"
-    " (2026-12-22); passes when run alone, see the closing note of that stop",
-)
-def test_ctrl_c_cancels_our_tasks_on_a_separate_scheduler(tmp_path: Path, scheduler: str) -> None:
+def test_ctrl_c_cancels_our_tasks_on_a_separate_scheduler(
+    tmp_path: Path, scheduler: Scheduler
+) -> None:
     from distributed import Client
 
-    proc, runs = _interrupted(tmp_path, "--scheduler", scheduler)
+    proc, runs = _interrupted(tmp_path, scheduler)
     try:
         proc.send_signal(signal.SIGINT)
-        err = proc.stderr.read() if proc.stderr else ""
-        assert proc.wait(timeout=PATIENCE) == 130
+        code, err = _finish(proc, scheduler)
+        assert code == 130
     finally:
         proc.kill()
         proc.wait()
@@ -246,18 +321,15 @@ def test_ctrl_c_cancels_our_tasks_on_a_separate_scheduler(tmp_path: Path, schedu
         tasks = dask_scheduler.tasks  # type: ignore[attr-defined]
         return [str(k) for k in tasks if str(k).startswith("detumbler-")]
 
-    with Client(scheduler, timeout=f"{PATIENCE}s") as client:
+    scheduler.check_alive()
+    with Client(scheduler.address, timeout=f"{PATIENCE}s") as client:
         deadline = time.monotonic() + PATIENCE
         while client.run_on_scheduler(ours) and time.monotonic() < deadline:
+            scheduler.check_alive()
             time.sleep(0.2)
         assert client.run_on_scheduler(ours) == []  # the scheduler holds none of our tasks
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="open: in a clean-clone .ci/run the separate scheduler exited and the test waited"
-    " (2026-12-22); passes when run alone, see the closing note of that stop",
-)
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to list worker processes")
 def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None:
     proc, runs = _interrupted(tmp_path)
@@ -265,8 +337,8 @@ def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None
         workers = _descendants(proc.pid)
         assert len(workers) >= 2
         proc.send_signal(signal.SIGINT)
-        err = proc.stderr.read() if proc.stderr else ""
-        assert proc.wait(timeout=PATIENCE) == 130
+        code, err = _finish(proc)
+        assert code == 130
     finally:
         proc.kill()
         proc.wait()
