@@ -184,14 +184,15 @@ def probe_scheduler(address: str, timeout: float | None = None) -> None:
             conn: socket.socket = raw
             if scheme == "tls":
                 context = _security(scheme).get_connection_args("client")["ssl_context"]
-                conn = context.wrap_socket(raw, server_hostname=None)
-            (size,) = struct.unpack("Q", read(conn, 8))  # as distributed.comm.tcp
-            if not 8 <= size <= MAX_GREETING:
-                raise InvalidInputError(
-                    f"--scheduler {address}: the peer is not a Dask scheduler (its first bytes "
-                    f"are no Dask handshake; an HTTP or other server?); {hint}"
-                )
-            read(conn, size)
+                conn = context.wrap_socket(raw, server_hostname=None)  # takes over raw's socket
+            with conn:  # closed here, TLS or not
+                (size,) = struct.unpack("Q", read(conn, 8))  # as distributed.comm.tcp
+                if not 8 <= size <= MAX_GREETING:
+                    raise InvalidInputError(
+                        f"--scheduler {address}: the peer is not a Dask scheduler (its first "
+                        f"bytes are no Dask handshake; an HTTP or other server?); {hint}"
+                    )
+                read(conn, size)
     except TimeoutError as exc:
         raise InvalidInputError(
             f"--scheduler {address}: no Dask scheduler greeted within {limit:g} s "
