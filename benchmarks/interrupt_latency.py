@@ -21,32 +21,21 @@ import tempfile
 import time
 from pathlib import Path
 
+import psutil  # distributed's dependency
+
 REPO = Path(__file__).resolve().parents[1]
 
 
 def descendants(pid: int) -> list[int]:
-    """Process ids below ``pid`` (Linux /proc)."""
-    children: dict[int, list[int]] = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(entry.name))
-    out, todo = [], [pid]
-    while todo:
-        for kid in children.get(todo.pop(), []):
-            out.append(kid)
-            todo.append(kid)
-    return out
+    """Process ids below ``pid``."""
+    return [p.pid for p in psutil.Process(pid).children(recursive=True)]
 
 
 def running(pid: int) -> bool:
     """True when ``pid`` exists and is not a zombie."""
     try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except (OSError, IndexError):
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
         return False
 
 

@@ -225,30 +225,14 @@ def test_a_separately_started_scheduler_runs_the_jobs(tmp_path: Path, scheduler:
     assert (outcome.database.parent / "results.md").exists()
 
 
-def _descendants(pid: int) -> list[int]:
-    """Process ids below ``pid`` (from /proc)."""
-    children: dict[int, list[int]] = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(entry.name))
-    out, todo = [], [pid]
-    while todo:
-        for kid in children.get(todo.pop(), []):
-            out.append(kid)
-            todo.append(kid)
-    return out
-
-
 def _running(pid: int) -> bool:
+    """True when process ``pid`` exists and is not a zombie."""
+    import psutil  # distributed's dependency
+
     try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
         return False
-    return state != "Z"
 
 
 def _interrupted(
@@ -330,11 +314,12 @@ def test_ctrl_c_cancels_our_tasks_on_a_separate_scheduler(
         assert client.run_on_scheduler(ours) == []  # the scheduler holds none of our tasks
 
 
-@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to list worker processes")
 def test_ctrl_c_stops_the_workers_and_says_how_to_resume(tmp_path: Path) -> None:
+    import psutil
+
     proc, runs = _interrupted(tmp_path)
     try:
-        workers = _descendants(proc.pid)
+        workers = [p.pid for p in psutil.Process(proc.pid).children(recursive=True)]
         assert len(workers) >= 2
         proc.send_signal(signal.SIGINT)
         code, err = _finish(proc)
