@@ -75,9 +75,10 @@ def test_every_exception_lives_in_errors_and_is_exported() -> None:
     import detumbler_ompl
 
     import detumbler
+    import detumbler_bench
     from detumbler import errors
 
-    roots = [Path(detumbler.__file__).parent, Path(detumbler_ompl.__file__).parent]
+    roots = [Path(m.__file__).parent for m in (detumbler, detumbler_ompl, detumbler_bench)]
     for root in roots:
         for path in root.rglob("*.py"):
             if path == Path(errors.__file__):
