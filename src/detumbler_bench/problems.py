@@ -85,7 +85,7 @@ def _ball6() -> Problem:
     ball = BallProblem()
     return Problem(
         "ball6", ball.lower, ball.upper, ball.start, ball.goal, ball.resolution,
-        ball.is_valid, ball.is_valid_state,
+        ball.states_free, ball.state_free,
     )  # fmt: skip
 
 
