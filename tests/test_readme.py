@@ -69,3 +69,46 @@ def test_readme_blocks_run_as_written(
             assert done.returncode == 0, f"{readme} block failed:\n{code}\n{done.stderr[-3000:]}"
         else:
             exec(compile(code, f"{readme} block", "exec"), namespace)  # noqa: S102
+
+
+TREE_ENTRY = re.compile(r"^(?P<indent>(?:[│ ]   )*)[├└]── (?P<names>.*)$")
+
+
+def layout_tree() -> set[str]:
+    """The paths of the modules and folders README.md's layout tree names."""
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"## Layout\n\n```\n(.*?)\n```", text, re.S)
+    assert block is not None, "README.md has no layout tree"
+    folders: list[str] = []
+    paths = set()
+    for line in block[1].splitlines():
+        m = TREE_ENTRY.match(line)
+        if m is None:
+            continue
+        depth = len(m["indent"]) // 4
+        del folders[depth:]
+        names = []
+        for word in m["names"].split():
+            if not word.endswith((".py", "/")):
+                break
+            names.append(word)
+        for name in names:
+            paths.add("/".join([*folders, name.rstrip("/")]))
+        if len(names) == 1 and names[0].endswith("/"):
+            folders.append(names[0].rstrip("/"))
+    return paths
+
+
+def test_the_readme_layout_is_the_tree() -> None:
+    listed = layout_tree()
+    modules = {
+        p.relative_to(ROOT).as_posix()
+        for top in ("src", "plugins")
+        for p in (ROOT / top).rglob("*.py")
+        if p.name != "__init__.py" and "__pycache__" not in p.parts
+    }
+    assert modules - listed == set(), "modules the layout tree does not list"
+    named = {p for p in listed if p.endswith(".py")}
+    assert {p for p in named if not (ROOT / p).is_file()} == set(), "listed, not there"
+    folders = listed - named
+    assert {p for p in folders if not (ROOT / p).is_dir()} == set(), "folders not there"
