@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from detumbler._checks import as_flags, as_numbers, as_state, as_states
+from detumbler.checks import as_flags, as_numbers, as_state, as_states
 from detumbler.errors import InvalidInputError
 
 

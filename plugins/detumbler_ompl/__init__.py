@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from detumbler._lazy import lazy_exports
+from detumbler.exports import lazy_exports
 
 if TYPE_CHECKING:
     from detumbler_ompl._spaces import SpaceLayout

@@ -19,7 +19,7 @@ import numpy as np
 import ompl.base as ob
 from numpy.typing import NDArray
 
-from detumbler._checks import choice
+from detumbler.checks import choice
 from detumbler.errors import InvalidInputError, UnsupportedObjectiveError
 from detumbler.planning.metric import MetricLength
 from detumbler.planning.objectives import AdditiveObjective, Objective

@@ -24,7 +24,7 @@ import numpy as np
 import ompl.base as ob
 from numpy.typing import NDArray
 
-from detumbler._checks import as_states
+from detumbler.checks import as_states
 from detumbler.errors import (
     InvalidGoalError,
     InvalidInputError,

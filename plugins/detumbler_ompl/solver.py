@@ -24,7 +24,7 @@ import ompl.geometric as og
 import ompl.util as ou
 from numpy.typing import NDArray
 
-from detumbler._checks import as_states, as_vector, positive
+from detumbler.checks import as_states, as_vector, positive
 from detumbler.errors import InvalidInputError
 from detumbler.planning.options import sample_count
 from detumbler.protocol import (

@@ -10,7 +10,7 @@ import numpy as np
 import ompl.base as ob
 from numpy.typing import NDArray
 
-from detumbler._checks import as_flags, as_states
+from detumbler.checks import as_flags, as_states
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import BatchValidity
 from detumbler_ompl._spaces import SpaceLayout

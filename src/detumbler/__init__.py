@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from detumbler._lazy import lazy_exports
+from detumbler.exports import lazy_exports
 
 if TYPE_CHECKING:  # the types mypy and IDEs see; at run time names load on first use
     from detumbler.dynamics.attitude import PlatformAttitude, platform_attitude

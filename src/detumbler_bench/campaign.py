@@ -33,9 +33,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from detumbler._output import read_head
 from detumbler.cli.benchmark import MAX_NAME_LENGTH
 from detumbler.errors import InvalidInputError
+from detumbler.output import read_head
 from detumbler_bench.runner import Variant, check_name, make_variant
 
 if sys.version_info >= (3, 11):

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler._checks import choice
+from detumbler.checks import choice
 from detumbler.errors import InvalidInputError, PlanningError
 from detumbler.protocol import (
     ChecksOneState,

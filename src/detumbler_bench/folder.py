@@ -1,7 +1,7 @@
 """The results folder of a benchmark or campaign: refusals, lock, finished jobs.
 
 A results folder is detumbler's only as far as its marker
-(:data:`detumbler._output.MARKER`) says so: the marker names the plan that
+(:data:`detumbler.output.MARKER`) says so: the marker names the plan that
 fills the folder and lists every file the run wrote there, each listed
 *before* it is written (:class:`Record`). The folder holds the marker, the
 lock of the run in progress, one JSON file per finished job in ``runs/``
@@ -40,8 +40,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from detumbler._output import MARKER, MAX_MARKER_BYTES, check_folder_path, pid_alive, read_head
 from detumbler.errors import BenchmarkError, InvalidInputError
+from detumbler.output import MARKER, MAX_MARKER_BYTES, check_folder_path, pid_alive, read_head
 
 log = logging.getLogger(__name__)
 

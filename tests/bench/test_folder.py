@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from detumbler._output import MARKER
 from detumbler.errors import InvalidInputError
+from detumbler.output import MARKER
 from detumbler_bench import folder
 from detumbler_bench.runner import run_experiment
 

@@ -1,4 +1,4 @@
-"""``detumbler._output``: output folders written as a set, single files whole, bad paths early.
+"""``detumbler.output``: output folders written as a set, single files whole, bad paths early.
 
 The helpers sit behind every ``--out DIR`` and ``--html FILE`` of the command
 line, so their tests live here with the commands'.
@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from detumbler import _output
-from detumbler._output import (
+from detumbler import output
+from detumbler.errors import InvalidInputError
+from detumbler.output import (
     MARKER,
     check_folder,
     check_folder_path,
@@ -24,7 +25,6 @@ from detumbler._output import (
     write_folder,
     write_text,
 )
-from detumbler.errors import InvalidInputError
 
 HAS_PROC = Path("/proc/self").is_dir()
 
@@ -93,7 +93,7 @@ def test_a_failure_between_the_renames_puts_the_previous_set_back(
             raise KeyboardInterrupt
         real(src, dst)
 
-    monkeypatch.setattr(_output.os, "replace", flaky)
+    monkeypatch.setattr(output.os, "replace", flaky)
     with pytest.raises(KeyboardInterrupt):
         write_folder(out, {"a": b"new"})
     assert calls[0][0] == "run" and calls[1][1] == "run" and calls[2] == (calls[0][1], "run")
@@ -257,7 +257,7 @@ def test_a_signed_write_replaces_only_a_file_holding_the_signature(tmp_path: Pat
     assert target.read_text().endswith("two")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["page.html"]
     # Beyond the first SIGNED_SPAN bytes the signature does not count.
-    target.write_text("x" * _output.SIGNED_SPAN + SIGNED.decode())
+    target.write_text("x" * output.SIGNED_SPAN + SIGNED.decode())
     with pytest.raises(InvalidInputError, match="did not write it"):
         check_writable(target, "HTML page", SIGNED)
 

@@ -13,8 +13,8 @@ from typing import Any
 
 import pytest
 
-from detumbler._output import MARKER
 from detumbler.cli.main import main
+from detumbler.output import MARKER
 
 HAS_PROC = Path("/proc/self").is_dir()
 SIM = ["simulate", "--duration", "0.5", "--samples", "11"]
@@ -194,19 +194,19 @@ def test_a_failing_plan_writes_nothing(
 def test_a_page_outside_out_waits_for_the_set(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import detumbler._output
+    import detumbler.output
 
-    real = detumbler._output._swap_in
+    real = detumbler.output._swap_in
 
     def full(*args: Any) -> None:
         raise OSError(28, "No space left on device")
 
     out, page = tmp_path / "run", tmp_path / "page.html"
-    monkeypatch.setattr(detumbler._output, "_swap_in", full)
+    monkeypatch.setattr(detumbler.output, "_swap_in", full)
     assert main([*PLAN, "--out", str(out), "--html", str(page)]) == 2
     one_error_line(capsys, "No space left on device", "nothing was written")
     assert list(tmp_path.iterdir()) == []
-    monkeypatch.setattr(detumbler._output, "_swap_in", real)
+    monkeypatch.setattr(detumbler.output, "_swap_in", real)
     assert main([*PLAN, "--out", str(out), "--html", str(page)]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["page.html", "run"]
 

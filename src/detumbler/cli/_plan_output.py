@@ -1,7 +1,7 @@
 """Files written by ``detumbler plan --out DIR`` (CSV, JSON, PNG figures) and ``--html FILE``.
 
 Everything is built in memory (:func:`build_outputs`); ``detumbler plan`` then
-writes it as one set with :func:`detumbler._output.write_folder`: a temporary
+writes it as one set with :func:`detumbler.output.write_folder`: a temporary
 sibling folder replaces ``DIR`` as a whole, so ``DIR`` never mixes two runs
 and a failed run leaves no half-written output.
 """
@@ -19,7 +19,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler._output import (
+from detumbler.cli._figures import figure, panels, png
+from detumbler.errors import InvalidInputError
+from detumbler.output import (
     MARKER,
     PAGE_SIGNATURE,
     check_folder,
@@ -27,8 +29,6 @@ from detumbler._output import (
     staged,
     write_folder,
 )
-from detumbler.cli._figures import figure, panels, png
-from detumbler.errors import InvalidInputError
 
 if TYPE_CHECKING:
     from detumbler.dynamics.attitude import PlatformAttitude
@@ -160,7 +160,7 @@ def build_outputs(
     platform attitude files (attitude.csv/png) ``attitude``.
 
     Returns:
-        File name to content, for :func:`detumbler._output.write_folder`.
+        File name to content, for :func:`detumbler.output.write_folder`.
     """
     files: dict[str, bytes] = {
         "plan.json": json.dumps(report, indent=1).encode(),

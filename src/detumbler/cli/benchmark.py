@@ -135,8 +135,8 @@ def check_arguments(args: argparse.Namespace) -> None:
     Raises:
         InvalidInputError: the message says what would be valid.
     """
-    from detumbler._output import check_folder_path
     from detumbler.cli.plan import MAX_TIME_LIMIT
+    from detumbler.output import check_folder_path
     from detumbler.planning.options import MAX_SAMPLES
 
     for flag, value, least, most in (

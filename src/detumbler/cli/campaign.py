@@ -41,7 +41,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 def run(args: argparse.Namespace) -> int:
     """Run the campaign and print where the results are."""
-    from detumbler._output import check_folder_path
+    from detumbler.output import check_folder_path
 
     check_cluster_arguments(args)
     campaign = importlib.import_module("detumbler_bench.campaign")

@@ -63,8 +63,8 @@ def check_out(out: str) -> Path:
         InvalidInputError: not a writable ``.png`` path, or a file there without
             the :data:`SOFTWARE_TAG` of an earlier run.
     """
-    from detumbler._output import check_writable
     from detumbler.errors import InvalidInputError
+    from detumbler.output import check_writable
 
     if not out.lower().endswith(".png"):
         raise InvalidInputError(f"--out {out}: give a .png file name")
@@ -73,8 +73,8 @@ def check_out(out: str) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     """Check, compute, plan, draw, write; returns the exit code."""
-    from detumbler._output import staged
     from detumbler.errors import InvalidInputError
+    from detumbler.output import staged
     from detumbler.planning.options import sample_count
 
     path = check_out(args.out)

@@ -521,7 +521,7 @@ def run(args: argparse.Namespace) -> int:
     ``--T-plan`` (it is still reported and written, with the shortest
     ``--T-plan`` that would do).
     """
-    from detumbler._checks import positive
+    from detumbler.checks import positive
     from detumbler.cli._plan_output import check_paths, write_all
 
     # Fail before planning, so nothing is written half-way.

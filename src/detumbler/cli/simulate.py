@@ -150,8 +150,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 def run(args: argparse.Namespace) -> int:
     """Run both models, print the largest deviation, write ``--out`` files."""
-    from detumbler._output import check_folder, write_folder
     from detumbler.dynamics.simulation import simulate
+    from detumbler.output import check_folder, write_folder
 
     # Fail before simulating, so nothing is written half-way.
     out = None if args.out is None else check_folder(args.out, "--out")

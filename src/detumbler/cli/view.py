@@ -89,9 +89,9 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 def run(args: argparse.Namespace) -> int:
     """Build the scene, then write the page or serve it live; returns the exit code."""
-    from detumbler._checks import positive
-    from detumbler._output import check_page
+    from detumbler.checks import positive
     from detumbler.errors import InvalidInputError
+    from detumbler.output import check_page
     from detumbler.viewer.motion import JointMotion, TimedMotion, load_motion
 
     # Check every input before the slow work, so nothing is written half-way.

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_vector, positive
+from detumbler.checks import as_vector, positive
 
 Array = NDArray[np.float64]
 NQ_BASE, NV_BASE = 7, 6

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_states, as_vector
+from detumbler.checks import as_states, as_vector
 from detumbler.errors import ModelError
 
 Array = NDArray[np.float64]

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_vector
+from detumbler.checks import as_vector
 from detumbler.dynamics.spatial import cross, skew
 from detumbler.model.dh import DHChain
 from detumbler.params import PAPER, RobotParameters

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_vector
+from detumbler.checks import as_vector
 from detumbler.dynamics.lagrangian import ArmKinematics, LagrangianArm, christoffel_coriolis
 from detumbler.dynamics.spatial import skew
 from detumbler.model.dh import DHChain

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_vector, choice, positive
+from detumbler.checks import as_vector, choice, positive
 from detumbler.errors import InvalidInputError, SimulationError
 from detumbler.model.robot import BASES
 

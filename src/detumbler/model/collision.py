@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_matrix, as_vector, choice, positive
+from detumbler.checks import as_matrix, as_vector, choice, positive
 from detumbler.errors import InvalidInputError
 from detumbler.model.kernel import (
     DEFAULT_MARGIN,

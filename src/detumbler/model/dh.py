@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_vector
+from detumbler.checks import as_vector
 from detumbler.errors import InvalidInputError
 
 MIRROR = np.diag([1.0, -1.0, 1.0, 1.0])

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import choice
+from detumbler.checks import choice
 from detumbler.errors import InvalidInputError, ModelError
 from detumbler.model.urdfgen import ARM_JOINTS, TIP_FRAME
 from detumbler.params import lock_wrist

@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_flags, as_states, positive
+from detumbler.checks import as_flags, as_states, positive
 from detumbler.errors import InvalidInputError
 
 __all__ = [

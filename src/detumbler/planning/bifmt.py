@@ -54,7 +54,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler._checks import as_states
+from detumbler.checks import as_states
 from detumbler.errors import InvalidInputError, PlanningInterrupted
 from detumbler.planning import _neighbours as nb
 from detumbler.planning import _wavefront as wf

@@ -28,7 +28,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_state, as_states, as_vector
+from detumbler.checks import as_state, as_states, as_vector
 from detumbler.model.segments import Segments, ends, segments_free_by_states
 
 __all__ = ["BoxProblem"]

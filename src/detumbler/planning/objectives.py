@@ -17,7 +17,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_states
+from detumbler.checks import as_states
 from detumbler.errors import InvalidInputError
 from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
 from detumbler.protocol import HasFloatingModel, HasFullConfigurations

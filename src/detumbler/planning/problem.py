@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_states, choice, positive
+from detumbler.checks import as_states, choice, positive
 from detumbler.errors import InvalidStateError
 from detumbler.model.segments import COARSE_STRIDE, Segments, segments_at_resolution
 from detumbler.params import (

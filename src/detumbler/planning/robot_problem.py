@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_state, as_states, as_vector, positive
+from detumbler.checks import as_state, as_states, as_vector, positive
 from detumbler.errors import InvalidInputError, InvalidStateError, ModelError
 from detumbler.model.collision import Box, CollisionChecker, Cylinder, Sphere
 from detumbler.model.segments import Segments

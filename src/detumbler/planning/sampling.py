@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_vector
+from detumbler.checks import as_vector
 from detumbler.errors import InvalidInputError
 from detumbler.protocol import HasMetric, PlanningProblem
 

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_flags, as_states, as_times, choice, positive
+from detumbler.checks import as_flags, as_states, as_times, choice, positive
 from detumbler.errors import InvalidInputError, TrajectoryError
 from detumbler.params import PAPER_DOMEGA_MAX, PAPER_OMEGA_MAX
 from detumbler.planning.spline import ClampedSpline

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_flags, as_state, as_states, choice
+from detumbler.checks import as_flags, as_state, as_states, choice
 from detumbler.errors import InvalidInputError
 from detumbler.model.segments import Segments, segments_free_by_states
 from detumbler.params import LOCKED_WRIST

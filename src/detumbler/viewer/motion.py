@@ -47,10 +47,10 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_numbers, as_times
-from detumbler._output import write_text
+from detumbler.checks import as_numbers, as_times
 from detumbler.errors import InvalidInputError
 from detumbler.model.robot import ARM_JOINTS
+from detumbler.output import write_text
 from detumbler.params import lock_wrist
 
 _JOINT_LIKE = re.compile(r"^(q|joint_?)\d+$")

@@ -160,7 +160,7 @@ def page_html(commands: list[bytes], title: str = "detumbler") -> str:
     body = "[\n" + ",\n".join(json.dumps(e) for e in encoded) + "\n]"
     from detumbler import __version__
 
-    # The generator tag (detumbler._output.PAGE_SIGNATURE) lets a later run
+    # The generator tag (detumbler.output.PAGE_SIGNATURE) lets a later run
     # replace this page, and nothing else, at the same path.
     return _TEMPLATE.format(
         title=title,

@@ -15,9 +15,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from detumbler._checks import positive
-from detumbler._output import check_page, write_page
+from detumbler.checks import positive
 from detumbler.model.robot import Robot
+from detumbler.output import check_page, write_page
 from detumbler.protocol import HasObstacles
 from detumbler.viewer.motion import TimedMotion, densify
 from detumbler.viewer.viewer import Viewer

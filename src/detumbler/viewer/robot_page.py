@@ -18,9 +18,9 @@ import meshcat.animation
 import meshcat.geometry as mg
 import numpy as np
 
-from detumbler._checks import positive
-from detumbler._output import check_page, write_page
+from detumbler.checks import positive
 from detumbler.errors import InvalidInputError
+from detumbler.output import check_page, write_page
 from detumbler.viewer.page import SceneRecorder
 from detumbler.viewer.scene import (
     BACKGROUND,

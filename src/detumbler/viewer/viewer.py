@@ -32,11 +32,11 @@ import meshcat.animation
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from detumbler._checks import as_vector, positive
-from detumbler._output import check_page, write_page
+from detumbler.checks import as_vector, positive
 from detumbler.errors import InvalidInputError
 from detumbler.model.collision import Obstacle, obstacle_placement
 from detumbler.model.robot import Robot, load_robot
+from detumbler.output import check_page, write_page
 from detumbler.params import STOWED
 from detumbler.viewer.live_server import LiveServer
 from detumbler.viewer.motion import TimedMotion, sample_arm, time_span
@@ -408,7 +408,7 @@ class Viewer:
         """Write :meth:`html` to ``path``, whole or not at all.
 
         An existing file is replaced only when it is a page detumbler wrote
-        (its generator tag, :data:`detumbler._output.PAGE_SIGNATURE`).
+        (its generator tag, :data:`detumbler.output.PAGE_SIGNATURE`).
 
         Returns:
             The path written.
