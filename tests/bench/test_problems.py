@@ -16,12 +16,12 @@ def test_batch_and_scalar_validity_define_the_same_set(name: str) -> None:
     rng = np.random.default_rng(0)
     span = p.upper - p.lower
     Q = p.lower - 0.1 * span + 1.2 * span * rng.random((2000, p.lower.size))
-    batch = p.is_valid(Q)
+    batch = p.states_free(Q)
     assert batch.any() and not batch.all()  # the draws see both sides
-    assert batch.tolist() == [p.is_valid_state(q.tolist()) for q in Q]
-    assert p.is_valid(np.stack([p.start, p.goal])).all()
+    assert batch.tolist() == [p.state_free(q.tolist()) for q in Q]
+    assert p.states_free(np.stack([p.start, p.goal])).all()
     if name != "paper":  # an obstacle on the straight segment, as the docstring says
-        assert not p.motions_valid(p.start[None], p.goal[None])[0]
+        assert not p.segments_free(p.start[None], p.goal[None])[0]
 
 
 def test_the_6d_ball_is_the_ball_problem() -> None:
