@@ -29,11 +29,11 @@ from collections.abc import Callable
 from typing import Any
 
 import ompl.util as ou
-from detumbler_ompl.bench import experiments
 from detumbler_ompl.solver import solve
 
 from detumbler.model import kernel as kernel_module
 from detumbler.planning.bifmt import BiFMTStar
+from detumbler_bench import experiments
 
 #: (label, file name ending, function): cumulative times printed, in this order.
 PARTS = (
@@ -44,15 +44,15 @@ PARTS = (
     ),
     ("  planner core plan()", ("bifmt.py", "plan")),
     ("    sampling, state batches (sample_free)", ("sampling.py", "sample_free")),
-    ("      of which kernel classify_batch", ("primitives.py", "classify_batch")),
+    ("      of which kernel classify_batch", ("classify.py", "classify_batch")),
     ("    wavefront expansion (numba)", ("_wavefront.py", "expand")),
     (
         "    neighbour grid (its k-NN rows are filled inside the expansion)",
         ("_neighbours.py", "build_grid"),
     ),
-    ("    motion checks (OMPL adapter)", ("detumbler_ompl/problem.py", "motions_valid")),
-    ("    motion checks (DeploymentProblem)", ("planning/problem.py", "motions_valid")),
-    ("      of which kernel classify_segments", ("primitives.py", "classify_segments")),
+    ("    motion checks (OMPL adapter)", ("detumbler_ompl/problem.py", "segments_free")),
+    ("    motion checks (DeploymentProblem)", ("planning/problem.py", "segments_free")),
+    ("      of which kernel classify_segments", ("classify.py", "classify_segments")),
     ("      of which coal (undecided states)", ("collision.py", "_coal_free")),
 )
 
@@ -67,7 +67,7 @@ class KernelMeter:
         self.motions = 0
         self.invalid = 0
         kernel = kernel_module.CollisionKernel
-        batch, segments = kernel.classify_unchecked, kernel.classify_segments
+        batch, segments = kernel.classify_states, kernel.classify_segments
 
         def timed_batch(k: Any, Q: Any) -> Any:
             t = time.perf_counter()
@@ -85,7 +85,7 @@ class KernelMeter:
             self.invalid += int((codes == 1).sum())
             return codes, checked
 
-        kernel.classify_unchecked = timed_batch  # type: ignore[method-assign]
+        kernel.classify_states = timed_batch  # type: ignore[method-assign]
         kernel.classify_segments = timed_segments  # type: ignore[method-assign]
 
     def reset(self) -> None:
@@ -156,7 +156,7 @@ def main() -> None:
 
     def ompl(planner: str) -> Callable[[int], float]:
         def run(seed: int) -> float:
-            r = solve(query, planner=planner, samples=n, seed=seed, time_limit=10, heuristic=True)
+            r = solve(query, planner=planner, samples=n, seed=seed, time_limit=10, ordering="cost-to-go")
             return float(r.stats.seconds)
 
         return run

@@ -24,9 +24,21 @@ import ompl.geometric as og
 import ompl.util as ou
 from numpy.typing import NDArray
 
-from detumbler._checks import as_states, as_vector, positive
+from detumbler.checks import as_states, as_vector, positive
 from detumbler.errors import InvalidInputError
-from detumbler.protocol import PlanningProblem, PlanResult, PlanStats, PlanStatus
+from detumbler.planning.options import sample_count
+from detumbler.protocol import (
+    ChecksOneState,
+    ChecksSegmentsAt,
+    HasGoals,
+    HasObjective,
+    HasResolution,
+    PlanningProblem,
+    PlanResult,
+    PlanStats,
+    PlanStatus,
+    as_planning_problem,
+)
 from detumbler_ompl._states import new_state, path_to_array
 from detumbler_ompl._status import from_ompl
 from detumbler_ompl.objectives import ompl_objective
@@ -60,10 +72,10 @@ def setup_for(
         The ``og.SimpleSetup`` with its ``SpaceInformation`` set up (no planner:
         ``ss.setup()`` would build OMPL's default one, drawing from OMPL's RNG);
         its ``getStateValidityChecker()`` is a
-        :class:`BatchStateValidityChecker` around ``problem.is_valid`` (and
-        ``problem.is_valid_state(q) -> bool``, a scalar twin for OMPL's
+        :class:`BatchStateValidityChecker` around ``problem.states_free`` (and
+        ``problem.state_free(q) -> bool``, a scalar twin for OMPL's
         per-state calls, when the problem has one, and its
-        ``motions_valid_at(A, B, counts, include_start, exact_end)`` at OMPL's
+        ``segments_free_at(A, B, counts, include_start, exact_end)`` at OMPL's
         discretisation for the batch motion checks, when it has that). Its goal is an
         ``ob.GoalStates`` of ``problem.goals`` ``(g, d)`` when the problem
         has that attribute, else the ``ob.GoalState`` of ``problem.goal``.
@@ -83,19 +95,20 @@ def setup_for(
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     si = ss.getSpaceInformation()
-    state_valid = getattr(problem, "is_valid_state", None)
-    at = getattr(problem, "motions_valid_at", None)
+    problem = as_planning_problem(problem)
+    state_valid = problem.state_free if isinstance(problem, ChecksOneState) else None
+    at = problem.segments_free_at if isinstance(problem, ChecksSegmentsAt) else None
     segments = None if at is None else _ompl_segments(at)
     ss.setStateValidityChecker(
-        BatchStateValidityChecker(si, problem.is_valid, state_valid, segments)
+        BatchStateValidityChecker(si, problem.states_free, state_valid, segments)
     )
-    if resolution is None:
-        resolution = getattr(problem, "resolution", None)
+    if resolution is None and isinstance(problem, HasResolution):
+        resolution = problem.resolution
     if resolution is not None:
         extent = float(np.linalg.norm(upper - lower))
         si.setStateValidityCheckingResolution(positive("resolution", resolution) / extent)
     start = new_state(space, as_vector("problem.start", problem.start, dim))
-    goals = getattr(problem, "goals", None)
+    goals = problem.goals if isinstance(problem, HasGoals) else None
     if goals is None:
         goal = new_state(space, as_vector("problem.goal", problem.goal, dim))
         ss.setStartAndGoalStates(start, goal)
@@ -112,9 +125,9 @@ def setup_for(
         ss.setGoal(goal_set)
         kept += (goal_set,)
     if objective is None:
-        objective = str(getattr(problem, "objective", "length"))
-        if objective_options is None:
-            objective_options = dict(getattr(problem, "objective_options", {}))
+        objective = str(problem.objective) if isinstance(problem, HasObjective) else "length"
+        if objective_options is None and isinstance(problem, HasObjective):
+            objective_options = dict(problem.objective_options)
     options = objective_options or {}
     ss.setOptimizationObjective(ompl_objective(si, objective, problem, **options))
     si.setup()
@@ -126,7 +139,7 @@ def setup_for(
 def _ompl_segments(
     at: Callable[..., Any],
 ) -> Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]], Any]:
-    """``motions_valid_at`` at OMPL's motion discretisation: no start state, the exact end."""
+    """``segments_free_at`` at OMPL's motion discretisation: no start state, the exact end."""
 
     def segments(A: NDArray[np.float64], B: NDArray[np.float64], counts: NDArray[np.int64]) -> Any:
         return at(A, B, counts, include_start=False, exact_end=True)
@@ -153,7 +166,9 @@ def solve(
             :func:`~detumbler_ompl.registry.available_planners` (OMPL's
             planners in :data:`~detumbler_ompl.registry.OMPL_PLANNERS` and
             the ``detumbler.planners`` entry points such as BiFMTstar).
-        samples: sample count N for the FMT family.
+        samples: sample count N for the FMT family, an integer in [2,
+            :data:`~detumbler.planning.options.MAX_SAMPLES`]
+            (:func:`~detumbler.planning.options.sample_count`).
         seed: seed for detumbler's planners. OMPL's planners have no seed of
             their own: for them a seed reseeds OMPL's process-wide RNG
             (``ompl.util.RNG.setSeed``), so that the same seed gives the same
@@ -167,18 +182,21 @@ def solve(
     Returns:
         A :class:`~detumbler.protocol.PlanResult`: ``path`` ``(k, d)``,
         ``cost`` under the OMPL objective (the same for every planner),
-        ``status``, ``stats`` and ``extra`` with ``planner``,
+        ``status``, ``stats`` (``samples``: the valid samples drawn, as
+        :meth:`~detumbler.planning.bifmt.BiFMTStar.plan` reports them: the
+        core's count for detumbler's planners, N for OMPL's FMT family, 0
+        for the others) and ``extra`` with ``planner``,
         ``ompl_status`` and ``cpu_seconds`` (the calling thread's CPU time
         in the planner's ``solve``, which other processes' load does not
         inflate as it does the wall-clock ``stats.seconds``).
 
     Raises:
         InvalidInputError: unknown planner, objective or setting, or bad
-            numbers (``samples < 2``, ``time_limit <= 0``).
+            numbers (``samples`` not in [2, ``MAX_SAMPLES``], ``time_limit <= 0``).
     """
-    if int(samples) < 2:
-        raise InvalidInputError(f"samples must be an integer >= 2, got {samples!r}")
     positive("time_limit", time_limit)
+    if is_ompl_planner(planner):  # detumbler's own planners check it in their options
+        samples = sample_count(samples)
     ss = setup_for(problem, objective, resolution, objective_options)
     si = ss.getSpaceInformation()
     if seed is not None and is_ompl_planner(planner):
@@ -206,8 +224,12 @@ def solve(
         cost = float(solution.cost(ss.getOptimizationObjective()).value())
     core = getattr(plan, "last_result", None)
     core_stats = core.stats if core is not None else None
+    if hasattr(plan, "last_result"):  # detumbler's planners: the samples their core drew
+        drawn = core_stats.samples if core_stats else 0
+    else:  # OMPL's FMT family draws N valid samples (a stopped run may have drawn fewer)
+        drawn = int(samples) if takes_samples(plan) else 0
     stats = PlanStats(
-        samples=int(samples) if takes_samples(plan) else 0,
+        samples=core_stats.samples if core_stats else drawn,
         collision_checks=(
             core_stats.collision_checks if core_stats else int(si.getCheckedMotionCount())
         ),

@@ -41,11 +41,11 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 def run(args: argparse.Namespace) -> int:
     """Run the campaign and print where the results are."""
-    from detumbler._output import check_folder_path
+    from detumbler.output import check_folder_path
 
     check_cluster_arguments(args)
-    campaign = importlib.import_module("detumbler_ompl.bench.campaign")
-    runner = importlib.import_module("detumbler_ompl.bench.runner")
+    campaign = importlib.import_module("detumbler_bench.campaign")
+    runner = importlib.import_module("detumbler_bench.runner")
     name, variants = campaign.load(args.file)
     out = Path(args.out) if args.out is not None else Path(DEFAULT_ROOT) / name
     check_folder_path(out, "--out")

@@ -26,8 +26,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
     from detumbler.dynamics.simulation import SimulationResult
 
 PAPER_Q0_DEG = (0.0, 0.0, 0.0, 90.0, 90.0, 0.0)
@@ -91,30 +89,13 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "--q0",
-        nargs=6,
-        type=float,
-        default=PAPER_Q0_DEG,
-        metavar="DEG",
-        help="initial joint angles [deg] (default: 0 0 0 90 90 0)",
+    six_joints = (
+        ("--q0", PAPER_Q0_DEG, "DEG", "initial joint angles [deg] (default: 0 0 0 90 90 0)"),
+        ("--v0", (0.0,) * 6, "DEG_S", "initial joint velocities [deg/s] (default: at rest)"),
+        ("--tau", PAPER_TAU, "NM", "constant joint torques [N m] (default: 0.1 on every joint)"),
     )
-    p.add_argument(
-        "--v0",
-        nargs=6,
-        type=float,
-        default=(0.0,) * 6,
-        metavar="DEG_S",
-        help="initial joint velocities [deg/s] (default: at rest)",
-    )
-    p.add_argument(
-        "--tau",
-        nargs=6,
-        type=float,
-        default=PAPER_TAU,
-        metavar="NM",
-        help="constant joint torques [N m] (default: 0.1 on every joint)",
-    )
+    for flag, default, metavar, text in six_joints:
+        p.add_argument(flag, nargs=6, type=float, default=default, metavar=metavar, help=text)
     p.add_argument(
         "--duration",
         type=positive_number,
@@ -169,8 +150,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 def run(args: argparse.Namespace) -> int:
     """Run both models, print the largest deviation, write ``--out`` files."""
-    from detumbler._output import check_folder, write_folder
     from detumbler.dynamics.simulation import simulate
+    from detumbler.output import check_folder, write_folder
 
     # Fail before simulating, so nothing is written half-way.
     out = None if args.out is None else check_folder(args.out, "--out")
@@ -284,7 +265,7 @@ def _build_outputs(
 
 
 def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[str, bytes]:
-    from matplotlib.figure import Figure
+    from detumbler.cli._figures import figure, png
 
     label = f"Pinocchio ABA ({base} base)"
     pngs: dict[str, bytes] = {}
@@ -292,7 +273,7 @@ def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[s
         ("joint_angles.png", "q", "deg"),
         ("joint_velocities.png", "v", "deg/s"),
     ):
-        fig = Figure(figsize=(8, 5), layout="constrained")
+        fig = figure(figsize=(8, 5), layout="constrained")
         ax = fig.add_subplot()
         for j in range(6):
             line = ax.plot(hand.t, np.rad2deg(getattr(hand, attr)[:, j]), label=f"q{j + 1} hand")
@@ -311,8 +292,8 @@ def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[s
         )
         ax.grid(True, alpha=0.3)
         ax.legend(ncols=2, fontsize="small")
-        pngs[name] = _png(fig)
-    fig = Figure(figsize=(8, 5), layout="constrained")
+        pngs[name] = png(fig)
+    fig = figure(figsize=(8, 5), layout="constrained")
     ax = fig.add_subplot()
     floor = 1e-16
     for j in range(6):
@@ -321,11 +302,5 @@ def _figures(hand: SimulationResult, ref: SimulationResult, base: str) -> dict[s
     ax.set(xlabel="t [s]", ylabel="|q_hand - q_pin| [deg]", title=f"Deviation: hand vs {label}")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(ncols=3, fontsize="small")
-    pngs["deviation.png"] = _png(fig)
+    pngs["deviation.png"] = png(fig)
     return pngs
-
-
-def _png(fig: Figure) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return buf.getvalue()

@@ -28,16 +28,13 @@ locally best open neighbour is checked, once (``edge[s]`` is ``EDGE_UNKNOWN``,
 ``EDGE_VALID``, ``EDGE_INVALID`` or ``EDGE_ASSUMED``; a slot whose reverse
 slot is known takes its answer). The loop never calls back into Python: it
 assumes unknown edges valid and lists them in ``assumed`` (slot, node,
-expansion) in the order lazy FMT* would check them, and logs each expansion
-in ``log``/``log_best``/``log_new`` (what it changed). After a window of
-expansions (CHECK) the caller checks the assumed edges in that order up to
-the first invalid one, and :func:`rollback` undoes the expansions from the
-one that assumed it; the wavefront then resumes from there, with the edge
-known. The expansions kept and the edges checked are those of lazy FMT*; the
-wavefront never restarts. A problem that checks motions one at a time (a
-Python checker called per state) gains nothing from batches: in the
-immediate mode the loop leaves compiled code for each edge when lazy FMT*
-needs it (numba's ``objmode``, :data:`EDGE_CHECK`), with no window at all.
+expansion) in the order lazy FMT* would check them, logs each expansion in
+``log``/``log_best``/``log_new`` (what it changed), and returns CHECK when a
+window is full; :func:`rollback` undoes the expansions from a given one.
+How the windows are checked and why the result is lazy FMT*'s is explained
+in :mod:`detumbler.planning._search`. In the immediate mode the loop leaves
+compiled code for each edge when lazy FMT* needs it (numba's ``objmode``,
+:data:`EDGE_CHECK`), with no window at all.
 
 The integer state ``run`` has the slots ``NEXT_TREE`` (the tree that expands
 next when alternating), ``ITERATIONS`` (expansions kept), ``MEETING`` (the
@@ -64,6 +61,7 @@ steps 5-8); stop when no later meeting point can be cheaper
 from __future__ import annotations
 
 import threading
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, objmode
@@ -90,6 +88,29 @@ LOG_TREE, LOG_NODE, LOG_NEW, LOG_COUNT, LOG_NEXT, LOG_MEETING, LOG_EXAMINED = ra
 #: Columns of ``assumed``: edge slot, the node it connects, the expansion (log row).
 AS_SLOT, AS_NODE, AS_EXPANSION = range(3)
 
+
+#: :func:`expand`'s arguments, named tuples of arrays so that call sites read by name.
+#: The nodes and neighbour rows (module docstring, "Graph"): row bounds ``(n,)`` in the
+#: pool, the pools of neighbours (int32), edge costs and edge states (``EDGE_*``);
+#: ``grid_k``, k when rows are computed on first use (else 0); the nodes ``X``
+#: ``(n, d)``, the grid's ``lower`` corner and the ``grid``
+#: (:func:`~detumbler.planning._neighbours.build_grid`); the longest row; whether
+#: the edge costs are Euclidean distances computed when needed (``w`` is then scratch).
+GraphArrays = namedtuple(
+    "GraphArrays", "row_lo row_hi indices w edge grid_k X lower grid max_row recompute_w"
+)
+#: The trees: ``(trees, n)`` cost-to-come, parent and node state; the open-set heaps
+#: (keys ``hc``, nodes ``hn``, sizes ``hsize``); ``h``, the keys' cost-to-go part.
+TreeArrays = namedtuple("TreeArrays", "cost parent state hc hn hsize h")
+#: The window: the assumed edges (``AS_*`` columns), the expansion log (``LOG_*``
+#: columns, the best cost before each expansion, the nodes each connected), the run
+#: state ``run`` and ``best_cost``, the best meeting point's total cost ``(1,)``.
+WindowArrays = namedtuple("WindowArrays", "assumed log log_best log_new run best_cost")
+#: How the loop grows and stops: two trees or one, balanced or alternating, A* keys,
+#: the stop rule (OPTIMAL, FIRST_MEETING, STAREK) and its epsilon, the goal nodes
+#: (``1 .. ngoals``), and whether each edge is checked when needed (:data:`EDGE_CHECK`).
+Rules = namedtuple("Rules", "bidirectional balanced astar termination epsilon ngoals immediate")
+
 #: The edge check of the immediate mode: ``EDGE_CHECK.check(x, y) -> bool`` for
 #: the nodes ``x``, ``y``, set by the caller for the thread that runs the loop.
 EDGE_CHECK = threading.local()
@@ -102,7 +123,7 @@ def _edge_check(x: int, y: int) -> bool:
 
 @njit(cache=True)
 def _check_now(x, y):  # type: ignore[no-untyped-def]
-    """Leave the compiled loop to check one edge (about 0.5 us besides the check)."""
+    """Leave the compiled loop to check one edge (numba's ``objmode``)."""
     with objmode(ok="boolean"):
         ok = _edge_check(x, y)
     return ok
@@ -188,56 +209,23 @@ def _clean_top(hc, hn, hsize, t, cost, h, state):  # type: ignore[no-untyped-def
 
 
 @_loop
-def expand(  # type: ignore[no-untyped-def]
-    row_lo,
-    row_hi,
-    indices,
-    w,
-    edge,
-    grid_k,
-    X,
-    lower,
-    grid,
-    cost,
-    parent,
-    state,
-    hc,
-    hn,
-    hsize,
-    h,
-    assumed,
-    log,
-    log_best,
-    log_new,
-    run,
-    best_cost,
-    bidirectional,
-    balanced,
-    astar,
-    termination,
-    epsilon,
-    max_iter,
-    ngoals,
-    max_row,
-    immediate,
-    recompute_w,
-):
+def expand(graph, trees, window, rules, max_iter):  # type: ignore[no-untyped-def]
     """Run up to ``max_iter`` expansions (table 3, steps 5-11).
 
-    ``run`` and ``best_cost`` are the wavefront's state (module docstring);
-    ``h`` ``(trees, n)`` is the heap keys' cost-to-go part; ``termination``
-    (OPTIMAL, FIRST_MEETING or STAREK) and ``epsilon`` select the stop rule
-    (:func:`_terminated`); ``ngoals`` is the number
-    of goal nodes (nodes ``1 .. ngoals``), FMT*'s targets; ``max_row`` the
-    longest neighbour row; ``immediate`` checks each edge when it is needed
-    (:data:`EDGE_CHECK`) instead of assuming it; ``recompute_w``: the edge
-    costs are the Euclidean distances, computed when needed (``w`` is then
-    scratch for the neighbour search, not a pool). Returns SOLVED when :func:`_terminated` holds,
-    EXHAUSTED when no tree can grow, CHECK when the window is full (at least
-    ``run[HORIZON]`` edges assumed, or the log full), ROOM when the next
-    expansion might not fit in the pool, PAUSED after ``max_iter`` expansions.
-    Before SOLVED or EXHAUSTED is final, the assumed edges must be checked.
+    ``graph`` (:class:`GraphArrays`) is the nodes and neighbour rows,
+    ``trees`` (:class:`TreeArrays`) the trees and heaps, ``window``
+    (:class:`WindowArrays`) the assumed edges, the log and the run state,
+    ``rules`` (:class:`Rules`) how to grow and stop. Returns SOLVED when
+    :func:`_terminated` holds, EXHAUSTED when no tree can grow, CHECK when
+    the window is full (at least ``run[HORIZON]`` edges assumed, or the log
+    full), ROOM when the next expansion might not fit in the pool, PAUSED
+    after ``max_iter`` expansions. Before SOLVED or EXHAUSTED is final, the
+    assumed edges must be checked.
     """
+    row_lo, row_hi, indices, w, edge, grid_k, X, lower, grid, max_row, recompute_w = graph
+    cost, parent, state, hc, hn, hsize, h = trees
+    assumed, log, log_best, log_new, run, best_cost = window
+    bidirectional, balanced, astar, termination, epsilon, ngoals, immediate = rules
     ntrees = hsize.shape[0]
     lazy_rows = grid_k > 0
     it = 0
@@ -287,14 +275,17 @@ def expand(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def rollback(e0, cost, parent, state, hc, hn, hsize, h, log, log_best, log_new, run, best_cost):  # type: ignore[no-untyped-def]
+def rollback(e0, trees, window):  # type: ignore[no-untyped-def]
     """Undo the logged expansions ``e0 ..`` (newest first) and empty the log.
 
     Each undone expansion's new nodes become unvisited again and its node
     open again (pushed back on its heap); the run's counters and best
     meeting point return to their values before expansion ``e0``. The
     expansions before ``e0`` stay: the caller has checked their edges.
+    ``trees`` and ``window`` are :class:`TreeArrays` and :class:`WindowArrays`.
     """
+    cost, parent, state, hc, hn, hsize, h = trees
+    _, log, log_best, log_new, run, best_cost = window
     for e in range(run[LOG] - 1, e0 - 1, -1):
         t = log[e, LOG_TREE]
         z = log[e, LOG_NODE]

@@ -11,13 +11,14 @@ Importing this module imports meshcat (through :mod:`~detumbler.viewer.viewer`).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from detumbler._checks import positive
-from detumbler._output import check_page, write_page
+from detumbler.checks import positive
 from detumbler.model.robot import Robot
+from detumbler.output import check_page, write_page
+from detumbler.protocol import HasObstacles
 from detumbler.viewer.motion import TimedMotion, densify
 from detumbler.viewer.viewer import Viewer
 
@@ -56,7 +57,7 @@ def add_plan(
     start = to_full(np.asarray(problem.start, dtype=float))[0]
     goal = to_full(np.asarray(problem.goal, dtype=float))[0]
     viewer.add_start_goal(start, goal)
-    viewer.add_obstacles(tuple(getattr(problem, "obstacles", ())))
+    viewer.add_obstacles(tuple(problem.obstacles) if isinstance(problem, HasObstacles) else ())
     viewer.show(start)
     trees = getattr(result, "trees", None)
     if trees is not None:
@@ -133,9 +134,7 @@ def write_plan_page(
     problem: DeploymentProblem,
     result: PlanResult | None = None,
     trajectory: TimedMotion | None = None,
-    speed: float = 20.0,
-    robot: Robot | None = None,
-    show_trees: bool = False,
+    **page: Any,
 ) -> Path:
     """Write the self-contained page of a planned deployment (``detumbler plan --html``).
 
@@ -146,9 +145,8 @@ def write_plan_page(
         problem: the planning problem (see :func:`plan_page_html`).
         result: the planner's result (see :func:`plan_page_html`).
         trajectory: the timed motion to animate.
-        speed: animation speed-up over real time (> 0).
-        robot: the robot (default: loaded).
-        show_trees: whether the tree and sample layers start switched on.
+        **page: :func:`plan_page_html`'s options (``speed``, ``robot``,
+            ``show_trees``, ``floating``).
 
     Returns:
         The path written.
@@ -158,7 +156,6 @@ def write_plan_page(
             file there that detumbler did not write (checked before any work),
             or inputs of the wrong shape.
     """
-    positive("speed", speed)
     check_page(path)
-    html = plan_page_html(problem, result, trajectory, speed, robot, show_trees)
+    html = plan_page_html(problem, result, trajectory, **page)
     return write_page(path, html)

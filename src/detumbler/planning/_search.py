@@ -1,10 +1,13 @@
-"""The wavefront's Python side: its arrays, and lazy FMT*'s edge checks in windows.
+"""The search over the neighbour graph: :class:`Graph` and :class:`Wavefront`.
 
+:class:`Graph` holds the neighbour rows in a pool; :class:`Wavefront` holds
+the trees and drives the compiled loop over them. This module is the one
+that explains lazy FMT* in windows (the planners point here):
 :mod:`detumbler.planning._wavefront` runs expansions compiled and assumes the
-edges it needs valid; :class:`Wavefront` holds its arrays and drives it. After
+edges it needs valid; :class:`Wavefront` checks them. After
 each window of expansions the edges assumed are checked in the order lazy
 FMT* would have checked them, up to the first invalid one
-(:meth:`Wavefront.check_window`), in chunks of ``motions_valid`` that double
+(:meth:`Wavefront.check_window`), in chunks of ``segments_free`` that double
 while they pass, each ending with the last edge of an expansion. The
 expansions from the one that assumed the invalid edge are undone
 (:func:`~detumbler.planning._wavefront.rollback`) and the wavefront
@@ -36,13 +39,13 @@ from numpy.typing import NDArray
 
 from detumbler.errors import PlanningInterrupted
 from detumbler.planning import _wavefront as wf
-from detumbler.protocol import PlanningProblem
+from detumbler.protocol import ChecksMotionsOneAtATime, MotionChecks, PlanningProblem
 
 #: Expansions between two polls of ``should_stop``.
 CHUNK = 1024
 #: Window sizes (assumed edges before a check): first, smallest, largest.
 WINDOW_FIRST, WINDOW_MIN, WINDOW_MAX = 64, 16, 1 << 15
-#: First chunk of an in-order check with ``motions_valid``.
+#: First chunk of an in-order check with ``segments_free``.
 CHECK_CHUNK_FIRST = 1
 #: Rows of the expansion log, and entries of its list of new nodes.
 LOG_ROWS, LOG_NEW_ENTRIES = 1 << 14, 1 << 17
@@ -117,7 +120,7 @@ class Graph:
         lo = int(self.row_lo[p])
         return self.indices[lo : int(self.row_hi[p])] if lo >= 0 else self.indices[:0]
 
-    def grow(self, used: int) -> None:
+    def enlarge_pool(self, used: int) -> None:
         """Double the pool (at least room for one more expansion), keeping ``used`` slots."""
         size = max(2 * self.indices.shape[0], used + (self.max_row + 1) * self.lazy_k)
         indices = np.empty(size, dtype=np.int32)
@@ -211,7 +214,8 @@ class Wavefront:
         """Expand until solved, exhausted or stopped, every edge of the trees checked.
 
         Args:
-            problem: its ``motions_valid`` (or ``check_motion``) checks edges.
+            problem: its ``segments_free`` checks edges (``check_motion`` one
+                at a time, when its ``motion_checks`` says so).
             stop: polled every :data:`CHUNK` expansions and after each window.
             bidirectional: two trees (Bi-FMT*) or one (FMT*).
             balanced: expand the tree of smaller key instead of alternating.
@@ -225,10 +229,12 @@ class Wavefront:
             PAUSED) and whether ``stop`` ended it (or the problem raised
             :class:`~detumbler.errors.PlanningInterrupted` while checking).
         """
-        check_motion: Callable[..., bool] | None = getattr(problem, "check_motion", None)
-        immediate = callable(check_motion)
-        if check_motion is not None and immediate:
-            X, check = self.X, check_motion
+        immediate = (
+            isinstance(problem, ChecksMotionsOneAtATime)
+            and problem.motion_checks is MotionChecks.ONE_AT_A_TIME
+        )
+        if immediate:
+            X, check = self.X, problem.check_motion  # type: ignore[attr-defined]
             wf.EDGE_CHECK.check = lambda x, y: check(X[x], X[y])
         try:
             return self._grow(problem, stop, immediate, bidirectional, balanced, astar,
@@ -254,18 +260,16 @@ class Wavefront:
     ) -> tuple[int, bool]:
         """:meth:`grow`'s loop."""
         g = self.graph
+        rules = wf.Rules(bidirectional, balanced, astar, termination, epsilon, self.ngoals,
+                         immediate)  # fmt: skip
         while True:
-            code = wf.expand(
-                g.row_lo, g.row_hi, g.indices, g.w, g.edge, g.lazy_k, self.X,
-                self.lower, g.grid,
-                self.cost, self.parent, self.state, self.hc, self.hn, self.hsize, self.h,
-                self.assumed, self.log, self.log_best, self.log_new, self.run, self.best_cost,
-                bidirectional, balanced, astar, termination, epsilon, CHUNK, self.ngoals,
-                g.max_row,
-                immediate, g.recompute_w,
+            arrays = wf.GraphArrays(
+                g.row_lo, g.row_hi, g.indices, g.w, g.edge, g.lazy_k, self.X, self.lower,
+                g.grid, g.max_row, g.recompute_w,
             )  # fmt: skip
+            code = wf.expand(arrays, self._trees(), self._window(), rules, CHUNK)
             if code == wf.ROOM:
-                g.grow(int(self.run[wf.POOL]))
+                g.enlarge_pool(int(self.run[wf.POOL]))
                 continue
             if code == wf.PAUSED:
                 if stop():
@@ -280,6 +284,16 @@ class Wavefront:
             if stop():
                 return wf.PAUSED, True
 
+    def _trees(self) -> wf.TreeArrays:
+        """The trees and heaps, as the compiled loop reads them."""
+        return wf.TreeArrays(self.cost, self.parent, self.state, self.hc, self.hn, self.hsize,
+                             self.h)  # fmt: skip
+
+    def _window(self) -> wf.WindowArrays:
+        """The window's arrays and the run state, as the compiled loop reads them."""
+        return wf.WindowArrays(self.assumed, self.log, self.log_best, self.log_new, self.run,
+                               self.best_cost)  # fmt: skip
+
     def check_window(self, problem: PlanningProblem) -> bool:
         """Check the window's assumed edges in order up to the first invalid one.
 
@@ -292,45 +306,36 @@ class Wavefront:
         Returns:
             True when every assumed edge was valid.
         """
-        run, g = self.run, self.graph
+        run = self.run
         count = int(run[wf.ASSUMED])
         self.windows += count > 0
-        slots = self.assumed[:count, wf.AS_SLOT]
-        A = self.X[self.assumed[:count, wf.AS_NODE]]
-        B = self.X[g.indices[slots]]
-        bad = self._first_invalid(problem, A, B, slots)
+        bad = self._first_invalid(problem, count)
         if bad < 0:
             run[wf.LOG] = run[wf.NEWUSED] = run[wf.ASSUMED] = 0
             run[wf.HORIZON] = min(2 * int(run[wf.HORIZON]), WINDOW_MAX)
             return True
-        wf.rollback(
-            int(self.assumed[bad, wf.AS_EXPANSION]), self.cost, self.parent, self.state,
-            self.hc, self.hn, self.hsize, self.h, self.log, self.log_best, self.log_new,
-            run, self.best_cost,
-        )  # fmt: skip
+        wf.rollback(int(self.assumed[bad, wf.AS_EXPANSION]), self._trees(), self._window())
         run[wf.HORIZON] = min(max(2 * (bad + 1), WINDOW_MIN), WINDOW_MAX)
         return False
 
-    def _first_invalid(
-        self,
-        problem: PlanningProblem,
-        A: NDArray[np.float64],
-        B: NDArray[np.float64],
-        slots: NDArray[np.int64],
-    ) -> int:
-        """Index of the first invalid motion ``A[i] -> B[i]`` (-1: none), answers stored.
+    def _first_invalid(self, problem: PlanningProblem, m: int) -> int:
+        """Index of the first invalid one of the ``m`` assumed edges (-1: none), answers stored.
 
         Edges checked get VALID or INVALID in ``edge``; those after the
         checked ones become unknown again.
         """
-        edge, m = self.graph.edge, slots.shape[0]
+        g = self.graph
+        slots = self.assumed[:m, wf.AS_SLOT]
+        A = self.X[self.assumed[:m, wf.AS_NODE]]
+        B = self.X[g.indices[slots]]
+        edge = g.edge
         expansion = self.assumed[:m, wf.AS_EXPANSION]
         lo, size = 0, CHECK_CHUNK_FIRST
         while lo < m:
             # a chunk ends with an expansion: its edges are all checked by lazy FMT*
             # if the edges before them are valid (one expansion's edges are independent)
             hi = int(np.searchsorted(expansion, expansion[min(m, lo + size) - 1], side="right"))
-            ok = np.asarray(problem.motions_valid(A[lo:hi], B[lo:hi]), dtype=bool)
+            ok = np.asarray(problem.segments_free(A[lo:hi], B[lo:hi]), dtype=bool)
             edge[slots[lo:hi]] = np.where(ok, wf.EDGE_VALID, wf.EDGE_INVALID)
             self.checks += hi - lo
             if not ok.all():

@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from detumbler_ompl.bench import experiments, settings
 from detumbler_ompl.registry import make_planner
 from detumbler_ompl.solver import setup_for
 
 from detumbler.errors import InvalidInputError
 from detumbler.planning.bifmt import nearest_count
 from detumbler.planning.options import BiFMTOptions
+from detumbler_bench import experiments, settings
 
 OMPL_FMT_FAMILY = ("FMT", "BFMT")
 
@@ -77,7 +77,7 @@ def test_a_query_without_a_resolution_is_refused() -> None:
         lower = np.zeros(2)
         upper = np.ones(2)
 
-        def is_valid(self, q):
+        def states_free(self, q):
             return np.ones(len(q), dtype=bool)
 
     with pytest.raises(InvalidInputError, match="resolution"):

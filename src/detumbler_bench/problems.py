@@ -1,9 +1,9 @@
-"""Problems shared by the planner benchmarks, each with a batch and a scalar validity.
+"""Problems of the planner benchmark scripts, each with a batch and a scalar validity.
 
-``PROBLEMS[name]()`` gives a :class:`Problem`: the core's protocol (``is_valid``
-and ``motions_valid`` on arrays, ``motions_valid`` by
-:func:`~detumbler.planning.problem.segments_valid` at ``resolution``) and
-``is_valid_state`` (one state, plain Python, for OMPL's per-state checker).
+``PROBLEMS[name]()`` gives a :class:`Problem`: the core's protocol (``states_free``
+and ``segments_free`` on arrays, ``segments_free`` by
+:func:`~detumbler.model.segments.segments_at_resolution` at ``resolution``) and
+``state_free`` (one state, plain Python, for OMPL's per-state checker).
 Both validities define the same set.
 
 - ``paper``: the paper query, analytic validity (eqs. 27-29), 0.05 rad.
@@ -11,7 +11,8 @@ Both validities define the same set.
   (axis along q1, radius 0.5 rad, through the straight segment's middle),
   so the straight line is blocked.
 - ``ball6``: [0, 1]^6 minus a ball of radius 0.35 at the centre, corner to
-  corner, resolution 0.01 (the N sweep's problem).
+  corner, resolution 0.01 (the N sweep's problem,
+  :class:`~detumbler_bench.ball.BallProblem`, also the experiment ``ball6``).
 - ``floor-plan``: a 2-D floor plan in pixels (1300 x 800), three 20-pixel
   walls with alternate gaps (a zig-zag corridor), one-pixel resolution.
 """
@@ -25,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from detumbler.planning.problem import DeploymentProblem, segments_valid
+from detumbler.model.segments import segments_at_resolution
+from detumbler.planning.problem import DeploymentProblem
 
 
 @dataclass
@@ -39,15 +41,15 @@ class Problem:
     goal: NDArray[np.float64]
     resolution: float
     batch: Callable[[NDArray[np.float64]], NDArray[np.bool_]]
-    is_valid_state: Callable[[list[float]], bool]
+    state_free: Callable[[list[float]], bool]
 
-    def is_valid(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def states_free(self, Q: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Batch validity of the rows of ``Q``."""
         return self.batch(np.asarray(Q, dtype=float))
 
-    def motions_valid(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
+    def segments_free(self, A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Batch validity of the segments ``A[i] -> B[i]`` at ``resolution``."""
-        return segments_valid(self.is_valid, A, B, self.resolution)
+        return segments_at_resolution(self.states_free, A, B, self.resolution)
 
 
 def _paper(cylinder: bool) -> Problem:
@@ -78,23 +80,13 @@ def _paper(cylinder: bool) -> Problem:
 
 
 def _ball6() -> Problem:
-    d, radius = 6, 0.35
+    from detumbler_bench.ball import BallProblem
 
-    def batch(Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        inside = np.all((Q >= 0.0) & (Q <= 1.0), axis=1)
-        return inside & (np.sum((Q - 0.5) ** 2, axis=1) > radius**2)
-
-    def scalar(q: list[float]) -> bool:
-        r2 = 0.0
-        for x in q:
-            if not 0.0 <= x <= 1.0:
-                return False
-            r2 += (x - 0.5) * (x - 0.5)
-        return r2 > radius * radius
-
+    ball = BallProblem()
     return Problem(
-        "ball6", np.zeros(d), np.ones(d), np.full(d, 0.1), np.full(d, 0.9), 0.01, batch, scalar
-    )
+        "ball6", ball.lower, ball.upper, ball.start, ball.goal, ball.resolution,
+        ball.states_free, ball.state_free,
+    )  # fmt: skip
 
 
 #: The floor plan's walls, (x0, y0, x1, y1) [pixels]: gaps alternately at the top and bottom.
