@@ -199,6 +199,24 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
             "is dt = T_plan / (waypoints + 1), where the paper's N is its sampling number "
             "(README, 'Where the paper is loose')",
         ),
+        p.add_argument(
+            "--points",
+            choices=("resample", "path"),
+            default="resample",
+            help="the timed trajectory's knots: 'resample' = --waypoints points at equal arc "
+            "length along the path; 'path' = at most --waypoints + 2 of the path's own vertices "
+            "(all when fewer, else the ones nearest equal arc-length marks), section 4.2's "
+            "'small sample' of the path's points (default resample)",
+        ),
+        p.add_argument(
+            "--interpolation",
+            choices=("spline", "local-cubic"),
+            default="spline",
+            help="between the knots: 'spline' = the global C2 clamped cubic spline of eq. (24); "
+            "'local-cubic' = table 3 step 12's local cubic polynomials (one cubic Hermite piece "
+            "per step, Catmull-Rom knot velocities, at rest at both ends; C1, so the "
+            "acceleration jumps at the knots) (default spline)",
+        ),
         *add_objective_arguments(p),
     ]
 
@@ -489,6 +507,8 @@ def time_plan(
         waypoints=args.waypoints,
         timing=args.timing,
         problem=problem,
+        points=args.points,
+        interpolation=args.interpolation,
     )
 
 
@@ -630,6 +650,8 @@ def _report(
     if traj is not None:
         report.update(
             waypoints=len(traj.t) - 2,
+            points=traj.points,
+            interpolation=traj.interpolation,
             dt=traj.dt,
             duration=traj.duration,
             max_velocity=traj.max_velocity,
@@ -712,6 +734,8 @@ def _print_summary(r: dict[str, Any]) -> None:
         f"dt, eq. (23)   {r['dt']:.4g} s with N = {r['waypoints']} waypoints "
         f"(the paper's N = {r['samples']} samples would give {r['dt_paper_N']:.4g} s)"
     )
+    knots = "resampled at equal arc length" if r["points"] == "resample" else "path vertices"
+    print(f"interpolation  {r['interpolation']} through {r['waypoints'] + 2} knots, {knots}")
     print(f"duration       {r['duration']:.1f} s")
     print(f"peak speed     {math.degrees(r['max_velocity']):.4f} deg/s")
     print(f"peak accel.    {math.degrees(r['max_acceleration']):.4f} deg/s^2")

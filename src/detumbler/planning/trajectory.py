@@ -1,17 +1,22 @@
-"""Timing a planned path: equal steps, C2 cubic spline, bounded speed (eqs. 21-25).
+"""Timing a planned path: equal steps, cubic interpolation, bounded speed (eqs. 21-25).
 
 The paper's two-step strategy (section 4.2): the planner runs on all samples,
-then a few path points are kept and timed. Here:
+then "a small sample" of the path's points is kept and timed. Here:
 
-1. Waypoints: the path is resampled at equal arc length (joint-space length)
-   into ``waypoints`` intermediate points, plus start and goal, so the knots
-   are ``t_0 .. t_{N+1}`` with ``N = waypoints``.
+1. Knots (``points``): ``"resample"`` (default) resamples the path at equal
+   arc length (joint-space length) into ``waypoints`` intermediate points,
+   plus start and goal; ``"path"`` keeps ``waypoints + 2`` of the path's own
+   vertices, the paper's selection (:func:`path_points`). The knots are
+   ``t_0 .. t_{N+1}``, ``N`` intermediate ones.
 2. Equal steps, eqs. (21)-(23): ``dt = T / (N + 1)``; ``"paper"`` timing takes
    ``T = T_plan`` (``dt = dt_max``, eq. 23), ``"min-time"`` the shortest ``T``
    that keeps the bounds (25).
-3. Interpolation, eq. (24): a cubic spline through the knots, C2 (position,
-   velocity and acceleration continuous at every knot), clamped at rest
-   (zero velocity) at both ends.
+3. Interpolation (``interpolation``), at rest (zero velocity) at both ends:
+   ``"spline"`` (default) is the cubic spline of eq. (24), C2 (position,
+   velocity and acceleration continuous at every knot); ``"local-cubic"`` is
+   table 3 step 12's "local cubic polynomial interpolation", a cubic Hermite
+   piece per step with Catmull-Rom knot velocities, C1
+   (:class:`~detumbler.planning.spline.LocalCubic`).
 4. Bounds, eq. (25): ``|v_j(t)| <= omega_max_j`` and ``|a_j(t)| <= domega_max_j``
    per joint. The bounds come from the problem by default (its
    ``velocity_limits`` and ``acceleration_limits``: the paper's 0.5 deg/s and
@@ -21,12 +26,14 @@ then a few path points are kept and timed. Here:
    the paper's values. On each cubic piece velocity is quadratic and acceleration
    linear, so their maxima are found exactly (piece ends and the velocity
    vertex) rather than on a grid. Uniform time scaling by ``s`` scales
-   velocity by ``1/s`` and acceleration by ``1/s^2``, which gives the
+   velocity by ``1/s`` and acceleration by ``1/s^2`` (both interpolants: the
+   local cubic's knot velocities scale as the spline's do), which gives the
    minimum time in closed form.
-5. When a problem is given, the spline is checked against its validity on a
-   dense time grid (the spline may overshoot the path). Remedy: the number of
-   waypoints is doubled (the spline then hugs the path closer) up to
-   ``max_waypoints``; if it is still invalid, :class:`TrajectoryError`.
+5. When a problem is given, the interpolant is checked against its validity
+   on a dense time grid (it may overshoot the path). Remedy: the number of
+   waypoints is doubled (the curve then hugs the path closer) up to
+   ``max_waypoints``, or, with ``points="path"``, until every vertex is a knot;
+   if it is still invalid, :class:`TrajectoryError`.
 """
 
 from __future__ import annotations
@@ -42,7 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 from detumbler.checks import as_flags, as_states, as_times, choice, positive
 from detumbler.errors import InvalidInputError, TrajectoryError
 from detumbler.params import PAPER_DOMEGA_MAX, PAPER_OMEGA_MAX
-from detumbler.planning.spline import ClampedSpline
+from detumbler.planning.spline import ClampedSpline, LocalCubic, PiecewiseCubic
 from detumbler.protocol import HasJointLimits, PlanningProblem, as_planning_problem
 
 logger = logging.getLogger(__name__)
@@ -50,10 +57,19 @@ logger = logging.getLogger(__name__)
 #: Relative slack on the bounds (25), for round-off at the tight min-time solution.
 BOUND_RTOL = 1e-9
 
+#: ``time_path``'s knot selections: equal arc length, or the path's own vertices.
+POINTS = ("resample", "path")
+
+#: ``time_path``'s interpolants, by name: eq. (24)'s C2 spline, table 3 step 12's local cubics.
+INTERPOLATIONS: dict[str, type[PiecewiseCubic]] = {
+    "spline": ClampedSpline,
+    "local-cubic": LocalCubic,
+}
+
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A timed path: C2 cubic spline through equally spaced knots.
+    """A timed path: piecewise cubic through equally spaced knots.
 
     Attributes:
         t: knot times ``(N + 2,)`` [s], ``t[0] = 0``.
@@ -69,6 +85,9 @@ class Trajectory:
         domega_max: the largest per-joint acceleration bound [rad/s^2].
         velocity_limits: ``(d,)`` per-joint speed bounds [rad/s].
         acceleration_limits: ``(d,)`` per-joint acceleration bounds [rad/s^2].
+        spline: the interpolant (``x`` the times ``t``, ``c`` its cubics).
+        points: how the knots were chosen, one of :data:`POINTS`.
+        interpolation: the interpolant's name, a key of :data:`INTERPOLATIONS`.
     """
 
     t: NDArray[np.float64]
@@ -81,13 +100,15 @@ class Trajectory:
     T_plan: float
     omega_max: float
     domega_max: float
-    spline: ClampedSpline = field(repr=False, compare=False)
+    spline: PiecewiseCubic = field(repr=False, compare=False)
     velocity_limits: NDArray[np.float64] = field(
         default_factory=lambda: np.zeros(0), repr=False, compare=False
     )
     acceleration_limits: NDArray[np.float64] = field(
         default_factory=lambda: np.zeros(0), repr=False, compare=False
     )
+    points: str = "resample"
+    interpolation: str = "spline"
 
     def sample(
         self, t: ArrayLike
@@ -135,13 +156,48 @@ def resample(path: ArrayLike, count: int) -> NDArray[np.float64]:
     return np.column_stack([np.interp(target, s, P[:, j]) for j in range(P.shape[1])])
 
 
-def _peaks(spline: ClampedSpline) -> tuple[float, float]:
+def path_points(path: ArrayLike, count: int) -> NDArray[np.float64]:
+    """``count`` of a polyline's own vertices, ends included (section 4.2's "small sample").
+
+    All vertices when there are at most ``count``; else the vertex nearest each
+    of ``count`` equal arc-length marks, in order and without repeats (a mark
+    whose nearest vertex is taken moves on to the next one). Equal arc length
+    because eq. (21) gives every step the same time: vertices evenly spread
+    along the path give the steps similar speeds.
+
+    Args:
+        path: ``(k, d)`` polyline [rad], ``k >= 2``.
+        count: most vertices to keep, >= 2.
+
+    Returns:
+        ``(min(k, count), d)`` array of rows of ``path``.
+
+    Raises:
+        InvalidInputError: ``path`` is not a ``(k >= 2, d)`` array.
+    """
+    P = as_states("path", path)
+    if P.shape[0] < 2:
+        raise InvalidInputError(f"path must be a (k >= 2, d) array, got shape {P.shape}")
+    k = P.shape[0]
+    if k <= count:
+        return P.copy()
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))]
+    marks = np.linspace(0.0, s[-1], count)
+    nearest = np.abs(s[None, :] - marks[:, None]).argmin(axis=1)
+    index = [0]
+    for j in range(1, count - 1):
+        # strictly after the last one, and room left for the marks still to come
+        index.append(int(np.clip(nearest[j], index[-1] + 1, k - count + j)))
+    return P[[*index, k - 1]]
+
+
+def _peaks(spline: PiecewiseCubic) -> tuple[float, float]:
     """Exact peak |v| and |a| of a cubic spline over its knot range."""
     v, a = _joint_peaks(spline)
     return float(v.max()), float(a.max())
 
 
-def _joint_peaks(spline: ClampedSpline) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _joint_peaks(spline: PiecewiseCubic) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact peak |v_j| and |a_j| per joint, ``(d,)`` each."""
     c = spline.c  # (4, pieces, d): c0 (t-ti)^3 + c1 (t-ti)^2 + c2 (t-ti) + c3
     h = np.diff(spline.x)[:, None]
@@ -159,9 +215,9 @@ def _joint_peaks(spline: ClampedSpline) -> tuple[NDArray[np.float64], NDArray[np
     return vmax.max(axis=0), amax.max(axis=0)
 
 
-def _spline(knots: NDArray[np.float64], T: float) -> ClampedSpline:
+def _spline(knots: NDArray[np.float64], T: float, interpolation: str) -> PiecewiseCubic:
     t = np.linspace(0.0, T, knots.shape[0])
-    return ClampedSpline(t, knots)
+    return INTERPOLATIONS[interpolation](t, knots)
 
 
 MIN_T_PLAN, MAX_T_PLAN = 1e-3, 1e9
@@ -184,8 +240,10 @@ def time_path(
     problem: PlanningProblem | None = None,
     max_waypoints: int = 160,
     check_per_step: int = 50,
+    points: str = "resample",
+    interpolation: str = "spline",
 ) -> Trajectory:
-    """Time a path with equal steps and a C2 cubic spline (table 3 step 12, eqs. 21-25).
+    """Time a path with equal steps and cubic interpolation (table 3 step 12, eqs. 21-25).
 
     Args:
         path: ``(k, d)`` path from start to goal [rad], ``k >= 2``.
@@ -196,11 +254,20 @@ def time_path(
             paper's 0.5 deg/s.
         domega_max: joint acceleration bound [rad/s^2], eq. (25), likewise;
             default ``problem.acceleration_limits``, else 5 deg/s^2.
-        waypoints: intermediate waypoints ``N`` of eqs. (21)-(23), >= 0.
+        waypoints: intermediate waypoints ``N`` of eqs. (21)-(23), >= 0 (with
+            ``points="path"``, at most: a path of fewer vertices gives fewer).
         timing: ``"paper"`` (total time ``T_plan``, eq. 23) or ``"min-time"``.
         problem: if given, the dense trajectory must be valid in it.
         max_waypoints: cap for the overshoot remedy (see the module docstring).
         check_per_step: validity checks per time step.
+        points: the knots: ``"resample"`` = ``N`` points at equal arc length
+            along the path (:func:`resample`); ``"path"`` = ``N + 2`` of the
+            path's own vertices, section 4.2's "small sample" of the path's
+            points (:func:`path_points`).
+        interpolation: ``"spline"`` = the C2 clamped cubic spline of eq. (24);
+            ``"local-cubic"`` = table 3 step 12's local cubic polynomials (C1,
+            Catmull-Rom knot velocities, at rest at both ends;
+            :class:`~detumbler.planning.spline.LocalCubic`).
 
     Returns:
         A :class:`Trajectory`.
@@ -210,9 +277,10 @@ def time_path(
             (``d`` the problem's dimension when a problem is given), NaN or
             non-positive limits, ``T_plan`` outside [:data:`MIN_T_PLAN`,
             :data:`MAX_T_PLAN`], a rate outside [:data:`MIN_RATE`, :data:`MAX_RATE`],
-            ``waypoints`` outside [0, :data:`MAX_WAYPOINTS`], unknown timing.
+            ``waypoints`` outside [0, :data:`MAX_WAYPOINTS`], unknown timing,
+            points or interpolation.
         TrajectoryError: the bounds need more than ``T_plan`` (``min_T_plan``
-            says how much), or the spline leaves the valid set.
+            says how much), or the interpolant leaves the valid set.
     """
     P = as_states("path", path)
     if P.shape[0] < 2 or not np.all(np.isfinite(P)):
@@ -236,6 +304,8 @@ def time_path(
     omegas = _rates("omega_max", omega_max, d, "rad/s")
     domegas = _rates("domega_max", domega_max, d, "rad/s^2")
     choice("timing", timing, ("paper", "min-time"))
+    choice("points", points, POINTS)
+    choice("interpolation", interpolation, tuple(INTERPOLATIONS))
     if (
         isinstance(waypoints, bool)
         or not isinstance(waypoints, int | np.integer | float)
@@ -246,19 +316,23 @@ def time_path(
             f"waypoints must be an integer in [0, {MAX_WAYPOINTS}], got {waypoints!r}"
         )
     n_way = int(waypoints)
+    select = resample if points == "resample" else path_points
     while True:
-        traj = _time(P, n_way, T_plan, omegas, domegas, timing)
+        knots = select(P, n_way + 2)
+        traj = _time(knots, T_plan, omegas, domegas, timing, points, interpolation)
         bad = _first_invalid(traj, problem, check_per_step)
         if bad is None:
             return traj
-        if 2 * max(n_way, 1) > max_waypoints:
+        every_vertex = points == "path" and knots.shape[0] == P.shape[0]
+        if every_vertex or 2 * max(n_way, 1) > max_waypoints:
             q, tb = bad
+            remedy = "every vertex of the path is a knot" if every_vertex else "raise max_waypoints"
             raise TrajectoryError(
-                f"the timed spline leaves the valid set at t = {tb:.6g} s, q = "
-                f"{np.round(q, 6).tolist()}, even with {n_way} waypoints; raise "
-                "max_waypoints or plan a path with more clearance"
+                f"the timed {interpolation} leaves the valid set at t = {tb:.6g} s, q = "
+                f"{np.round(q, 6).tolist()}, even with {knots.shape[0] - 2} waypoints; "
+                f"{remedy}, or plan a path with more clearance"
             )
-        logger.info("spline leaves the valid set with %d waypoints; doubling", n_way)
+        logger.info("%s leaves the valid set with %d waypoints; doubling", interpolation, n_way)
         n_way = 2 * max(n_way, 1)
 
 
@@ -285,15 +359,16 @@ def _within(name: str, value: float, lo: float, hi: float, unit: str) -> float:
 
 
 def _time(
-    P: NDArray[np.float64],
-    n_way: int,
+    knots: NDArray[np.float64],
     T_plan: float,
     omegas: NDArray[np.float64],
     domegas: NDArray[np.float64],
     timing: str,
+    points: str,
+    interpolation: str,
 ) -> Trajectory:
-    knots = resample(P, n_way + 2)
-    ref = _spline(knots, T_plan)
+    n_way = knots.shape[0] - 2
+    ref = _spline(knots, T_plan, interpolation)
     v_ref, a_ref = _joint_peaks(ref)
     # uniform time scaling: T = s T_plan gives v / s and a / s^2
     T_min = T_plan * max(float(np.max(v_ref / omegas)), math.sqrt(float(np.max(a_ref / domegas))))
@@ -305,7 +380,7 @@ def _time(
             min_T_plan=T_min,
         )
     T = T_plan if timing == "paper" or T_min == 0.0 else T_min
-    spline = ref if T == T_plan else _spline(knots, T)
+    spline = ref if T == T_plan else _spline(knots, T, interpolation)
     v, a = _peaks(spline)
     return Trajectory(
         t=spline.x.copy(),
@@ -321,6 +396,8 @@ def _time(
         spline=spline,
         velocity_limits=omegas.copy(),
         acceleration_limits=domegas.copy(),
+        points=points,
+        interpolation=interpolation,
     )
 
 
@@ -356,4 +433,6 @@ def summary(traj: Trajectory) -> dict[str, Any]:
         "max_velocity": traj.max_velocity,
         "max_acceleration": traj.max_acceleration,
         "timing": traj.timing,
+        "points": traj.points,
+        "interpolation": traj.interpolation,
     }
