@@ -264,3 +264,23 @@ def test_the_papers_plan_imports_nothing_it_does_not_use(tmp_path: Path) -> None
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, check=True
     )
     assert done.stderr.strip().splitlines()[-1] == "[]", done.stderr
+
+
+def test_points_and_interpolation_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["plan", "--samples", "200", "--seed", "1", "--points", "path"]
+    assert main([*argv, "--interpolation", "local-cubic", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["points"], out["interpolation"]) == ("path", "local-cubic")
+    assert out["waypoints"] == min(len(out["path"]), 12) - 2
+    # the trajectory starts at rest and passes through the path's vertices at the knots
+    traj = out["trajectory"]
+    assert traj["v"][0] == pytest.approx([0.0] * 3, abs=1e-15)
+    per_step = (len(traj["t"]) - 1) // (out["waypoints"] + 1)
+    knots = traj["q"][::per_step]
+    assert all(any(k == pytest.approx(p, abs=1e-12) for p in out["path"]) for k in knots)
+    assert out["max_velocity"] <= math.radians(0.5) and out["max_acceleration"] <= math.radians(5)
+    assert main([*argv, "--timing", "min-time"]) == 0
+    assert "interpolation  spline through" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["plan", "--interpolation", "quintic"])
+    assert "invalid choice: 'quintic'" in capsys.readouterr().err
