@@ -156,7 +156,9 @@ def main() -> None:
 
     def ompl(planner: str) -> Callable[[int], float]:
         def run(seed: int) -> float:
-            r = solve(query, planner=planner, samples=n, seed=seed, time_limit=10, ordering="cost-to-go")
+            r = solve(
+                query, planner=planner, samples=n, seed=seed, time_limit=10, ordering="cost-to-go"
+            )
             return float(r.stats.seconds)
 
         return run
