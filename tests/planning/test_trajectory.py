@@ -21,6 +21,21 @@ PATH = np.array(
 )
 
 
+class Tight:
+    """A problem where only points within 1e-3 of the polyline PATH[0] -> PATH[1] are valid."""
+
+    start, goal = PATH[0], PATH[1]
+    lower, upper = np.array([-math.pi, 0.0, -math.pi]), np.full(3, math.pi)  # the paper's box
+
+    def states_free(self, Q: np.ndarray) -> np.ndarray:
+        d = PATH[1] - PATH[0]
+        s = np.clip((Q - PATH[0]) @ d / (d @ d), 0, 1)
+        return np.linalg.norm(Q - PATH[0] - s[:, None] * d, axis=1) < 1e-3
+
+    def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        return np.ones(len(A), bool)
+
+
 def test_paper_timing_equal_steps_and_continuity() -> None:
     tr = time_path(PATH, waypoints=10)
     assert tr.duration == pytest.approx(600.0) and tr.dt == pytest.approx(600.0 / 11)
@@ -82,19 +97,6 @@ def test_spline_checked_against_the_problem() -> None:
     problem = DeploymentProblem.paper()
     tr = time_path(PATH, problem=problem)
     assert problem.states_free(tr.sample(tr.grid(50))[0]).all()
-
-    class Tight:  # only points within 1e-3 of the polyline PATH[0] -> PATH[1] are valid
-        start, goal = PATH[0], PATH[1]
-        lower, upper = problem.lower, problem.upper
-
-        def states_free(self, Q: np.ndarray) -> np.ndarray:
-            d = PATH[1] - PATH[0]
-            s = np.clip((Q - PATH[0]) @ d / (d @ d), 0, 1)
-            return np.linalg.norm(Q - PATH[0] - s[:, None] * d, axis=1) < 1e-3
-
-        def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-            return np.ones(len(A), bool)
-
     # collinear knots: the spline stays on the segment, and is accepted
     time_path(PATH[:2], problem=Tight())
     # a bent path whose spline cuts the corner is rejected, saying where
@@ -260,19 +262,5 @@ def test_local_cubic_too_short_T_plan_reports_the_shortest_that_works() -> None:
 
 
 def test_path_points_stop_doubling_once_every_vertex_is_a_knot() -> None:
-    problem = DeploymentProblem.paper()
-
-    class Line:  # only points within 1e-3 of the polyline PATH[0] -> PATH[1] are valid
-        start, goal = PATH[0], PATH[1]
-        lower, upper = problem.lower, problem.upper
-
-        def states_free(self, Q: np.ndarray) -> np.ndarray:
-            d = PATH[1] - PATH[0]
-            s = np.clip((Q - PATH[0]) @ d / (d @ d), 0, 1)
-            return np.linalg.norm(Q - PATH[0] - s[:, None] * d, axis=1) < 1e-3
-
-        def segments_free(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-            return np.ones(len(A), bool)
-
     with pytest.raises(TrajectoryError, match="every vertex of the path is a knot"):
-        time_path(PATH[:3], problem=Line(), points="path", interpolation="local-cubic")
+        time_path(PATH[:3], problem=Tight(), points="path", interpolation="local-cubic")
