@@ -5,8 +5,8 @@ then "a small sample" of the path's points is kept and timed. Here:
 
 1. Knots (``points``): ``"resample"`` (default) resamples the path at equal
    arc length (joint-space length) into ``waypoints`` intermediate points,
-   plus start and goal; ``"path"`` keeps ``waypoints + 2`` of the path's own
-   vertices, the paper's selection (:func:`path_points`). The knots are
+   plus start and goal; ``"path"`` keeps at most ``waypoints + 2`` of the
+   path's own vertices, the paper's selection (:func:`path_points`). The knots are
    ``t_0 .. t_{N+1}``, ``N`` intermediate ones.
 2. Equal steps, eqs. (21)-(23): ``dt = T / (N + 1)``; ``"paper"`` timing takes
    ``T = T_plan`` (``dt = dt_max``, eq. 23), ``"min-time"`` the shortest ``T``
@@ -159,11 +159,13 @@ def resample(path: ArrayLike, count: int) -> NDArray[np.float64]:
 def path_points(path: ArrayLike, count: int) -> NDArray[np.float64]:
     """``count`` of a polyline's own vertices, ends included (section 4.2's "small sample").
 
-    All vertices when there are at most ``count``; else the vertex nearest each
-    of ``count`` equal arc-length marks, in order and without repeats (a mark
-    whose nearest vertex is taken moves on to the next one). Equal arc length
-    because eq. (21) gives every step the same time: vertices evenly spread
-    along the path give the steps similar speeds.
+    All vertices when there are at most ``count``; else start, goal and, for
+    each of the ``count - 2`` inner equal arc-length marks, the vertex nearest
+    it, kept in order and without repeats (a mark whose nearest vertex is
+    taken gets the next one; one too near the goal to leave a vertex for each
+    later mark gets the last that does). The paper gives no rule; equal arc
+    length because eq. (21) gives every step the same time, so vertices spread
+    evenly along the path give the steps similar speeds.
 
     Args:
         path: ``(k, d)`` polyline [rad], ``k >= 2``.
