@@ -26,10 +26,11 @@ from detumbler.planning.objectives import AdditiveObjective, Objective
 from detumbler_ompl._spaces import SpaceLayout
 from detumbler_ompl._states import to_array
 
-OBJECTIVES = ("length", "jacobian-trace", "platform-disturbance")
+OBJECTIVES = ("length", "jacobian-trace", "jacobian-trace-eq10", "platform-disturbance")
 
 _DESCRIPTIONS = {
     "jacobian-trace": "tr(J J^T) integral",
+    "jacobian-trace-eq10": "tr(J J^T) integral, eq. (10)'s nine columns",
     "platform-disturbance": "platform rotation travelled",
 }
 
@@ -74,17 +75,20 @@ def core_objective(name: str, problem: Any = None, **options: Any) -> Any:
     """Return detumbler's core objective called ``name``.
 
     Args:
-        name: ``"length"``, ``"jacobian-trace"`` or ``"platform-disturbance"``.
+        name: ``"length"``, ``"jacobian-trace"``, ``"jacobian-trace-eq10"``
+            or ``"platform-disturbance"``.
         problem: the problem whose configurations the objective sees. The
             Jacobian-trace objective is tr(J J^T) of the paper's arm
-            (``detumbler.planning.objectives.paper_jacobians``): states are lifted to the six
+            (``detumbler.planning.objectives.paper_jacobians``; with
+            ``-eq10`` all nine columns of eq. (10), ``eq10_jacobians``, the
+            paper variant's): states are lifted to the six
             joints with ``problem.to_full`` when the problem has it (the
             locked-wrist subspace), else they must be 6-vectors. The
             platform-disturbance objective lifts the same way, onto the
             paper's floating arm (or a ``batch_jacobian=`` option's robot).
         **options: passed to the objective's factory in
-            ``detumbler.planning.objectives.OBJECTIVES`` (``weight=`` for
-            platform-disturbance).
+            ``detumbler.planning.objectives.OBJECTIVES`` (``weight=`` and
+            ``params=`` for platform-disturbance, ``columns=`` for jacobian-trace).
 
     Returns:
         A ``PathLength``, ``JacobianTrace`` or ``PlatformDisturbance`` instance.

@@ -18,15 +18,18 @@ def test_paper_variant_reports_the_papers_terms(capsys: pytest.CaptureFixture[st
     argv = ["plan", "--variant", "paper", "--samples", "300", "--T-plan", "1200"]
     assert main([*argv, "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
-    assert r["variant"] == "paper" and r["objective"] == "jacobian-trace"
+    assert r["variant"] == "paper" and r["objective"] == "jacobian-trace-eq10"
     assert r["free_volume_source"] == "exact"
     assert r["free_volume"] == pytest.approx(2 * math.pi**3)
     assert r["neighbours"] is None and r["radius"] == pytest.approx(
         radius(302, 3, 2 * math.pi**3, 0.2)
     )
-    # the reported cost is J of the reported path, computed here independently
+    # the reported cost is J of the reported path with eq. (10)'s nine columns:
+    # the six revolute columns' J plus 3 x the path length (three unit columns)
+    path = np.array(r["path"])
     J = JacobianTrace.for_problem(DeploymentProblem.paper())
-    assert r["cost"] == pytest.approx(J.path_cost(np.array(r["path"])), rel=1e-12)
+    length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    assert r["cost"] == pytest.approx(J.path_cost(path) + 3.0 * length, rel=1e-9)
     assert r["dt"] == pytest.approx(1200.0 / (r["waypoints"] + 1))
     assert r["dt_paper_N"] == pytest.approx(1200.0 / 301)
     assert main(argv) == 0
@@ -34,7 +37,7 @@ def test_paper_variant_reports_the_papers_terms(capsys: pytest.CaptureFixture[st
     for term in ("variant paper", "N = 300 samples", "ball r = ", "(exact)", "planning time",
                  "path [deg]     (45.0, 0.0, 180.0);", "T_plan         1200 s",
                  "dt, eq. (23)", "would give 3.987 s", "peak speed", "peak accel.",
-                 "J = integral of tr(J J^T) ds"):  # fmt: skip
+                 "J = integral of tr(J J^T) ds, eq. (10)'s nine columns"):  # fmt: skip
         assert term in text
 
 
@@ -123,7 +126,7 @@ def test_help_says_what_the_flags_do(capsys: pytest.CaptureFixture[str]) -> None
     assert "with knn it sets k = ceil(e (2 + eta)^d / d ln n)" in text
     assert "the paper's N is its sampling number" in text
     assert "first-meeting' = the first iteration where the trees meet" in text
-    assert "{jacobian-trace,length,platform-disturbance}" in text
+    assert "{jacobian-trace,jacobian-trace-eq10,length,platform-disturbance}" in text
 
 
 @pytest.mark.parametrize(

@@ -8,6 +8,7 @@ from detumbler.model.dh import (
     MIRROR,
     PAPER_ROWS,
     DHChain,
+    DHRow,
     dh_transform,
     dh_transform_standard,
 )
@@ -97,3 +98,51 @@ def test_paper_poses() -> None:
 def test_bad_q(q: object) -> None:
     with pytest.raises(InvalidInputError, match="q must"):
         DHChain.paper().frames(q)  # type: ignore[arg-type]
+
+
+def _tip_pose(rows: tuple, q: np.ndarray) -> np.ndarray:
+    return DHChain(rows).frames(q)[-1]
+
+
+@pytest.mark.parametrize("row", [0, 7, 8])
+def test_eq10_sliding_columns_are_finite_differences_of_their_displacement(row: int) -> None:
+    # Rows 0, 7, 8 (d0, d7, a8) slide: perturbing the row's d (or a) in the DH
+    # table moves the tip along the column's v part and turns nothing.
+    chain = DHChain.paper()
+    J = chain.eq10_jacobians(QS)
+    assert J.shape == (50, 6, 9)
+    h = 1e-6
+    r = PAPER_ROWS[row]
+    field = r.slides
+    assert field in ("d", "a")
+    for q, Jq in zip(QS[:10], J[:10], strict=True):
+        bumped = list(PAPER_ROWS)
+        bumped[row] = DHRow(r.a + h * (field == "a"), r.alpha, r.d + h * (field == "d"), r.theta)
+        T0, T1 = _tip_pose(PAPER_ROWS, q), _tip_pose(tuple(bumped), q)
+        np.testing.assert_allclose((T1[:3, 3] - T0[:3, 3]) / h, Jq[:3, row], atol=1e-7)
+        np.testing.assert_allclose(T1[:3, :3], T0[:3, :3], atol=1e-12)
+        np.testing.assert_allclose(Jq[3:, row], 0.0, atol=0)
+
+
+def test_eq10_jacobian_adds_three_unit_columns_to_the_arms() -> None:
+    chain = DHChain.paper()
+    J9, J6 = chain.eq10_jacobians(QS), chain.jacobians(QS)
+    np.testing.assert_array_equal(J9[:, :, list(chain.joint_rows)], J6)
+    extra = np.einsum("nij,nij->n", J9, J9) - np.einsum("nij,nij->n", J6, J6)
+    np.testing.assert_allclose(extra, 3.0, rtol=1e-12)
+    # eq. (10)'s literal revolute form of row 0 would repeat joint 1's column:
+    # the two rows' z axes lie on one line (row 0 has theta = alpha = 0).
+    F = chain.frames_batch(QS)
+    p = F[:, -1, :3, 3]
+    literal0 = np.cross(-F[:, 0, :3, 2], p - F[:, 0, :3, 3])
+    np.testing.assert_allclose(literal0, J6[:, :3, 0], atol=1e-12)
+
+
+def test_only_fixed_rows_slide() -> None:
+    with pytest.raises(InvalidInputError, match="slides must be None, 'd' or 'a'"):
+        DHRow(0.0, 0.0, 1.0, 0.0, slides="x")
+    with pytest.raises(InvalidInputError, match="only a fixed row may slide"):
+        DHRow(0.0, 0.0, 1.0, 0.0, joint=1, slides="d")
+    # a fixed row that does not slide gives a zero column
+    rows = (*PAPER_ROWS[:7], DHRow(0.0, 0.0, 0.75, 0.0), PAPER_ROWS[8])
+    np.testing.assert_array_equal(DHChain(rows).eq10_jacobians(QS[:3])[:, :, 7], 0.0)

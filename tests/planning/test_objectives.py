@@ -147,3 +147,26 @@ def test_jacobian_trace_checks_states_lift_and_jacobian() -> None:
     ):
         flat.trace(np.zeros((2, 6)))
     assert JacobianTrace(lambda q: np.eye(6)).trace(np.zeros((0, 6))).shape == (0,)
+
+
+def test_eq10_columns_price_three_more_per_unit_length() -> None:
+    problem = DeploymentProblem.paper()
+    arm = JacobianTrace.for_problem(problem)
+    eq10 = JacobianTrace.for_problem(problem, columns="eq10")
+    rng = np.random.default_rng(7)
+    A, B = rng.uniform(-1, 1, (40, 3)), rng.uniform(-1, 1, (40, 3))
+    L = np.linalg.norm(B - A, axis=1)
+    np.testing.assert_allclose(eq10.edge_costs(A, B), arm.edge_costs(A, B) + 3.0 * L, rtol=1e-12)
+    assert eq10.columns == "eq10" and arm.columns == "arm"
+    assert "columns='eq10'" in repr(eq10) and repr(arm) == "JacobianTrace(nodes=3)"
+    from detumbler.planning.objectives import make_objective
+
+    named = make_objective("jacobian-trace-eq10", problem)
+    np.testing.assert_array_equal(named.edge_costs(A, B), eq10.edge_costs(A, B))
+
+
+def test_eq10_columns_are_validated() -> None:
+    with pytest.raises(InvalidInputError, match="columns must be one of arm, eq10, got 'all'"):
+        JacobianTrace(columns="all")
+    with pytest.raises(InvalidInputError, match="paper chain's Jacobian"):
+        JacobianTrace(batch_jacobian=paper_jacobians, columns="eq10")

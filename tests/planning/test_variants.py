@@ -250,12 +250,12 @@ def test_paper_variant_is_table_3() -> None:
     assert (o.neighbourhood, o.ordering, o.termination, o.free_volume) == (
         "ball", "cost", "first-meeting", "exact",
     )  # fmt: skip
-    assert o.objective == "jacobian-trace" and not o.balanced and p.variant == "paper"
+    assert o.objective == "jacobian-trace-eq10" and not o.balanced and p.variant == "paper"
     assert BiFMTStar().variant == "default" and BiFMTStar(ordering="cost").variant == "custom"
     problem = DeploymentProblem.paper()
     r = p.plan(problem)
     assert r.solved and edges_valid(problem, r.path)
-    J = JacobianTrace.for_problem(problem)
+    J = JacobianTrace.for_problem(problem, columns="eq10")
     assert r.cost == pytest.approx(J.path_cost(r.path))
     assert r.trees is not None and r.trees.free_volume_source == "exact"
     # the same settings by hand give the same answer
@@ -331,9 +331,10 @@ def test_options_map_the_former_switches_and_keep_a_variant() -> None:
     with pytest.raises(InvalidInputError, match="k_nearest must be True or False"):
         BiFMTOptions().with_settings(k_nearest="yes")
     paper = BiFMTOptions.variant_options("paper")
-    assert paper.with_objective(JacobianTrace()).variant == "paper"
-    with pytest.raises(InvalidInputError, match="variant 'paper' uses objective"):
-        paper.with_objective(PathLength())
+    assert paper.with_objective(JacobianTrace(columns="eq10")).variant == "paper"
+    for other in (PathLength(), JacobianTrace()):  # J of six columns is not eq. (10)'s
+        with pytest.raises(InvalidInputError, match="variant 'paper' uses objective"):
+            paper.with_objective(other)
     assert BiFMTOptions().with_objective("jacobian-trace").variant == "custom"
     settings = BiFMTOptions().settings()
     assert settings["k_nearest"] is True and settings["neighbourhood"] == "knn"

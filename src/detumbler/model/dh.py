@@ -46,6 +46,9 @@ class DHRow:
         theta: joint angle offset [rad]; the row's angle is ``q_j + theta``.
         joint: index ``j`` (1-based) of the joint variable in this row, or
             ``None`` for a fixed row.
+        slides: for a fixed row, the displacement eq. (10) counts as a
+            translational joint: ``"d"`` (along ``z`` of the frame before the
+            row) or ``"a"`` (along ``x`` of the frame after it); ``None``: none.
     """
 
     a: float
@@ -53,6 +56,13 @@ class DHRow:
     d: float
     theta: float
     joint: int | None = None
+    slides: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.slides not in (None, "d", "a"):
+            raise InvalidInputError(f"slides must be None, 'd' or 'a', got {self.slides!r}")
+        if self.slides is not None and self.joint is not None:
+            raise InvalidInputError("a joint row rotates; only a fixed row may slide")
 
 
 def dh_transforms(a: float, alpha: float, d: float, theta: ArrayLike) -> NDArray[np.float64]:
@@ -109,17 +119,19 @@ def dh_transform_standard(a: float, alpha: float, d: float, theta: float) -> NDA
 
 
 PAPER_ROWS: tuple[DHRow, ...] = (
-    DHRow(0.0, 0.0, 0.95, 0.0),  # platform CM -> joint 1 (d0)
+    DHRow(0.0, 0.0, 0.95, 0.0, slides="d"),  # platform CM -> joint 1 (d0)
     DHRow(0.0, np.pi / 2, 0.0, np.pi / 2, joint=1),
     DHRow(1.0, 0.0, 0.0, 0.0, joint=2),  # L1
     DHRow(1.0, 0.0, 0.0, 0.0, joint=3),  # L2
     DHRow(0.0, np.pi / 2, 0.0, np.pi / 2, joint=4),
     DHRow(0.0, np.pi / 2, 0.0, np.pi / 2, joint=5),
     DHRow(0.0, 0.0, 0.0, 0.0, joint=6),  # d6 = 0
-    DHRow(0.0, 0.0, 0.75, 0.0),  # brush length d7
-    DHRow(0.0, 0.0, 0.0, 0.0),  # a8
+    DHRow(0.0, 0.0, 0.75, 0.0, slides="d"),  # brush length d7
+    DHRow(0.0, 0.0, 0.0, 0.0, slides="a"),  # a8
 )
-"""Table 5 of the paper, rows 0..8."""
+"""Table 5 of the paper, rows 0..8. Rows 0, 7 and 8 are the "three translational
+joints" of the paper's abstract (d0, d7, a8; table 2 stars d7 and a8), which
+eq. (10)'s nine columns (i = 0..8) include; they move nothing in the model."""
 
 
 class DHChain:
@@ -222,6 +234,39 @@ class DHChain:
             axis = -F[:, row_index, :3, 2]
             J[:, :3, j] = np.cross(axis, p - F[:, row_index, :3, 3])
             J[:, 3:, j] = axis
+        return J
+
+    def eq10_jacobians(self, Q: ArrayLike) -> NDArray[np.float64]:
+        """The brush-tip Jacobians with one column per DH row, eq. (10) (i = 0..8), batched.
+
+        Eq. (10) sums over all nine rows of table 2: the six revolute joints
+        and the translational ones (rows with ``slides``: d0, d7, a8). A joint
+        row's column is that of :meth:`jacobians`. A sliding row's column is
+        eq. (8)'s translational term ``[R_i u; 0]`` (``omega_i = 0``, eq. (8)'s
+        text), ``u`` the unit direction its ``d`` or ``a`` moves the frames
+        after it: ``z`` of the frame before the row for ``d``, ``x`` of the
+        frame after it for ``a`` (eq. 1). Eq. (10) writes every column in the
+        revolute form of eq. (9); read literally for rows 0, 7 and 8 that
+        would make row 0 a second copy of joint 1's column (the two share
+        their axis line). A fixed row that does not slide gives a zero column.
+
+        Args:
+            Q: ``(n, nq)`` joint angles [rad].
+
+        Returns:
+            ``(n, 6, len(rows))`` array, rows ``[v; omega]`` in the platform
+            frame; column ``i`` belongs to DH row ``i``. Each sliding column is
+            a unit vector, so tr(J J^T) exceeds that of :meth:`jacobians` by
+            the number of sliding rows.
+        """
+        F = self.frames_batch(Q)
+        J = np.zeros((F.shape[0], 6, len(self.rows)))
+        J[:, :, list(self.joint_rows)] = self._jacobians(F, -1)
+        for i, row in enumerate(self.rows):
+            if row.slides == "d":
+                J[:, :3, i] = F[:, i, :3, 2]
+            elif row.slides == "a":
+                J[:, :3, i] = F[:, i + 1, :3, 0]
         return J
 
     def jacobian(self, q: ArrayLike, frame: int = -1) -> NDArray[np.float64]:

@@ -4,7 +4,7 @@
 a test keeps the two in step.
 """
 
-OBJECTIVE_NAMES = ("length", "jacobian-trace", "platform-disturbance")
+OBJECTIVE_NAMES = ("length", "jacobian-trace", "jacobian-trace-eq10", "platform-disturbance")
 
 #: Default weight ``w`` of ``--objective platform-disturbance``
 #: (cost = length + w * platform rotation travelled); see the README.

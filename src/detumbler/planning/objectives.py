@@ -10,6 +10,7 @@ same in both directions), which the bidirectional planner relies on.
 from __future__ import annotations
 
 import abc
+import functools
 import math
 from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
@@ -20,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from detumbler.checks import as_states
 from detumbler.errors import InvalidInputError
 from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
+from detumbler.params import RobotParameters
 from detumbler.protocol import HasFloatingModel, HasFullConfigurations
 
 Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -43,6 +45,33 @@ def paper_jacobians(Q6: NDArray[np.float64]) -> NDArray[np.float64]:
     from detumbler.model.dh import DHChain
 
     return DHChain.paper().jacobians(as_states("Q6", Q6, 6))
+
+
+def eq10_jacobians(Q6: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Brush-tip Jacobians with all nine columns of eq. (10), batched.
+
+    :meth:`detumbler.model.dh.DHChain.eq10_jacobians` of the paper's chain:
+    :func:`paper_jacobians`' six revolute columns and the translational
+    columns of rows 0, 7 and 8 (d0, d7, a8), unit vectors that add 3 to
+    tr(J J^T) everywhere.
+
+    Args:
+        Q6: ``(n, 6)`` joint angles [rad].
+
+    Returns:
+        ``(n, 6, 9)`` array, column ``i`` for DH row ``i``.
+
+    Raises:
+        InvalidInputError: ``Q6`` is not an ``(n, 6)`` array.
+    """
+    from detumbler.model.dh import DHChain
+
+    return DHChain.paper().eq10_jacobians(as_states("Q6", Q6, 6))
+
+
+JACOBIAN_COLUMNS: dict[str, Jacobian] = {"arm": paper_jacobians, "eq10": eq10_jacobians}
+""":class:`JacobianTrace`'s ``columns``: the six revolute joints (``"arm"``, the
+default) or the nine rows of eq. (10) (``"eq10"``, the paper's variant)."""
 
 
 def _segments(A: ArrayLike, B: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -151,12 +180,17 @@ class JacobianTrace(_Quadrature):
     ``q(s) = a + s (b - a) / L`` and ``L = |b - a|`` the joint-space length
     [rad]; the integral is computed by ``nodes``-point Gauss-Legendre
     quadrature (exact for polynomials of degree ``2 nodes - 1`` in ``s``).
-    tr(J J^T) is the squared Frobenius norm of the 6 x 6 brush-tip Jacobian
+    tr(J J^T) is the squared Frobenius norm of the brush-tip Jacobian
     (eq. 10); it is the same in the paper's mirrored DH convention and the
-    standard one.
+    standard one. ``columns`` picks that Jacobian's columns: the six revolute
+    joints (``"arm"``) or all nine rows eq. (10) sums over (``"eq10"``: the
+    translational d0, d7 and a8 too). Each of those three is a unit column,
+    so ``"eq10"`` prices a segment ``3 L`` more: a length penalty, which moves
+    the optimum towards shorter paths.
 
     Attributes:
         nodes: quadrature points per segment.
+        columns: ``"arm"`` or ``"eq10"`` (:data:`JACOBIAN_COLUMNS`).
     """
 
     def __init__(
@@ -166,6 +200,7 @@ class JacobianTrace(_Quadrature):
         batch_jacobian: Jacobian | None = None,
         lift: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
         nodes: int = 3,
+        columns: str = "arm",
     ) -> None:
         """Build the objective from a Jacobian.
 
@@ -176,14 +211,29 @@ class JacobianTrace(_Quadrature):
             lift: maps planning states ``(n, d)`` to joint vectors ``(n, 6)``,
                 e.g. ``DeploymentProblem.to_full``; identity when omitted.
             nodes: Gauss-Legendre points per segment, >= 1.
+            columns: the paper's chain's columns: ``"arm"`` (six revolute
+                joints) or ``"eq10"`` (all nine rows of eq. 10); only
+                without a Jacobian of one's own.
 
         Raises:
-            InvalidInputError: both Jacobians given, ``nodes < 1``.
+            InvalidInputError: both Jacobians given, ``nodes < 1``, unknown
+                ``columns`` or ``"eq10"`` with a Jacobian of one's own.
         """
         if jacobian is not None and batch_jacobian is not None:
             raise InvalidInputError("give at most one of jacobian= or batch_jacobian=")
+        if columns not in JACOBIAN_COLUMNS:
+            raise InvalidInputError(
+                f"columns must be one of {', '.join(JACOBIAN_COLUMNS)}, got {columns!r}"
+            )
+        if columns != "arm" and (jacobian is not None or batch_jacobian is not None):
+            raise InvalidInputError(
+                f"columns={columns!r} selects the paper chain's Jacobian; a jacobian= or "
+                "batch_jacobian= of one's own has its own columns"
+            )
         if jacobian is None and batch_jacobian is None:
-            batch_jacobian = paper_jacobians
+            batch_jacobian = JACOBIAN_COLUMNS[columns]
+        self.columns = columns
+        self._width = 9 if columns == "eq10" else 6
         self._set_nodes(nodes)
         self._jacobian = jacobian
         self._batch = batch_jacobian
@@ -225,9 +275,10 @@ class JacobianTrace(_Quadrature):
             assert self._jacobian is not None
             f = self._jacobian
             J = np.array([np.asarray(f(q), dtype=float) for q in Q6]) if n else np.zeros((0, 6, 6))
-        if J.shape != (n, 6, 6):
+        w = self._width
+        if J.shape != (n, 6, w):
             raise InvalidInputError(
-                f"the Jacobian must be (6, 6) per state, ({n}, 6, 6) in all, got shape {J.shape}"
+                f"the Jacobian must be (6, {w}) per state, ({n}, 6, {w}) in all, got shape {J.shape}"
             )
         return np.einsum("nij,nij->n", J, J)
 
@@ -242,7 +293,9 @@ class JacobianTrace(_Quadrature):
         return np.linalg.norm(D, axis=1) * (tr @ self._w)
 
     def __repr__(self) -> str:
-        return f"JacobianTrace(nodes={self.nodes})"
+        if self.columns == "arm":
+            return f"JacobianTrace(nodes={self.nodes})"
+        return f"JacobianTrace(nodes={self.nodes}, columns={self.columns!r})"
 
 
 class PlatformDisturbance(_Quadrature):
@@ -277,6 +330,7 @@ class PlatformDisturbance(_Quadrature):
         batch_jacobian: Jacobian | None = None,
         lift: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
         nodes: int = 3,
+        params: RobotParameters | None = None,
     ) -> None:
         """Build the objective.
 
@@ -291,9 +345,13 @@ class PlatformDisturbance(_Quadrature):
             lift: maps planning states ``(n, d)`` to joint vectors ``(n, j)``,
                 affine (e.g. ``DeploymentProblem.to_full``); identity when omitted.
             nodes: Gauss-Legendre points per segment, >= 1.
+            params: the default Jacobian's robot parameters (platform
+                inertia, panel placement; default: the paper's); only
+                without ``batch_jacobian``.
 
         Raises:
-            InvalidInputError: a negative or NaN weight, ``nodes < 1``.
+            InvalidInputError: a negative or NaN weight, ``nodes < 1``, or
+                ``params`` with a ``batch_jacobian``.
         """
         w = float(weight)
         if not w >= 0.0:
@@ -303,10 +361,16 @@ class PlatformDisturbance(_Quadrature):
         self._set_nodes(nodes)
         self.weight = w
         self.cost_per_length = 0.0 if math.isinf(w) else 1.0
+        if params is not None and batch_jacobian is not None:
+            raise InvalidInputError("give params= or batch_jacobian=, not both")
         if batch_jacobian is None:
             from detumbler.dynamics.generalized_jacobian import paper_base_jacobians
 
-            batch_jacobian = paper_base_jacobians
+            batch_jacobian = (
+                paper_base_jacobians
+                if params is None
+                else functools.partial(paper_base_jacobians, params=params)
+            )
         self._batch = batch_jacobian
         self._lift = lift
 
@@ -389,6 +453,9 @@ ObjectiveFactory = Callable[..., AdditiveObjective]
 OBJECTIVES: dict[str, ObjectiveFactory] = {
     "length": lambda problem=None, **options: PathLength(**options),
     "jacobian-trace": lambda problem=None, **options: JacobianTrace.for_problem(problem, **options),
+    "jacobian-trace-eq10": lambda problem=None, **options: JacobianTrace.for_problem(
+        problem, **{"columns": "eq10", **options}
+    ),
     "platform-disturbance": lambda problem=None, **options: PlatformDisturbance.for_problem(
         problem, **{"weight": DEFAULT_DISTURBANCE_WEIGHT, **options}
     ),
@@ -396,8 +463,10 @@ OBJECTIVES: dict[str, ObjectiveFactory] = {
 """Objectives by name, each a factory ``factory(problem, **options)``.
 
 ``"length"``: joint-space path length (:class:`PathLength`); ``"jacobian-trace"``:
-the paper's J = tr(J J^T) (:class:`JacobianTrace`, lifted by the problem's
-``to_full``); ``"platform-disturbance"``: :class:`PlatformDisturbance` (option
+the paper's J = tr(J J^T) of the six revolute columns (:class:`JacobianTrace`,
+lifted by the problem's ``to_full``); ``"jacobian-trace-eq10"``: the same with
+all nine columns of eq. (10) (``columns="eq10"``, the paper variant's);
+``"platform-disturbance"``: :class:`PlatformDisturbance` (option
 ``weight``). The CLI (``detumbler plan --objective``) and
 :class:`~detumbler.planning.options.BiFMTOptions` read their choices from this
 dict (:data:`~detumbler.planning.objective_names.OBJECTIVE_NAMES` keeps the

@@ -63,7 +63,7 @@ VARIANTS: dict[str, dict[str, object]] = {
         "ordering": "cost",
         "termination": "first-meeting",
         "free_volume": "exact",
-        "objective": "jacobian-trace",
+        "objective": "jacobian-trace-eq10",
         "balanced": False,
         "epsilon": 0.0,
     },
@@ -72,7 +72,8 @@ VARIANTS: dict[str, dict[str, object]] = {
 
 ``"paper"`` is table 3 as written: the eq. (20) ball with the exact mu(X_free)
 where the problem knows it, cost-ordered (Dijkstra) open sets, the first-meeting
-stop with the meeting node of least J, J = tr(J J^T), strictly alternating
+stop with the meeting node of least J, J = tr(J J^T) with all nine columns of
+eq. (10) (the translational d0, d7, a8 beside the six revolute joints), strictly alternating
 trees (step 11 grows both in every iteration). Both variants sample by Halton
 (step 3). ``"default"`` is the best-performing combination measured
 (``benchmarks/bench_variants.py``, README "Where the paper is loose").
@@ -224,7 +225,8 @@ class BiFMTOptions:
         """``"paper"`` or ``"default"`` when the ingredients are that variant's, else ``"custom"``.
 
         ``samples``, ``eta`` and ``seed`` do not count; an objective counts by
-        name (``"jacobian-trace"`` or a :class:`JacobianTrace`, ``"length"`` or
+        name (``"jacobian-trace"`` or a :class:`JacobianTrace`, ``"jacobian-trace-eq10"``
+        or one with ``columns="eq10"``, ``"length"`` or
         a :class:`PathLength`).
         """
         mine = {name: getattr(self, name) for name in VARIANTS["default"]}
@@ -275,7 +277,7 @@ def objective_name(objective: object) -> object:
     if type(objective) is PathLength and objective.cost_per_length == 1.0:
         return "length"
     if type(objective) is JacobianTrace:
-        return "jacobian-trace"
+        return "jacobian-trace" if objective.columns == "arm" else "jacobian-trace-eq10"
     return objective
 
 

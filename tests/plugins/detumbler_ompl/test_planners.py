@@ -57,9 +57,9 @@ def test_a_core_variant_passes_through_with_its_ingredients(disc_problem, simple
         False, False, "first-meeting",
     )  # fmt: skip
     assert planner.getTermination() is False and planner.getNearestK() is False
-    core = planner.make_core(objective=JacobianTrace())
+    core = planner.make_core(objective=JacobianTrace(columns="eq10"))
     assert core.variant == "paper" and core.free_volume == "exact"
-    # the paper variant's cost is J: a path-length problem definition contradicts it
+    # the paper variant's cost is eq. (10)'s J: path length or six-column J contradict it
     with pytest.raises(InvalidInputError, match="variant 'paper' uses objective"):
         planner.make_core(objective=PathLength())
     # table 3's ingredients on path length: the benchmark's BiFMTstar-paper
