@@ -9,7 +9,7 @@ are defined here once for the model, the planner, the viewer and the CLI.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,7 +28,13 @@ class RobotParameters:
         panel_mass: mass of one solar panel [kg].
         panel_inertia: principal moments of one panel about its centre [kg m^2].
         panel_size: panel extents along platform x, y, z [m].
-        panel_offset: panel centres at ``(0, +-panel_offset, 0)`` [m].
+        panel_offset: panel centres at ``(0, +-panel_offset, 0)`` [m]. The
+            paper gives no placement; 1.8 m puts each panel's inner edge on
+            the platform's face. With the panels' parallel axis term it sets
+            the platform's inertia
+            (:func:`detumbler.dynamics.lagrangian_floating.platform_inertia`:
+            diag(569.6, 402, 569.6) kg m^2 here) and so every
+            attitude figure.
         body_mass: mass of each arm body i = 1..6, at the origin of DH frame i [kg].
         body_inertia: isotropic rotational inertia of each arm body [kg m^2].
         joint_radius: radius of the joint housing cylinders [m].
@@ -50,6 +56,72 @@ class RobotParameters:
     joint_length: float = 0.3
     link_radius: float = 0.05
     brush_radius: float = 0.04
+
+    def __post_init__(self) -> None:
+        for name in (
+            "platform_mass",
+            "platform_size",
+            "panel_mass",
+            "body_mass",
+            "body_inertia",
+            "joint_radius",
+            "joint_length",
+            "link_radius",
+            "brush_radius",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}")
+        for name in ("platform_inertia", "panel_inertia", "panel_size"):
+            value = getattr(self, name)
+            if not (
+                isinstance(value, tuple)
+                and len(value) == 3
+                and all(isinstance(x, int | float) and math.isfinite(x) and x > 0 for x in value)
+            ):
+                raise InvalidInputError(
+                    f"{name} must be a tuple of 3 finite numbers > 0, got {value!r}"
+                )
+        for name in ("platform_inertia", "panel_inertia"):
+            a, b, c = sorted(getattr(self, name))
+            if c > a + b:
+                raise InvalidInputError(
+                    f"{name} must be principal moments of a body (each at most the sum of "
+                    f"the other two), got {getattr(self, name)!r}"
+                )
+        inner = 0.5 * (self.platform_size + self.panel_size[1])
+        offset = self.panel_offset
+        if not (isinstance(offset, int | float) and math.isfinite(offset) and offset >= inner):
+            raise InvalidInputError(
+                f"panel_offset must be a finite number >= {inner:g} m (half the platform's "
+                f"size plus half a panel's length along y: the panels outside the platform), "
+                f"got {offset!r}"
+            )
+
+    def with_platform(
+        self, *, inertia_scale: float = 1.0, panel_offset: float | None = None
+    ) -> RobotParameters:
+        """These parameters with the platform's inertia scaled and the panels moved.
+
+        Args:
+            inertia_scale: factor on :attr:`platform_inertia` (the central
+                body's moments; the panels' own and their offset terms are
+                separate), finite and > 0.
+            panel_offset: new :attr:`panel_offset` [m]; ``None`` keeps it.
+
+        Returns:
+            A new :class:`RobotParameters`.
+
+        Raises:
+            InvalidInputError: a scale that is not a finite number > 0, or an
+                offset that puts the panels into the platform.
+        """
+        scale = inertia_scale
+        if not (isinstance(scale, int | float) and math.isfinite(scale) and scale > 0):
+            raise InvalidInputError(f"inertia_scale must be a finite number > 0, got {scale!r}")
+        inertia = tuple(float(scale) * x for x in self.platform_inertia)
+        offset = self.panel_offset if panel_offset is None else panel_offset
+        return replace(self, platform_inertia=inertia, panel_offset=offset)  # type: ignore[arg-type]
 
 
 PAPER = RobotParameters()

@@ -30,6 +30,34 @@ def test_json_output(capsys: pytest.CaptureFixture[str]) -> None:
     assert out["platform_peak_rate"] > 0 and out["platform_peak_torque"] > 0
 
 
+def test_platform_flags_reach_the_attitude_report(capsys: pytest.CaptureFixture[str]) -> None:
+    from detumbler.dynamics.attitude import platform_attitude
+    from detumbler.params import PAPER
+    from detumbler.planning.problem import DeploymentProblem
+    from detumbler.planning.trajectory import time_path
+
+    argv = ["plan", "--samples", "200", "--seed", "1", "--json"]
+    assert main(argv) == 0
+    paper = json.loads(capsys.readouterr().out)
+    flags = ["--panel-offset", "2.4", "--platform-inertia-scale", "1.2"]
+    assert main([*argv, *flags]) == 0
+    moved = json.loads(capsys.readouterr().out)
+    assert moved["path"] == paper["path"]  # the path is planned on joint length alone
+    # the report is the attitude of that path on the robot the flags describe
+    problem = DeploymentProblem.paper()
+    traj = time_path(moved["path"], T_plan=600.0, problem=problem)
+    params = PAPER.with_platform(inertia_scale=1.2, panel_offset=2.4)
+    att = platform_attitude(traj, lift=problem.to_full, params=params)
+    assert moved["platform_attitude_change"]["angle_deg"] == pytest.approx(
+        math.degrees(att.angle), rel=1e-9
+    )
+    assert moved["platform_peak_rate"] < paper["platform_peak_rate"]  # a heavier platform
+    assert main(["plan", "--panel-offset", "1.5"]) == 2
+    assert "--panel-offset must be a finite number >= 1.8 m" in capsys.readouterr().err
+    assert main(["plan", "--platform-inertia-scale", "0"]) == 2
+    assert "--platform-inertia-scale must be a finite number > 0" in capsys.readouterr().err
+
+
 def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
     code = main(["plan", "--samples", "150", "--timing", "min-time", "--out", str(out)])

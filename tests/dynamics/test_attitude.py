@@ -21,6 +21,7 @@ from detumbler.dynamics.attitude import platform_attitude, quat_multiply, rotati
 from detumbler.dynamics.loads import trajectory_loads
 from detumbler.errors import InvalidInputError
 from detumbler.model.robot import load_robot
+from detumbler.params import PAPER
 from detumbler.planning.problem import DeploymentProblem
 from detumbler.planning.trajectory import time_path
 
@@ -29,8 +30,8 @@ PATH = np.array([PROBLEM.start, [0.5, 0.6, 2.0], [0.2, 1.4, 0.9], PROBLEM.goal])
 TRAJ = time_path(PATH, T_plan=1200.0, problem=PROBLEM)
 
 
-def _pinocchio_final_attitude(traj, steps: int = 6000) -> np.ndarray:
-    robot = load_robot("floating")
+def _pinocchio_final_attitude(traj, steps: int = 6000, params=None) -> np.ndarray:
+    robot = load_robot("floating", params=params)
     model, data = robot.model, robot.data
     t = np.linspace(0.0, traj.duration, steps + 1)
     mid = 0.5 * (t[:-1] + t[1:])
@@ -57,6 +58,23 @@ def test_final_attitude_equals_an_independent_pinocchio_integration() -> None:
     angle, axis = rotation_of(reference)
     assert att.angle == pytest.approx(angle, abs=1e-6)
     assert np.abs(att.axis - axis).max() < 1e-4
+
+
+def test_other_panels_and_platform_inertia_match_their_generated_urdf() -> None:
+    # the hand-derived attitude with other parameters against Pinocchio on the
+    # URDF generated from the same parameters
+    params = PAPER.with_platform(inertia_scale=0.8, panel_offset=2.6)
+    att = platform_attitude(TRAJ, lift=PROBLEM.to_full, params=params)
+    reference = _pinocchio_final_attitude(TRAJ, params=params)
+    conj = np.concatenate([-reference[:3], reference[3:]])
+    error, _ = rotation_of(quat_multiply(conj, att.quaternion[-1]))
+    assert error < 1e-6
+    paper = platform_attitude(TRAJ, lift=PROBLEM.to_full)
+    assert abs(att.angle - paper.angle) > 1e-4  # the parameters matter
+    same = platform_attitude(TRAJ, lift=PROBLEM.to_full, params=PAPER)
+    np.testing.assert_array_equal(same.quaternion, paper.quaternion)
+    with pytest.raises(InvalidInputError, match="params= or batch_jacobian="):
+        platform_attitude(TRAJ, batch_jacobian=lambda Q: Q, params=params)
 
 
 def test_attitude_depends_on_the_path_not_its_timing() -> None:

@@ -73,6 +73,22 @@ def test_pinocchio_backend_gives_the_same_costs() -> None:
     np.testing.assert_allclose(pin_obj.edge_costs(A, B), default.edge_costs(A, B), rtol=1e-12)
 
 
+def test_other_platform_parameters_reach_the_objective() -> None:
+    from detumbler.params import PAPER
+
+    params = PAPER.with_platform(inertia_scale=0.8, panel_offset=2.2)
+    ours = PlatformDisturbance.for_problem(PROBLEM, params=params)
+    robot = load_robot("floating", params=params)
+    pin_obj = PlatformDisturbance.for_problem(
+        PROBLEM, batch_jacobian=pinocchio_base_jacobians(robot.model)
+    )
+    np.testing.assert_allclose(ours.edge_costs(A, B), pin_obj.edge_costs(A, B), rtol=1e-10)
+    default = PlatformDisturbance.for_problem(PROBLEM)
+    assert np.abs(ours.edge_costs(A, B) - default.edge_costs(A, B)).max() > 1e-6
+    with pytest.raises(InvalidInputError, match="params= or batch_jacobian="):
+        PlatformDisturbance(params=params, batch_jacobian=pinocchio_base_jacobians(robot.model))
+
+
 def test_six_joint_states_without_lift() -> None:
     obj = PlatformDisturbance()
     a6 = PROBLEM.to_full(A)
@@ -92,7 +108,12 @@ def test_planner_trades_length_for_less_platform_rotation() -> None:
 
 
 def test_registry_names_and_options() -> None:
-    assert set(OBJECTIVES) == {"length", "jacobian-trace", "platform-disturbance"}
+    assert set(OBJECTIVES) == {
+        "length",
+        "jacobian-trace",
+        "jacobian-trace-eq10",
+        "platform-disturbance",
+    }
     assert isinstance(make_objective("length"), PathLength)
     assert isinstance(make_objective("jacobian-trace", PROBLEM), JacobianTrace)
     obj = make_objective("platform-disturbance", PROBLEM, weight=math.inf)

@@ -18,6 +18,7 @@ from detumbler.errors import InvalidInputError, PlanningError, TrajectoryError
 if TYPE_CHECKING:
     # Annotations only: the planning modules load numba and scipy, which the
     # CLI imports when a command runs, not when it builds its parser.
+    from detumbler.params import RobotParameters
     from detumbler.planning.options import BiFMTOptions
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.planning.trajectory import Trajectory
@@ -119,15 +120,17 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
             default="default",
             help="BiFMTstar/FMTstar settings: 'default' = k nearest, cost-to-go order, optimal "
             "stop, path length; 'paper' = table 3 as written: eq. (20) ball with the exact "
-            "free volume, cost order, first-meeting stop, J = tr(J J^T) (the flags below "
-            "then may only repeat the paper's choices)",
+            "free volume, cost order, first-meeting stop, J = tr(J J^T) of eq. (10)'s nine "
+            "columns (the flags below then may only repeat the paper's choices)",
         ),
         p.add_argument(
             "--objective",
             choices=_objective_names(),
             default=None,
             help="edge cost: 'length' = joint-space path length [rad], 'jacobian-trace' = the "
-            "paper's J = integral of tr(J J^T) along the path, 'platform-disturbance' = length "
+            "paper's J = integral of tr(J J^T) along the path (the six revolute columns), "
+            "'jacobian-trace-eq10' = the same with all nine columns of eq. (10) (the brush's "
+            "translational d0, d7, a8 too: + 3 x length), 'platform-disturbance' = length "
             "+ W x the free-floating platform's rotation travelled (--disturbance-weight) "
             "(default: the variant's; OMPL's planners: length)",
         ),
@@ -210,6 +213,9 @@ def _objective_names() -> list[str]:
     return sorted(OBJECTIVES)
 
 
+#: The objectives that price tr(J J^T) of detumbler's arm (six or nine columns).
+_JACOBIAN_TRACES = ("jacobian-trace", "jacobian-trace-eq10")
+
 #: The ``--flag`` of each core ingredient, by option name.
 _INGREDIENT_FLAGS = {
     "neighbourhood": "--neighbourhood",
@@ -233,7 +239,7 @@ def core_settings(args: argparse.Namespace) -> dict[str, Any]:
         value = getattr(args, name, None)
         if value is not None:
             kwargs[name] = value
-    if kwargs.get("objective") == "jacobian-trace" and kwargs["variant"] == "default":
+    if kwargs.get("objective") in _JACOBIAN_TRACES and kwargs["variant"] == "default":
         kwargs.setdefault("ordering", "cost")
     return kwargs
 
@@ -269,16 +275,16 @@ def _check_variant_flags(args: argparse.Namespace) -> None:
     from detumbler.cli._robot import wants_robot
 
     objective = given.get("objective", "length")
-    if wants_robot(args) and (variant != "default" or objective == "jacobian-trace"):
+    if wants_robot(args) and (variant != "default" or objective in _JACOBIAN_TRACES):
         raise InvalidInputError(
             "with --urdf/--robot the objective is length or platform-disturbance (the "
             "robot on a free-flyer root): jacobian-trace and --variant paper price "
             "detumbler's own arm"
         )
-    if given.get("objective") == "jacobian-trace" and given.get("ordering") == "cost-to-go":
+    if given.get("objective") in _JACOBIAN_TRACES and given.get("ordering") == "cost-to-go":
         raise InvalidInputError(
             "--ordering cost-to-go needs a lower bound on cost per unit length, which "
-            "--objective jacobian-trace does not provide; use --ordering cost"
+            f"--objective {given['objective']} does not provide; use --ordering cost"
         )
 
 
@@ -318,7 +324,11 @@ def planner_options(args: argparse.Namespace) -> BiFMTOptions:
 
 
 def add_objective_arguments(p: argparse._ActionsContainer) -> list[argparse.Action]:
-    """Add ``--disturbance-weight`` (the option of ``--objective platform-disturbance``)."""
+    """Add ``--disturbance-weight`` and the free-floating platform's parameters.
+
+    ``--panel-offset`` and ``--platform-inertia-scale`` set the model behind
+    the attitude report and ``--objective platform-disturbance``.
+    """
     from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
 
     return [
@@ -330,20 +340,74 @@ def add_objective_arguments(p: argparse._ActionsContainer) -> list[argparse.Acti
             help="platform-disturbance only: cost = length + W * platform rotation travelled; "
             f"inf for the rotation alone (default {DEFAULT_DISTURBANCE_WEIGHT:g})",
         ),
+        p.add_argument(
+            "--panel-offset",
+            type=float,
+            default=None,
+            metavar="M",
+            help="solar panel centres at (0, +-M, 0) [m] in the free-floating platform's model "
+            "(attitude report, platform-disturbance); >= 1.8, the paper gives none "
+            "(default 1.8: the panels touch the platform)",
+        ),
+        p.add_argument(
+            "--platform-inertia-scale",
+            type=float,
+            default=None,
+            metavar="S",
+            help="factor on the platform body's inertia diag(400, 400, 400) kg m^2 in the "
+            "free-floating model (attitude report, platform-disturbance); > 0 (default 1)",
+        ),
     ]
 
 
+def robot_parameters(args: argparse.Namespace) -> RobotParameters | None:
+    """The robot from ``--panel-offset`` and ``--platform-inertia-scale``; ``None``: the paper's.
+
+    Raises:
+        InvalidInputError: a value out of range (named by its flag), or either
+            flag with ``--urdf``/``--robot``.
+    """
+    offset = getattr(args, "panel_offset", None)
+    scale = getattr(args, "platform_inertia_scale", None)
+    if offset is None and scale is None:
+        return None
+    from detumbler.cli._robot import wants_robot
+    from detumbler.params import PAPER
+
+    if wants_robot(args):
+        raise InvalidInputError(
+            "--panel-offset and --platform-inertia-scale set detumbler's own robot; "
+            "with --urdf/--robot the robot's URDF holds its inertias"
+        )
+    try:
+        return PAPER.with_platform(
+            inertia_scale=1.0 if scale is None else scale, panel_offset=offset
+        )
+    except InvalidInputError as exc:
+        message = str(exc)
+        for name, flag in (
+            ("panel_offset", "--panel-offset"),
+            ("inertia_scale", "--platform-inertia-scale"),
+        ):
+            message = message.replace(name, flag)
+        raise InvalidInputError(message) from exc
+
+
 def objective_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The objective's options from ``--disturbance-weight``.
+    """The objective's options from ``--disturbance-weight`` and the platform's flags.
 
     Raises:
         InvalidInputError: a weight that is negative or NaN, or given with
-            another objective than platform-disturbance.
+            another objective than platform-disturbance; a bad platform flag.
     """
     weight = getattr(args, "disturbance_weight", None)
-    if weight is None:
-        return {}
     objective = getattr(args, "objective", None) or "length"
+    params = robot_parameters(args)
+    options: dict[str, Any] = {}
+    if params is not None and objective == "platform-disturbance":
+        options["params"] = params
+    if weight is None:
+        return options
     if objective != "platform-disturbance":
         raise InvalidInputError(
             "--disturbance-weight applies to --objective platform-disturbance only, "
@@ -353,7 +417,7 @@ def objective_options(args: argparse.Namespace) -> dict[str, Any]:
         raise InvalidInputError(
             f"--disturbance-weight must be a number >= 0 (or inf: rotation only), got {weight}"
         )
-    return {"weight": float(weight)}
+    return {**options, "weight": float(weight)}
 
 
 def check_planning_arguments(args: argparse.Namespace) -> None:
@@ -543,7 +607,9 @@ def run(args: argparse.Namespace) -> int:
     except TrajectoryError as exc:
         not_timed = exc
     # the platform's motion is our arm's (the paper's platform); other robots have none here
-    loads, attitude = (None, None) if wants_robot(args) else _platform(problem, traj)
+    loads, attitude = (
+        (None, None) if wants_robot(args) else _platform(problem, traj, robot_parameters(args))
+    )
     report = _report(args, result, traj, not_timed)
     if traj is not None and wants_robot(args):
         from detumbler.dynamics.loads import joint_torques
@@ -585,15 +651,26 @@ def run(args: argparse.Namespace) -> int:
     return 0 if traj is not None else 1
 
 
-def _platform(problem: DeploymentProblem, traj: Trajectory | None) -> tuple[Any, Any]:
-    """Loads and the free-floating platform's attitude along ``traj`` (``None``s without one)."""
+def _platform(
+    problem: DeploymentProblem, traj: Trajectory | None, params: RobotParameters | None = None
+) -> tuple[Any, Any]:
+    """Loads and the free-floating platform's attitude along ``traj`` (``None``s without one).
+
+    ``params``: the robot's (``--panel-offset``, ``--platform-inertia-scale``);
+    ``None``: the paper's.
+    """
     if traj is None:
         return None, None
     from detumbler.dynamics.attitude import platform_attitude
     from detumbler.dynamics.loads import trajectory_loads
 
-    loads = trajectory_loads(traj, lift=problem.to_full)
-    return loads, platform_attitude(traj, lift=problem.to_full, loads=loads)
+    floating = None
+    if params is not None:
+        from detumbler.model.robot import load_robot
+
+        floating = load_robot("floating", params=params)
+    loads = trajectory_loads(traj, lift=problem.to_full, floating_robot=floating)
+    return loads, platform_attitude(traj, lift=problem.to_full, loads=loads, params=params)
 
 
 def _report(
@@ -672,12 +749,18 @@ def _objective_of(args: argparse.Namespace) -> str:
     if given is not None:
         return str(given)
     if args.planner in NATIVE and getattr(args, "variant", "default") == "paper":
-        return "jacobian-trace"
+        from detumbler.planning.options import VARIANTS
+
+        return str(VARIANTS["paper"]["objective"])
     return "length"
 
 
 #: How the summary names each objective's cost, with its unit.
-_COST_LABELS = {"length": "path length [rad]", "jacobian-trace": "J = integral of tr(J J^T) ds"}
+_COST_LABELS = {
+    "length": "path length [rad]",
+    "jacobian-trace": "J = integral of tr(J J^T) ds",
+    "jacobian-trace-eq10": "J = integral of tr(J J^T) ds, eq. (10)'s nine columns",
+}
 
 
 def _print_summary(r: dict[str, Any]) -> None:

@@ -30,6 +30,7 @@ from detumbler.errors import InvalidInputError
 
 if TYPE_CHECKING:
     from detumbler.dynamics.loads import Loads
+    from detumbler.params import RobotParameters
     from detumbler.planning.trajectory import Trajectory
 
 Array = NDArray[np.float64]
@@ -130,6 +131,7 @@ def platform_attitude(
     batch_jacobian: Callable[[Array], Array] | None = None,
     steps: int = DEFAULT_STEPS,
     loads: Loads | None = None,
+    params: RobotParameters | None = None,
 ) -> PlatformAttitude:
     """Integrate the platform's attitude along ``traj`` (zero momentum, quaternion RK4).
 
@@ -142,20 +144,29 @@ def platform_attitude(
         steps: Runge-Kutta steps per trajectory step, >= 1.
         loads: :func:`~detumbler.dynamics.loads.trajectory_loads` of ``traj``
             for the peak torque; ``None`` leaves it ``nan``.
+        params: the robot's parameters for the default Jacobian (platform
+            inertia, panel placement; default: the paper's,
+            :data:`~detumbler.params.PAPER`); only without ``batch_jacobian``.
 
     Returns:
         :class:`PlatformAttitude` on the trajectory's grid of ``steps`` points per step.
 
     Raises:
-        InvalidInputError: ``steps < 1``, or a lift or Jacobian of the wrong shape.
+        InvalidInputError: ``steps < 1``, a lift or Jacobian of the wrong
+            shape, or ``params`` given with a ``batch_jacobian``.
     """
     if int(steps) < 1:
         raise InvalidInputError(f"steps must be an integer >= 1, got {steps!r}")
+    if params is not None and batch_jacobian is not None:
+        raise InvalidInputError("give params= or batch_jacobian=, not both")
     if batch_jacobian is None:
         from detumbler.dynamics.generalized_jacobian import paper_base_jacobians
+        from detumbler.params import PAPER
 
         # one batch per call: numpy's, so no report waits for a kernel to compile
-        batch_jacobian = functools.partial(paper_base_jacobians, compiled=False)
+        batch_jacobian = functools.partial(
+            paper_base_jacobians, compiled=False, params=PAPER if params is None else params
+        )
     n = int(steps)
     fine = traj.grid(2 * n)  # even entries: step ends; odd: midpoints
     q, v, _ = traj.sample(fine)

@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler.checks import as_states, as_vector
 from detumbler.errors import ModelError
+from detumbler.params import PAPER, RobotParameters
 
 Array = NDArray[np.float64]
 BatchJacobian = Callable[[Array], Array]
@@ -137,23 +138,28 @@ def pinocchio_base_jacobians(model: Any, data: Any | None = None) -> BatchJacobi
 
 
 @cache
-def _paper_arm() -> Any:
+def _paper_arm(params: RobotParameters) -> Any:
     from detumbler.dynamics.lagrangian_floating import FloatingLagrangianArm
 
-    return FloatingLagrangianArm()
+    return FloatingLagrangianArm(params)
 
 
-def paper_base_jacobians(Q6: Array, *, compiled: bool = True) -> Array:
-    """Hand-derived generalized Jacobians of detumbler's arm (paper parameters), batched.
+def paper_base_jacobians(
+    Q6: Array, *, compiled: bool = True, params: RobotParameters = PAPER
+) -> Array:
+    """Hand-derived generalized Jacobians of detumbler's arm, batched.
 
     Args:
         Q6: ``(n, 6)`` joint angles [rad].
         compiled: numba (for many calls) or numpy (for a one-off batch, no
             compiling); see :meth:`FloatingLagrangianArm.base_jacobians
             <detumbler.dynamics.lagrangian_floating.FloatingLagrangianArm.base_jacobians>`.
+        params: the robot's masses, inertias and panel placement (default:
+            the paper's, panels at +-1.8 m), e.g.
+            ``PAPER.with_platform(inertia_scale=1.2)``.
 
     Returns:
         ``(n, 6, 6)`` array, rows ``[v; omega]`` in the platform frame.
     """
-    J: Array = _paper_arm().base_jacobians(Q6, compiled=compiled)
+    J: Array = _paper_arm(params).base_jacobians(Q6, compiled=compiled)
     return J

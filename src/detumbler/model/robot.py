@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from detumbler.checks import choice
 from detumbler.errors import InvalidInputError, ModelError
 from detumbler.model.urdfgen import ARM_JOINTS, TIP_FRAME
-from detumbler.params import lock_wrist
+from detumbler.params import RobotParameters, lock_wrist
 
 __all__ = ["ARM_JOINTS", "BASES", "TIP_FRAME", "Robot", "load_robot", "srdf_path", "urdf_path"]
 
@@ -190,29 +190,43 @@ def _models_from_file(path: Path, root_joint: Any) -> tuple[Any, Any, Any]:
     return model, collision, visual
 
 
-def load_robot(base: str = "fixed", urdf: str | Path | None = None) -> Robot:
+def load_robot(
+    base: str = "fixed", urdf: str | Path | None = None, params: RobotParameters | None = None
+) -> Robot:
     """Load the detumbling robot into Pinocchio.
 
     Args:
         base: ``"fixed"`` (platform fixed in space, the paper's model) or
             ``"floating"`` (a free-flyer root carrying platform and panels).
         urdf: another URDF with the same joint names; default: the packaged one.
+        params: other masses, inertias or panel placement (e.g.
+            ``PAPER.with_platform(panel_offset=2.5)``): the URDF is generated
+            from them (:func:`detumbler.model.urdfgen.build_urdf`) instead of
+            read; the packaged SRDF's disabled collision pairs are kept. Not
+            with ``urdf``.
 
     Returns:
         A :class:`Robot`. Without gravity (orbit): ``model.gravity`` is zero.
 
     Raises:
-        InvalidInputError: unknown ``base``.
+        InvalidInputError: unknown ``base``, or both ``urdf`` and ``params``.
         ModelError: the URDF cannot be read or lacks the arm's joints.
     """
     import pinocchio as pin
 
     choice("base", base, BASES)
+    if urdf is not None and params is not None:
+        raise InvalidInputError("give urdf= or params=, not both")
     path = Path(urdf) if urdf is not None else urdf_path()
-    if not path.is_file():
+    if params is None and not path.is_file():
         raise ModelError(f"URDF not found: {path}")
     root = pin.JointModelFreeFlyer() if base == "floating" else None
-    model, collision, visual = _models_from_file(path, root)
+    if params is not None:
+        from detumbler.model.urdfgen import build_urdf
+
+        model, collision, visual = _models_from_text(build_urdf(params), root)
+    else:
+        model, collision, visual = _models_from_file(path, root)
     names = list(model.names)
     missing = [j for j in ARM_JOINTS if j not in names]
     if missing:

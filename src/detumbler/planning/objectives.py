@@ -20,8 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from detumbler.checks import as_states
 from detumbler.errors import InvalidInputError
-from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
 from detumbler.params import RobotParameters
+from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
 from detumbler.protocol import HasFloatingModel, HasFullConfigurations
 
 Jacobian = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -278,7 +278,8 @@ class JacobianTrace(_Quadrature):
         w = self._width
         if J.shape != (n, 6, w):
             raise InvalidInputError(
-                f"the Jacobian must be (6, {w}) per state, ({n}, 6, {w}) in all, got shape {J.shape}"
+                f"the Jacobian must be (6, {w}) per state, ({n}, 6, {w}) in all, "
+                f"got shape {J.shape}"
             )
         return np.einsum("nij,nij->n", J, J)
 
