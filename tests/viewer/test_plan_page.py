@@ -162,6 +162,17 @@ def test_floating_page_turns_the_platform_with_its_attitude() -> None:
     np.testing.assert_allclose(track["keys"][-1]["value"], final, atol=1e-9)
     np.testing.assert_allclose(track["keys"][0]["value"], [0, 0, 0, 1], atol=1e-12)
     assert np.linalg.norm(final[:3]) > 1e-3  # it does turn
+    # another robot's page turns its platform by that robot's attitude
+    from detumbler.params import PAPER
+
+    params = PAPER.with_platform(panel_offset=2.6)
+    html = plan_page_html(problem, None, traj, speed=60.0, floating=True, params=params)
+    (anim,) = [c for c in read_page_commands(html) if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    (track,) = [t for t in clips["/robot/platform_0"]["tracks"] if t["name"] == ".quaternion"]
+    moved = platform_attitude(traj, lift=problem.to_full, params=params).quaternion[-1]
+    np.testing.assert_allclose(track["keys"][-1]["value"], moved, atol=1e-9)
+    assert np.abs(moved - final).max() > 1e-5
     with pytest.raises(InvalidInputError, match="floating robot"):
         Viewer().play(
             traj, speed=60.0, base_attitude=lambda t: np.tile([0, 0, 0, 1.0], (len(t), 1))

@@ -33,6 +33,7 @@ from detumbler.output import (
 if TYPE_CHECKING:
     from detumbler.dynamics.attitude import PlatformAttitude
     from detumbler.dynamics.loads import Loads
+    from detumbler.params import RobotParameters
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.planning.trajectory import Trajectory
     from detumbler.protocol import PlanResult
@@ -105,6 +106,7 @@ def write_all(
     loads: Loads | None = None,
     attitude: PlatformAttitude | None = None,
     floating: bool = False,
+    params: RobotParameters | None = None,
 ) -> None:
     """Build every output of ``detumbler plan`` in memory, then write them all or none.
 
@@ -120,6 +122,8 @@ def write_all(
         loads: ``trajectory_loads`` of ``traj``, if already computed.
         attitude: the platform's attitude along ``traj`` (attitude files), if computed.
         floating: the page shows the free-floating platform turning.
+        params: the floating robot's parameters (``--panel-offset``,
+            ``--platform-inertia-scale``); ``None``: the paper's.
 
     Raises:
         InvalidInputError: a write failed; nothing was written then.
@@ -128,7 +132,9 @@ def write_all(
     if html is not None:
         from detumbler.viewer.plan_page import plan_page_html
 
-        page = plan_page_html(problem, result, traj, speed=speed, floating=floating).encode()
+        page = plan_page_html(
+            problem, result, traj, speed=speed, floating=floating, params=params
+        ).encode()
     files: dict[str, bytes] = {}
     if out is not None:
         from detumbler.dynamics.loads import trajectory_loads

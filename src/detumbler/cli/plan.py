@@ -641,6 +641,7 @@ def run(args: argparse.Namespace) -> int:
             loads,
             attitude,
             floating=args.html_floating,
+            params=robot_parameters(args),
         )
     if args.json:
         print(json.dumps(report))

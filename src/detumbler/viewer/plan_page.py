@@ -24,6 +24,7 @@ from detumbler.viewer.viewer import Viewer
 
 if TYPE_CHECKING:
     # Annotations only: the planning modules load numba and scipy.
+    from detumbler.params import RobotParameters
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.protocol import PlanResult
 
@@ -78,6 +79,7 @@ def plan_page_html(
     robot: Robot | None = None,
     show_trees: bool = False,
     floating: bool = False,
+    params: RobotParameters | None = None,
 ) -> str:
     """The self-contained page of a planned deployment, as text (see :func:`write_plan_page`).
 
@@ -97,6 +99,8 @@ def plan_page_html(
         floating: show the free-floating platform turning as the arm deploys
             (zero momentum, :func:`detumbler.dynamics.attitude.platform_attitude`);
             needs a :class:`detumbler.planning.trajectory.Trajectory`.
+        params: with ``floating`` and no ``robot``, the floating robot's
+            parameters (panel placement, platform inertia); default the paper's.
 
     Returns:
         The page's HTML.
@@ -110,7 +114,7 @@ def plan_page_html(
     if floating and robot is None:
         from detumbler.model.robot import load_robot
 
-        robot = load_robot("floating")
+        robot = load_robot("floating", params=params)
     viewer = Viewer(robot)
     add_plan(viewer, problem, result, show_trees=show_trees)
     if trajectory is not None:
@@ -124,7 +128,11 @@ def plan_page_html(
                     "floating=True needs a planned Trajectory (detumbler.planning.trajectory), "
                     f"got {type(trajectory).__name__}"
                 )
-            attitude = platform_attitude(trajectory, lift=problem.to_full).sample  # type: ignore[arg-type]
+            attitude = platform_attitude(
+                trajectory,  # type: ignore[arg-type]
+                lift=problem.to_full,
+                params=params,
+            ).sample
         viewer.play(trajectory, speed=speed, base_attitude=attitude)
     return viewer.html()
 
