@@ -71,7 +71,8 @@ def test_a_planner_that_aborts_costs_only_its_run(tmp_path: Path, aborting_plann
 
 CAMPAIGN = {
     "name": "tiny",
-    "defaults": {"quick": True, "planners": ["BiFMTstar", "BFMT"]},
+    # A time limit no loaded machine reaches: the databases compare planners' answers.
+    "defaults": {"quick": True, "time_limit": 600.0, "planners": ["BiFMTstar", "BFMT"]},
     "experiments": [
         {"experiment": "paper", "samples": [100, 200]},
         {"experiment": "paper-random", "runs": 1},

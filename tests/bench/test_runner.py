@@ -100,14 +100,12 @@ def _results(db: Path) -> dict[tuple[str, str, int], tuple[int, float | None]]:
 
 
 def test_jobs_give_the_same_results_as_serial(tmp_path: Path) -> None:
-    # Deterministic planners only (anytime planners' answers depend on timing).
+    # Deterministic planners only (anytime planners' answers depend on timing), and a
+    # time limit no loaded machine reaches (quick mode's 0.05 s is: a timeout differs).
     planners = ["BiFMTstar", "BFMT"]
-    serial = run_experiment(
-        "paper-random", quick=True, out=tmp_path / "serial", jobs=1, planners=planners
-    )
-    parallel = run_experiment(
-        "paper-random", quick=True, out=tmp_path / "jobs", jobs=2, planners=planners
-    )
+    settings = {"quick": True, "time_limit": 600.0, "planners": planners}
+    serial = run_experiment("paper-random", out=tmp_path / "serial", jobs=1, **settings)
+    parallel = run_experiment("paper-random", out=tmp_path / "jobs", jobs=2, **settings)
     a, b = _results(serial.database), _results(parallel.database)
     assert len(a) == 3 * 2 * len(planners)  # 3 queries x 2 runs in quick mode
     assert a == b
