@@ -207,7 +207,7 @@ def test_ctrl_c_while_working(tmp_path: Path, argv: list[str], busy: float) -> N
         assert proc.poll() is None, "finished before it could be interrupted"
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=TIMEOUT)
-        assert proc.returncode == 130, err.decode()[-2000:]
+        assert proc.returncode == 130, (proc.returncode, err.decode()[-2000:])
         assert err.decode().splitlines() == [f"detumbler {argv[0]}: interrupted"]
         assert [p.name for p in tmp_path.iterdir()] == ["cwd"]
         assert list(cwd.iterdir()) == []
