@@ -30,6 +30,34 @@ def test_json_output(capsys: pytest.CaptureFixture[str]) -> None:
     assert out["platform_peak_rate"] > 0 and out["platform_peak_torque"] > 0
 
 
+def test_platform_flags_reach_the_attitude_report(capsys: pytest.CaptureFixture[str]) -> None:
+    from detumbler.dynamics.attitude import platform_attitude
+    from detumbler.params import PAPER
+    from detumbler.planning.problem import DeploymentProblem
+    from detumbler.planning.trajectory import time_path
+
+    argv = ["plan", "--samples", "200", "--seed", "1", "--json"]
+    assert main(argv) == 0
+    paper = json.loads(capsys.readouterr().out)
+    flags = ["--panel-offset", "2.4", "--platform-inertia-scale", "1.2"]
+    assert main([*argv, *flags]) == 0
+    moved = json.loads(capsys.readouterr().out)
+    assert moved["path"] == paper["path"]  # the path is planned on joint length alone
+    # the report is the attitude of that path on the robot the flags describe
+    problem = DeploymentProblem.paper()
+    traj = time_path(moved["path"], T_plan=600.0, problem=problem)
+    params = PAPER.with_platform(inertia_scale=1.2, panel_offset=2.4)
+    att = platform_attitude(traj, lift=problem.to_full, params=params)
+    assert moved["platform_attitude_change"]["angle_deg"] == pytest.approx(
+        math.degrees(att.angle), rel=1e-9
+    )
+    assert moved["platform_peak_rate"] < paper["platform_peak_rate"]  # a heavier platform
+    assert main(["plan", "--panel-offset", "1.5"]) == 2
+    assert "--panel-offset must be a finite number >= 1.8 m" in capsys.readouterr().err
+    assert main(["plan", "--platform-inertia-scale", "0"]) == 2
+    assert "--platform-inertia-scale must be a finite number > 0" in capsys.readouterr().err
+
+
 def test_summary_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
     code = main(["plan", "--samples", "150", "--timing", "min-time", "--out", str(out)])
@@ -264,3 +292,23 @@ def test_the_papers_plan_imports_nothing_it_does_not_use(tmp_path: Path) -> None
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, check=True
     )
     assert done.stderr.strip().splitlines()[-1] == "[]", done.stderr
+
+
+def test_points_and_interpolation_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["plan", "--samples", "200", "--seed", "1", "--points", "path"]
+    assert main([*argv, "--interpolation", "local-cubic", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["points"], out["interpolation"]) == ("path", "local-cubic")
+    assert out["waypoints"] == min(len(out["path"]), 12) - 2
+    # the trajectory starts at rest and passes through the path's vertices at the knots
+    traj = out["trajectory"]
+    assert traj["v"][0] == pytest.approx([0.0] * 3, abs=1e-15)
+    per_step = (len(traj["t"]) - 1) // (out["waypoints"] + 1)
+    knots = traj["q"][::per_step]
+    assert all(any(k == pytest.approx(p, abs=1e-12) for p in out["path"]) for k in knots)
+    assert out["max_velocity"] <= math.radians(0.5) and out["max_acceleration"] <= math.radians(5)
+    assert main([*argv, "--timing", "min-time"]) == 0
+    assert "interpolation  spline through" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["plan", "--interpolation", "quintic"])
+    assert "invalid choice: 'quintic'" in capsys.readouterr().err

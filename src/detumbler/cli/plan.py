@@ -18,6 +18,7 @@ from detumbler.errors import InvalidInputError, PlanningError, TrajectoryError
 if TYPE_CHECKING:
     # Annotations only: the planning modules load numba and scipy, which the
     # CLI imports when a command runs, not when it builds its parser.
+    from detumbler.params import RobotParameters
     from detumbler.planning.options import BiFMTOptions
     from detumbler.planning.problem import DeploymentProblem
     from detumbler.planning.trajectory import Trajectory
@@ -119,15 +120,17 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
             default="default",
             help="BiFMTstar/FMTstar settings: 'default' = k nearest, cost-to-go order, optimal "
             "stop, path length; 'paper' = table 3 as written: eq. (20) ball with the exact "
-            "free volume, cost order, first-meeting stop, J = tr(J J^T) (the flags below "
-            "then may only repeat the paper's choices)",
+            "free volume, cost order, first-meeting stop, J = tr(J J^T) of eq. (10)'s nine "
+            "columns (the flags below then may only repeat the paper's choices)",
         ),
         p.add_argument(
             "--objective",
             choices=_objective_names(),
             default=None,
             help="edge cost: 'length' = joint-space path length [rad], 'jacobian-trace' = the "
-            "paper's J = integral of tr(J J^T) along the path, 'platform-disturbance' = length "
+            "paper's J = integral of tr(J J^T) along the path (the six revolute columns), "
+            "'jacobian-trace-eq10' = the same with all nine columns of eq. (10) (the brush's "
+            "translational d0, d7, a8 too: + 3 x length), 'platform-disturbance' = length "
             "+ W x the free-floating platform's rotation travelled (--disturbance-weight) "
             "(default: the variant's; OMPL's planners: length)",
         ),
@@ -199,6 +202,24 @@ def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Actio
             "is dt = T_plan / (waypoints + 1), where the paper's N is its sampling number "
             "(README, 'Where the paper is loose')",
         ),
+        p.add_argument(
+            "--points",
+            choices=("resample", "path"),
+            default="resample",
+            help="the timed trajectory's knots: 'resample' = --waypoints points at equal arc "
+            "length along the path; 'path' = at most --waypoints + 2 of the path's own vertices "
+            "(all when fewer, else the ones nearest equal arc-length marks), section 4.2's "
+            "'small sample' of the path's points (default resample)",
+        ),
+        p.add_argument(
+            "--interpolation",
+            choices=("spline", "local-cubic"),
+            default="spline",
+            help="between the knots: 'spline' = the global C2 clamped cubic spline of eq. (24); "
+            "'local-cubic' = table 3 step 12's local cubic polynomials (one cubic Hermite piece "
+            "per step, Catmull-Rom knot velocities, at rest at both ends; C1, so the "
+            "acceleration jumps at the knots) (default spline)",
+        ),
         *add_objective_arguments(p),
     ]
 
@@ -209,6 +230,9 @@ def _objective_names() -> list[str]:
 
     return sorted(OBJECTIVES)
 
+
+#: The objectives that price tr(J J^T) of detumbler's arm (six or nine columns).
+_JACOBIAN_TRACES = ("jacobian-trace", "jacobian-trace-eq10")
 
 #: The ``--flag`` of each core ingredient, by option name.
 _INGREDIENT_FLAGS = {
@@ -233,7 +257,7 @@ def core_settings(args: argparse.Namespace) -> dict[str, Any]:
         value = getattr(args, name, None)
         if value is not None:
             kwargs[name] = value
-    if kwargs.get("objective") == "jacobian-trace" and kwargs["variant"] == "default":
+    if kwargs.get("objective") in _JACOBIAN_TRACES and kwargs["variant"] == "default":
         kwargs.setdefault("ordering", "cost")
     return kwargs
 
@@ -269,16 +293,16 @@ def _check_variant_flags(args: argparse.Namespace) -> None:
     from detumbler.cli._robot import wants_robot
 
     objective = given.get("objective", "length")
-    if wants_robot(args) and (variant != "default" or objective == "jacobian-trace"):
+    if wants_robot(args) and (variant != "default" or objective in _JACOBIAN_TRACES):
         raise InvalidInputError(
             "with --urdf/--robot the objective is length or platform-disturbance (the "
             "robot on a free-flyer root): jacobian-trace and --variant paper price "
             "detumbler's own arm"
         )
-    if given.get("objective") == "jacobian-trace" and given.get("ordering") == "cost-to-go":
+    if given.get("objective") in _JACOBIAN_TRACES and given.get("ordering") == "cost-to-go":
         raise InvalidInputError(
             "--ordering cost-to-go needs a lower bound on cost per unit length, which "
-            "--objective jacobian-trace does not provide; use --ordering cost"
+            f"--objective {given['objective']} does not provide; use --ordering cost"
         )
 
 
@@ -318,7 +342,11 @@ def planner_options(args: argparse.Namespace) -> BiFMTOptions:
 
 
 def add_objective_arguments(p: argparse._ActionsContainer) -> list[argparse.Action]:
-    """Add ``--disturbance-weight`` (the option of ``--objective platform-disturbance``)."""
+    """Add ``--disturbance-weight`` and the free-floating platform's parameters.
+
+    ``--panel-offset`` and ``--platform-inertia-scale`` set the model behind
+    the attitude report and ``--objective platform-disturbance``.
+    """
     from detumbler.planning.objective_names import DEFAULT_DISTURBANCE_WEIGHT
 
     return [
@@ -330,20 +358,74 @@ def add_objective_arguments(p: argparse._ActionsContainer) -> list[argparse.Acti
             help="platform-disturbance only: cost = length + W * platform rotation travelled; "
             f"inf for the rotation alone (default {DEFAULT_DISTURBANCE_WEIGHT:g})",
         ),
+        p.add_argument(
+            "--panel-offset",
+            type=float,
+            default=None,
+            metavar="M",
+            help="solar panel centres at (0, +-M, 0) [m] in the free-floating platform's model "
+            "(attitude report, platform-disturbance); >= 1.8, the paper gives none "
+            "(default 1.8: the panels touch the platform)",
+        ),
+        p.add_argument(
+            "--platform-inertia-scale",
+            type=float,
+            default=None,
+            metavar="S",
+            help="factor on the platform body's inertia diag(400, 400, 400) kg m^2 in the "
+            "free-floating model (attitude report, platform-disturbance); > 0 (default 1)",
+        ),
     ]
 
 
+def robot_parameters(args: argparse.Namespace) -> RobotParameters | None:
+    """The robot from ``--panel-offset`` and ``--platform-inertia-scale``; ``None``: the paper's.
+
+    Raises:
+        InvalidInputError: a value out of range (named by its flag), or either
+            flag with ``--urdf``/``--robot``.
+    """
+    offset = getattr(args, "panel_offset", None)
+    scale = getattr(args, "platform_inertia_scale", None)
+    if offset is None and scale is None:
+        return None
+    from detumbler.cli._robot import wants_robot
+    from detumbler.params import PAPER
+
+    if wants_robot(args):
+        raise InvalidInputError(
+            "--panel-offset and --platform-inertia-scale set detumbler's own robot; "
+            "with --urdf/--robot the robot's URDF holds its inertias"
+        )
+    try:
+        return PAPER.with_platform(
+            inertia_scale=1.0 if scale is None else scale, panel_offset=offset
+        )
+    except InvalidInputError as exc:
+        message = str(exc)
+        for name, flag in (
+            ("panel_offset", "--panel-offset"),
+            ("inertia_scale", "--platform-inertia-scale"),
+        ):
+            message = message.replace(name, flag)
+        raise InvalidInputError(message) from exc
+
+
 def objective_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The objective's options from ``--disturbance-weight``.
+    """The objective's options from ``--disturbance-weight`` and the platform's flags.
 
     Raises:
         InvalidInputError: a weight that is negative or NaN, or given with
-            another objective than platform-disturbance.
+            another objective than platform-disturbance; a bad platform flag.
     """
     weight = getattr(args, "disturbance_weight", None)
-    if weight is None:
-        return {}
     objective = getattr(args, "objective", None) or "length"
+    params = robot_parameters(args)
+    options: dict[str, Any] = {}
+    if params is not None and objective == "platform-disturbance":
+        options["params"] = params
+    if weight is None:
+        return options
     if objective != "platform-disturbance":
         raise InvalidInputError(
             "--disturbance-weight applies to --objective platform-disturbance only, "
@@ -353,7 +435,7 @@ def objective_options(args: argparse.Namespace) -> dict[str, Any]:
         raise InvalidInputError(
             f"--disturbance-weight must be a number >= 0 (or inf: rotation only), got {weight}"
         )
-    return {"weight": float(weight)}
+    return {**options, "weight": float(weight)}
 
 
 def check_planning_arguments(args: argparse.Namespace) -> None:
@@ -489,6 +571,8 @@ def time_plan(
         waypoints=args.waypoints,
         timing=args.timing,
         problem=problem,
+        points=args.points,
+        interpolation=args.interpolation,
     )
 
 
@@ -543,7 +627,9 @@ def run(args: argparse.Namespace) -> int:
     except TrajectoryError as exc:
         not_timed = exc
     # the platform's motion is our arm's (the paper's platform); other robots have none here
-    loads, attitude = (None, None) if wants_robot(args) else _platform(problem, traj)
+    loads, attitude = (
+        (None, None) if wants_robot(args) else _platform(problem, traj, robot_parameters(args))
+    )
     report = _report(args, result, traj, not_timed)
     if traj is not None and wants_robot(args):
         from detumbler.dynamics.loads import joint_torques
@@ -575,6 +661,7 @@ def run(args: argparse.Namespace) -> int:
             loads,
             attitude,
             floating=args.html_floating,
+            params=robot_parameters(args),
         )
     if args.json:
         print(json.dumps(report))
@@ -585,15 +672,26 @@ def run(args: argparse.Namespace) -> int:
     return 0 if traj is not None else 1
 
 
-def _platform(problem: DeploymentProblem, traj: Trajectory | None) -> tuple[Any, Any]:
-    """Loads and the free-floating platform's attitude along ``traj`` (``None``s without one)."""
+def _platform(
+    problem: DeploymentProblem, traj: Trajectory | None, params: RobotParameters | None = None
+) -> tuple[Any, Any]:
+    """Loads and the free-floating platform's attitude along ``traj`` (``None``s without one).
+
+    ``params``: the robot's (``--panel-offset``, ``--platform-inertia-scale``);
+    ``None``: the paper's.
+    """
     if traj is None:
         return None, None
     from detumbler.dynamics.attitude import platform_attitude
     from detumbler.dynamics.loads import trajectory_loads
 
-    loads = trajectory_loads(traj, lift=problem.to_full)
-    return loads, platform_attitude(traj, lift=problem.to_full, loads=loads)
+    floating = None
+    if params is not None:
+        from detumbler.model.robot import load_robot
+
+        floating = load_robot("floating", params=params)
+    loads = trajectory_loads(traj, lift=problem.to_full, floating_robot=floating)
+    return loads, platform_attitude(traj, lift=problem.to_full, loads=loads, params=params)
 
 
 def _report(
@@ -630,6 +728,8 @@ def _report(
     if traj is not None:
         report.update(
             waypoints=len(traj.t) - 2,
+            points=traj.points,
+            interpolation=traj.interpolation,
             dt=traj.dt,
             duration=traj.duration,
             max_velocity=traj.max_velocity,
@@ -672,12 +772,18 @@ def _objective_of(args: argparse.Namespace) -> str:
     if given is not None:
         return str(given)
     if args.planner in NATIVE and getattr(args, "variant", "default") == "paper":
-        return "jacobian-trace"
+        from detumbler.planning.options import VARIANTS
+
+        return str(VARIANTS["paper"]["objective"])
     return "length"
 
 
 #: How the summary names each objective's cost, with its unit.
-_COST_LABELS = {"length": "path length [rad]", "jacobian-trace": "J = integral of tr(J J^T) ds"}
+_COST_LABELS = {
+    "length": "path length [rad]",
+    "jacobian-trace": "J = integral of tr(J J^T) ds",
+    "jacobian-trace-eq10": "J = integral of tr(J J^T) ds, eq. (10)'s nine columns",
+}
 
 
 def _print_summary(r: dict[str, Any]) -> None:
@@ -712,6 +818,8 @@ def _print_summary(r: dict[str, Any]) -> None:
         f"dt, eq. (23)   {r['dt']:.4g} s with N = {r['waypoints']} waypoints "
         f"(the paper's N = {r['samples']} samples would give {r['dt_paper_N']:.4g} s)"
     )
+    knots = "resampled at equal arc length" if r["points"] == "resample" else "path vertices"
+    print(f"interpolation  {r['interpolation']} through {r['waypoints'] + 2} knots, {knots}")
     print(f"duration       {r['duration']:.1f} s")
     print(f"peak speed     {math.degrees(r['max_velocity']):.4f} deg/s")
     print(f"peak accel.    {math.degrees(r['max_acceleration']):.4f} deg/s^2")
