@@ -60,10 +60,10 @@ def test_resolution_is_a_hidden_alias_of_grid(capsys: pytest.CaptureFixture[str]
     """The former ``--resolution`` (grid points, not plan's motion step [rad]) still works."""
     import argparse
 
-    from detumbler.cli import disturbance_map
+    from detumbler.cli.main import add_command
 
     parser = argparse.ArgumentParser()
-    disturbance_map.add_parser(parser.add_subparsers())
+    add_command(parser.add_subparsers(), "disturbance-map")
     args = parser.parse_args(["disturbance-map", "--out", "m.png", "--resolution", "9"])
     assert args.grid == 9
     assert parser.parse_args(["disturbance-map", "--out", "m.png"]).grid == 61

@@ -49,15 +49,18 @@ def add_cluster_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Register the ``benchmark`` subcommand."""
-    p = subparsers.add_parser(
-        "benchmark",
-        help="run an OMPL benchmark experiment (logs, Planner Arena database, plots)",
-        description="Run a named experiment with ompl.tools.Benchmark on a Dask cluster: "
-        "BiFMTstar and FMTstar against OMPL's FMT, BFMT, RRTstar, RRTConnect, BITstar, "
-        "PRMstar, InformedRRTstar.",
-    )
+HELP = "run an OMPL benchmark experiment (logs, Planner Arena database, plots)"
+"""``detumbler benchmark``'s line in ``detumbler --help``."""
+DESCRIPTION = (
+    "Run a named experiment with ompl.tools.Benchmark on a Dask cluster: "
+    "BiFMTstar and FMTstar against OMPL's FMT, BFMT, RRTstar, RRTConnect, BITstar, "
+    "PRMstar, InformedRRTstar."
+)
+"""The head of ``detumbler benchmark --help``."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``detumbler benchmark`` (see :func:`~detumbler.cli.main.add_command`)."""
     p.add_argument(
         "experiment",
         help="paper, paper-random, deck-obstacle, deck-random (collision kernel), "
@@ -77,7 +80,6 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--quick", action="store_true", help="tiny settings (tests, smoke checks)")
     p.add_argument("--planners", nargs="+", default=None, help="subset of planner labels")
     add_cluster_arguments(p)
-    p.set_defaults(run=run)
 
 
 def check_cluster_arguments(args: argparse.Namespace) -> None:

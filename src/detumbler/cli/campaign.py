@@ -19,15 +19,18 @@ from detumbler.cli.benchmark import (
 DEFAULT_ROOT = "benchmarks/campaigns/results"
 
 
-def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Register the ``campaign`` subcommand."""
-    p = subparsers.add_parser(
-        "campaign",
-        help="run a campaign file (experiments x planners x N x runs x time limits)",
-        description="Run every benchmark variant a TOML campaign file declares into one "
-        "results folder with one Planner Arena database; --resume continues an interrupted "
-        "campaign without redoing finished runs.",
-    )
+HELP = "run a campaign file (experiments x planners x N x runs x time limits)"
+"""``detumbler campaign``'s line in ``detumbler --help``."""
+DESCRIPTION = (
+    "Run every benchmark variant a TOML campaign file declares into one "
+    "results folder with one Planner Arena database; --resume continues an interrupted "
+    "campaign without redoing finished runs."
+)
+"""The head of ``detumbler campaign --help``."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``detumbler campaign`` (see :func:`~detumbler.cli.main.add_command`)."""
     p.add_argument("file", metavar="FILE.toml", help="the campaign file")
     p.add_argument(
         "--out",
@@ -36,7 +39,6 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help=f"results folder (default {DEFAULT_ROOT}/NAME, NAME the campaign's)",
     )
     add_cluster_arguments(p)
-    p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

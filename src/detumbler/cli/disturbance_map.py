@@ -23,13 +23,14 @@ SOFTWARE_TAG = "detumbler disturbance-map"
 _SIGNED = b"Software\x00" + SOFTWARE_TAG.encode()
 
 
-def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Register ``disturbance-map`` on the top-level parser's subparsers."""
-    p = subparsers.add_parser(
-        "disturbance-map",
-        help="map of the platform's rotation per radian of (q2, q3) motion (floating base)",
-        description=__doc__.splitlines()[0] if __doc__ else None,
-    )
+HELP = "map of the platform's rotation per radian of (q2, q3) motion (floating base)"
+"""``detumbler disturbance-map``'s line in ``detumbler --help``."""
+DESCRIPTION = __doc__.splitlines()[0] if __doc__ else None
+"""The head of ``detumbler disturbance-map --help``."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``detumbler disturbance-map`` (see ``main.add_command``)."""
     p.add_argument("--out", required=True, metavar="FILE.png", help="the PNG to write")
     p.add_argument("--q1", type=float, default=0.0, help="fixed q1 [deg] (default 0)")
     p.add_argument(
@@ -53,7 +54,6 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="weight of the disturbance-optimal plan: length + W * rotation (default inf: "
         "rotation only)",
     )
-    p.set_defaults(run=run)
 
 
 def check_out(out: str) -> Path:

@@ -1,7 +1,8 @@
 """``detumbler`` command line: one subcommand per module in this package.
 
-Each subcommand module defines ``add_parser(subparsers)`` and ``run(args) -> int``
-and imports its heavy dependencies inside ``run`` only.
+Each subcommand module defines ``HELP``, ``DESCRIPTION``, ``add_arguments(parser)``
+and ``run(args) -> int`` (:func:`add_command` registers it), and imports its heavy
+dependencies inside ``run`` only.
 """
 
 from __future__ import annotations
@@ -31,8 +32,28 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"detumbler {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in SUBCOMMANDS:
-        importlib.import_module(f"detumbler.cli.{name.replace('-', '_')}").add_parser(sub)
+        add_command(sub, name)
     return parser
+
+
+def add_command(
+    subparsers: argparse._SubParsersAction[argparse.ArgumentParser], name: str
+) -> argparse.ArgumentParser:
+    """Register subcommand ``name`` from its module (``plan``: :mod:`detumbler.cli.plan`)."""
+    module = importlib.import_module(f"detumbler.cli.{name.replace('-', '_')}")
+    description = module.DESCRIPTION
+    p = subparsers.add_parser(
+        name,
+        help=module.HELP,
+        description=description,
+        # A description of several lines is laid out as written; one line is wrapped.
+        formatter_class=argparse.RawDescriptionHelpFormatter
+        if description and "\n" in description
+        else argparse.HelpFormatter,
+    )
+    module.add_arguments(p)
+    p.set_defaults(run=module.run)
+    return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -46,13 +46,14 @@ def planner_names() -> tuple[str, ...]:
     return available_planners()
 
 
-def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Register ``plan`` on the top-level parser's subparsers."""
-    p = subparsers.add_parser(
-        "plan",
-        help="plan and time the arm deployment (paper section 4.2)",
-        description=__doc__.splitlines()[0] if __doc__ else None,
-    )
+HELP = "plan and time the arm deployment (paper section 4.2)"
+"""``detumbler plan``'s line in ``detumbler --help``."""
+DESCRIPTION = __doc__.splitlines()[0] if __doc__ else None
+"""The head of ``detumbler plan --help``."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``detumbler plan`` (see :func:`~detumbler.cli.main.add_command`)."""
     add_planning_arguments(p)
     from detumbler.cli._robot import add_robot_arguments
 
@@ -81,7 +82,6 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         action="store_true",
         help="in the --html page, the free-floating platform turns as the arm deploys",
     )
-    p.set_defaults(run=run)
 
 
 def add_planning_arguments(p: argparse._ActionsContainer) -> list[argparse.Action]:

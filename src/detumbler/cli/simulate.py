@@ -81,14 +81,14 @@ step_count = _bounded_int(1)
 """Argument type of ``--max-steps``: an integer >= 1."""
 
 
-def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Register ``simulate`` with the ``detumbler`` command line."""
-    p = subparsers.add_parser(
-        "simulate",
-        help="integrate the hand-derived model and Pinocchio's ABA (paper section 4.1)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+HELP = "integrate the hand-derived model and Pinocchio's ABA (paper section 4.1)"
+"""``detumbler simulate``'s line in ``detumbler --help``."""
+DESCRIPTION = __doc__
+"""The head of ``detumbler simulate --help``."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``detumbler simulate`` (see :func:`~detumbler.cli.main.add_command`)."""
     six_joints = (
         ("--q0", PAPER_Q0_DEG, "DEG", "initial joint angles [deg] (default: 0 0 0 90 90 0)"),
         ("--v0", (0.0,) * 6, "DEG_S", "initial joint velocities [deg/s] (default: at rest)"),
@@ -145,7 +145,6 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         metavar="DIR",
         help="write CSV, JSON and PNG figures into DIR (a rerun replaces its files as a set)",
     )
-    p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

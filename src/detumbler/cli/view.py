@@ -26,14 +26,14 @@ from detumbler.cli.plan import add_planning_arguments
 JOINT_BOUND_DEG = 180.0
 
 
-def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Register ``view`` and its options."""
-    p = subparsers.add_parser(
-        "view",
-        help="show the robot and a deployment motion in meshcat (live or as an HTML page)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+HELP = "show the robot and a deployment motion in meshcat (live or as an HTML page)"
+"""``detumbler view``'s line in ``detumbler --help``."""
+DESCRIPTION = __doc__
+"""The head of ``detumbler view --help``."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``detumbler view`` (see :func:`~detumbler.cli.main.add_command`)."""
     p.add_argument(
         "--trajectory",
         metavar="FILE",
@@ -84,7 +84,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     defaults = {a.dest: (a.option_strings[0], a.default) for a in planning}
     for action in planning:
         action.default = argparse.SUPPRESS
-    p.set_defaults(run=run, planning_options=defaults)
+    p.set_defaults(planning_options=defaults)
 
 
 def run(args: argparse.Namespace) -> int:
