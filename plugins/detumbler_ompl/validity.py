@@ -34,10 +34,10 @@ class BatchStateValidityChecker(ob.StateValidityChecker):
             SE3 ``x, y, z`` and a quaternion ``x, y, z, w``; ...).
         state_valid: optional scalar twin of ``is_valid`` for OMPL's
             per-state calls, ``tuple of d floats -> bool``. A batch function
-            called on one row pays numpy's per-call overhead (about 30 us for
-            ``DeploymentProblem.states_free`` with analytic validity, against
-            0.4 us for the C++ -> Python call itself); give this when the
-            validity is cheap, so that OMPL's planners are not slowed by it.
+            called on one row pays numpy's per-call overhead, many times the
+            C++ -> Python call itself (``benchmarks/README.md`` records
+            both); give this when the validity is cheap, so that
+            OMPL's planners are not slowed by it.
             It must agree with ``is_valid`` on every state.
         segments_valid: optional batch motion twin of ``is_valid`` for
             detumbler's planners, ``(A, B, counts) -> (m,)`` bools: True where
