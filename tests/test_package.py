@@ -112,3 +112,13 @@ def test_version_is_defined_once() -> None:
         assert exc.code == 0
     else:
         raise AssertionError("--version should exit")
+
+
+def test_each_subpackage_docstring_names_its_modules() -> None:
+    import importlib
+
+    src = Path(__file__).resolve().parents[1] / "src" / "detumbler"
+    for name in ("planning",):  # the package that lists its modules
+        doc = importlib.import_module(f"detumbler.{name}").__doc__ or ""
+        modules = {p.stem for p in (src / name).glob("*.py") if p.stem != "__init__"}
+        assert {m for m in modules if f"detumbler.{name}.{m}`" not in doc} == set(), name

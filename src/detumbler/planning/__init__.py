@@ -2,6 +2,7 @@
 
 Modules:
 
+- :mod:`~detumbler.planning.box_problem`: ``BoxProblem``, a box's space, query and checks.
 - :mod:`~detumbler.planning.problem`: the paper's problem (start, goal, bounds, eqs. 26-29).
 - :mod:`~detumbler.planning.robot_problem`: the same contract for any URDF arm.
 - :mod:`~detumbler.planning.validity`: validity (analytic eqs. 27-29, coal collision, custom).
@@ -17,5 +18,5 @@ Modules:
 - :mod:`~detumbler.planning._neighbours`: compiled grid k-nearest search and distances.
 - :mod:`~detumbler.planning._metric_knn`: compiled exact k-nearest search under a metric.
 - :mod:`~detumbler.planning.trajectory`: timing a path within the joint limits (eqs. 21-25).
-- :mod:`~detumbler.planning.spline`: the clamped C2 cubic spline of the timing (eq. 24).
+- :mod:`~detumbler.planning.spline`: eq. (24)'s clamped C2 spline, step 12's local cubics.
 """
