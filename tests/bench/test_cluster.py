@@ -56,8 +56,14 @@ def _crash_rows(db: Path) -> dict[str, tuple[int, int]]:
 
 
 def test_a_planner_that_aborts_costs_only_its_run(tmp_path: Path, aborting_planner: Path) -> None:
+    # Run 0 must plan, so a time limit no loaded machine reaches (quick's 0.05 s may not).
     outcome = run_experiment(
-        "paper", quick=True, out=tmp_path, jobs=2, planners=["AbortingFMT", "BFMT"]
+        "paper",
+        quick=True,
+        time_limit=600.0,
+        out=tmp_path,
+        jobs=2,
+        planners=["AbortingFMT", "BFMT"],
     )
     # Quick: 2 runs; run 1 aborts its worker, in the job of both runs and alone again.
     assert outcome.worker_crashes == {"AbortingFMT": 1}

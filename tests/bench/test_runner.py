@@ -135,7 +135,10 @@ def _settings(con: sqlite3.Connection, planner: str) -> dict[str, str]:
 
 
 def test_database_describes_our_planner_as_ompls(tmp_path: Path) -> None:
-    outcome = run_experiment("paper", quick=True, out=tmp_path, planners=["BiFMTstar", "FMT"])
+    # A time limit no loaded machine reaches: both runs must solve (quick's 0.05 s may not).
+    outcome = run_experiment(
+        "paper", quick=True, time_limit=600.0, out=tmp_path, planners=["BiFMTstar", "FMT"]
+    )
     con = sqlite3.connect(outcome.database)
     try:
         ours, fmt = _settings(con, "BiFMTstar"), _settings(con, "FMT")
